@@ -1,0 +1,6 @@
+# Middleware-free shared libraries, then the DDS runtime.
+foreach(lib core geometry logging config sensor_model scene kinematics map dds)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()
