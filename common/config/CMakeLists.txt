@@ -1,0 +1,6 @@
+add_library(vantage_config src/yaml.cpp)
+add_library(vantage::config ALIAS vantage_config)
+target_include_directories(vantage_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vantage_config PUBLIC vantage::core vantage::geometry PRIVATE yaml-cpp fmt::fmt vantage::warnings)
+target_compile_definitions(vantage_config PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+set_target_properties(vantage_config PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,5 @@
+add_library(vantage_core src/error.cpp)
+add_library(vantage::core ALIAS vantage_core)
+target_include_directories(vantage_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vantage_core PRIVATE vantage::warnings)
+set_target_properties(vantage_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,5 @@
+add_library(vantage_geometry src/geometry.cpp)
+add_library(vantage::geometry ALIAS vantage_geometry)
+target_include_directories(vantage_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vantage_geometry PUBLIC Eigen3::Eigen PRIVATE vantage::warnings)
+set_target_properties(vantage_geometry PROPERTIES POSITION_INDEPENDENT_CODE ON)

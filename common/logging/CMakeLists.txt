@@ -1,0 +1,5 @@
+add_library(vantage_logging src/log.cpp)
+add_library(vantage::logging ALIAS vantage_logging)
+target_include_directories(vantage_logging PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vantage_logging PUBLIC spdlog::spdlog PRIVATE vantage::warnings)
+set_target_properties(vantage_logging PROPERTIES POSITION_INDEPENDENT_CODE ON)
