@@ -27,6 +27,9 @@ include(VantageWarnings)
 include(VantageDependencies)
 include(VantageIdl)
 
+# Every executable lands in <build>/bin, so the launcher and the tests find each other.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
 # Where the runtime finds config/ and data when run from the build tree.
 set(VANTAGE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
