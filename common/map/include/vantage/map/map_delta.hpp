@@ -1,0 +1,42 @@
+#pragma once
+// A versioned change set of the three-state map: the voxels whose state changed in one update,
+// sorted by linear index, tagged base_version -> new_version. encode() packs it into the bytes the
+// MapDelta message carries; snapshots carry the whole map (see OccupancyMap::encode_snapshot).
+
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "vantage/core/error.hpp"
+#include "vantage/map/grid.hpp"
+
+namespace vantage::map {
+
+struct MapDelta {
+  std::uint64_t base_version = 0;  ///< the map version this delta applies to
+  std::uint64_t new_version = 0;   ///< the version the map has after applying it
+  /// (linear index, new state), strictly ascending by index.
+  std::vector<std::pair<std::uint32_t, Occupancy>> changes;
+};
+
+struct EncodeOptions {
+  bool zstd = true;           ///< compress the run list with zstd (when it makes it smaller)
+  int zstd_level = 1;         ///< zstd level; 1 is fast and already gains 2-4x on run lists
+};
+
+/// Wire format (little endian, varints LEB128): "VMD1", flags (bit0 zstd), base, new, run count,
+/// then per run: gap from the end of the previous run, ((length - 1) << 2 | state). With zstd the
+/// part after the flags byte is one zstd frame.
+std::vector<std::uint8_t> encode(const MapDelta& delta, const EncodeOptions& options = {});
+/// Rejects truncated or malformed input, unsorted/overlapping runs and unknown states.
+Expected<MapDelta> decode(std::span<const std::uint8_t> bytes);
+
+/// Header fields only (cheap: no run decoding), for routing and gap detection.
+struct DeltaHeader {
+  std::uint64_t base_version = 0;
+  std::uint64_t new_version = 0;
+};
+Expected<DeltaHeader> peek_delta_header(std::span<const std::uint8_t> bytes);
+
+}  // namespace vantage::map

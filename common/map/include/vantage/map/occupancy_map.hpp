@@ -1,0 +1,112 @@
+#pragma once
+// The three-state workspace map W that replicas hold and planners query: one byte per voxel plus
+// a per-brick (8^3) count of occupied and unknown voxels, kept exact on every change, so that
+// volume queries skip wholly free bricks and the common "far from everything" case costs a few
+// brick reads. Outside the grid is unknown. Const queries are thread-safe; apply() and the
+// loaders must not run concurrently with queries.
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "vantage/core/error.hpp"
+#include "vantage/geometry/geometry.hpp"
+#include "vantage/map/grid.hpp"
+#include "vantage/map/map_delta.hpp"
+#include "vantage/sensor_model/range_image.hpp"
+
+namespace vantage::map {
+
+/// How volume and segment queries treat unknown space.
+struct QueryOptions {
+  /// Return kUnknown at the first unknown voxel instead of searching on for an occupied one.
+  /// Use it when unknown is as blocking as occupied for the caller (motion validity).
+  bool stop_at_unknown = false;
+};
+
+/// Exploration-gain ray casting settings.
+struct VisibilityOptions {
+  int ray_stride = 4;          ///< use every ray_stride-th pixel in u and in v
+  double max_range_m = -1.0;   ///< cast up to this range; <= 0 uses the sensor's max_range_m
+};
+
+class OccupancyMap {
+ public:
+  static constexpr int kBrick = 8;  ///< brick edge in voxels for the summary counts
+
+  explicit OccupancyMap(const GridSpec& spec = {});
+
+  const GridSpec& spec() const { return spec_; }
+  std::uint64_t version() const { return version_; }
+
+  // --- voxel state -------------------------------------------------------------------------
+  Occupancy at(const Eigen::Vector3d& p_world) const;
+  Occupancy at_key(const Eigen::Vector3i& key) const;          ///< kUnknown outside the grid
+  Occupancy at_index(std::uint32_t index) const { return static_cast<Occupancy>(state_[index]); }
+  std::size_t count(Occupancy state) const;                    ///< number of voxels in `state`
+  /// Raw states (Occupancy values), linear index order; for tests, export and fast scans.
+  std::span<const std::uint8_t> states() const { return state_; }
+
+  // --- planner queries (worst state touched; outside the grid counts as unknown) -----------
+  /// Voxels the segment a-b passes through (exact 3-D DDA, both end voxels included).
+  VolumeStatus segment(const Eigen::Vector3d& a_world, const Eigen::Vector3d& b_world,
+                       const QueryOptions& options = {}) const;
+  /// Voxels whose cube intersects any of the spheres (conservative: a touch counts).
+  VolumeStatus spheres(std::span<const Sphere> spheres, const QueryOptions& options = {}) const;
+  VolumeStatus sphere(const Sphere& s, const QueryOptions& options = {}) const {
+    return spheres(std::span<const Sphere>(&s, 1), options);
+  }
+  /// Voxels whose cube may intersect the oriented box T_world_box * [-h, h] (separating-axis test
+  /// on the box's and the grid's axes: conservative, never misses a touching voxel).
+  VolumeStatus box(const geometry::Pose& T_world_box, const Eigen::Vector3d& half_extents_m,
+                   const QueryOptions& options = {}) const;
+  /// Distinct unknown voxels seen by the sensor at T_world_sensor: rays (every stride-th pixel)
+  /// from the sensor origin through unknown and free space, stopped by the first occupied voxel,
+  /// the grid boundary, or the range. The exploration gain of a view.
+  std::size_t count_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::RayTable& rays,
+                                    const VisibilityOptions& options = {}) const;
+  std::size_t count_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::SensorSpec& spec,
+                                    int ray_stride) const;
+
+  // --- versioned updates ------------------------------------------------------------------
+  /// Applies a delta. Refuses (map unchanged) a delta whose base_version != version(), or whose
+  /// indices are out of range / unsorted / states invalid. The caller resyncs from a snapshot.
+  Expected<void> apply(const MapDelta& delta);
+  /// Whole map (spec, version, states), 2 bits per voxel, zstd compressed.
+  std::vector<std::uint8_t> encode_snapshot(int zstd_level = 3) const;
+  /// Replaces this map (spec included) by a snapshot; on error the map is unchanged.
+  Expected<void> load_snapshot(std::span<const std::uint8_t> bytes);
+  static Expected<OccupancyMap> from_snapshot(std::span<const std::uint8_t> bytes);
+
+  /// Same spec and the same state in every voxel (versions not compared).
+  bool same_states(const OccupancyMap& other) const;
+  /// Number of voxels whose state differs (grids must have the same spec, else voxel_count()).
+  std::size_t count_differences(const OccupancyMap& other) const;
+
+  // --- writer side (ProbabilisticMap, loaders) ---------------------------------------------
+  /// Sets one voxel's state, keeping the brick counts exact. No version change.
+  void set_state(std::uint32_t index, Occupancy state);
+  void set_version(std::uint64_t version) { version_ = version; }
+  /// Rebuilds the brick counts from the states (after bulk writes through set_state they are
+  /// already exact; this is for loaders).
+  void rebuild_summary();
+
+ private:
+  struct BrickCounts {
+    std::uint16_t occupied = 0;
+    std::uint16_t unknown = 0;
+  };
+  std::uint32_t brick_of(const Eigen::Vector3i& key) const;
+  template <typename VoxelTest>
+  VolumeStatus scan_region(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, bool outside,
+                           const QueryOptions& options, VoxelTest&& touches) const;
+
+  GridSpec spec_;
+  std::uint64_t version_ = 0;
+  std::vector<std::uint8_t> state_;   // Occupancy per voxel
+  Eigen::Vector3i brick_dims_;
+  std::vector<BrickCounts> bricks_;
+};
+
+}  // namespace vantage::map
