@@ -1,0 +1,5 @@
+add_executable(sensor_sim_bench scan_bench.cpp)
+target_link_libraries(sensor_sim_bench PRIVATE vantage::sensor_sim_core vantage::scene vantage::warnings)
+target_compile_definitions(sensor_sim_bench PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+add_test(NAME sensor_sim_bench COMMAND sensor_sim_bench --repeats 3)
+set_tests_properties(sensor_sim_bench PROPERTIES LABELS bench TIMEOUT 120)
