@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libpcl-dev liboctomap-dev libompl-dev libfcl-dev
   libembree-dev libassimp-dev liburdfdom-dev liburdfdom-headers-dev
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libzstd-dev libnanoflann-dev
+  zlib1g-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -1,0 +1,95 @@
+#pragma once
+// The paper's Algorithm 2 as an explicit state machine: scan; wait for the map and the model to
+// include it; plan views; plan a path to the first reachable one (modelling phase) or an
+// exploration view when none is; move; repeat until a termination criterion holds. Every wait is
+// bounded, a failed step is retried or skipped with a reason, and a run never hangs.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vantage/coordinator/pipeline.hpp"
+
+namespace vantage::coordinator {
+
+struct CoordinatorSettings {
+  int max_views = 20;                  ///< view budget: scans taken, the first included
+  int top_k = 30;                      ///< candidates asked of the view planner per iteration
+  int plateau_views = 3;               ///< stop when the estimate grew < plateau_gain over this many views
+  double plateau_gain = 0.005;         ///< fraction of coverage estimate
+  double target_coverage = 0.995;      ///< stop when the estimate reaches this
+  int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
+  int retries = 1;                     ///< retries of a step that timed out
+  double scan_timeout_s = 30.0;        ///< scan + map + registration
+  double view_timeout_s = 20.0;
+  double plan_timeout_s = 30.0;
+  double motion_timeout_s = 120.0;
+};
+
+enum class Phase : std::uint8_t { kModelling, kExploration };
+std::string_view to_string(Phase phase);
+
+enum class State : std::uint8_t { kScan, kPlanViews, kPlanModelling, kPlanExploration, kMove, kDone };
+std::string_view to_string(State state);
+
+/// One iteration of Algorithm 2, with the paper's Table I stages.
+struct IterationRecord {
+  int iteration = 0;                   ///< 1-based
+  Phase phase = Phase::kModelling;     ///< how the view that follows this scan was chosen
+  std::uint64_t scan_sequence = 0;
+  int targets = 0;
+  double coverage_estimate = 0.0;
+  bool registered = false;
+  std::string note;                    ///< why a step failed or was skipped, when one did
+  // Table I stages, seconds.
+  double scan_s = 0.0;
+  double registration_s = 0.0;         ///< registration / integration into the model
+  double nbv_s = 0.0;
+  double target_update_s = 0.0;
+  double map_update_s = 0.0;
+  double roadmap_update_s = 0.0;
+  double path_search_s = 0.0;
+  double motion_s = 0.0;
+  double iteration_s = 0.0;            ///< wall time of the whole iteration
+  double planning_compute_s() const {  ///< everything but the scan itself and arm motion
+    return registration_s + nbv_s + target_update_s + map_update_s + roadmap_update_s + path_search_s;
+  }
+  // The motion that follows this scan.
+  bool moved = false;
+  double joint_path_rad = 0.0;
+  double cartesian_path_m = 0.0;
+  geometry::Pose T_world_view = geometry::Pose::Identity();  ///< the view moved to (when moved)
+  Trajectory trajectory;
+};
+
+struct RunRecord {
+  std::vector<IterationRecord> iterations;
+  std::string termination;             ///< why the run ended
+  bool aborted = false;                ///< ended by a failure or a stop request, not a criterion
+  int collisions = 0;                  ///< real collisions reported by the arm
+  int registration_failures = 0;
+  int exploration_views = 0;
+  double total_s = 0.0;
+};
+
+class Coordinator {
+ public:
+  using ProgressFn = std::function<void(const IterationRecord&)>;
+  Coordinator(Pipeline& pipeline, CoordinatorSettings settings, ProgressFn progress = {});
+
+  /// Runs Algorithm 2 to a termination criterion, a failure, or a stop request.
+  RunRecord run();
+  State state() const { return state_; }
+
+ private:
+  template <typename T, typename F>
+  Expected<T> with_retries(F&& step);
+  bool plateaued(const std::vector<IterationRecord>& done) const;
+
+  Pipeline& pipeline_;
+  CoordinatorSettings settings_;
+  ProgressFn progress_;
+  State state_ = State::kScan;
+};
+
+}  // namespace vantage::coordinator

@@ -1,0 +1,56 @@
+#pragma once
+// The run report: machine-readable JSON and one self-contained HTML page with the paper's
+// Table I for this run, coverage against views, path lengths, collisions and model pictures.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vantage/coordinator/coordinator.hpp"
+#include "vantage/coordinator/render.hpp"
+
+namespace vantage::coordinator {
+
+/// Ground-truth quality of the model after one iteration (simulation only: the evaluator's output).
+struct GroundTruthSample {
+  double coverage = 0.0;             ///< fraction of surface samples with a model point within 5 mm
+  double scannable_coverage = 0.0;   ///< the same over the samples some reachable pose can see
+  double accuracy_mean_m = 0.0;
+  double accuracy_p95_m = 0.0;
+};
+
+struct ProcessExit {
+  std::string name;
+  int exit_code = 0;
+  bool clean = false;                ///< exited by itself with code 0 after the stop signal
+};
+
+struct ReportInput {
+  std::string run_id;
+  std::string scene;
+  std::string method = "paper";
+  RunRecord run;
+  std::vector<std::optional<GroundTruthSample>> ground_truth;  ///< per iteration, if evaluated
+  std::vector<std::pair<std::string, Image>> pictures;         ///< caption, image
+  std::vector<ProcessExit> processes;
+  std::vector<std::pair<std::string, std::string>> outputs;    ///< label, relative path
+};
+
+/// The paper's Table I, seconds per iteration (Pentium 4, 3 GHz).
+struct PaperStage {
+  const char* name;
+  double paper_s;
+};
+const std::vector<PaperStage>& paper_table();
+
+/// Mean seconds per iteration of each Table I stage in `run`, in paper_table() order.
+std::vector<double> stage_means(const RunRecord& run);
+
+/// Writes report.json and report.html into `folder` (created if missing).
+Expected<void> write_report(const ReportInput& input, const std::filesystem::path& folder);
+
+/// The JSON text alone (also what report.json holds).
+std::string report_json(const ReportInput& input);
+
+}  // namespace vantage::coordinator

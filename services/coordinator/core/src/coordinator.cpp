@@ -1,0 +1,205 @@
+#include "vantage/coordinator/coordinator.hpp"
+
+#include <fmt/format.h>
+
+namespace vantage::coordinator {
+
+std::string_view to_string(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk: return "ok";
+    case PlanStatus::kNoIk: return "no IK solution";
+    case PlanStatus::kAllGoalsInCollision: return "all goals in collision or unknown space";
+    case PlanStatus::kUnreachable: return "unreachable in the known free space";
+    case PlanStatus::kTimeout: return "timeout";
+    case PlanStatus::kNoExplorationView: return "no exploration view";
+    case PlanStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+std::string_view to_string(Phase phase) { return phase == Phase::kModelling ? "modelling" : "exploration"; }
+
+std::string_view to_string(State state) {
+  switch (state) {
+    case State::kScan: return "scan";
+    case State::kPlanViews: return "plan-views";
+    case State::kPlanModelling: return "plan-modelling";
+    case State::kPlanExploration: return "plan-exploration";
+    case State::kMove: return "move";
+    case State::kDone: return "done";
+  }
+  return "unknown";
+}
+
+Coordinator::Coordinator(Pipeline& pipeline, CoordinatorSettings settings, ProgressFn progress)
+    : pipeline_(pipeline), settings_(settings), progress_(std::move(progress)) {}
+
+template <typename T, typename F>
+Expected<T> Coordinator::with_retries(F&& step) {
+  Expected<T> result = step();
+  for (int attempt = 0; attempt < settings_.retries && !result && result.error().code == ErrorCode::kTimeout &&
+                        !pipeline_.stop_requested();
+       ++attempt) {
+    result = step();
+  }
+  return result;
+}
+
+bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
+  const auto n = static_cast<std::size_t>(settings_.plateau_views);
+  if (done.size() <= n) return false;
+  const double gain = done.back().coverage_estimate - done[done.size() - 1 - n].coverage_estimate;
+  return gain < settings_.plateau_gain;
+}
+
+RunRecord Coordinator::run() {
+  using Clock = std::chrono::steady_clock;
+  RunRecord run;
+  const auto run_start = Clock::now();
+  const auto seconds_since = [](Clock::time_point t) { return Seconds(Clock::now() - t).count(); };
+  const auto finish = [&](std::string why, bool aborted) {
+    run.termination = std::move(why);
+    run.aborted = aborted;
+    state_ = State::kDone;
+  };
+
+  auto start = pipeline_.joints(Seconds(settings_.scan_timeout_s));
+  if (!start) {
+    finish("no joint state from the arm: " + start.error().describe(), true);
+    return run;
+  }
+  Joints current = *start;
+  int consecutive_failures = 0;
+
+  for (int iteration = 1; state_ != State::kDone; ++iteration) {
+    if (pipeline_.stop_requested()) {
+      finish("stop requested", true);
+      break;
+    }
+    const auto iteration_start = Clock::now();
+    IterationRecord record;
+    record.iteration = iteration;
+
+    // Scan, and wait until the map and the model include it.
+    state_ = State::kScan;
+    const auto seq = static_cast<std::uint64_t>(iteration);
+    auto scan = with_retries<ScanOutcome>([&] { return pipeline_.scan(seq, Seconds(settings_.scan_timeout_s)); });
+    if (!scan) {
+      finish("scan failed: " + scan.error().describe(), true);
+      break;
+    }
+    record.scan_sequence = scan->sequence;
+    record.scan_s = scan->scan_s;
+    record.map_update_s = scan->map_update_s;
+    record.registration_s = scan->registration_s;
+    record.roadmap_update_s = scan->roadmap_update_s;
+    record.registered = scan->registered;
+    if (!scan->registered && iteration > 1) {
+      ++run.registration_failures;
+      record.note = "registration refused: " + scan->registration_note;
+    }
+
+    // View planning on exactly the state that includes this scan.
+    state_ = State::kPlanViews;
+    auto views = with_retries<ViewPlan>(
+        [&] { return pipeline_.plan_views(*scan, settings_.top_k, Seconds(settings_.view_timeout_s)); });
+    if (!views) {
+      finish("view planning failed: " + views.error().describe(), true);
+      run.iterations.push_back(record);
+      break;
+    }
+    record.targets = views->targets;
+    record.coverage_estimate = views->coverage_estimate;
+    record.nbv_s = views->nbv_s;
+    record.target_update_s = views->target_update_s;
+    run.iterations.push_back(record);
+    IterationRecord& rec = run.iterations.back();
+
+    const auto end_iteration = [&] {
+      rec.iteration_s = seconds_since(iteration_start);
+      if (progress_) progress_(rec);
+    };
+    if (iteration > 1 && views->targets == 0) {
+      finish("no target points left", false);
+    } else if (views->coverage_estimate >= settings_.target_coverage) {
+      finish(fmt::format("coverage estimate {:.1f} % reached", 100.0 * views->coverage_estimate), false);
+    } else if (plateaued(run.iterations)) {
+      finish(fmt::format("coverage estimate grew less than {:.1f} % over {} views", 100.0 * settings_.plateau_gain,
+                         settings_.plateau_views),
+             false);
+    } else if (iteration >= settings_.max_views) {
+      finish(fmt::format("view budget of {} reached", settings_.max_views), false);
+    }
+    if (state_ == State::kDone) {
+      end_iteration();
+      break;
+    }
+
+    // Modelling phase: the first reachable candidate; else exploration.
+    state_ = State::kPlanModelling;
+    Expected<MotionPlan> plan = fail(ErrorCode::kFailed, "no view candidates");
+    if (!views->candidates.empty()) {
+      plan = with_retries<MotionPlan>([&] {
+        return pipeline_.plan_to_views(current, views->candidates, scan->map_version, Seconds(settings_.plan_timeout_s));
+      });
+    }
+    if (plan && plan->status == PlanStatus::kOk) {
+      rec.phase = Phase::kModelling;
+      rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
+    } else {
+      const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
+                                   : plan.error().describe();
+      rec.note += (rec.note.empty() ? "" : "; ") + ("no modelling view reachable (" + why + ")");
+      state_ = State::kPlanExploration;
+      rec.phase = Phase::kExploration;
+      ++run.exploration_views;
+      plan = with_retries<MotionPlan>(
+          [&] { return pipeline_.plan_exploration(current, scan->map_version, Seconds(settings_.plan_timeout_s)); });
+    }
+    if (plan) rec.path_search_s = plan->path_search_s;
+    if (!plan || plan->status != PlanStatus::kOk) {
+      const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
+                                   : plan.error().describe();
+      rec.note += "; exploration failed (" + why + ")";
+      if (++consecutive_failures >= settings_.max_consecutive_failures) {
+        finish(fmt::format("no reachable view after {} attempts ({})", consecutive_failures, why), false);
+      }
+      end_iteration();
+      continue;  // scan again from where the arm is: the map may have grown
+    }
+
+    state_ = State::kMove;
+    auto moved = pipeline_.execute(plan->trajectory, Seconds(settings_.motion_timeout_s));
+    if (!moved) {
+      finish("arm did not answer: " + moved.error().describe(), true);
+      end_iteration();
+      break;
+    }
+    rec.motion_s = moved->motion_s;
+    if (moved->collision) {
+      ++run.collisions;
+      finish("real collision: " + moved->reason, true);
+      end_iteration();
+      break;
+    }
+    if (!moved->reached) {
+      rec.note += "; motion rejected: " + moved->reason;
+      if (++consecutive_failures >= settings_.max_consecutive_failures) {
+        finish("arm rejected " + std::to_string(consecutive_failures) + " motions: " + moved->reason, true);
+      }
+      end_iteration();
+      continue;
+    }
+    consecutive_failures = 0;
+    current = moved->final_joints;
+    rec.moved = true;
+    rec.joint_path_rad = plan->joint_path_rad;
+    rec.cartesian_path_m = plan->cartesian_path_m;
+    rec.trajectory = plan->trajectory;
+    end_iteration();
+  }
+  run.total_s = seconds_since(run_start);
+  return run;
+}
+
+}  // namespace vantage::coordinator

@@ -1,0 +1,190 @@
+#include <gtest/gtest.h>
+
+#include <deque>
+
+#include "vantage/coordinator/coordinator.hpp"
+
+using namespace vantage;
+using namespace vantage::coordinator;
+
+namespace {
+
+// A scripted pipeline: each call pops the next scripted answer (the state machine is under test,
+// not the services).
+class ScriptedPipeline : public Pipeline {
+ public:
+  std::deque<ViewPlan> views;
+  std::deque<Expected<MotionPlan>> model_plans;
+  std::deque<Expected<MotionPlan>> explore_plans;
+  std::deque<MotionOutcome> motions;
+  int scans = 0, scan_timeouts = 0, explore_calls = 0;
+  bool stop = false;
+
+  Expected<Joints> joints(Seconds) override { return Joints{}; }
+  Expected<ScanOutcome> scan(std::uint64_t sequence, Seconds) override {
+    if (scan_timeouts > 0) {
+      --scan_timeouts;
+      return fail(ErrorCode::kTimeout, "no range image");
+    }
+    ++scans;
+    ScanOutcome out;
+    out.sequence = sequence;
+    out.map_version = sequence;
+    out.registered = true;
+    return out;
+  }
+  Expected<ViewPlan> plan_views(const ScanOutcome&, int, Seconds) override {
+    if (views.empty()) return fail(ErrorCode::kFailed, "script ran out of views");
+    auto v = views.front();
+    views.pop_front();
+    return v;
+  }
+  Expected<MotionPlan> plan_to_views(const Joints&, const std::vector<ViewCandidate>&, std::uint64_t, Seconds) override {
+    auto p = model_plans.front();
+    model_plans.pop_front();
+    return p;
+  }
+  Expected<MotionPlan> plan_exploration(const Joints&, std::uint64_t, Seconds) override {
+    ++explore_calls;
+    auto p = explore_plans.front();
+    explore_plans.pop_front();
+    return p;
+  }
+  Expected<MotionOutcome> execute(const Trajectory&, Seconds) override {
+    auto m = motions.front();
+    motions.pop_front();
+    return m;
+  }
+  bool stop_requested() const override { return stop; }
+};
+
+ViewPlan view_plan(int targets, double coverage) {
+  ViewPlan v;
+  v.targets = targets;
+  v.coverage_estimate = coverage;
+  v.candidates.push_back({geometry::Pose::Identity(), 10, 0.5});
+  return v;
+}
+MotionPlan ok_plan() {
+  MotionPlan p;
+  p.status = PlanStatus::kOk;
+  p.chosen_candidate = 0;
+  p.trajectory.points = {Joints{}, Joints{0.1, 0, 0, 0, 0, 0}};
+  p.trajectory.time_from_start_s = {0.0, 1.0};
+  p.joint_path_rad = 0.1;
+  return p;
+}
+MotionOutcome reached() {
+  MotionOutcome m;
+  m.reached = true;
+  return m;
+}
+
+}  // namespace
+
+TEST(Coordinator, StopsWhenNoTargetsAreLeft) {
+  ScriptedPipeline p;
+  p.views = {view_plan(50, 0.3), view_plan(20, 0.6), view_plan(0, 0.9)};
+  p.model_plans = {ok_plan(), ok_plan()};
+  p.motions = {reached(), reached()};
+  Coordinator c(p, {});
+  const RunRecord run = c.run();
+  EXPECT_EQ(run.termination, "no target points left");
+  EXPECT_FALSE(run.aborted);
+  EXPECT_EQ(run.iterations.size(), 3u);
+  EXPECT_EQ(p.scans, 3);
+  EXPECT_TRUE(run.iterations[0].moved);
+  EXPECT_FALSE(run.iterations[2].moved);
+  EXPECT_EQ(c.state(), State::kDone);
+}
+
+TEST(Coordinator, ExploresWhenNoModellingViewIsReachable) {
+  ScriptedPipeline p;
+  p.views = {view_plan(50, 0.3), view_plan(40, 0.5), view_plan(0, 0.9)};
+  MotionPlan unreachable;
+  unreachable.status = PlanStatus::kUnreachable;
+  unreachable.reason = "goal component not connected";
+  p.model_plans = {unreachable, ok_plan()};
+  p.explore_plans = {ok_plan()};
+  p.motions = {reached(), reached()};
+  const RunRecord run = Coordinator(p, {}).run();
+  EXPECT_EQ(p.explore_calls, 1);
+  EXPECT_EQ(run.exploration_views, 1);
+  EXPECT_EQ(run.iterations[0].phase, Phase::kExploration);
+  EXPECT_NE(run.iterations[0].note.find("goal component not connected"), std::string::npos);
+  EXPECT_EQ(run.iterations[1].phase, Phase::kModelling);
+}
+
+TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
+  ScriptedPipeline p;
+  for (int i = 0; i < 10; ++i) p.views.push_back(view_plan(30, 0.1 * i));
+  for (int i = 0; i < 10; ++i) {
+    p.model_plans.push_back(ok_plan());
+    p.motions.push_back(reached());
+  }
+  CoordinatorSettings s;
+  s.max_views = 4;
+  EXPECT_EQ(Coordinator(p, s).run().iterations.size(), 4u);
+
+  ScriptedPipeline flat;
+  for (int i = 0; i < 10; ++i) flat.views.push_back(view_plan(30, i < 2 ? 0.3 * i : 0.6));
+  for (int i = 0; i < 10; ++i) {
+    flat.model_plans.push_back(ok_plan());
+    flat.motions.push_back(reached());
+  }
+  const RunRecord run = Coordinator(flat, {}).run();
+  EXPECT_NE(run.termination.find("grew less than"), std::string::npos);
+  EXPECT_EQ(run.iterations.size(), 6u);  // estimates 0, .3, .6, .6, .6, .6: no gain over the last 3 views at the 6th
+}
+
+TEST(Coordinator, RetriesATimedOutScanOnceThenGivesUpWithAReason) {
+  ScriptedPipeline p;
+  p.scan_timeouts = 1;
+  p.views = {view_plan(0, 0.0)};
+  CoordinatorSettings s;
+  s.max_views = 1;
+  EXPECT_EQ(Coordinator(p, s).run().iterations.size(), 1u);
+
+  ScriptedPipeline dead;
+  dead.scan_timeouts = 5;
+  const RunRecord run = Coordinator(dead, {}).run();
+  EXPECT_TRUE(run.aborted);
+  EXPECT_NE(run.termination.find("no range image"), std::string::npos);
+}
+
+TEST(Coordinator, ACollisionEndsTheRunAndIsCounted) {
+  ScriptedPipeline p;
+  p.views = {view_plan(50, 0.3)};
+  p.model_plans = {ok_plan()};
+  MotionOutcome hit;
+  hit.collision = true;
+  hit.reason = "link 4 hit obstacle";
+  p.motions = {hit};
+  const RunRecord run = Coordinator(p, {}).run();
+  EXPECT_EQ(run.collisions, 1);
+  EXPECT_TRUE(run.aborted);
+}
+
+TEST(Coordinator, RepeatedPlanningFailureEndsTheRunWithoutHanging) {
+  ScriptedPipeline p;
+  MotionPlan none;
+  none.status = PlanStatus::kNoIk;
+  MotionPlan no_explore;
+  no_explore.status = PlanStatus::kNoExplorationView;
+  for (int i = 0; i < 10; ++i) {
+    p.views.push_back(view_plan(50, 0.1 + 0.1 * i));
+    p.model_plans.push_back(none);
+    p.explore_plans.push_back(no_explore);
+  }
+  const RunRecord run = Coordinator(p, {}).run();
+  EXPECT_EQ(run.iterations.size(), 4u);
+  EXPECT_NE(run.termination.find("no reachable view after 4"), std::string::npos);
+}
+
+TEST(Coordinator, StopRequestEndsTheRun) {
+  ScriptedPipeline p;
+  p.stop = true;
+  const RunRecord run = Coordinator(p, {}).run();
+  EXPECT_TRUE(run.aborted);
+  EXPECT_EQ(run.termination, "stop requested");
+}

@@ -1,0 +1,56 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "vantage/coordinator/report.hpp"
+
+using namespace vantage::coordinator;
+
+TEST(Report, TableMeansAndJsonCarryTheRun) {
+  ReportInput in;
+  in.run_id = "test";
+  in.scene = "bunny";
+  IterationRecord a, b;
+  a.iteration = 1;
+  a.nbv_s = 0.02;
+  a.map_update_s = 0.01;
+  a.coverage_estimate = 0.4;
+  b.iteration = 2;
+  b.nbv_s = 0.04;
+  b.map_update_s = 0.03;
+  b.coverage_estimate = 0.7;
+  in.run.iterations = {a, b};
+  in.run.termination = "view budget";
+  in.ground_truth = {GroundTruthSample{0.5, 0.55, 0.001, 0.003}, std::nullopt};
+  const auto means = stage_means(in.run);
+  EXPECT_DOUBLE_EQ(means[2], 0.03);   // NBV
+  EXPECT_DOUBLE_EQ(means[4], 0.02);   // map update
+  const std::string json = report_json(in);
+  EXPECT_NE(json.find("\"termination\": \"view budget\""), std::string::npos);
+  EXPECT_NE(json.find("\"scannable_coverage\": 0.55"), std::string::npos);
+
+  const auto folder = std::filesystem::path(VANTAGE_TEST_TMP) / "report";
+  in.pictures.emplace_back("front", render_points({{0, 0, 0}, {0.1f, 0, 0}, {0, 0, 0.1f}}, {1, 0, 0}, 64, 48));
+  ASSERT_TRUE(write_report(in, folder).has_value());
+  std::ifstream html(folder / "report.html");
+  std::stringstream text;
+  text << html.rdbuf();
+  EXPECT_NE(text.str().find("Table I"), std::string::npos);
+  EXPECT_NE(text.str().find("data:image/png;base64,iVBORw0KGgo"), std::string::npos);  // a PNG signature
+}
+
+TEST(Render, MeshRenderCoversItsFootprintAndPngIsWellFormed) {
+  vantage::geometry::TriangleMesh square;
+  square.vertices = {{0, -1, -1}, {0, 1, -1}, {0, 1, 1}, {0, -1, 1}};
+  square.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const Image img = render_mesh(square, {1, 0, 0}, 100, 100);  // face-on
+  int drawn = 0;
+  for (std::size_t i = 0; i < img.rgb.size(); i += 3) drawn += img.rgb[i] != 250 ? 1 : 0;
+  // The square fills 0.9 * 100 / diagonal(2.83) * 2 = 64 px a side: ~4,050 px.
+  EXPECT_NEAR(drawn, 64 * 64, 400);
+  const auto png = encode_png(img);
+  ASSERT_GT(png.size(), 33u);
+  EXPECT_EQ(png[1], 'P');
+  EXPECT_EQ(std::string(png.end() - 8, png.end() - 4), "IEND");
+}
