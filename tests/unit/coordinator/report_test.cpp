@@ -54,3 +54,36 @@ TEST(Render, MeshRenderCoversItsFootprintAndPngIsWellFormed) {
   EXPECT_EQ(png[1], 'P');
   EXPECT_EQ(std::string(png.end() - 8, png.end() - 4), "IEND");
 }
+
+TEST(Report, JsonRoundTripKeepsTheRun) {
+  ReportInput in;
+  in.run_id = "r1";
+  in.scene = "chair";
+  in.method = "volumetric";
+  IterationRecord a;
+  a.iteration = 1;
+  a.phase = Phase::kExploration;
+  a.targets = 12;
+  a.coverage_estimate = 0.25;
+  a.moved = true;
+  a.note = "no modelling view reachable (unreachable)";
+  a.T_world_view = vantage::geometry::from_xyz_rpy({0.1, 0.2, 0.3}, {0.0, 0.0, 0.0});
+  a.trajectory.points = {Joints{1, 2, 3, 4, 5, 6}};
+  a.trajectory.time_from_start_s = {0.0};
+  in.run.iterations = {a};
+  in.run.collisions = 0;
+  in.run.exploration_views = 1;
+  in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002}};
+  in.processes = {{"mapping", 0, true}};
+  in.outputs = {{"mesh", "model/mesh.ply"}};
+  const auto back = parse_report_json(report_json(in));
+  ASSERT_TRUE(back.has_value()) << back.error().describe();
+  EXPECT_EQ(report_json(*back), report_json(in));
+
+  in.run.iterations[0].T_world_view = vantage::geometry::from_xyz_rpy({0.1, 0.2, 0.3}, {0.1, 0.2, 0.3});
+  const auto rotated = parse_report_json(report_json(in));
+  ASSERT_TRUE(rotated.has_value());
+  EXPECT_LT(vantage::geometry::rotation_angle(rotated->run.iterations[0].T_world_view, in.run.iterations[0].T_world_view),
+            1e-12);
+  EXPECT_FALSE(parse_report_json("{\"run_id\": 3}").has_value());
+}

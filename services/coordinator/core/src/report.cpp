@@ -193,6 +193,79 @@ std::string report_json(const ReportInput& in) {
   return j.dump(2);
 }
 
+Expected<ReportInput> parse_report_json(const std::string& text) {
+  ReportInput in;
+  try {
+    const json j = json::parse(text);
+    in.run_id = j.at("run_id").get<std::string>();
+    in.scene = j.at("scene").get<std::string>();
+    in.method = j.at("method").get<std::string>();
+    in.run.termination = j.at("termination").get<std::string>();
+    in.run.aborted = j.at("aborted").get<bool>();
+    in.run.collisions = j.at("collisions").get<int>();
+    in.run.registration_failures = j.at("registration_failures").get<int>();
+    in.run.exploration_views = j.at("exploration_views").get<int>();
+    in.run.total_s = j.at("total_s").get<double>();
+    for (const auto& it : j.at("iterations")) {
+      IterationRecord r;
+      r.iteration = it.at("iteration").get<int>();
+      r.phase = it.at("phase").get<std::string>() == "exploration" ? Phase::kExploration : Phase::kModelling;
+      r.scan_sequence = it.at("scan_sequence").get<std::uint64_t>();
+      r.targets = it.at("targets").get<int>();
+      r.coverage_estimate = it.at("coverage_estimate").get<double>();
+      r.registered = it.at("registered").get<bool>();
+      r.note = it.at("note").get<std::string>();
+      r.scan_s = it.at("scan_s").get<double>();
+      r.registration_s = it.at("registration_s").get<double>();
+      r.nbv_s = it.at("nbv_s").get<double>();
+      r.target_update_s = it.at("target_update_s").get<double>();
+      r.map_update_s = it.at("map_update_s").get<double>();
+      r.roadmap_update_s = it.at("roadmap_update_s").get<double>();
+      r.path_search_s = it.at("path_search_s").get<double>();
+      r.motion_s = it.at("motion_s").get<double>();
+      r.iteration_s = it.at("iteration_s").get<double>();
+      r.moved = it.at("moved").get<bool>();
+      r.joint_path_rad = it.at("joint_path_rad").get<double>();
+      r.cartesian_path_m = it.at("cartesian_path_m").get<double>();
+      if (it.contains("view_pose")) {
+        const auto xyz = it["view_pose"].at("xyz").get<std::vector<double>>();
+        const auto q = it["view_pose"].at("quat_wxyz").get<std::vector<double>>();
+        r.T_world_view = geometry::Pose::Identity();
+        r.T_world_view.translation() = Eigen::Vector3d(xyz.at(0), xyz.at(1), xyz.at(2));
+        r.T_world_view.linear() = Eigen::Quaterniond(q.at(0), q.at(1), q.at(2), q.at(3)).normalized().toRotationMatrix();
+      }
+      if (it.contains("trajectory")) {
+        for (const auto& p : it["trajectory"]) {
+          const auto q6 = p.at("joints_rad").get<std::vector<double>>();
+          Joints joints{};
+          for (std::size_t k = 0; k < joints.size(); ++k) joints[k] = q6.at(k);
+          r.trajectory.points.push_back(joints);
+          r.trajectory.time_from_start_s.push_back(p.at("t_s").get<double>());
+        }
+      }
+      if (it.contains("ground_truth")) {
+        const auto& g = it["ground_truth"];
+        in.ground_truth.resize(in.run.iterations.size() + 1);
+        in.ground_truth.back() = GroundTruthSample{g.at("coverage").get<double>(), g.at("scannable_coverage").get<double>(),
+                                                   g.at("accuracy_mean_m").get<double>(),
+                                                   g.at("accuracy_p95_m").get<double>()};
+      }
+      in.run.iterations.push_back(r);
+    }
+    const json processes = j.value("processes", json::array());
+    for (const auto& p : processes) {
+      in.processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(), p.at("clean").get<bool>()});
+    }
+    const json outputs = j.value("outputs", json::object());  // named: items() must not outlive it
+    for (const auto& [label, path] : outputs.items()) {
+      in.outputs.emplace_back(label, path.get<std::string>());
+    }
+  } catch (const json::exception& e) {
+    return fail(ErrorCode::kInvalidArgument, std::string("run record: ") + e.what());
+  }
+  return in;
+}
+
 Expected<void> write_report(const ReportInput& in, const std::filesystem::path& folder) {
   std::error_code ec;
   std::filesystem::create_directories(folder, ec);

@@ -53,4 +53,8 @@ Expected<void> write_report(const ReportInput& input, const std::filesystem::pat
 /// The JSON text alone (also what report.json holds).
 std::string report_json(const ReportInput& input);
 
+/// Reads what report_json() wrote (the run, ground truth, processes, outputs; not the pictures),
+/// so the coordinator can save its run and the report tool can add ground truth to it later.
+Expected<ReportInput> parse_report_json(const std::string& text);
+
 }  // namespace vantage::coordinator
