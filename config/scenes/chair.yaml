@@ -1,0 +1,63 @@
+# The paper's experiment: a chair (four legs, seat 0.45 m high, back) in a workspace with
+# obstacles, scanned by a larger 6R arm ("large_6r", KR16-like, ~1.6 m reach) that can reach under
+# the seat. Format: docs/scenes.md. World: z up, metres; the robot base at the origin.
+name: chair
+description: chair from primitives, large 6R arm, a cabinet, a column and a box nearby
+
+workspace:                      # 2.56 m cube at 1 cm, shifted to hold the arm's front half and the chair
+  origin_m: [-0.60, -1.28, -0.04]
+  size_m: 2.56
+  voxel_m: 0.01
+
+roi:
+  center_m: [1.05, 0.0, 0.45]
+  half_extents_m: [0.28, 0.28, 0.46]
+
+object:
+  name: chair                   # parts placed in the chair frame: origin on the floor, seat centre above it
+  pose: {xyz: [1.05, 0.0, 0.0], rpy_deg: [0, 0, 0]}   # back towards +x, away from the robot
+  parts:
+    - {name: seat, shape: box, size_m: [0.44, 0.44, 0.04], pose: {xyz: [0, 0, 0.43]}}
+    - {name: leg_fl, shape: box, size_m: [0.04, 0.04, 0.41], pose: {xyz: [-0.19, 0.19, 0.205]}}
+    - {name: leg_fr, shape: box, size_m: [0.04, 0.04, 0.41], pose: {xyz: [-0.19, -0.19, 0.205]}}
+    - {name: leg_bl, shape: box, size_m: [0.04, 0.04, 0.41], pose: {xyz: [0.19, 0.19, 0.205]}}
+    - {name: leg_br, shape: box, size_m: [0.04, 0.04, 0.41], pose: {xyz: [0.19, -0.19, 0.205]}}
+    - {name: stretcher, shape: box, size_m: [0.34, 0.02, 0.03], pose: {xyz: [0.0, 0.19, 0.15]}}
+    - {name: post_l, shape: box, size_m: [0.04, 0.04, 0.45], pose: {xyz: [0.19, 0.19, 0.675]}}
+    - {name: post_r, shape: box, size_m: [0.04, 0.04, 0.45], pose: {xyz: [0.19, -0.19, 0.675]}}
+    - {name: backrest, shape: box, size_m: [0.03, 0.34, 0.22], pose: {xyz: [0.19, 0.0, 0.74]}}
+
+supports:
+  - name: floor
+    shape: box
+    size_m: [2.56, 2.56, 0.02]
+    pose: {xyz: [0.68, 0.0, -0.01]}
+
+obstacles:
+  - name: cabinet               # beside the chair on its left: occludes and blocks the left side
+    shape: box
+    size_m: [0.40, 0.30, 0.90]
+    pose: {xyz: [1.05, 0.62, 0.45]}
+  - name: column                # between robot and chair's right front: blocks sweeping motions
+    shape: cylinder
+    radius_m: 0.07
+    height_m: 1.80
+    pose: {xyz: [0.55, -0.50, 0.90]}
+  - name: crate                 # behind the chair on the floor
+    shape: box
+    size_m: [0.30, 0.40, 0.30]
+    pose: {xyz: [1.60, -0.35, 0.15], rpy_deg: [0, 0, 20]}
+
+robot:
+  builtin: large_6r
+  base_pose: {xyz: [0.0, 0.0, 0.0]}
+  initial_joints_deg: [0, 0, 0, 0, 45, 0]
+
+sensor:
+  width: 256
+  height: 256
+  fov_deg: 45
+  min_range_m: 0.06
+  max_range_m: 3.0
+  breakdown_angle_deg: 75
+  noise: {enabled: true, seed: 1}
