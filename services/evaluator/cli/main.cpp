@@ -1,0 +1,92 @@
+// vantage_evaluate: ground-truth quality of a model point cloud (simulation only).
+//   vantage_evaluate --scene config/scenes/bunny.yaml --cloud out/model/cloud.ply
+// prints coverage (5 mm), scannable coverage and accuracy (mean, p95); --json writes them too.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+
+#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/evaluator/evaluator.hpp"
+#include "vantage/scene/scene.hpp"
+
+using namespace vantage;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Ground-truth coverage and accuracy of a point cloud model (simulation only)"};
+  std::string scene_arg, cloud_path, json_path, gt_path;
+  evaluator::EvaluatorSettings settings;
+  double radius_mm = 5.0;
+  bool no_scannable = false;
+  int seed = 1;
+  app.add_option("--scene", scene_arg, "scene file or name (config/scenes/<name>.yaml)")->required();
+  app.add_option("--cloud", cloud_path, "model cloud (.ply or .pcd), world frame");
+  app.add_option("--samples", settings.samples, "ground-truth points sampled on the object")->check(CLI::Range(1, 10000000));
+  app.add_option("--seed", seed, "sampling seed")->check(CLI::NonNegativeNumber);
+  app.add_option("--radius-mm", radius_mm, "coverage radius")->check(CLI::PositiveNumber);
+  app.add_option("--directions", settings.scannable.directions_per_sphere, "viewpoints per sphere for the scannable mask")
+      ->check(CLI::Range(1, 100000));
+  app.add_flag("--no-scannable", no_scannable, "skip the scannable mask");
+  app.add_option("--json", json_path, "also write the figures as JSON");
+  app.add_option("--write-ground-truth", gt_path, "write the ground-truth samples (PLY) and exit unless --cloud");
+  CLI11_PARSE(app, argc, argv);
+  settings.seed = static_cast<std::uint64_t>(seed);
+  settings.coverage_radius_m = radius_mm / 1000.0;
+  settings.compute_scannable = !no_scannable;
+  if (cloud_path.empty() && gt_path.empty()) {
+    std::fprintf(stderr, "vantage_evaluate: give --cloud (or --write-ground-truth)\n");
+    return 2;
+  }
+  try {
+    const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
+    const auto t0 = std::chrono::steady_clock::now();
+    evaluator::Evaluator ev(scene, settings);
+    const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!gt_path.empty()) {
+      if (auto ok = evaluator::write_ply(gt_path, ev.ground_truth().points); !ok) {
+        std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
+        return 1;
+      }
+      std::printf("ground truth: %zu points -> %s\n", ev.ground_truth().points.size(), gt_path.c_str());
+      if (cloud_path.empty()) return 0;
+    }
+    auto cloud = evaluator::read_cloud(cloud_path);
+    if (!cloud) {
+      std::fprintf(stderr, "vantage_evaluate: %s\n", cloud.error().message.c_str());
+      return 1;
+    }
+    const evaluator::Report r = ev.evaluate(*cloud);
+    const auto& sr = ev.scannable_result();
+    std::printf("scene               %s (%s)\n", scene.setup.name.c_str(), scene.setup.file.c_str());
+    std::printf("cloud               %s: %zu points\n", cloud_path.c_str(), r.cloud_points);
+    std::printf("ground truth        %d points on the object (seed %d), radius %.1f mm\n", r.ground_truth_points, seed,
+                radius_mm);
+    std::printf("coverage            %.2f %%\n", 100.0 * r.coverage);
+    if (settings.compute_scannable) {
+      std::printf("scannable           %.2f %% of the surface (%d points; %d/%d viewpoints free, setup %.2f s)\n",
+                  100.0 * r.scannable_fraction, r.scannable_points, sr.viewpoints_free, sr.viewpoints_total, setup_s);
+      std::printf("scannable coverage  %.2f %%\n", 100.0 * r.scannable_coverage);
+    }
+    std::printf("accuracy            mean %.2f mm, p95 %.2f mm, max %.2f mm (%zu points)\n", 1000 * r.accuracy.mean_m,
+                1000 * r.accuracy.p95_m, 1000 * r.accuracy.max_m, r.accuracy.count);
+    if (!json_path.empty()) {
+      std::ofstream j(json_path);
+      j << fmt::format(
+          "{{\"scene\": \"{}\", \"cloud\": \"{}\", \"cloud_points\": {}, \"ground_truth_points\": {}, "
+          "\"radius_m\": {}, \"coverage\": {}, \"scannable_fraction\": {}, \"scannable_coverage\": {}, "
+          "\"accuracy_mean_m\": {}, \"accuracy_p95_m\": {}, \"accuracy_max_m\": {}}}\n",
+          scene.setup.name, cloud_path, r.cloud_points, r.ground_truth_points, settings.coverage_radius_m, r.coverage,
+          r.scannable_fraction, r.scannable_coverage, r.accuracy.mean_m, r.accuracy.p95_m, r.accuracy.max_m);
+      if (!j) {
+        std::fprintf(stderr, "vantage_evaluate: cannot write %s\n", json_path.c_str());
+        return 1;
+      }
+    }
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "vantage_evaluate: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

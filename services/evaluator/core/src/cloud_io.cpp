@@ -1,0 +1,349 @@
+#include "vantage/evaluator/cloud_io.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace vantage::evaluator {
+namespace {
+
+enum class Scalar : std::uint8_t { kI8, kU8, kI16, kU16, kI32, kU32, kF32, kF64 };
+
+bool parse_scalar(std::string name, Scalar& out) {
+  static const std::pair<const char*, Scalar> names[] = {
+      {"char", Scalar::kI8},    {"int8", Scalar::kI8},     {"uchar", Scalar::kU8},   {"uint8", Scalar::kU8},
+      {"short", Scalar::kI16},  {"int16", Scalar::kI16},   {"ushort", Scalar::kU16}, {"uint16", Scalar::kU16},
+      {"int", Scalar::kI32},    {"int32", Scalar::kI32},   {"uint", Scalar::kU32},   {"uint32", Scalar::kU32},
+      {"float", Scalar::kF32},  {"float32", Scalar::kF32}, {"double", Scalar::kF64}, {"float64", Scalar::kF64}};
+  for (const auto& [n, s] : names) {
+    if (name == n) {
+      out = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::size_t scalar_size(Scalar s) {
+  switch (s) {
+    case Scalar::kI8: case Scalar::kU8: return 1;
+    case Scalar::kI16: case Scalar::kU16: return 2;
+    case Scalar::kI32: case Scalar::kU32: case Scalar::kF32: return 4;
+    case Scalar::kF64: return 8;
+  }
+  return 0;
+}
+
+// Decodes one binary scalar as double, swapping bytes when the file's endianness differs.
+double decode(const unsigned char* src, Scalar s, bool swap) {
+  unsigned char b[8];
+  const std::size_t n = scalar_size(s);
+  std::memcpy(b, src, n);
+  if (swap) std::reverse(b, b + n);
+  switch (s) {
+    case Scalar::kI8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
+    case Scalar::kU8: { std::uint8_t v; std::memcpy(&v, b, 1); return v; }
+    case Scalar::kI16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
+    case Scalar::kU16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
+    case Scalar::kI32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
+    case Scalar::kU32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
+    case Scalar::kF32: { float v; std::memcpy(&v, b, 4); return v; }
+    case Scalar::kF64: { double v; std::memcpy(&v, b, 8); return v; }
+  }
+  return NAN;
+}
+
+bool read_binary(std::istream& in, Scalar s, bool swap, double& out) {
+  unsigned char b[8];
+  if (!in.read(reinterpret_cast<char*>(b), static_cast<std::streamsize>(scalar_size(s)))) return false;
+  out = decode(b, s, swap);
+  return true;
+}
+
+struct Property {
+  std::string name;
+  Scalar type = Scalar::kF32;
+  bool list = false;
+  Scalar count_type = Scalar::kU8;
+};
+
+struct Element {
+  std::string name;
+  std::size_t count = 0;
+  std::vector<Property> props;
+};
+
+std::string lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+Expected<std::ifstream> open(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return fail(ErrorCode::kNotFound, "cloud file " + path.string() + " does not exist");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return fail(ErrorCode::kIoError, "cannot open " + path.string());
+  return in;
+}
+
+void keep(std::vector<Eigen::Vector3f>& out, double x, double y, double z) {
+  if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) {
+    out.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  }
+}
+
+}  // namespace
+
+Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& path) {
+  auto file = open(path);
+  if (!file) return std::unexpected(file.error());
+  std::ifstream& in = *file;
+  auto bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, path.string() + ": " + why); };
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return bad("not a PLY file");
+  std::string format;
+  std::vector<Element> elements;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ss(line);
+    std::string word;
+    ss >> word;
+    if (word == "format") {
+      ss >> format;
+    } else if (word == "element") {
+      Element e;
+      ss >> e.name >> e.count;
+      if (!ss) return bad("bad element line: " + line);
+      elements.push_back(e);
+    } else if (word == "property") {
+      if (elements.empty()) return bad("property before any element");
+      Property p;
+      std::string t;
+      ss >> t;
+      if (t == "list") {
+        std::string ct, it;
+        ss >> ct >> it >> p.name;
+        p.list = true;
+        if (!parse_scalar(ct, p.count_type) || !parse_scalar(it, p.type)) return bad("bad list property: " + line);
+      } else {
+        ss >> p.name;
+        if (!parse_scalar(t, p.type)) return bad("unknown property type: " + line);
+      }
+      elements.back().props.push_back(p);
+    } else if (word == "end_header") {
+      break;
+    }
+  }
+  if (line.rfind("end_header", 0) != 0) return bad("no end_header");
+  const bool ascii = format == "ascii";
+  const bool big = format == "binary_big_endian";
+  if (!ascii && !big && format != "binary_little_endian") return bad("unknown format '" + format + "'");
+  const bool swap = (std::endian::native == std::endian::little) == big;
+
+  std::vector<Eigen::Vector3f> out;
+  for (const auto& e : elements) {
+    int ix = -1, iy = -1, iz = -1;
+    for (std::size_t k = 0; k < e.props.size(); ++k) {
+      if (e.props[k].name == "x") ix = static_cast<int>(k);
+      if (e.props[k].name == "y") iy = static_cast<int>(k);
+      if (e.props[k].name == "z") iz = static_cast<int>(k);
+    }
+    const bool is_vertex = e.name == "vertex" && ix >= 0 && iy >= 0 && iz >= 0;
+    if (is_vertex) out.reserve(e.count);
+    std::vector<double> values(e.props.size());
+    for (std::size_t r = 0; r < e.count; ++r) {
+      if (ascii) {
+        if (!std::getline(in, line)) return bad("file ends inside element " + e.name);
+        std::istringstream ss(line);
+        for (std::size_t k = 0; k < e.props.size(); ++k) {
+          if (e.props[k].list) {
+            std::size_t n = 0;
+            ss >> n;
+            double skip;
+            for (std::size_t j = 0; j < n; ++j) ss >> skip;
+          } else {
+            ss >> values[k];
+          }
+        }
+        if (!ss && !ss.eof()) return bad("bad row in element " + e.name);
+      } else {
+        for (std::size_t k = 0; k < e.props.size(); ++k) {
+          const auto& p = e.props[k];
+          if (p.list) {
+            double n = 0;
+            if (!read_binary(in, p.count_type, swap, n)) return bad("file ends inside element " + e.name);
+            in.ignore(static_cast<std::streamsize>(static_cast<std::size_t>(n) * scalar_size(p.type)));
+          } else if (!read_binary(in, p.type, swap, values[k])) {
+            return bad("file ends inside element " + e.name);
+          }
+        }
+      }
+      if (is_vertex) {
+        keep(out, values[static_cast<std::size_t>(ix)], values[static_cast<std::size_t>(iy)],
+             values[static_cast<std::size_t>(iz)]);
+      }
+    }
+    if (is_vertex) return out;  // nothing after the vertices is needed
+  }
+  return bad("no vertex element with x, y, z");
+}
+
+Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& path) {
+  auto file = open(path);
+  if (!file) return std::unexpected(file.error());
+  std::ifstream& in = *file;
+  auto bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, path.string() + ": " + why); };
+  std::vector<std::string> fields;
+  std::vector<std::size_t> sizes, counts;
+  std::vector<char> types;
+  std::size_t points = 0;
+  std::string data, line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    std::string key;
+    ss >> key;
+    key = lower(key);
+    if (key == "fields") {
+      for (std::string f; ss >> f;) fields.push_back(f);
+    } else if (key == "size") {
+      for (std::size_t s; ss >> s;) sizes.push_back(s);
+    } else if (key == "type") {
+      for (std::string t; ss >> t;) types.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(t[0]))));
+    } else if (key == "count") {
+      for (std::size_t c; ss >> c;) counts.push_back(c);
+    } else if (key == "points") {
+      ss >> points;
+    } else if (key == "data") {
+      ss >> data;
+      break;
+    }
+  }
+  if (fields.empty()) return bad("no FIELDS line");
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size()) {
+    return bad("FIELDS, SIZE, TYPE and COUNT disagree in length");
+  }
+  int ix = -1, iy = -1, iz = -1;
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    if (fields[k] == "x") ix = static_cast<int>(k);
+    if (fields[k] == "y") iy = static_cast<int>(k);
+    if (fields[k] == "z") iz = static_cast<int>(k);
+  }
+  if (ix < 0 || iy < 0 || iz < 0) return bad("no x, y, z fields");
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(points);
+  if (data == "ascii") {
+    std::vector<double> values;
+    for (std::size_t r = 0; r < points; ++r) {
+      if (!std::getline(in, line)) return bad("file ends after " + std::to_string(r) + " points");
+      std::istringstream ss(line);
+      values.clear();
+      for (std::string tok; ss >> tok;) values.push_back(tok == "nan" || tok == "NaN" ? NAN : std::strtod(tok.c_str(), nullptr));
+      // Field k starts at the sum of the counts before it.
+      auto at = [&](int field) {
+        std::size_t off = 0;
+        for (int k = 0; k < field; ++k) off += counts[static_cast<std::size_t>(k)];
+        return off < values.size() ? values[off] : NAN;
+      };
+      keep(out, at(ix), at(iy), at(iz));
+    }
+    return out;
+  }
+  if (data != "binary") return bad("unsupported DATA '" + data + "' (ascii and binary only)");
+  std::size_t stride = 0;
+  std::vector<std::size_t> offset(fields.size());
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    offset[k] = stride;
+    stride += sizes[k] * counts[k];
+  }
+  auto scalar_of = [&](std::size_t k, Scalar& s) {
+    const char t = types[k];
+    const std::size_t z = sizes[k];
+    if (t == 'F' && z == 4) s = Scalar::kF32;
+    else if (t == 'F' && z == 8) s = Scalar::kF64;
+    else if (t == 'I' && z == 1) s = Scalar::kI8;
+    else if (t == 'I' && z == 2) s = Scalar::kI16;
+    else if (t == 'I' && z == 4) s = Scalar::kI32;
+    else if (t == 'U' && z == 1) s = Scalar::kU8;
+    else if (t == 'U' && z == 2) s = Scalar::kU16;
+    else if (t == 'U' && z == 4) s = Scalar::kU32;
+    else return false;
+    return true;
+  };
+  Scalar sx, sy, sz;
+  if (!scalar_of(static_cast<std::size_t>(ix), sx) || !scalar_of(static_cast<std::size_t>(iy), sy) ||
+      !scalar_of(static_cast<std::size_t>(iz), sz)) {
+    return bad("unsupported x/y/z type");
+  }
+  std::vector<char> row(stride);
+  const bool swap = std::endian::native != std::endian::little;
+  for (std::size_t r = 0; r < points; ++r) {
+    if (!in.read(row.data(), static_cast<std::streamsize>(stride))) return bad("file ends after " + std::to_string(r) + " points");
+    double v[3];
+    const Scalar st[3] = {sx, sy, sz};
+    const int idx[3] = {ix, iy, iz};
+    for (int k = 0; k < 3; ++k) {
+      v[k] = decode(reinterpret_cast<const unsigned char*>(row.data()) + offset[static_cast<std::size_t>(idx[k])], st[k], swap);
+    }
+    keep(out, v[0], v[1], v[2]);
+  }
+  return out;
+}
+
+Expected<std::vector<Eigen::Vector3f>> read_cloud(const std::filesystem::path& path) {
+  const std::string ext = lower(path.extension().string());
+  if (ext == ".ply") return read_ply(path);
+  if (ext == ".pcd") return read_pcd(path);
+  return fail(ErrorCode::kInvalidArgument, path.string() + ": unknown cloud format (expected .ply or .pcd)");
+}
+
+Expected<void> write_ply(const std::filesystem::path& path, std::span<const Eigen::Vector3f> points, bool binary) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) return fail(ErrorCode::kIoError, "cannot write " + path.string());
+  out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\n"
+      << "comment written by vantage evaluator\nelement vertex " << points.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  for (const auto& p : points) {
+    if (binary) {
+      float v[3] = {p.x(), p.y(), p.z()};
+      if constexpr (std::endian::native != std::endian::little) {
+        for (auto& f : v) f = std::bit_cast<float>(std::byteswap(std::bit_cast<std::uint32_t>(f)));
+      }
+      out.write(reinterpret_cast<const char*>(v), sizeof(v));
+    } else {
+      out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+    }
+  }
+  if (!out) return fail(ErrorCode::kIoError, "writing " + path.string() + " failed");
+  return {};
+}
+
+Expected<void> write_pcd(const std::filesystem::path& path, std::span<const Eigen::Vector3f> points, bool binary) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) return fail(ErrorCode::kIoError, "cannot write " + path.string());
+  out << "# .PCD v0.7 - written by vantage evaluator\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n"
+      << "COUNT 1 1 1\nWIDTH " << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size()
+      << "\nDATA " << (binary ? "binary" : "ascii") << "\n";
+  for (const auto& p : points) {
+    if (binary) {
+      const float v[3] = {p.x(), p.y(), p.z()};
+      out.write(reinterpret_cast<const char*>(v), sizeof(v));
+    } else {
+      out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+    }
+  }
+  if (!out) return fail(ErrorCode::kIoError, "writing " + path.string() + " failed");
+  return {};
+}
+
+}  // namespace vantage::evaluator

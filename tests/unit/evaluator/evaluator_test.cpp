@@ -1,0 +1,252 @@
+// The evaluator against ground truth: samples on the mesh, exact distances, known coverages.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <cstring>
+#include <unistd.h>
+
+#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/evaluator/evaluator.hpp"
+#include "vantage/scene/primitives.hpp"
+#include "vantage/scene/scene.hpp"
+
+namespace vantage::evaluator {
+namespace {
+
+using geometry::TriangleMesh;
+const std::filesystem::path kScenes = std::filesystem::path(VANTAGE_SOURCE_DIR) / "config/scenes";
+
+double brute_distance(const TriangleMesh& m, const Eigen::Vector3d& p) {
+  // Dense reference: project onto each triangle's plane if inside, else onto its edges.
+  double best = 1e9;
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3d a = m.vertices[static_cast<std::size_t>(t[0])].cast<double>();
+    const Eigen::Vector3d b = m.vertices[static_cast<std::size_t>(t[1])].cast<double>();
+    const Eigen::Vector3d c = m.vertices[static_cast<std::size_t>(t[2])].cast<double>();
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const Eigen::Vector3d q = p - n.dot(p - a) * n;
+    const bool inside = (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 &&
+                        (a - c).cross(q - c).dot(n) >= 0;
+    if (inside) best = std::min(best, (p - q).norm());
+    for (auto [u, v] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const double s = std::clamp((p - u).dot(v - u) / (v - u).squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (p - (u + s * (v - u))).norm());
+    }
+  }
+  return best;
+}
+
+TEST(Sampling, CountDeterminismAndOnSurface) {
+  const auto box = scene::make_box({0.1, 0.2, 0.3});
+  const auto a = sample_surface(box, 10000, 3);
+  const auto b = sample_surface(box, 10000, 3);
+  const auto c = sample_surface(box, 10000, 4);
+  ASSERT_EQ(a.points.size(), 10000u);
+  ASSERT_EQ(a.normals.size(), 10000u);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_NE(a.points, c.points);
+  SurfaceDistance surface(box);
+  for (const auto& p : a.points) ASSERT_LT(surface.distance(p), 1e-6);
+  EXPECT_TRUE(sample_surface(TriangleMesh{}, 100).points.empty());
+}
+
+// Uniform by area: each face of a box gets its share of the samples, over many seeds.
+TEST(Sampling, UniformByArea) {
+  const Eigen::Vector3d h(0.05, 0.2, 0.4);
+  const auto box = scene::make_box(h);
+  const double total = 8 * (h.x() * h.y() + h.y() * h.z() + h.x() * h.z());
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const auto s = sample_surface(box, 10000, seed);
+    int z_faces = 0, x_faces = 0;
+    for (const auto& p : s.points) {
+      if (std::abs(std::abs(p.z()) - h.z()) < 1e-6) ++z_faces;
+      else if (std::abs(std::abs(p.x()) - h.x()) < 1e-6) ++x_faces;
+    }
+    const double pz = 8 * h.x() * h.y() / total, px = 8 * h.y() * h.z() / total;
+    // 5 binomial sigma.
+    EXPECT_NEAR(z_faces / 1e4, pz, 5 * std::sqrt(pz * (1 - pz) / 1e4)) << seed;
+    EXPECT_NEAR(x_faces / 1e4, px, 5 * std::sqrt(px * (1 - px) / 1e4)) << seed;
+  }
+}
+
+TEST(SurfaceDistance, ExactAgainstBruteForce) {
+  const auto box = scene::make_box({0.5, 0.5, 0.5});
+  SurfaceDistance surface(box);
+  EXPECT_NEAR(surface.distance({0, 0, 2}), 1.5, 1e-6);
+  EXPECT_NEAR(surface.distance({1, 1, 1}), std::sqrt(3.0) * 0.5, 1e-6);
+  EXPECT_NEAR(surface.distance({0, 0, 0.3f}), 0.2, 1e-6);  // inside
+  const auto sphere = scene::make_sphere(0.3, 2);
+  SurfaceDistance sd(sphere);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-0.6f, 0.6f);
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3f p(u(rng), u(rng), u(rng));
+    ASSERT_NEAR(sd.distance(p), brute_distance(sphere, p.cast<double>()), 1e-5) << i;
+  }
+  EXPECT_TRUE(std::isinf(SurfaceDistance(TriangleMesh{}).distance({0, 0, 0})));
+}
+
+TEST(Coverage, FullHalfAndOffsetClouds) {
+  const auto sphere = scene::make_sphere(0.1, 5);  // convex: outward offsets are exact distances
+  const auto gt = sample_surface(sphere, 10000, 1);
+  for (std::uint64_t seed = 2; seed < 5; ++seed) {
+    // An independent dense cloud on the surface: everything covered, accuracy ~0.
+    const auto cloud = sample_surface(sphere, 100000, seed);
+    const auto mask = covered_mask(gt.points, cloud.points, 0.005);
+    const double cov = std::count(mask.begin(), mask.end(), 1) / 1e4;
+    EXPECT_GT(cov, 0.999) << seed;
+    // Half of it (x < 0): ~50 % (plus a 5 mm rim).
+    std::vector<Eigen::Vector3f> half;
+    for (const auto& p : cloud.points) {
+      if (p.x() < 0) half.push_back(p);
+    }
+    const auto hmask = covered_mask(gt.points, half, 0.005);
+    const double hcov = std::count(hmask.begin(), hmask.end(), 1) / 1e4;
+    EXPECT_NEAR(hcov, 0.5 + 0.005 / 0.2, 0.02) << seed;  // rim: 5 mm band of a 0.2 m-high sphere
+    // Offset outwards by 3 mm: accuracy equals the offset; still covered (3 mm < 5 mm).
+    std::vector<Eigen::Vector3f> offset;
+    for (std::size_t i = 0; i < cloud.points.size(); i += 5) offset.push_back(cloud.points[i] + 0.003f * cloud.normals[i]);
+    const Accuracy acc = accuracy(SurfaceDistance(sphere), offset);
+    EXPECT_EQ(acc.count, offset.size());
+    EXPECT_NEAR(acc.mean_m, 0.003, 2e-6);
+    EXPECT_NEAR(acc.p95_m, 0.003, 2e-6);
+    EXPECT_NEAR(acc.max_m, 0.003, 2e-6);
+    // Offset by 8 mm: nothing within 5 mm.
+    std::vector<Eigen::Vector3f> far;
+    for (std::size_t i = 0; i < cloud.points.size(); ++i) far.push_back(cloud.points[i] + 0.008f * cloud.normals[i]);
+    const auto fmask = covered_mask(gt.points, far, 0.005);
+    EXPECT_EQ(std::count(fmask.begin(), fmask.end(), 1), 0);
+  }
+  const auto none = covered_mask(gt.points, {}, 0.005);
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+}
+
+// A cube resting on a floor: its bottom face (1/6 of the area) cannot be seen from anywhere.
+scene::Scene cube_on_floor() {
+  return scene::parse_scene(R"(
+workspace: {origin_m: [-1, -1, -0.1], size_m: 2, voxel_m: 0.01}
+roi: {center_m: [0.5, 0, 0.1], radius_m: 0.18}
+object: {shape: box, size_m: [0.2, 0.2, 0.2], pose: {xyz: [0.5, 0, 0.1]}}
+supports: [{name: floor, shape: box, size_m: [2, 2, 0.02], pose: {xyz: [0, 0, -0.01]}}]
+robot: {builtin: large_6r}
+)", kScenes / "cube_test.yaml");
+}
+
+TEST(Scannable, OccludedBottomAndReachability) {
+  const auto s = cube_on_floor();
+  const auto gt = sample_surface(s.world.object.mesh_world, 6000, 1);
+  ScannableSettings settings;
+  settings.directions_per_sphere = 200;
+  auto r = scannable_mask(gt, s.world, s.setup, settings);
+  const double frac = std::count(r.mask.begin(), r.mask.end(), 1) / 6000.0;
+  EXPECT_NEAR(frac, 5.0 / 6.0, 0.02);
+  for (std::size_t i = 0; i < gt.points.size(); ++i) {
+    if (gt.points[i].z() < 1e-5f) {
+      EXPECT_EQ(r.mask[i], 0) << "bottom point seen";
+    }
+  }
+  EXPECT_GT(r.viewpoints_free, 0);
+  EXPECT_LT(r.viewpoints_free, r.viewpoints_total);  // the ones below the floor are out
+  // Nothing reachable: nothing scannable.
+  auto none = scannable_mask(gt, s.world, s.setup, settings, [](const geometry::Pose&) { return false; });
+  EXPECT_EQ(std::count(none.mask.begin(), none.mask.end(), 1), 0);
+  EXPECT_EQ(none.viewpoints_reachable, 0);
+  // Only viewpoints on the +x side: the -x face is lost too (~4/6).
+  auto plus_x = scannable_mask(gt, s.world, s.setup, settings,
+                               [](const geometry::Pose& T) { return T.translation().x() > 0.62; });
+  const double fx = std::count(plus_x.mask.begin(), plus_x.mask.end(), 1) / 6000.0;
+  EXPECT_NEAR(fx, 4.0 / 6.0, 0.03);
+  for (std::size_t i = 0; i < gt.points.size(); ++i) {
+    if (gt.points[i].x() < 0.4f + 1e-5f) {
+      EXPECT_EQ(plus_x.mask[i], 0) << "-x face point seen";
+    }
+  }
+}
+
+TEST(Evaluator, BunnySceneReport) {
+  const auto s = scene::load_scene(kScenes / "bunny.yaml");
+  EvaluatorSettings settings;
+  settings.scannable.directions_per_sphere = 150;
+  Evaluator ev(s, settings);
+  ASSERT_EQ(ev.ground_truth().points.size(), 10000u);
+  const auto cloud = sample_surface(s.world.object.mesh_world, 200000, 9);
+  const Report full = ev.evaluate(cloud.points);
+  EXPECT_GT(full.coverage, 0.995);
+  EXPECT_GT(full.scannable_coverage, 0.995);
+  EXPECT_LT(full.accuracy.mean_m, 1e-6);
+  // The bunny sits on a pedestal: its underside is not scannable, most of it is.
+  EXPECT_GT(full.scannable_fraction, 0.6);
+  EXPECT_LT(full.scannable_fraction, 0.999);
+  // Half the bunny (by x): coverage ~half.
+  const float mid = s.world.object.mesh_world.bounds().center().x();
+  std::vector<Eigen::Vector3f> half;
+  for (const auto& p : cloud.points) {
+    if (p.x() < mid) half.push_back(p);
+  }
+  const Report h = ev.evaluate(half);
+  EXPECT_GT(h.coverage, 0.3);
+  EXPECT_LT(h.coverage, 0.7);
+  const Report empty = ev.evaluate({});
+  EXPECT_EQ(empty.coverage, 0.0);
+  EXPECT_EQ(empty.accuracy.count, 0u);
+}
+
+TEST(CloudIo, RoundTripsAndErrors) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vantage_cloud_io_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto pts = sample_surface(scene::make_sphere(0.5, 2), 500, 1).points;
+  for (bool binary : {true, false}) {
+    ASSERT_TRUE(write_ply(dir / "a.ply", pts, binary));
+    auto back = read_cloud(dir / "a.ply");
+    ASSERT_TRUE(back) << back.error().message;
+    ASSERT_EQ(back->size(), pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_NEAR(((*back)[i] - pts[i]).norm(), 0.0, binary ? 0.0 : 1e-5);
+    ASSERT_TRUE(write_pcd(dir / "a.PCD", pts, binary));
+    back = read_cloud(dir / "a.PCD");
+    ASSERT_TRUE(back) << back.error().message;
+    ASSERT_EQ(back->size(), pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_NEAR(((*back)[i] - pts[i]).norm(), 0.0, binary ? 0.0 : 1e-5);
+  }
+  // A mesh PLY: its vertices.
+  auto bunny = read_cloud(kScenes / "meshes/bunny.ply");
+  ASSERT_TRUE(bunny);
+  EXPECT_EQ(bunny->size(), 1839u);
+  // Big-endian doubles with an extra property and a NaN point (dropped).
+  {
+    std::ofstream f(dir / "be.ply", std::ios::binary);
+    f << "ply\nformat binary_big_endian 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+         "property double z\nproperty uchar red\nend_header\n";
+    auto put = [&](double v) {
+      unsigned char b[8];
+      std::memcpy(b, &v, 8);
+      std::reverse(b, b + 8);
+      f.write(reinterpret_cast<char*>(b), 8);
+    };
+    put(1.5); put(-2.0); put(0.25); f.put(7);
+    put(NAN); put(0); put(0); f.put(1);
+  }
+  auto be = read_cloud(dir / "be.ply");
+  ASSERT_TRUE(be) << be.error().message;
+  ASSERT_EQ(be->size(), 1u);
+  EXPECT_EQ((*be)[0], Eigen::Vector3f(1.5f, -2.0f, 0.25f));
+  // Errors.
+  EXPECT_EQ(read_cloud(dir / "none.ply").error().code, ErrorCode::kNotFound);
+  EXPECT_EQ(read_cloud(dir / "a.xyz").error().code, ErrorCode::kInvalidArgument);
+  {
+    std::ofstream f(dir / "bad.ply");
+    f << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
+  }
+  EXPECT_EQ(read_cloud(dir / "bad.ply").error().code, ErrorCode::kIoError);
+  {
+    std::ofstream f(dir / "c.pcd");
+    f << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary_compressed\n";
+  }
+  EXPECT_EQ(read_cloud(dir / "c.pcd").error().code, ErrorCode::kIoError);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace vantage::evaluator
