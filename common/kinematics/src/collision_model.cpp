@@ -1,0 +1,232 @@
+#include "vantage/kinematics/collision_model.hpp"
+
+#include <fcl/narrowphase/collision.h>
+#include <fcl/geometry/bvh/BVH_model.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace vantage::kinematics {
+
+using geometry::Pose;
+using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
+
+struct RobotCollisionModel::Impl {
+  ArmModel arm;
+  SphereModelSettings settings;
+  std::vector<LinkSphere> spheres;
+  std::array<std::shared_ptr<Bvh>, ArmModel::kNumFrames> bvh;
+  std::array<Eigen::Vector3d, ArmModel::kNumFrames> bound_center;  // bounding sphere per frame, frame coordinates
+  std::array<double, ArmModel::kNumFrames> bound_radius{};
+  std::vector<FramePair> checked, allowed;
+  Joints lever = Joints::Zero();
+
+  explicit Impl(const ArmModel& a, const SphereModelSettings& s) : arm(a), settings(s) {}
+};
+
+namespace {
+
+std::shared_ptr<Bvh> make_bvh(const geometry::TriangleMesh& mesh) {
+  auto m = std::make_shared<Bvh>();
+  std::vector<fcl::Vector3d> v;
+  v.reserve(mesh.vertices.size());
+  for (const auto& p : mesh.vertices) v.emplace_back(p.cast<double>());
+  std::vector<fcl::Triangle> t;
+  t.reserve(mesh.triangles.size());
+  for (const auto& f : mesh.triangles) {
+    t.emplace_back(static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2]));
+  }
+  m->beginModel(static_cast<int>(t.size()), static_cast<int>(v.size()));
+  m->addSubModel(v, t);
+  m->endModel();
+  return m;
+}
+
+// Points such that every point of every triangle lies within `spacing` of one of them.
+std::vector<Eigen::Vector3d> surface_samples(const geometry::TriangleMesh& mesh, double spacing) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : mesh.vertices) out.push_back(p.cast<double>());
+  for (const auto& f : mesh.triangles) {
+    const Eigen::Vector3d a = mesh.vertices[static_cast<std::size_t>(f[0])].cast<double>();
+    const Eigen::Vector3d b = mesh.vertices[static_cast<std::size_t>(f[1])].cast<double>();
+    const Eigen::Vector3d c = mesh.vertices[static_cast<std::size_t>(f[2])].cast<double>();
+    const double e = std::max({(a - b).norm(), (b - c).norm(), (c - a).norm()});
+    const int n = std::max(1, static_cast<int>(std::ceil(e / spacing)));
+    if (n == 1) continue;  // the vertices already are within one edge of every point
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; j <= n - i; ++j) {
+        const double u = static_cast<double>(i) / n, v = static_cast<double>(j) / n;
+        out.push_back(a + u * (b - a) + v * (c - a));
+      }
+    }
+  }
+  return out;
+}
+
+// Splits the samples into slabs along their principal axis; one sphere per slab covering all its
+// samples, plus the sampling bound and the padding.
+void cover(const std::vector<Eigen::Vector3d>& pts, int frame, const SphereModelSettings& s, double spacing,
+           std::vector<LinkSphere>& out) {
+  if (pts.empty()) return;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Eigen::Matrix3d E = es.eigenvectors();  // columns ascending; col(2) is the long axis
+  double tmin = 1e300, tmax = -1e300, rc = 0.0;
+  for (const auto& p : pts) {
+    const Eigen::Vector3d l = E.transpose() * (p - mean);
+    tmin = std::min(tmin, l.z());
+    tmax = std::max(tmax, l.z());
+    rc = std::max(rc, std::hypot(l.x(), l.y()));
+  }
+  const double L = tmax - tmin;
+  const double R = s.max_sphere_radius_m;
+  int n = s.max_spheres_per_link;
+  if (rc < R) n = static_cast<int>(std::ceil(L / (2.0 * std::sqrt(R * R - rc * rc))));
+  n = std::clamp(n, 1, std::max(1, s.max_spheres_per_link));
+  std::vector<Eigen::AlignedBox3d> boxes(static_cast<std::size_t>(n));
+  std::vector<int> slab(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3d l = E.transpose() * (pts[i] - mean);
+    const int k = L > 0 ? std::clamp(static_cast<int>((l.z() - tmin) / L * n), 0, n - 1) : 0;
+    slab[i] = k;
+    boxes[static_cast<std::size_t>(k)].extend(l);
+  }
+  std::vector<Eigen::Vector3d> centers(static_cast<std::size_t>(n));
+  std::vector<double> radii(static_cast<std::size_t>(n), -1.0);
+  for (int k = 0; k < n; ++k) {
+    if (!boxes[static_cast<std::size_t>(k)].isEmpty()) {
+      centers[static_cast<std::size_t>(k)] = mean + E * boxes[static_cast<std::size_t>(k)].center();
+    }
+  }
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    auto k = static_cast<std::size_t>(slab[i]);
+    radii[k] = std::max(radii[k], (pts[i] - centers[k]).norm());
+  }
+  for (int k = 0; k < n; ++k) {
+    if (radii[static_cast<std::size_t>(k)] < 0) continue;
+    out.push_back(LinkSphere{frame, centers[static_cast<std::size_t>(k)], radii[static_cast<std::size_t>(k)] + spacing + s.padding_m});
+  }
+}
+
+bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, int a, int b) {
+  const auto ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b);
+  const double d = (T[ia] * m.bound_center[ia] - T[ib] * m.bound_center[ib]).norm();
+  if (d > m.bound_radius[ia] + m.bound_radius[ib]) return false;
+  fcl::CollisionRequestd req;
+  fcl::CollisionResultd res;
+  fcl::collide(m.bvh[ia].get(), fcl::Transform3d(T[ia].matrix()), m.bvh[ib].get(), fcl::Transform3d(T[ib].matrix()), req, res);
+  return res.isCollision();
+}
+
+}  // namespace
+
+RobotCollisionModel::RobotCollisionModel(const ArmModel& arm, const SphereModelSettings& settings)
+    : impl_(std::make_unique<Impl>(arm, settings)) {
+  Impl& m = *impl_;
+  const double spacing = std::max(1e-4, settings.sample_spacing_m);
+  std::array<double, ArmModel::kNumFrames> extent{};  // farthest geometry (incl. spheres) from the frame origin
+  for (int f = 0; f < ArmModel::kNumFrames; ++f) {
+    const auto fi = static_cast<std::size_t>(f);
+    const auto& mesh = arm.shape(f).mesh;
+    if (mesh.empty()) continue;
+    m.bvh[fi] = make_bvh(mesh);
+    const Eigen::AlignedBox3f bb = mesh.bounds();
+    m.bound_center[fi] = bb.center().cast<double>();
+    double r = 0.0;
+    for (const auto& v : mesh.vertices) {
+      r = std::max(r, (v.cast<double>() - m.bound_center[fi]).norm());
+      extent[fi] = std::max(extent[fi], static_cast<double>(v.norm()));
+    }
+    m.bound_radius[fi] = r + 1e-6;
+    if (f == 0 && !settings.include_base) continue;
+    const std::size_t first = m.spheres.size();
+    cover(surface_samples(mesh, spacing), f, settings, spacing, m.spheres);
+    for (std::size_t s = first; s < m.spheres.size(); ++s) {
+      extent[fi] = std::max(extent[fi], m.spheres[s].center_link_m.norm() + m.spheres[s].radius_m);
+    }
+  }
+
+  // Self-collision pairs: non-adjacent frames; pairs touching at home are allowed (built that way).
+  ArmModel::FramePoses T;
+  arm.link_poses(arm.home(), T);
+  auto adjacent = [](int a, int b) { return b - a == 1; };  // frames a < b; sensor (7) follows the flange (6)
+  for (int a = 0; a < ArmModel::kNumFrames; ++a) {
+    for (int b = a + 1; b < ArmModel::kNumFrames; ++b) {
+      if (!m.bvh[static_cast<std::size_t>(a)] || !m.bvh[static_cast<std::size_t>(b)]) continue;
+      if (adjacent(a, b)) {
+        m.allowed.push_back({a, b});
+      } else if (pair_collides(m, T, a, b)) {
+        m.allowed.push_back({a, b});
+      } else {
+        m.checked.push_back({a, b});
+      }
+    }
+  }
+
+  // Lever arms: joint j turns frames j+1..7; the origin of frame j+1 lies on axis j, so the distance
+  // of any downstream point from that origin (chain of fixed link offsets + local extent) bounds its
+  // distance from the axis in every configuration.
+  for (int j = 0; j < 6; ++j) {
+    double best = 0.0;
+    double chain = 0.0;  // distance from frame j+1's origin to frame k's origin, bounded by the sum of offsets
+    for (int k = j + 1; k <= 6; ++k) {
+      if (k > j + 1) chain += arm.T_parent_joint(k - 1).translation().norm();
+      best = std::max(best, chain + extent[static_cast<std::size_t>(k)]);
+    }
+    const auto& Tfs = arm.mount().T_flange_sensor;
+    const double sensor_extent = Tfs.translation().norm() + extent[ArmModel::kSensorFrame];
+    best = std::max(best, chain + sensor_extent);
+    m.lever[j] = best;
+  }
+}
+
+RobotCollisionModel::RobotCollisionModel(RobotCollisionModel&&) noexcept = default;
+RobotCollisionModel& RobotCollisionModel::operator=(RobotCollisionModel&&) noexcept = default;
+RobotCollisionModel::~RobotCollisionModel() = default;
+
+const ArmModel& RobotCollisionModel::arm() const { return impl_->arm; }
+const SphereModelSettings& RobotCollisionModel::settings() const { return impl_->settings; }
+std::span<const LinkSphere> RobotCollisionModel::link_spheres() const { return impl_->spheres; }
+const std::vector<FramePair>& RobotCollisionModel::checked_pairs() const { return impl_->checked; }
+const std::vector<FramePair>& RobotCollisionModel::allowed_pairs() const { return impl_->allowed; }
+const Joints& RobotCollisionModel::lever_arms_m() const { return impl_->lever; }
+
+void RobotCollisionModel::spheres(const Joints& q, std::vector<Sphere>& out) const {
+  ArmModel::FramePoses T;
+  impl_->arm.link_poses(q, T);
+  out.resize(impl_->spheres.size());
+  for (std::size_t i = 0; i < impl_->spheres.size(); ++i) {
+    const LinkSphere& s = impl_->spheres[i];
+    out[i].center_m = T[static_cast<std::size_t>(s.frame)] * s.center_link_m;
+    out[i].radius_m = s.radius_m;
+  }
+}
+
+bool RobotCollisionModel::self_collision(const Joints& q) const {
+  ArmModel::FramePoses T;
+  impl_->arm.link_poses(q, T);
+  for (const auto& p : impl_->checked) {
+    if (pair_collides(*impl_, T, p.a, p.b)) return true;
+  }
+  return false;
+}
+
+std::vector<FramePair> RobotCollisionModel::self_collision_pairs(const Joints& q) const {
+  ArmModel::FramePoses T;
+  impl_->arm.link_poses(q, T);
+  std::vector<FramePair> out;
+  for (const auto& p : impl_->checked) {
+    if (pair_collides(*impl_, T, p.a, p.b)) out.push_back(p);
+  }
+  return out;
+}
+
+double RobotCollisionModel::max_displacement_m(const Joints& qa, const Joints& qb) const {
+  return (qb - qa).cwiseAbs().dot(impl_->lever);
+}
+
+}  // namespace vantage::kinematics

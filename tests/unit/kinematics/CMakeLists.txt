@@ -1,0 +1,5 @@
+add_executable(test_kinematics test_arm_model.cpp test_ik.cpp test_collision_model.cpp)
+target_include_directories(test_kinematics SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(test_kinematics PRIVATE vantage::kinematics urdfdom::urdfdom_model GTest::gtest_main vantage::warnings)
+target_compile_definitions(test_kinematics PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+gtest_discover_tests(test_kinematics PROPERTIES LABELS unit TIMEOUT 120)
