@@ -1,0 +1,192 @@
+#include "vantage/nbv/targets.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "vantage/map/occupancy_map.hpp"
+
+namespace vantage::nbv {
+namespace {
+
+std::uint64_t pack(const Eigen::Vector3i& k, std::uint64_t kind) {
+  // 21 bits per axis (offset so negative cells pack), 1 bit for the kind
+  const auto u = [](int v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) + (1 << 20)) & 0x1FFFFFULL; };
+  return (u(k.x()) << 43) | (u(k.y()) << 22) | (u(k.z()) << 1) | kind;
+}
+
+}  // namespace
+
+Expected<void> TargetSettings::validate() const {
+  auto bad = [](const std::string& what) { return fail(ErrorCode::kInvalidArgument, "nbv targets: " + what); };
+  if (!(min_jump_m > 0.0) || !std::isfinite(min_jump_m)) return bad("min_jump_m must be > 0");
+  if (!(relative_jump >= 0.0) || !std::isfinite(relative_jump)) return bad("relative_jump must be >= 0");
+  if (!(offset_m > 0.0) || !std::isfinite(offset_m)) return bad("offset_m must be > 0");
+  if (!(max_offset_fraction > 0.0 && max_offset_fraction <= 0.5)) return bad("max_offset_fraction must be in (0, 0.5]");
+  if (!(spacing_m > 0.0) || !std::isfinite(spacing_m)) return bad("spacing_m must be > 0");
+  if (!(seen_radius_m >= 0.0) || !std::isfinite(seen_radius_m)) return bad("seen_radius_m must be >= 0");
+  if (max_targets == 0) return bad("max_targets must be > 0");
+  return {};
+}
+
+Expected<std::vector<Target>> extract_targets(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
+                                              const geometry::Pose& T_world_sensor, const Eigen::AlignedBox3d& roi,
+                                              const TargetSettings& settings, ExtractionStats* stats) {
+  if (auto ok = image.validate(); !ok) return std::unexpected(ok.error());
+  if (!geometry::is_finite(T_world_sensor) || !geometry::is_rigid(T_world_sensor, 1e-4))
+    return fail(ErrorCode::kInvalidArgument, "nbv targets: scan pose is not a finite rigid transform");
+  const auto& spec = image.spec;
+  if (rays.size() != spec.pixel_count() || rays.spec().width != spec.width || rays.spec().height != spec.height ||
+      rays.spec().fov_rad != spec.fov_rad)
+    return fail(ErrorCode::kInvalidArgument, "nbv targets: ray table does not match the image's sensor spec");
+  ExtractionStats local;
+  ExtractionStats& st = stats ? *stats : local;
+  std::vector<Target> out;
+  const Eigen::Vector3d origin = T_world_sensor.translation();
+  auto point = [&](int index, float r) {
+    return Eigen::Vector3d(T_world_sensor * (rays.dir(index).cast<double>() * static_cast<double>(r)));
+  };
+  auto consider = [&](int ia, int ib) {
+    const float ra = image.ranges_m[static_cast<std::size_t>(ia)], rb = image.ranges_m[static_cast<std::size_t>(ib)];
+    if (!std::isfinite(ra) || !std::isfinite(rb) || !rays.in_cone(ia) || !rays.in_cone(ib)) return;
+    const double near_r = std::min(ra, rb);
+    const double jump = std::fabs(static_cast<double>(ra) - static_cast<double>(rb));
+    if (!(jump > std::max(settings.min_jump_m, settings.relative_jump * near_r))) return;
+    ++st.discontinuities;
+    const bool a_near = ra < rb;
+    const Eigen::Vector3d pb1 = a_near ? point(ia, ra) : point(ib, rb);  // occluding surface
+    const Eigen::Vector3d pb2 = a_near ? point(ib, rb) : point(ia, ra);  // occluded surface
+    const Eigen::Vector3d line = pb2 - pb1;
+    const double len = line.norm();
+    if (!(len > 0.0)) return;
+    const double off = std::min(settings.offset_m, settings.max_offset_fraction * len);
+    const Eigen::Vector3d dir = line / len;
+    Target t1, t2;
+    t1.kind = TargetKind::kNearEdge;
+    t1.position_m = pb1 + off * dir;
+    t1.surface_m = pb1;
+    t1.other_end_m = pb2;
+    t2.kind = TargetKind::kFarSide;
+    t2.position_m = pb2 - off * dir;
+    t2.surface_m = pb2;
+    t2.other_end_m = pb1;
+    for (Target* t : {&t1, &t2}) {
+      t->scan_sequence = image.sequence;
+      t->sensor_origin_m = origin;
+      if (!roi.contains(t->position_m)) {
+        ++st.outside_roi;
+        continue;
+      }
+      out.push_back(*t);
+    }
+  };
+  for (int v = 0; v < spec.height; ++v) {
+    for (int u = 0; u < spec.width; ++u) {
+      const int i = v * spec.width + u;
+      if (u + 1 < spec.width) consider(i, i + 1);
+      if (v + 1 < spec.height) consider(i, i + spec.width);
+      if (settings.diagonal_neighbours && u + 1 < spec.width && v + 1 < spec.height) consider(i, i + spec.width + 1);
+      if (settings.diagonal_neighbours && u > 0 && v + 1 < spec.height) consider(i, i + spec.width - 1);
+    }
+  }
+  return out;
+}
+
+TargetSet::TargetSet(const TargetSettings& settings, const Eigen::AlignedBox3d& roi) : settings_(settings), roi_(roi) {
+  if (auto ok = settings_.validate(); !ok) throw ConfigError(ok.error().message);
+  if (roi_.isEmpty() || !roi_.min().allFinite() || !roi_.max().allFinite())
+    throw ConfigError("nbv targets: empty or non-finite region of interest");
+}
+
+std::uint64_t TargetSet::cell_key(const Eigen::Vector3d& p, TargetKind kind) const {
+  const Eigen::Vector3i k = (p / settings_.spacing_m).array().floor().cast<int>();
+  return pack(k, kind == TargetKind::kNearEdge ? 1 : 0);
+}
+
+void TargetSet::rebuild_cells() {
+  cells_.clear();
+  for (const Target& t : targets_) ++cells_[cell_key(t.position_m, t.kind)];
+}
+
+void TargetSet::clear() {
+  targets_.clear();
+  cells_.clear();
+}
+
+std::size_t TargetSet::remove_seen(std::span<const Eigen::Vector3f> hits) {
+  if (targets_.empty() || hits.empty() || settings_.seen_radius_m <= 0.0) return 0;
+  // hash the hits by cells of seen_radius; a target checks its 27 neighbouring cells
+  const double r = settings_.seen_radius_m;
+  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3f>> grid;
+  for (const auto& h : hits) {
+    if (!h.allFinite()) continue;
+    grid[pack((h.cast<double>() / r).array().floor().cast<int>(), 0)].push_back(h);
+  }
+  const std::size_t before = targets_.size();
+  const float r2 = static_cast<float>(r * r);
+  std::erase_if(targets_, [&](const Target& t) {
+    const Eigen::Vector3i k = (t.position_m / r).array().floor().cast<int>();
+    const Eigen::Vector3f p = t.position_m.cast<float>();
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = grid.find(pack(k + Eigen::Vector3i(dx, dy, dz), 0));
+          if (it == grid.end()) continue;
+          for (const auto& h : it->second)
+            if ((h - p).squaredNorm() <= r2) return true;
+        }
+    return false;
+  });
+  const std::size_t removed = before - targets_.size();
+  if (removed) rebuild_cells();
+  return removed;
+}
+
+std::size_t TargetSet::prune_resolved(const map::OccupancyMap& map) {
+  const std::size_t before = targets_.size();
+  std::erase_if(targets_, [&](const Target& t) {
+    const Eigen::Vector3i k = map.spec().key_at(t.position_m);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if (map.at_key(k + Eigen::Vector3i(dx, dy, dz)) == map::Occupancy::kUnknown) return false;
+    return true;
+  });
+  const std::size_t removed = before - targets_.size();
+  if (removed) rebuild_cells();
+  return removed;
+}
+
+Expected<ExtractionStats> TargetSet::add_scan(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
+                                              const geometry::Pose& T_world_sensor) {
+  ExtractionStats st;
+  auto fresh = extract_targets(image, rays, T_world_sensor, roi_, settings_, &st);
+  if (!fresh) return std::unexpected(fresh.error());
+  // the earlier targets this scan saw
+  std::vector<Eigen::Vector3f> hits;
+  hits.reserve(image.ranges_m.size() / 2);
+  for (int i = 0; i < rays.size(); ++i) {
+    const float r = image.ranges_m[static_cast<std::size_t>(i)];
+    if (std::isfinite(r) && rays.in_cone(i))
+      hits.push_back((T_world_sensor * (rays.dir(i).cast<double>() * static_cast<double>(r))).cast<float>());
+  }
+  st.removed_seen = remove_seen(hits);
+  for (Target& t : *fresh) {
+    auto& n = cells_[cell_key(t.position_m, t.kind)];
+    if (n > 0) {
+      ++st.duplicates;
+      continue;
+    }
+    if (targets_.size() >= settings_.max_targets) {
+      ++st.over_capacity;
+      continue;
+    }
+    ++n;
+    t.id = next_id_++;
+    targets_.push_back(t);
+    ++st.added;
+  }
+  return st;
+}
+
+}  // namespace vantage::nbv
