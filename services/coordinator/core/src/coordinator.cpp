@@ -156,7 +156,10 @@ RunRecord Coordinator::run() {
       plan = with_retries<MotionPlan>(
           [&] { return pipeline_.plan_exploration(current, scan->map_version, Seconds(settings_.plan_timeout_s)); });
     }
-    if (plan) rec.path_search_s = plan->path_search_s;
+    if (plan) {
+      rec.path_search_s = plan->path_search_s;
+      if (plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;
+    }
     if (!plan || plan->status != PlanStatus::kOk) {
       const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
                                    : plan.error().describe();

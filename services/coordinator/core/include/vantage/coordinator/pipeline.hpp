@@ -67,6 +67,7 @@ struct MotionPlan {
   int chosen_candidate = -1;           ///< index into the request's candidates (modelling phase)
   Trajectory trajectory;
   double path_search_s = 0.0;
+  double roadmap_update_s = 0.0;       ///< the planner's last roadmap update, when it reports one here
   double joint_path_rad = 0.0;         ///< sum of |dq| along the path
   double cartesian_path_m = 0.0;       ///< sensor travel along the path
 };

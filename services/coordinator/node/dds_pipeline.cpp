@@ -1,0 +1,370 @@
+#include "dds_pipeline.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <fstream>
+#include <unordered_map>
+
+#include "vantage/dds/convert.hpp"
+#include "vantage/dds/types.hpp"
+#include "vantage/dds/wait_loop.hpp"
+#include "vantage/logging/log.hpp"
+
+namespace vantage::coordinator {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since_s(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+PlanStatus to_plan_status(msg::PlanStatus s) {
+  switch (s) {
+    case msg::kPlanOk: return PlanStatus::kOk;
+    case msg::kPlanNoIk: return PlanStatus::kNoIk;
+    case msg::kPlanAllGoalsInCollision: return PlanStatus::kAllGoalsInCollision;
+    case msg::kPlanUnreachable: return PlanStatus::kUnreachable;
+    case msg::kPlanTimeout: return PlanStatus::kTimeout;
+    default: return PlanStatus::kFailed;
+  }
+}
+
+// The last duration of the first of `names` that `status` reports, if any.
+std::optional<double> stage_last(const msg::ServiceStatus& status, std::initializer_list<std::string_view> names) {
+  for (auto name : names) {
+    for (const auto& stage : status.stages()) {
+      if (std::string_view(stage.stage().c_str()) == name && stage.count() > 0) return stage.last_s();
+    }
+  }
+  return std::nullopt;
+}
+
+struct ModelPointRecord {
+  Eigen::Vector3f position;
+  Eigen::Vector3f normal;
+};
+
+}  // namespace
+
+struct DdsPipeline::State {
+  dds::Writer<msg::ScanRequest> scan_requests;
+  dds::Writer<msg::ViewPlanRequest> view_requests;
+  dds::Writer<msg::PlanRequest> plan_requests;
+  dds::Writer<msg::JointTrajectory> trajectories;
+  dds::Reader<msg::JointState> joint_states;
+  dds::Reader<msg::RangeImage> range_images;
+  dds::Reader<msg::MapDelta> map_deltas;
+  dds::Reader<msg::RegisteredScan> registered_scans;
+  dds::Reader<msg::ModelUpdate> model_updates;
+  dds::Reader<msg::ViewCandidates> view_candidates;
+  dds::Reader<msg::PlanResult> plan_results;
+  dds::Reader<msg::MotionResult> motion_results;
+  dds::Reader<msg::ServiceStatus> statuses;
+
+  std::optional<dds::JointStateData> joints;
+  // Arrival of each scan's products, by scan sequence.
+  std::unordered_map<std::uint64_t, Clock::time_point> image_arrival;
+  std::unordered_map<std::uint64_t, std::pair<std::uint64_t, Clock::time_point>> map_version_of_scan;
+  std::unordered_map<std::uint64_t, std::pair<msg::RegisteredScan, Clock::time_point>> registration_of_scan;
+  std::uint64_t model_version = 0;
+  std::unordered_map<std::uint32_t, ModelPointRecord> model;
+  std::unordered_map<std::uint64_t, msg::ViewCandidates> candidates_by_request;
+  std::unordered_map<std::uint64_t, msg::PlanResult> plans_by_request;
+  std::unordered_map<std::uint64_t, msg::MotionResult> motions_by_request;
+  std::map<std::string, msg::ServiceStatus> status_by_service;
+};
+
+DdsPipeline::DdsPipeline(dds::Participant& participant, DdsPipelineOptions options, const kinematics::ArmModel* arm)
+    : participant_(participant), options_(std::move(options)), arm_(arm), state_(std::make_unique<State>()) {
+  auto& s = *state_;
+  s.scan_requests = participant_.writer(dds::topics::kScanRequest);
+  s.view_requests = participant_.writer(dds::topics::kViewPlanRequest);
+  s.plan_requests = participant_.writer(dds::topics::kPlanRequest);
+  s.trajectories = participant_.writer(dds::topics::kTrajectory);
+  s.joint_states = participant_.reader(dds::topics::kJointState);
+  s.range_images = participant_.reader(dds::topics::kRangeImage);
+  s.map_deltas = participant_.reader(dds::topics::kMapDelta);
+  s.registered_scans = participant_.reader(dds::topics::kRegisteredScan);
+  s.model_updates = participant_.reader(dds::topics::kModelUpdate);
+  s.view_candidates = participant_.reader(dds::topics::kViewCandidates);
+  s.plan_results = participant_.reader(dds::topics::kPlanResult);
+  s.motion_results = participant_.reader(dds::topics::kMotionResult);
+  s.statuses = participant_.reader(dds::topics::kStatus);
+}
+
+DdsPipeline::~DdsPipeline() = default;
+
+bool DdsPipeline::stop_requested() const { return dds::stop_requested(); }
+
+void DdsPipeline::pump() {
+  auto& s = *state_;
+  const auto now = Clock::now();
+  while (auto m = s.joint_states.take()) {
+    if (auto j = dds::from_msg(*m)) s.joints = *j;
+  }
+  while (auto m = s.range_images.take()) s.image_arrival.emplace(m->header().scan_sequence(), now);
+  while (auto m = s.map_deltas.take()) {
+    s.map_version_of_scan[m->header().scan_sequence()] = {m->new_version(), now};
+  }
+  while (auto m = s.registered_scans.take()) s.registration_of_scan[m->header().scan_sequence()] = {*m, now};
+  while (auto m = s.model_updates.take()) {
+    for (const auto& p : m->points()) {
+      s.model[p.id()] = {Eigen::Vector3f(p.position_m()[0], p.position_m()[1], p.position_m()[2]),
+                         Eigen::Vector3f(p.normal()[0], p.normal()[1], p.normal()[2])};
+    }
+    s.model_version = std::max<std::uint64_t>(s.model_version, m->model_version());
+  }
+  while (auto m = s.view_candidates.take()) s.candidates_by_request[m->request_id()] = *m;
+  while (auto m = s.plan_results.take()) s.plans_by_request[m->request_id()] = *m;
+  while (auto m = s.motion_results.take()) s.motions_by_request[m->request_id()] = *m;
+  while (auto m = s.statuses.take()) s.status_by_service[m->service().to_string()] = *m;
+}
+
+template <typename Done>
+bool DdsPipeline::wait_until(Done&& done, Seconds timeout) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(timeout);
+  const auto& notifier = participant_.notifier();
+  for (;;) {
+    const std::uint64_t seen = notifier->count();
+    pump();
+    if (done()) return true;
+    if (Clock::now() >= deadline || stop_requested()) return false;
+    notifier->wait_for(seen, std::chrono::milliseconds(50));
+  }
+}
+
+Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
+  auto& s = *state_;
+  const auto all_matched = [&] {
+    return s.scan_requests.matched() > 0 && s.view_requests.matched() > 0 && s.plan_requests.matched() > 0 &&
+           s.trajectories.matched() > 0 && s.range_images.matched() > 0 && s.map_deltas.matched() > 0 &&
+           s.registered_scans.matched() > 0 && s.view_candidates.matched() > 0 && s.plan_results.matched() > 0 &&
+           s.motion_results.matched() > 0 && s.joints.has_value();
+  };
+  if (wait_until(all_matched, timeout)) return {};
+  std::string missing;
+  const auto note = [&](bool ok, const char* what) {
+    if (!ok) missing += std::string(missing.empty() ? "" : ", ") + what;
+  };
+  note(s.scan_requests.matched() > 0 && s.range_images.matched() > 0, "sensor");
+  note(s.map_deltas.matched() > 0, "mapping");
+  note(s.registered_scans.matched() > 0, "registration");
+  note(s.view_requests.matched() > 0 && s.view_candidates.matched() > 0, "nbv");
+  note(s.plan_requests.matched() > 0 && s.plan_results.matched() > 0, "motion");
+  note(s.trajectories.matched() > 0 && s.motion_results.matched() > 0 && s.joints.has_value(), "arm");
+  return fail(stop_requested() ? ErrorCode::kFailed : ErrorCode::kTimeout,
+              "services not found on the domain: " + missing);
+}
+
+Expected<Joints> DdsPipeline::joints(Seconds timeout) {
+  if (!wait_until([&] { return state_->joints.has_value(); }, timeout)) {
+    return fail(ErrorCode::kTimeout, "no joint state from the arm");
+  }
+  return dds::to_array(state_->joints->positions_rad);
+}
+
+Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout) {
+  auto& s = *state_;
+  msg::ScanRequest request;
+  request.header(dds::make_header(options_.run_id, sequence, "world"));
+  request.request_id(next_request_id_++);
+  const auto start = Clock::now();
+  if (auto ok = s.scan_requests.write(request); !ok) return std::unexpected(ok.error());
+
+  const bool image = wait_until([&] { return s.image_arrival.contains(sequence); }, timeout);
+  if (!image) return fail(ErrorCode::kTimeout, fmt::format("no range image for scan {}", sequence));
+  const bool processed = wait_until(
+      [&] {
+        const auto reg = s.registration_of_scan.find(sequence);
+        return s.map_version_of_scan.contains(sequence) && reg != s.registration_of_scan.end() &&
+               s.model_version >= reg->second.first.model_version();
+      },
+      timeout);
+  if (!processed) {
+    return fail(ErrorCode::kTimeout,
+                fmt::format("scan {} not processed in time (map: {}, registration: {})", sequence,
+                            s.map_version_of_scan.contains(sequence) ? "done" : "missing",
+                            s.registration_of_scan.contains(sequence) ? "done" : "missing"));
+  }
+  const auto image_at = s.image_arrival.at(sequence);
+  const auto& [map_version, map_at] = s.map_version_of_scan.at(sequence);
+  const auto& [registered, reg_at] = s.registration_of_scan.at(sequence);
+
+  ScanOutcome out;
+  out.sequence = sequence;
+  out.map_version = map_version;
+  out.model_version = registered.model_version();
+  out.registered = registered.status() == msg::kRegistrationOk || registered.status() == msg::kRegistrationFirstScan;
+  if (!out.registered) out.registration_note = registered.reason().to_string();
+  out.scan_s = std::chrono::duration<double>(image_at - start).count();
+  // Service-reported compute times when the service publishes them; arrival gaps otherwise.
+  const auto mapping = s.status_by_service.find("mapping");
+  const auto registration = s.status_by_service.find("registration");
+  out.map_update_s = mapping != s.status_by_service.end()
+                         ? stage_last(mapping->second, {"integrate", "integration", "map_update"})
+                               .value_or(std::chrono::duration<double>(map_at - image_at).count())
+                         : std::chrono::duration<double>(map_at - image_at).count();
+  out.registration_s = registration != s.status_by_service.end()
+                           ? stage_last(registration->second, {"register_and_fuse", "registration", "icp"})
+                                 .value_or(std::chrono::duration<double>(reg_at - image_at).count())
+                           : std::chrono::duration<double>(reg_at - image_at).count();
+  if (!options_.out_dir.empty()) {
+    (void)save_model_cloud(options_.out_dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", sequence));
+  }
+  return out;
+}
+
+Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, Seconds timeout) {
+  auto& s = *state_;
+  msg::ViewPlanRequest request;
+  const std::uint64_t id = next_request_id_++;
+  request.header(dds::make_header(options_.run_id, scan.sequence, "world"));
+  request.request_id(id);
+  request.map_version(scan.map_version);
+  request.model_version(scan.model_version);
+  request.method(options_.method == "volumetric" ? msg::kMethodUnknownVolume
+                 : options_.method == "random"   ? msg::kMethodRandom
+                                                 : msg::kMethodPaper);
+  request.top_k(static_cast<std::uint32_t>(top_k));
+  request.time_budget_s(timeout.count());
+  if (auto ok = s.view_requests.write(request); !ok) return std::unexpected(ok.error());
+  if (!wait_until([&] { return s.candidates_by_request.contains(id); }, timeout)) {
+    return fail(ErrorCode::kTimeout, fmt::format("no view candidates for request {}", id));
+  }
+  const msg::ViewCandidates reply = s.candidates_by_request.at(id);
+  s.candidates_by_request.erase(id);
+  ViewPlan plan;
+  plan.targets = static_cast<int>(reply.target_count());
+  plan.coverage_estimate = reply.coverage_estimate();
+  plan.nbv_s = reply.planning_time_s();
+  if (const auto nbv = s.status_by_service.find("nbv"); nbv != s.status_by_service.end()) {
+    plan.target_update_s = stage_last(nbv->second, {"targets", "target_update", "update_targets"}).value_or(0.0);
+  }
+  if (reply.status() == msg::kViewPlanNoTargets) return plan;  // the model is complete
+  if (reply.status() != msg::kViewPlanOk && reply.status() != msg::kViewPlanNoCandidates) {
+    return fail(ErrorCode::kFailed, fmt::format("nbv: {}: {}", dds::to_string(reply.status()), reply.reason().to_string()));
+  }
+  for (const auto& c : reply.candidates()) {
+    auto pose = dds::to_pose(c.T_world_sensor());
+    if (!pose) continue;  // validated already; a bad pose here would be a bug upstream
+    plan.candidates.push_back({*pose, static_cast<int>(c.target_count()), c.overlap_fraction()});
+  }
+  return plan;
+}
+
+Expected<MotionPlan> DdsPipeline::plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                                                std::uint64_t map_version, Seconds timeout) {
+  return plan(start, &candidates, map_version, timeout);
+}
+
+Expected<MotionPlan> DdsPipeline::plan_exploration(const Joints& start, std::uint64_t map_version, Seconds timeout) {
+  return plan(start, nullptr, map_version, timeout);
+}
+
+Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<ViewCandidate>* candidates,
+                                       std::uint64_t map_version, Seconds timeout) {
+  auto& s = *state_;
+  msg::PlanRequest request;
+  const std::uint64_t id = next_request_id_++;
+  request.header(dds::make_header(options_.run_id, 0, "world"));
+  request.request_id(id);
+  request.start_rad(start);
+  request.mode(candidates != nullptr ? msg::kPlanToViews : msg::kPlanExplore);
+  if (candidates != nullptr) {
+    for (std::size_t i = 0; i < candidates->size() && i < msg::kMaxPlanGoals; ++i) {
+      msg::PlanGoal goal;
+      goal.T_world_sensor(dds::to_msg((*candidates)[i].T_world_sensor));
+      goal.roll_free(true);
+      request.goals().push_back(goal);
+    }
+  }
+  request.map_version(map_version);
+  request.time_budget_s(timeout.count());
+  if (auto ok = s.plan_requests.write(request); !ok) return std::unexpected(ok.error());
+  if (!wait_until([&] { return s.plans_by_request.contains(id); }, timeout + Seconds(2.0))) {
+    return fail(ErrorCode::kTimeout, fmt::format("no plan result for request {}", id));
+  }
+  const msg::PlanResult reply = s.plans_by_request.at(id);
+  s.plans_by_request.erase(id);
+  MotionPlan plan;
+  plan.status = to_plan_status(reply.status());
+  plan.reason = reply.reason().to_string();
+  if (plan.status != PlanStatus::kOk && !reply.goal_results().empty()) {
+    // Keep the per-goal reasons short: the first few say enough.
+    for (std::size_t i = 0; i < reply.goal_results().size() && i < 3; ++i) {
+      plan.reason += fmt::format("{}goal {}: {}", plan.reason.empty() ? "" : "; ", i,
+                                 reply.goal_results()[i].reason().to_string());
+    }
+  }
+  plan.chosen_candidate = static_cast<int>(reply.chosen_goal_index());
+  plan.path_search_s = reply.planning_time_s();
+  for (const auto& p : reply.trajectory()) {
+    plan.trajectory.points.push_back(p.positions_rad());
+    plan.trajectory.time_from_start_s.push_back(p.time_from_start_s());
+  }
+  for (std::size_t k = 1; k < plan.trajectory.points.size(); ++k) {
+    const auto& a = plan.trajectory.points[k - 1];
+    const auto& b = plan.trajectory.points[k];
+    for (std::size_t j = 0; j < a.size(); ++j) plan.joint_path_rad += std::abs(b[j] - a[j]);
+    if (arm_ != nullptr) {
+      plan.cartesian_path_m += (arm_->forward(dds::to_joints(b)).translation() -
+                                arm_->forward(dds::to_joints(a)).translation())
+                                   .norm();
+    }
+  }
+  if (const auto motion = s.status_by_service.find("motion"); motion != s.status_by_service.end()) {
+    // The roadmap update for the latest delta is reported in the motion service's status.
+    plan.roadmap_update_s = stage_last(motion->second, {"roadmap_update", "update_roadmap"}).value_or(0.0);
+  }
+  return plan;
+}
+
+Expected<MotionOutcome> DdsPipeline::execute(const Trajectory& trajectory, Seconds timeout) {
+  auto& s = *state_;
+  msg::JointTrajectory message;
+  const std::uint64_t id = next_request_id_++;
+  message.header(dds::make_header(options_.run_id, 0, "world"));
+  message.request_id(id);
+  for (std::size_t k = 0; k < trajectory.points.size() && k < msg::kMaxTrajectoryPoints; ++k) {
+    msg::TrajectoryPoint p;
+    p.positions_rad(trajectory.points[k]);
+    p.time_from_start_s(trajectory.time_from_start_s.at(k));
+    message.points().push_back(p);
+  }
+  const auto start = Clock::now();
+  if (auto ok = s.trajectories.write(message); !ok) return std::unexpected(ok.error());
+  const double duration = trajectory.time_from_start_s.empty() ? 0.0 : trajectory.time_from_start_s.back();
+  if (!wait_until([&] { return s.motions_by_request.contains(id); }, timeout + Seconds(duration))) {
+    return fail(ErrorCode::kTimeout, fmt::format("no motion result for trajectory {}", id));
+  }
+  const msg::MotionResult reply = s.motions_by_request.at(id);
+  s.motions_by_request.erase(id);
+  MotionOutcome out;
+  out.reached = reply.outcome() == msg::kMotionReached;
+  out.collision = reply.outcome() == msg::kMotionCollision;
+  out.reason = reply.reason().to_string();
+  out.final_joints = reply.final_positions_rad();
+  out.motion_s = since_s(start);
+  // The next scan starts from the joints the arm measured after this motion.
+  wait_until([&] { return s.joints && s.joints->header.stamp_ns >= reply.header().stamp_ns(); }, Seconds(2.0));
+  if (s.joints) out.final_joints = dds::to_array(s.joints->positions_rad);
+  return out;
+}
+
+std::size_t DdsPipeline::model_point_count() const { return state_->model.size(); }
+
+Expected<void> DdsPipeline::save_model_cloud(const std::filesystem::path& file) const {
+  std::error_code ec;
+  std::filesystem::create_directories(file.parent_path(), ec);
+  std::ofstream out(file, std::ios::binary);
+  if (!out) return fail(ErrorCode::kIoError, "cannot write " + file.string());
+  out << "ply\nformat binary_little_endian 1.0\nelement vertex " << state_->model.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+         "property float nz\nend_header\n";
+  for (const auto& [id, p] : state_->model) {
+    out.write(reinterpret_cast<const char*>(p.position.data()), 3 * sizeof(float));
+    out.write(reinterpret_cast<const char*>(p.normal.data()), 3 * sizeof(float));
+  }
+  return {};
+}
+
+}  // namespace vantage::coordinator

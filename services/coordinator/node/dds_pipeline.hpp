@@ -1,0 +1,63 @@
+#pragma once
+// The coordinator's Pipeline over DDS: requests go out as messages, and each call waits (bounded)
+// for the replies that name its scan sequence or request id. Every reply is validated by the
+// typed readers before it gets here; the rest of the checks (ids, versions) are done here.
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "vantage/coordinator/pipeline.hpp"
+#include "vantage/dds/participant.hpp"
+#include "vantage/kinematics/arm_model.hpp"
+
+namespace vantage::coordinator {
+
+struct DdsPipelineOptions {
+  std::string run_id;
+  std::string method = "paper";        ///< view planner: paper, volumetric, random
+  std::filesystem::path out_dir;       ///< per-view model clouds go to <out>/model/views/
+  double discovery_timeout_s = 20.0;   ///< wait for every service to be matched at start
+};
+
+class DdsPipeline : public Pipeline {
+ public:
+  DdsPipeline(dds::Participant& participant, DdsPipelineOptions options, const kinematics::ArmModel* arm);
+  ~DdsPipeline() override;
+
+  /// Waits until the services' readers and writers are matched (bounded); the error lists the missing.
+  Expected<void> wait_for_services(Seconds timeout);
+
+  Expected<Joints> joints(Seconds timeout) override;
+  Expected<ScanOutcome> scan(std::uint64_t sequence, Seconds timeout) override;
+  Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, Seconds timeout) override;
+  Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                                     std::uint64_t map_version, Seconds timeout) override;
+  Expected<MotionPlan> plan_exploration(const Joints& start, std::uint64_t map_version, Seconds timeout) override;
+  Expected<MotionOutcome> execute(const Trajectory& trajectory, Seconds timeout) override;
+  bool stop_requested() const override;
+
+  /// Writes the model points received so far as a PLY (for ground-truth evaluation per view).
+  Expected<void> save_model_cloud(const std::filesystem::path& file) const;
+  std::size_t model_point_count() const;
+
+ private:
+  struct State;
+  Expected<MotionPlan> plan(const Joints& start, const std::vector<ViewCandidate>* candidates, std::uint64_t map_version,
+                            Seconds timeout);
+  /// Takes every pending sample of every reader into the state.
+  void pump();
+  /// Pumps until `done()` or the timeout or a stop request; false on timeout/stop.
+  template <typename Done>
+  bool wait_until(Done&& done, Seconds timeout);
+
+  dds::Participant& participant_;
+  DdsPipelineOptions options_;
+  const kinematics::ArmModel* arm_;
+  std::unique_ptr<State> state_;
+  std::uint64_t next_request_id_ = 1;
+};
+
+}  // namespace vantage::coordinator

@@ -1,0 +1,88 @@
+// vantage_coordinator: the paper's Algorithm 2 over DDS. Drives the scanner, waits for mapping and
+// registration, asks nbv for views and motion for paths, moves the arm, and saves the run record
+// after every iteration so a stop at any moment leaves what was done on disk.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fmt/format.h>
+#include <fstream>
+
+#include "dds_pipeline.hpp"
+#include "vantage/coordinator/coordinator.hpp"
+#include "vantage/coordinator/report.hpp"
+#include "vantage/dds/wait_loop.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/scene/scene.hpp"
+
+using namespace vantage;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Vantage coordinator: Algorithm 2 (scan, plan views, plan paths, move) over DDS"};
+  std::string scene_arg, out_dir, run_id = "run", method = "paper";
+  int domain = -1, max_views = 0;
+  unsigned seed = 1;
+  coordinator::CoordinatorSettings settings;
+  app.add_option("--scene", scene_arg, "scene file or name")->required();
+  app.add_option("--out", out_dir, "output folder")->required();
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--run-id", run_id, "run id for message headers");
+  app.add_option("--seed", seed, "unused here; accepted like every service");
+  app.add_option("--method", method, "view planner")->check(CLI::IsMember({"paper", "volumetric", "random"}));
+  app.add_option("--max-views", max_views, "view budget");
+  app.add_option("--top-k", settings.top_k, "candidates asked per iteration")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  if (max_views > 0) settings.max_views = max_views;
+  auto log = logging::get("coordinator");
+
+  try {
+    dds::install_signal_handlers();
+    const scene::SceneSetup setup = scene::load_scene_setup(scene::resolve_scene_path(scene_arg));
+    const kinematics::ArmModel arm = robot::make_arm(setup.robot, setup.file);
+    dds::Participant participant({.name = "coordinator", .domain_id = domain});
+    coordinator::DdsPipeline pipeline(participant, {.run_id = run_id, .method = method, .out_dir = out_dir}, &arm);
+
+    log->info("waiting for the services on domain {}", participant.domain_id());
+    if (auto ok = pipeline.wait_for_services(coordinator::Seconds(30.0)); !ok) {
+      log->error("{}", ok.error().describe());
+      return dds::stop_requested() ? 0 : 3;
+    }
+    log->info("ready");
+
+    coordinator::ReportInput record;
+    record.run_id = run_id;
+    record.scene = setup.name;
+    record.method = method;
+    const auto save = [&](const coordinator::RunRecord& run) {
+      record.run = run;
+      std::filesystem::create_directories(out_dir);
+      std::ofstream(std::filesystem::path(out_dir) / "run.json") << coordinator::report_json(record) << '\n';
+    };
+
+    coordinator::RunRecord partial;
+    std::printf("%4s %-11s %7s %6s %9s %8s %8s %8s %8s %8s %8s  %s\n", "iter", "phase", "targets", "views", "coverage",
+                "scan_s", "map_s", "reg_s", "nbv_s", "path_s", "plan_s", "note");
+    std::fflush(stdout);
+    coordinator::Coordinator machine(pipeline, settings, [&](const coordinator::IterationRecord& r) {
+      std::printf("%4d %-11s %7d %6d %8.1f%% %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f  %s\n", r.iteration,
+                  std::string(coordinator::to_string(r.phase)).c_str(), r.targets, r.iteration, 100 * r.coverage_estimate,
+                  r.scan_s, r.map_update_s, r.registration_s, r.nbv_s, r.path_search_s, r.planning_compute_s(),
+                  r.note.c_str());
+      std::fflush(stdout);
+      partial.iterations.push_back(r);
+      save(partial);
+    });
+    const coordinator::RunRecord run = machine.run();
+    save(run);
+    (void)pipeline.save_model_cloud(std::filesystem::path(out_dir) / "model" / "views" / "final.ply");
+    std::printf("coordinator: %s after %zu views (%d exploration), %d collisions, %.1f s\n", run.termination.c_str(),
+                run.iterations.size(), run.exploration_views, run.collisions, run.total_s);
+    return 0;
+  } catch (const ConfigError& e) {
+    log->error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    log->error("unexpected: {}", e.what());
+    return 1;
+  }
+}

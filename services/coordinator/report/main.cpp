@@ -1,0 +1,141 @@
+// vantage_report: turns a run folder into the run report. Simulation only: it reads the scene's
+// ground truth (like the evaluator, which it uses) to put ground-truth coverage and accuracy
+// beside the model-only estimate. Reads run.json (the coordinator's record), the per-scan model
+// clouds, the final model and processes.json; writes report.json and report.html.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fmt/format.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "vantage/coordinator/report.hpp"
+#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/evaluator/evaluator.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/scene/mesh_io.hpp"
+#include "vantage/scene/scene.hpp"
+
+using namespace vantage;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Vantage run report: ground-truth evaluation of a run folder, JSON and HTML"};
+  std::string scene_arg, run_dir;
+  bool no_scannable = false;
+  app.add_option("--scene", scene_arg, "scene file or name")->required();
+  app.add_option("--run-dir", run_dir, "the run's output folder (holds run.json)")->required()->check(CLI::ExistingDirectory);
+  app.add_flag("--no-scannable", no_scannable, "skip the scannable-surface mask (faster)");
+  CLI11_PARSE(app, argc, argv);
+  auto log = logging::get("report");
+  const fs::path dir = run_dir;
+
+  try {
+    if (!fs::exists(dir / "run.json")) {
+      log->error("{}: no run.json: the coordinator did not record a run", dir.string());
+      return 2;
+    }
+    auto input = coordinator::parse_report_json(read_text(dir / "run.json"));
+    if (!input) {
+      log->error("{}: {}", (dir / "run.json").string(), input.error().describe());
+      return 2;
+    }
+    const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
+    const kinematics::ArmModel arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+    // Scannable: seen from some pose the arm can take (IK within limits; the path is not asked).
+    const evaluator::ReachabilityFn reachable = [&arm](const geometry::Pose& T) { return !arm.inverse(T).solutions.empty(); };
+    evaluator::EvaluatorSettings settings;
+    settings.compute_scannable = !no_scannable;
+    log->info("sampling the ground truth of {} ({} points){}", scene.setup.name, settings.samples,
+              settings.compute_scannable ? " and its scannable part" : "");
+    const evaluator::Evaluator evaluator(scene, settings, reachable);
+
+    const auto evaluate = [&](const fs::path& cloud_file) -> std::optional<coordinator::GroundTruthSample> {
+      auto cloud = evaluator::read_cloud(cloud_file);
+      if (!cloud) return std::nullopt;
+      const auto r = evaluator.evaluate(*cloud);
+      return coordinator::GroundTruthSample{r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage,
+                                            r.accuracy.mean_m, r.accuracy.p95_m};
+    };
+    input->ground_truth.clear();
+    for (const auto& it : input->run.iterations) {
+      input->ground_truth.push_back(
+          evaluate(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence)));
+    }
+    // The final model (the registration service's) is what the last entry reports, when present.
+    for (const fs::path final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+      if (auto g = evaluate(final_cloud); g && !input->ground_truth.empty()) {
+        input->ground_truth.back() = g;
+        break;
+      }
+    }
+    if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
+      if (auto mesh = scene::load_mesh(mesh_file)) {
+        // Mesh coverage: sample the mesh's triangles like the ground truth and measure the same way.
+        const auto on_mesh = evaluator::sample_surface(*mesh, 20000, 7);
+        const auto r = evaluator.evaluate(on_mesh.points);
+        std::printf("mesh: %zu triangles, ground-truth coverage %.1f %%\n", mesh->size(), 100 * r.coverage);
+        for (const auto& [name, dir3] : {std::pair{"front", Eigen::Vector3d(1, 0.3, -0.4)},
+                                         std::pair{"side", Eigen::Vector3d(-0.3, 1, -0.4)},
+                                         std::pair{"top", Eigen::Vector3d(0.1, 0.1, -1)}}) {
+          input->pictures.emplace_back(fmt::format("model mesh, {} view", name),
+                                       coordinator::render_mesh(*mesh, dir3, 360, 300));
+        }
+      }
+    }
+    if (input->pictures.empty()) {
+      for (const fs::path cloud_file : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+        if (auto cloud = evaluator::read_cloud(cloud_file)) {
+          input->pictures.emplace_back("model point cloud", coordinator::render_points(*cloud, {1, 0.3, -0.4}, 360, 300));
+          break;
+        }
+      }
+    }
+    input->pictures.emplace_back("ground truth (the object's mesh)",
+                                 coordinator::render_mesh(scene.world.object.mesh_world, {1, 0.3, -0.4}, 360, 300));
+    if (fs::exists(dir / "processes.json")) {  // the launcher's record of how each process ended
+      try {
+        for (const auto& p : nlohmann::json::parse(read_text(dir / "processes.json"))) {
+          input->processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(),
+                                      p.at("clean").get<bool>()});
+        }
+      } catch (const nlohmann::json::exception& e) {
+        log->warn("{}: {}", (dir / "processes.json").string(), e.what());
+      }
+    }
+    input->outputs.clear();
+    for (const auto& [label, rel] : {std::pair{"point cloud (PLY)", "model/cloud.ply"},
+                                     std::pair{"point cloud (PCD)", "model/cloud.pcd"},
+                                     std::pair{"mesh", "model/mesh.ply"}, std::pair{"workspace map (octovis)", "map/final.bt"},
+                                     std::pair{"run record", "run.json"}, std::pair{"logs", "logs/"}}) {
+      if (fs::exists(dir / rel)) input->outputs.emplace_back(label, rel);
+    }
+    if (auto ok = coordinator::write_report(*input, dir); !ok) {
+      log->error("{}", ok.error().describe());
+      return 1;
+    }
+    if (!input->ground_truth.empty() && input->ground_truth.back()) {
+      const auto& g = *input->ground_truth.back();
+      std::printf("ground truth: coverage %.1f %%, scannable surface %.1f %%, accuracy mean %.2f mm, p95 %.2f mm\n",
+                  100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m);
+    }
+    std::printf("report: %s\n", (dir / "report.html").c_str());
+    return 0;
+  } catch (const ConfigError& e) {
+    log->error("{}", e.what());
+    return 2;
+  }
+}
