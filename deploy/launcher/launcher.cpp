@@ -193,6 +193,11 @@ int main(int argc, char** argv) {
     children.push_back({"coordinator", spawn(args, out_dir / "logs" / "coordinator.log", true)});
   }
 
+  {  // Who is who, for operators and for the system test that stops the coordinator mid-run.
+    std::ofstream pids(out_dir / "logs" / "pids");
+    for (const auto& c : children) pids << c.name << ' ' << c.pid << '\n';
+  }
+
   // Run until the coordinator ends (or, without one here, until a signal).
   bool early_exit = false;
   while (true) {

@@ -1,0 +1,10 @@
+# System tests: the real executables, started by the real launcher, on a private DDS domain.
+if(NOT TARGET vantage_coordinator OR NOT TARGET vantage_report)
+  return()
+endif()
+add_executable(system_test system_test.cpp)
+target_link_libraries(system_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main vantage::warnings)
+target_compile_definitions(system_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                               VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+add_dependencies(system_test vantage_launch vantage_coordinator vantage_report)
+gtest_discover_tests(system_test PROPERTIES LABELS system TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,0 +1,116 @@
+// The whole system as a user runs it: vantage_launch starts every service as its own process on a
+// private DDS domain, runs the bunny scene, stops everything, and writes the run folder.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+pid_t launch(const std::vector<std::string>& extra, const fs::path& out) {
+  std::vector<std::string> args = {std::string(VANTAGE_BIN_DIR) + "/vantage_launch", "--scene", "bunny", "--out",
+                                   out.string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
+  const auto deadline = Clock::now() + limit;
+  while (Clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return std::nullopt;
+}
+
+json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  return json::parse(text.str());
+}
+
+}  // namespace
+
+TEST(System, ShortRunOfEveryProcessOnTheBunny) {
+  const fs::path out = fs::path(VANTAGE_TEST_TMP) / "short_run";
+  fs::remove_all(out);
+  const pid_t pid = launch({"--max-views", "3"}, out);
+  const auto code = wait_exit(pid, std::chrono::seconds(540));
+  ASSERT_TRUE(code.has_value()) << "the run did not end";
+  EXPECT_EQ(*code, 0) << "see " << out / "logs";
+
+  const json run = read_json(out / "run.json");
+  EXPECT_EQ(run.at("iterations").size(), 3u) << run.at("termination");
+  EXPECT_EQ(run.at("collisions").get<int>(), 0);
+  EXPECT_TRUE(run.at("iterations")[0].at("moved").get<bool>());
+  for (const auto& p : read_json(out / "processes.json")) {
+    EXPECT_TRUE(p.at("clean").get<bool>()) << p.at("name") << " exited with " << p.at("exit_code");
+  }
+  for (const char* file : {"model/cloud.ply", "model/mesh.ply", "map/final.bt", "report.html", "report.json"}) {
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  }
+  const json report = read_json(out / "report.json");
+  const auto& last = report.at("iterations").back();
+  ASSERT_TRUE(last.contains("ground_truth"));
+  EXPECT_GT(last.at("ground_truth").at("coverage").get<double>(), 0.3);  // three views of the bunny see a third of it
+}
+
+TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
+  const fs::path out = fs::path(VANTAGE_TEST_TMP) / "sigint_run";
+  fs::remove_all(out);
+  const pid_t pid = launch({"--max-views", "30", "--no-report"}, out);
+  // Wait for the first iteration to be recorded, then stop the coordinator as an operator would.
+  const auto deadline = Clock::now() + std::chrono::seconds(300);
+  while (Clock::now() < deadline) {
+    if (fs::exists(out / "run.json") && read_json(out / "run.json").at("iterations").size() >= 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ASSERT_TRUE(fs::exists(out / "run.json")) << "no iteration recorded";
+  pid_t coordinator = -1;
+  std::ifstream pids(out / "logs" / "pids");
+  std::string name;
+  pid_t p = -1;
+  while (pids >> name >> p) {
+    if (name == "coordinator") coordinator = p;
+  }
+  ASSERT_GT(coordinator, 0);
+  const auto stop_start = Clock::now();
+  ASSERT_EQ(kill(coordinator, SIGINT), 0);
+  const auto code = wait_exit(pid, std::chrono::seconds(60));
+  const double stop_s = std::chrono::duration<double>(Clock::now() - stop_start).count();
+  ASSERT_TRUE(code.has_value());
+  std::printf("every process stopped %.2f s after SIGINT to the coordinator\n", stop_s);
+  // Clean exits only: nobody had to be killed (the launcher kills what outlives its 5 s budget).
+  for (const auto& proc : read_json(out / "processes.json")) {
+    EXPECT_TRUE(proc.at("clean").get<bool>()) << proc.at("name") << " exited with " << proc.at("exit_code");
+  }
+  EXPECT_TRUE(fs::exists(out / "model" / "cloud.ply"));
+  EXPECT_TRUE(fs::exists(out / "map" / "final.bt"));
+  EXPECT_GE(read_json(out / "run.json").at("iterations").size(), 1u);
+}
