@@ -282,9 +282,17 @@ SensorMount ArmModel::default_mount() const {
   m.T_flange_sensor.linear().col(0) = x;
   m.T_flange_sensor.linear().col(1) = y;
   m.T_flange_sensor.linear().col(2) = z;
-  // Put the scanner 8 cm beyond the flange along the approach axis, starting from the point of
-  // axis 6 nearest the flange origin.
-  m.T_flange_sensor.translation() = 0.08 * z;
+  // The scanner's origin 8 cm beyond the flange origin along the approach axis; its body (a box)
+  // fills the space from just beyond the flange link's geometry to that origin, so that it never
+  // touches the wrist at home and wrist/sensor contacts stay checked.
+  constexpr double kReach = 0.08;
+  m.T_flange_sensor.translation() = kReach * z;
+  double face = 0.0;
+  for (const auto& v : impl_->shapes[6].mesh.vertices) face = std::max(face, v.cast<double>().dot(z));
+  face = std::min(face + 0.001, kReach - 0.02);
+  const double half_len = 0.5 * (kReach - face);
+  m.body_half_extents_m = Eigen::Vector3d(0.025, 0.03, half_len);
+  m.body_center_sensor_m = Eigen::Vector3d(0.0, 0.0, -half_len);
   return m;
 }
 

@@ -135,7 +135,8 @@ class ArmModel {
   static std::vector<std::string> builtin_names();
 
   /// The default mount: scanner origin 8 cm beyond the flange on axis 6, looking along the
-  /// approach axis (axis 6 pointing away from the wrist centre).
+  /// approach axis (axis 6 pointing away from the wrist centre); the body is a 5 x 6 cm box from
+  /// just beyond the flange link's geometry to the sensor origin.
   SensorMount default_mount() const;
 
   const std::string& name() const;
