@@ -25,7 +25,7 @@ struct LogOddsSettings {
 };
 
 /// Log-odds quantised to 1/32 (OctoMap's hit 0.847 -> 27, miss -0.405 -> -13, clamps -2.0 -> -64,
-/// 3.476 -> 111); kUnknownLogOdds marks never-observed voxels.
+/// 3.509 -> 112); kUnknownLogOdds marks never-observed voxels.
 class ProbabilisticMap {
  public:
   static constexpr std::int8_t kUnknownLogOdds = -128;

@@ -1,9 +1,13 @@
 #pragma once
-// Integrates range images into the ProbabilisticMap. Endpoints are deduplicated per voxel, free
-// space is traced from each distinct endpoint back towards the sensor and a ray stops once it
-// enters a voxel this scan already cleared (rays from one origin share their near part), each
-// touched voxel is updated once per scan, and the voxels whose state changed come out as a
-// sorted MapDelta. Independent of kinematics: the caller passes the robot's padded spheres.
+// Integrates range images into the ProbabilisticMap. Near the sensor, neighbouring rays run
+// through the same voxels, so free space is traced over a quadtree of pixel tiles: a tile whose
+// rays lie within `bundle_width_voxels` of each other (close to the sensor) is traced once, along
+// one of its own rays and only up to its shortest range; farther out it splits into its four
+// children, down to single rays, and single rays that end in an endpoint voxel already traced are
+// skipped. Every traced segment lies on a real ray within its range, so the free set is a subset
+// of what an exact per-ray traversal marks and no voxel the exact method calls occupied is
+// called free. Each touched voxel is updated once per scan and the voxels whose state changed
+// come out as a sorted MapDelta. Independent of kinematics: the caller passes robot spheres.
 
 #include <cstdint>
 #include <memory>
@@ -22,12 +26,13 @@ namespace vantage::map {
 struct IntegratorSettings {
   double max_range_m = 3.0;          ///< finite returns beyond it and +Inf clear free space up to it, m
   bool clear_no_return = true;       ///< +Inf (no return) clears free space up to max_range_m
-  /// A ray entering a voxel this scan already cleared stops after this many consecutive such
-  /// voxels (1 = at once; 0 = never: every ray traced in full, exact but slow).
-  int stop_after_cleared = 2;
+  /// A pixel tile is traced as one ray while its lateral spread is below this many voxels; 0
+  /// traces every ray in full (the exact method, slow).
+  double bundle_width_voxels = 1.0;
+  bool dedup_endpoints = true;       ///< single rays ending in an already traced endpoint voxel are skipped
   /// A sensor origin farther than this outside the grid's box is rejected as a bad pose, m.
   double max_origin_outside_m = 1.0;
-  int threads = 2;                   ///< worker threads for tracing and updating (1 or 2)
+  int threads = 2;                   ///< worker threads for tracing and updating (1 or 2); same result either way
 };
 
 /// What one integration did, for the status topic and the benchmarks.
@@ -37,7 +42,7 @@ struct ScanStats {
   std::size_t rays_used = 0;            ///< pixels that produced a ray (hit, self hit or clear)
   std::size_t rays_self = 0;            ///< returns inside a robot sphere (not mapped as obstacles)
   std::size_t endpoints_distinct = 0;   ///< distinct occupied endpoint voxels
-  std::size_t rays_traced = 0;          ///< rays traced after endpoint deduplication
+  std::size_t rays_traced = 0;          ///< ray segments traced (tile bundles and single rays)
   std::size_t ray_steps = 0;            ///< voxel steps walked while tracing
   std::size_t free_distinct = 0;        ///< distinct voxels given a miss
   std::size_t changed = 0;              ///< voxels whose three-state value changed

@@ -1,0 +1,134 @@
+#pragma once
+// Amanatides-Woo voxel traversal in grid coordinates (1 unit = 1 voxel, grid corner at 0) and
+// segment clipping to the grid box. Shared by the queries, the integrator and the exact reference.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstdint>
+#include <limits>
+
+#include <Eigen/Core>
+
+namespace vantage::map::detail {
+
+/// Clips g0 -> g1 to [0, dims] (shrunk by a hair so floor() stays inside). Returns false when the
+/// segment misses the box; otherwise t0 <= t1 in [0, 1] along the segment.
+inline bool clip_to_grid(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
+                         double& t0, double& t1) {
+  constexpr double kEps = 1e-9;
+  t0 = 0.0;
+  t1 = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = kEps, hi = dims[a] - 1e-7;
+    const double d = g1[a] - g0[a];
+    if (std::abs(d) < 1e-300) {
+      if (g0[a] < lo || g0[a] > hi) return false;
+      continue;
+    }
+    double ta = (lo - g0[a]) / d, tb = (hi - g0[a]) / d;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+inline bool inside_grid(const Eigen::Vector3d& g, const Eigen::Vector3i& dims) {
+  return g.x() >= 0 && g.y() >= 0 && g.z() >= 0 && g.x() < dims.x() && g.y() < dims.y() && g.z() < dims.z();
+}
+
+/// Visits the voxels from the one containing g0 to the one containing g1 (both inside the grid),
+/// calling visit(x, y, z) -> bool (false stops). Returns the number of voxels visited.
+template <typename Visit>
+inline std::size_t traverse(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
+                            Visit&& visit) {
+  int key[3], end[3], step[3];
+  double t_max[3], t_delta[3];
+  int n = 0;
+  for (int a = 0; a < 3; ++a) {
+    key[a] = std::clamp(static_cast<int>(std::floor(g0[a])), 0, dims[a] - 1);
+    end[a] = std::clamp(static_cast<int>(std::floor(g1[a])), 0, dims[a] - 1);
+    const double d = g1[a] - g0[a];
+    n += std::abs(end[a] - key[a]);
+    if (d > 0) {
+      step[a] = 1;
+      t_delta[a] = 1.0 / d;
+      t_max[a] = (key[a] + 1 - g0[a]) / d;
+    } else if (d < 0) {
+      step[a] = -1;
+      t_delta[a] = -1.0 / d;
+      t_max[a] = (g0[a] - key[a]) / -d;
+    } else {
+      step[a] = 0;
+      t_delta[a] = std::numeric_limits<double>::infinity();
+      t_max[a] = std::numeric_limits<double>::infinity();
+    }
+  }
+  std::size_t visited = 0;
+  for (int i = 0;; ++i) {
+    ++visited;
+    if (!visit(key[0], key[1], key[2]) || i == n) break;
+    // Step along the axis whose boundary comes first, never past the end voxel on that axis.
+    int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    if (key[a] == end[a]) {
+      // Float round-off: pick the first axis that still has steps left.
+      a = key[0] != end[0] ? 0 : (key[1] != end[1] ? 1 : 2);
+    }
+    key[a] += step[a] != 0 ? step[a] : (end[a] > key[a] ? 1 : -1);
+    t_max[a] += t_delta[a];
+  }
+  return visited;
+}
+
+}  // namespace vantage::map::detail
+
+namespace vantage::map::detail {
+
+/// As traverse(), but hands the visitor the linear index (x + nx*y + nx*ny*z) and never stops
+/// early: the integrator's inner loop.
+template <typename Visit>
+inline std::size_t traverse_index(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
+                                  Visit&& visit) {
+  const std::int64_t stride[3] = {1, dims.x(), static_cast<std::int64_t>(dims.x()) * dims.y()};
+  int key[3], end[3];
+  std::int64_t step_index[3];
+  double t_max[3], t_delta[3];
+  int n = 0;
+  std::int64_t index = 0;
+  for (int a = 0; a < 3; ++a) {
+    key[a] = std::clamp(static_cast<int>(g0[a]), 0, dims[a] - 1);
+    end[a] = std::clamp(static_cast<int>(g1[a]), 0, dims[a] - 1);
+    index += key[a] * stride[a];
+    const double d = g1[a] - g0[a];
+    n += std::abs(end[a] - key[a]);
+    if (d > 0) {
+      step_index[a] = stride[a];
+      t_delta[a] = 1.0 / d;
+      t_max[a] = (key[a] + 1 - g0[a]) / d;
+    } else if (d < 0) {
+      step_index[a] = -stride[a];
+      t_delta[a] = -1.0 / d;
+      t_max[a] = (g0[a] - key[a]) / -d;
+    } else {
+      step_index[a] = 0;
+      t_delta[a] = std::numeric_limits<double>::infinity();
+      t_max[a] = std::numeric_limits<double>::infinity();
+    }
+  }
+  // Remaining steps per axis guard against round-off stepping an axis past its end voxel.
+  int left[3] = {std::abs(end[0] - key[0]), std::abs(end[1] - key[1]), std::abs(end[2] - key[2])};
+  visit(static_cast<std::uint32_t>(index));
+  for (int i = 0; i < n; ++i) {
+    int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    if (left[a] == 0) a = left[0] ? 0 : (left[1] ? 1 : 2);
+    --left[a];
+    index += step_index[a];
+    t_max[a] += t_delta[a];
+    visit(static_cast<std::uint32_t>(index));
+  }
+  return static_cast<std::size_t>(n) + 1;
+}
+
+}  // namespace vantage::map::detail

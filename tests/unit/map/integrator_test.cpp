@@ -1,0 +1,246 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "synthetic_scan.hpp"
+#include "vantage/map/probabilistic_map.hpp"
+#include "vantage/map/scan_integrator.hpp"
+
+using namespace vantage;
+using namespace vantage::map;
+
+namespace {
+
+struct Fixture : ::testing::Test {
+  sensor_model::SensorSpec spec;
+  sensor_model::RayTable rays{spec};
+  test::Scene scene = test::object_and_backdrop();
+  GridSpec grid;
+};
+
+Eigen::Vector3d endpoint(const sensor_model::RangeImage& img, const sensor_model::RayTable& rays, int i) {
+  return img.T_world_sensor * (rays.dir(i).cast<double>() * img.ranges_m[static_cast<std::size_t>(i)]);
+}
+
+}  // namespace
+
+TEST_F(Fixture, ScanMarksEndpointsOccupiedFreeInFrontUnknownBehind) {
+  const auto img = test::render(scene, rays, test::orbit_pose(0, 1), 0, 1, false);
+  ProbabilisticMap map(grid);
+  ScanIntegrator integ;
+  auto r = integ.integrate(map, img);
+  ASSERT_TRUE(r) << r.error().describe();
+  const OccupancyMap& m = map.occupancy();
+  // Every finite return inside the grid is an occupied voxel.
+  std::size_t finite = 0;
+  for (const int i : rays.cone_pixels()) {
+    const float range = img.ranges_m[static_cast<std::size_t>(i)];
+    if (!std::isfinite(range)) continue;
+    const Eigen::Vector3d p = endpoint(img, rays, i);
+    if (!grid.contains(grid.key_at(p))) continue;
+    ++finite;
+    ASSERT_EQ(m.at(p), Occupancy::kOccupied) << "pixel " << i;
+  }
+  EXPECT_GT(finite, 30000u);
+  // Along the view axis: free halfway to the object, occupied on its surface, unknown behind it.
+  const Eigen::Vector3d o = img.T_world_sensor.translation();
+  const Eigen::Vector3d c(0.0, 0.0, 0.6);
+  const Eigen::Vector3d dir = (c - o).normalized();
+  EXPECT_EQ(m.at(o + dir * 0.4), Occupancy::kFree);
+  EXPECT_EQ(m.at(c + dir * 0.2), Occupancy::kUnknown);
+  // Free space beside the object, in front of the wall.
+  EXPECT_EQ(m.at(Eigen::Vector3d(0.5, 0.9, 0.6)), Occupancy::kFree);
+  // On a fresh map every observed voxel changed: the delta lists them all, ascending.
+  const auto& ch = r->delta.changes;
+  EXPECT_EQ(ch.size(), grid.voxel_count() - m.count(Occupancy::kUnknown));
+  EXPECT_TRUE(std::is_sorted(ch.begin(), ch.end(), [](auto& a, auto& b) { return a.first < b.first; }));
+  EXPECT_TRUE(std::adjacent_find(ch.begin(), ch.end(), [](auto& a, auto& b) { return a.first == b.first; }) == ch.end());
+  EXPECT_EQ(r->delta.base_version, 0u);
+  EXPECT_EQ(r->delta.new_version, 1u);
+  EXPECT_EQ(map.version(), 1u);
+}
+
+TEST_F(Fixture, FreeSetIsSubsetOfExactTraversalAndHitsAreEqual) {
+  IntegratorSettings settings;
+  for (int k = 0; k < 3; ++k) {
+    const auto img = test::render(scene, rays, test::orbit_pose(k, 3), static_cast<std::uint64_t>(k), 10u + static_cast<unsigned>(k));
+    ProbabilisticMap ours(grid);
+    ScanIntegrator integ(settings);
+    ASSERT_TRUE(integ.integrate(ours, img));
+    const ExactTouched ex = exact_touched(grid, img, rays, settings);
+    std::size_t hits = 0;
+    for (std::uint32_t i = 0; i < grid.voxel_count(); ++i) hits += ours.occupancy().at_index(i) == Occupancy::kOccupied;
+    EXPECT_EQ(hits, ex.hits.size());
+    for (const auto i : ex.hits) ASSERT_EQ(ours.occupancy().at_index(i), Occupancy::kOccupied);
+    // Every free voxel of ours is a voxel the exact traversal crossed.
+    std::vector<std::uint8_t> crossed(grid.voxel_count(), 0);
+    for (const auto i : ex.misses) crossed[i] = 1;
+    std::size_t free = 0;
+    for (std::uint32_t i = 0; i < grid.voxel_count(); ++i)
+      if (ours.occupancy().at_index(i) == Occupancy::kFree) {
+        ASSERT_TRUE(crossed[i]) << "voxel " << i << " free but not crossed by any ray";
+        ++free;
+      }
+    EXPECT_GE(static_cast<double>(free), 0.98 * static_cast<double>(ex.misses.size()));
+  }
+}
+
+TEST_F(Fixture, OneAndTwoThreadsGiveTheSameMap) {
+  IntegratorSettings s1, s2;
+  s1.threads = 1;
+  s2.threads = 2;
+  ProbabilisticMap a(grid), b(grid);
+  ScanIntegrator i1(s1), i2(s2);
+  for (int k = 0; k < 4; ++k) {
+    const auto img = test::render(scene, rays, test::orbit_pose(k, 4), static_cast<std::uint64_t>(k), 20u + static_cast<unsigned>(k));
+    auto ra = i1.integrate(a, img);
+    auto rb = i2.integrate(b, img);
+    ASSERT_TRUE(ra && rb);
+    EXPECT_EQ(ra->delta.changes, rb->delta.changes);
+  }
+  EXPECT_TRUE(a.occupancy().same_states(b.occupancy()));
+  EXPECT_TRUE(std::equal(a.log_odds().begin(), a.log_odds().end(), b.log_odds().begin()));
+}
+
+TEST_F(Fixture, NoReturnClearsUpToMaxRangeAndNanOrTooCloseAreSkipped) {
+  sensor_model::RangeImage img;
+  img.spec = spec;
+  img.T_world_sensor = geometry::look_along({0, 0, 0.3}, {1, 0, 0});
+  img.ranges_m.assign(static_cast<std::size_t>(spec.pixel_count()), std::numeric_limits<float>::infinity());
+  IntegratorSettings s;
+  s.max_range_m = 0.8;
+  {
+    ProbabilisticMap map(grid);
+    ScanIntegrator integ(s);
+    ASSERT_TRUE(integ.integrate(map, img));
+    EXPECT_EQ(map.occupancy().at({0.75, 0, 0.3}), Occupancy::kFree);
+    EXPECT_EQ(map.occupancy().at({0.85, 0, 0.3}), Occupancy::kUnknown);
+    EXPECT_EQ(map.occupancy().count(Occupancy::kOccupied), 0u);
+  }
+  {
+    s.clear_no_return = false;
+    ProbabilisticMap map(grid);
+    ScanIntegrator integ(s);
+    auto r = integ.integrate(map, img);
+    ASSERT_TRUE(r);
+    EXPECT_TRUE(r->delta.changes.empty());
+    EXPECT_EQ(map.version(), 1u);  // still a version step
+  }
+  for (const float v : {std::numeric_limits<float>::quiet_NaN(), -std::numeric_limits<float>::infinity(), 0.01f}) {
+    auto bad = img;
+    std::fill(bad.ranges_m.begin(), bad.ranges_m.end(), v);
+    ProbabilisticMap map(grid);
+    ScanIntegrator integ;
+    auto r = integ.integrate(map, bad);
+    ASSERT_TRUE(r);
+    EXPECT_TRUE(r->delta.changes.empty()) << v;
+    EXPECT_EQ(r->stats.rays_used, 0u);
+  }
+}
+
+TEST_F(Fixture, ReturnsOnTheRobotAreNotObstacles) {
+  const auto img = test::render(scene, rays, test::orbit_pose(0, 1), 0, 3, false);
+  // Pretend the object sphere is a robot link (padded by 2 cm).
+  const std::vector<Sphere> robot{{Eigen::Vector3d(0.0, 0.0, 0.6), 0.17}};
+  ProbabilisticMap map(grid);
+  ScanIntegrator integ;
+  auto r = integ.integrate(map, img, robot);
+  ASSERT_TRUE(r);
+  EXPECT_GT(r->stats.rays_self, 5000u);
+  std::size_t occupied_near = 0;
+  for (std::uint32_t i = 0; i < grid.voxel_count(); ++i)
+    if (map.occupancy().at_index(i) == Occupancy::kOccupied && (grid.center(grid.key(i)) - robot[0].center_m).norm() < 0.16) ++occupied_near;  // returns beyond 0.17 lie in voxels centred beyond 0.17 - half diagonal
+  EXPECT_EQ(occupied_near, 0u);
+  EXPECT_GT(map.occupancy().count(Occupancy::kOccupied), 10000u);  // the wall and floor still are
+}
+
+TEST_F(Fixture, SeedFreeMarksSphereVolumesAsAnyUpdate) {
+  ProbabilisticMap map(grid);
+  ScanIntegrator integ;
+  const std::vector<Sphere> robot{{Eigen::Vector3d(0.3, 0.2, 0.4), 0.1}, {Eigen::Vector3d(0.3, 0.2, 0.55), 0.08}};
+  auto r = integ.seed_free(map, robot);
+  ASSERT_TRUE(r);
+  std::size_t inside = 0;
+  for (std::uint32_t i = 0; i < grid.voxel_count(); ++i) {
+    const Eigen::Vector3d c = grid.center(grid.key(i));
+    const bool in = std::any_of(robot.begin(), robot.end(), [&](const Sphere& s) { return (c - s.center_m).norm() <= s.radius_m; });
+    inside += in;
+    ASSERT_EQ(map.occupancy().at_index(i), in ? Occupancy::kFree : Occupancy::kUnknown);
+  }
+  EXPECT_EQ(r->delta.changes.size(), inside);
+  EXPECT_EQ(r->delta.new_version, 1u);
+  // A shrunken copy of the spheres is now known free as a volume.
+  std::vector<Sphere> inner = robot;
+  for (auto& s : inner) s.radius_m -= 0.02;
+  EXPECT_EQ(map.occupancy().spheres(inner), VolumeStatus::kFree);
+  EXPECT_EQ(map.occupancy().spheres(robot), VolumeStatus::kUnknown);
+  EXPECT_FALSE(integ.seed_free(map, std::vector<Sphere>{{Eigen::Vector3d(NAN, 0, 0), 0.1}}));
+}
+
+TEST_F(Fixture, BadInputIsRejectedWithTheMapUnchanged) {
+  ProbabilisticMap map(grid);
+  ScanIntegrator integ;
+  const auto good = test::render(scene, rays, test::orbit_pose(0, 1), 0, 4);
+  ASSERT_TRUE(integ.integrate(map, good));
+  const auto states = map.occupancy().encode_snapshot();
+  const std::vector<std::int8_t> log_odds(map.log_odds().begin(), map.log_odds().end());
+
+  auto wrong_length = good;
+  wrong_length.ranges_m.pop_back();
+  auto nan_pose = good;
+  nan_pose.T_world_sensor.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  auto far_pose = good;
+  far_pose.T_world_sensor.translation() = Eigen::Vector3d(10.0, 0.0, 1.0);
+  auto skewed = good;
+  skewed.T_world_sensor.linear() *= 1.5;
+  auto bad_spec = good;
+  bad_spec.spec.width = 0;
+  struct Case {
+    const char* name;
+    const sensor_model::RangeImage* img;
+    ErrorCode code;
+  };
+  for (const Case& c : {Case{"wrong length", &wrong_length, ErrorCode::kInvalidArgument}, Case{"nan pose", &nan_pose, ErrorCode::kInvalidArgument},
+                        Case{"far pose", &far_pose, ErrorCode::kOutOfRange}, Case{"non-rigid", &skewed, ErrorCode::kInvalidArgument},
+                        Case{"bad spec", &bad_spec, ErrorCode::kInvalidArgument}}) {
+    auto r = integ.integrate(map, *c.img);
+    ASSERT_FALSE(r) << c.name;
+    EXPECT_EQ(r.error().code, c.code) << c.name << ": " << r.error().describe();
+    EXPECT_FALSE(r.error().message.empty());
+  }
+  EXPECT_FALSE(integ.integrate(map, good, std::vector<Sphere>{{Eigen::Vector3d(0, 0, 0), NAN}}));
+  EXPECT_EQ(map.version(), 1u);
+  EXPECT_EQ(map.occupancy().encode_snapshot(), states);
+  EXPECT_TRUE(std::equal(log_odds.begin(), log_odds.end(), map.log_odds().begin()));
+}
+
+TEST(ProbabilisticMap, LogOddsFollowOctomapDefaultsWithClamping) {
+  GridSpec g;
+  g.dims = {8, 8, 8};
+  ProbabilisticMap m(g);
+  EXPECT_EQ(m.hit_q(), 27);     // 0.847 * 32
+  EXPECT_EQ(m.miss_q(), -13);   // -0.405 * 32
+  EXPECT_EQ(m.clamp_min_q(), -64);
+  EXPECT_EQ(m.clamp_max_q(), 112);
+  const std::vector<std::uint32_t> one{5}, none;
+  // Five hits then one miss: still occupied (noise does not flicker it).
+  for (int k = 0; k < 5; ++k) m.update(one, none);
+  EXPECT_EQ(m.log_odds_at(5), 112);  // clamped
+  auto d = m.update(none, one);
+  EXPECT_TRUE(d.changes.empty());
+  EXPECT_EQ(m.occupancy().at_index(5), Occupancy::kOccupied);
+  // Many misses clamp at the minimum, from where 3 hits make it occupied again (2 do not).
+  for (int k = 0; k < 50; ++k) m.update(none, one);
+  EXPECT_EQ(m.log_odds_at(5), -64);
+  m.update(one, none);
+  m.update(one, none);
+  EXPECT_EQ(m.occupancy().at_index(5), Occupancy::kFree);
+  d = m.update(one, none);
+  ASSERT_EQ(d.changes.size(), 1u);
+  EXPECT_EQ(d.changes[0], std::make_pair(5u, Occupancy::kOccupied));
+  // A hit and a miss on one voxel in one update count as a hit.
+  const std::vector<std::uint32_t> six{6};
+  m.update(six, six);
+  EXPECT_EQ(m.log_odds_at(6), 27);
+  EXPECT_EQ(m.version(), 60u);
+}
