@@ -1,0 +1,113 @@
+// vantage_compare: the comparison harness. Runs the whole system (vantage_launch, every service
+// its own process) for each scene x view planner x seed with the same view budget, then prints one
+// table from the run reports: views to reach 80/90/95 % ground-truth coverage of the scannable
+// surface, final coverage, path length and planning time per view.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+int run_process(std::vector<std::string> args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string views_to(const json& iterations, double threshold) {
+  for (const auto& it : iterations) {
+    if (it.contains("ground_truth") && it["ground_truth"].at("scannable_coverage").get<double>() >= threshold) {
+      return std::to_string(it.at("iteration").get<int>());
+    }
+  }
+  return "-";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Vantage comparison harness: the paper's NBV against volumetric information gain and random views"};
+  std::vector<std::string> scenes = {"bunny", "chair"};
+  std::vector<std::string> methods = {"paper", "volumetric", "random"};
+  std::vector<unsigned> seeds = {1};
+  int max_views = 20;
+  std::string out = "runs/compare";
+  app.add_option("--scenes", scenes, "scene names or files")->capture_default_str();
+  app.add_option("--methods", methods, "view planners")->check(CLI::IsMember({"paper", "volumetric", "random"}))->capture_default_str();
+  app.add_option("--seeds", seeds, "seeds (noise and sampling)")->capture_default_str();
+  app.add_option("--max-views", max_views, "the same view budget for every run")->capture_default_str();
+  app.add_option("--out", out, "folder for the runs and the table")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
+  fs::create_directories(out);
+  std::vector<std::string> rows;
+  const std::string header = fmt::format("{:<10} {:<11} {:>4} {:>6} {:>6} {:>6} {:>6} {:>9} {:>10} {:>8} {:>8} {:>10}  {}",
+                                         "scene", "method", "seed", "views", "->80%", "->90%", "->95%", "coverage",
+                                         "scannable", "joint_rad", "sensor_m", "plan_s/view", "ended");
+  for (const auto& scene : scenes) {
+    for (const auto& method : methods) {
+      for (unsigned seed : seeds) {
+        const fs::path run_dir = fs::path(out) / fmt::format("{}-{}-{}", fs::path(scene).stem().string(), method, seed);
+        fs::remove_all(run_dir);
+        std::printf("== %s / %s / seed %u -> %s\n", scene.c_str(), method.c_str(), seed, run_dir.c_str());
+        std::fflush(stdout);
+        const int code = run_process({(bin / "vantage_launch").string(), "--scene", scene, "--method", method,
+                                      "--seed", std::to_string(seed), "--max-views", std::to_string(max_views),
+                                      "--out", run_dir.string()});
+        if (!fs::exists(run_dir / "report.json")) {
+          rows.push_back(fmt::format("{:<10} {:<11} {:>4}  run failed (exit {}), see {}", scene, method, seed, code,
+                                     (run_dir / "logs").string()));
+          continue;
+        }
+        std::ifstream in(run_dir / "report.json");
+        std::stringstream text;
+        text << in.rdbuf();
+        const json r = json::parse(text.str());
+        const auto& its = r.at("iterations");
+        double planning = 0.0, coverage = 0.0, scannable = 0.0;
+        for (const auto& it : its) planning += it.at("planning_compute_s").get<double>();
+        if (!its.empty() && its.back().contains("ground_truth")) {
+          coverage = its.back()["ground_truth"].at("coverage").get<double>();
+          scannable = its.back()["ground_truth"].at("scannable_coverage").get<double>();
+        }
+        rows.push_back(fmt::format(
+            "{:<10} {:<11} {:>4} {:>6} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}", r.at("scene").get<std::string>(),
+            method, seed, its.size(), views_to(its, 0.80), views_to(its, 0.90), views_to(its, 0.95), 100 * coverage,
+            100 * scannable, r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
+            its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.at("termination").get<std::string>()));
+      }
+    }
+  }
+  std::ofstream table(fs::path(out) / "table.txt");
+  std::printf("\n%s\n", header.c_str());
+  table << header << '\n';
+  for (const auto& row : rows) {
+    std::printf("%s\n", row.c_str());
+    table << row << '\n';
+  }
+  std::printf("\nviews to reach a ground-truth coverage of the scannable surface; table in %s\n",
+              (fs::path(out) / "table.txt").c_str());
+  return 0;
+}
