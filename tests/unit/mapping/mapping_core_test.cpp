@@ -1,0 +1,165 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "synthetic_scan.hpp"
+#include "vantage/config/yaml.hpp"
+#include "vantage/map/map_replica.hpp"
+#include "vantage/map/octomap_io.hpp"
+#include "vantage/mapping/mapping_core.hpp"
+
+using namespace vantage;
+using namespace vantage::mapping;
+
+namespace {
+
+/// A stand-in robot: one sphere whose centre is joint 0's value along x (kinematics lives in the node).
+void fake_robot(const std::array<double, 6>& q, std::vector<map::Sphere>& out) {
+  out.push_back({Eigen::Vector3d(q[0], -1.0, 0.3), 0.1});
+}
+
+sensor_model::RangeImage scan(int k, int n) {
+  static const sensor_model::SensorSpec spec;
+  static const sensor_model::RayTable rays(spec);
+  static const auto scene = map::test::object_and_backdrop();
+  auto img = map::test::render(scene, rays, map::test::orbit_pose(k, n), static_cast<std::uint64_t>(k + 1), 70u + static_cast<unsigned>(k));
+  img.joints_rad = {0.0, 0, 0, 0, 0, 0};
+  return img;
+}
+
+}  // namespace
+
+TEST(MappingCore, SeedThenScansProduceChainedDeltasAReplicaFollows) {
+  MappingSettings s;
+  s.snapshot_every_scans = 2;
+  s.snapshot_period_s = 0;
+  MappingCore core(map::GridSpec{}, s, fake_robot);
+  map::MapReplica replica;
+  auto seed = core.seed_free({0.2, 0, 0, 0, 0, 0});
+  ASSERT_TRUE(seed) << seed.error().describe();
+  EXPECT_TRUE(core.seeded());
+  EXPECT_EQ(core.map().occupancy().at({0.2, -1.0, 0.3}), map::Occupancy::kFree);
+  ASSERT_TRUE(replica.on_delta(seed->encoded));
+  EXPECT_FALSE(core.snapshot_due(0.0));
+  for (int k = 0; k < 3; ++k) {
+    auto r = core.integrate(scan(k, 3));
+    ASSERT_TRUE(r) << r.error().describe();
+    EXPECT_EQ(r->base_version + 1, r->new_version);
+    EXPECT_EQ(r->sequence, static_cast<std::uint64_t>(k + 1));
+    auto out = replica.on_delta(r->encoded);
+    ASSERT_TRUE(out);
+    EXPECT_EQ(*out, map::MapReplica::Outcome::kApplied);
+    if (k == 0) {
+      EXPECT_TRUE(core.snapshot_due(1.0));  // seed + one scan = 2 updates
+      const auto snap = core.snapshot();
+      core.mark_snapshot_published(1.0);
+      map::MapReplica late;
+      ASSERT_TRUE(late.on_snapshot(snap));
+      EXPECT_TRUE(late.map().same_states(core.map().occupancy()));
+      EXPECT_FALSE(core.snapshot_due(1.0));
+    }
+  }
+  EXPECT_TRUE(replica.map().same_states(core.map().occupancy()));
+  EXPECT_EQ(core.integrate_timing().count, 3u);
+  EXPECT_GT(core.integrate_timing().mean_s(), 0.0);
+}
+
+TEST(MappingCore, DuplicatesAndBadScansAreRejectedAndCounted) {
+  MappingCore core(map::GridSpec{}, MappingSettings{}, fake_robot);
+  const auto img = scan(0, 1);
+  ASSERT_TRUE(core.integrate(img));
+  const auto v = core.version();
+  auto dup = core.integrate(img);
+  ASSERT_FALSE(dup);
+  auto bad = scan(0, 1);
+  bad.sequence = 9;
+  bad.ranges_m.resize(10);
+  EXPECT_FALSE(core.integrate(bad));
+  bad = scan(0, 1);
+  bad.sequence = 10;
+  bad.joints_rad[2] = NAN;
+  EXPECT_FALSE(core.integrate(bad));
+  bad.joints_rad[2] = 0;
+  geometry::Pose nan_pose = bad.T_world_sensor;
+  nan_pose.translation().z() = NAN;
+  EXPECT_FALSE(core.integrate(bad, nan_pose));
+  EXPECT_EQ(core.version(), v);
+  EXPECT_EQ(core.rejected_count(), 4u);
+}
+
+TEST(MappingCore, SelfFilterUsesTheRobotSpheresWithPadding) {
+  // The robot "sphere" placed on the object: its returns are not obstacles.
+  auto robot = [](const std::array<double, 6>&, std::vector<map::Sphere>& out) { out.push_back({Eigen::Vector3d(0, 0, 0.6), 0.15}); };
+  MappingSettings s;
+  s.self_filter_padding_m = 0.02;
+  MappingCore core(map::GridSpec{}, s, robot);
+  auto r = core.integrate(scan(0, 1));
+  ASSERT_TRUE(r);
+  EXPECT_GT(r->stats.rays_self, 5000u);
+  EXPECT_EQ(core.map().occupancy().sphere({Eigen::Vector3d(0, 0, 0.6), 0.15}), map::VolumeStatus::kUnknown);
+}
+
+TEST(MappingCore, CorrectedPoseIsUsedWhenGiven) {
+  MappingCore a(map::GridSpec{}, MappingSettings{}), b(map::GridSpec{}, MappingSettings{});
+  auto img = scan(0, 1);
+  const geometry::Pose truth = img.T_world_sensor;
+  auto measured = img;
+  measured.T_world_sensor.translation().x() += 0.05;  // what the arm reported
+  auto ra = a.integrate(measured, truth);
+  auto rb = b.integrate(img);
+  ASSERT_TRUE(ra && rb);
+  EXPECT_TRUE(ra->pose_corrected);
+  EXPECT_TRUE(a.map().occupancy().same_states(b.map().occupancy()));
+}
+
+TEST(MappingCore, WritesTheFinalMap) {
+  MappingCore core(map::GridSpec{}, MappingSettings{});
+  ASSERT_TRUE(core.integrate(scan(0, 1)));
+  const auto file = std::filesystem::temp_directory_path() / ("mapping_core_" + std::to_string(::getpid()) + ".bt");
+  ASSERT_TRUE(core.write_map(file));
+  auto back = map::read_octomap(file);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->occupancy().count_differences(core.map().occupancy()), 0u);
+  std::filesystem::remove(file);
+}
+
+TEST(MappingSettings, ReadsYamlAndRejectsBadValues) {
+  const auto node = config::Node::parse("max_range_m: 2.5\nthreads: 1\nuse_registered_pose: true\nsnapshot_every_scans: 3\nfinal_map: /tmp/x.bt\n");
+  const auto s = MappingSettings::from_yaml(node);
+  EXPECT_DOUBLE_EQ(s.integrator.max_range_m, 2.5);
+  EXPECT_EQ(s.integrator.threads, 1);
+  EXPECT_TRUE(s.use_registered_pose);
+  EXPECT_EQ(s.snapshot_every_scans, 3);
+  EXPECT_EQ(s.final_map, "/tmp/x.bt");
+  EXPECT_THROW(MappingSettings::from_yaml(config::Node::parse("threads: 3\n")), ConfigError);
+  EXPECT_THROW(MappingSettings::from_yaml(config::Node::parse("max_rnage_m: 2\n")), ConfigError);
+  EXPECT_THROW(MappingSettings::from_yaml(config::Node::parse("final_map: /tmp/x.txt\n")), ConfigError);
+  EXPECT_THROW(MappingSettings::from_yaml(config::Node::parse("prob_hit: 0.3\n")), ConfigError);
+}
+
+TEST(PoseSync, WaitsForTheCorrectionOrTheTimeout) {
+  PoseSync sync(true, 2.0);
+  auto a = scan(0, 2), b = scan(1, 2);
+  sync.add_image(a, 0.0);
+  sync.add_image(b, 0.5);
+  EXPECT_TRUE(sync.pop_ready(1.0).empty());
+  geometry::Pose corr = a.T_world_sensor;
+  corr.translation().x() += 0.01;
+  sync.add_correction(b.sequence, std::nullopt, 1.1);  // b's registration failed: measured pose
+  sync.add_correction(a.sequence, corr, 1.2);
+  auto ready = sync.pop_ready(1.3);
+  ASSERT_EQ(ready.size(), 2u);
+  EXPECT_EQ(ready[0].image.sequence, a.sequence);
+  ASSERT_TRUE(ready[0].corrected);
+  EXPECT_TRUE(ready[0].corrected->isApprox(corr));
+  EXPECT_FALSE(ready[1].corrected);
+  EXPECT_FALSE(ready[1].timed_out);
+  sync.add_image(scan(0, 2), 5.0);
+  EXPECT_TRUE(sync.pop_ready(6.0).empty());
+  ready = sync.pop_ready(7.5);
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_TRUE(ready[0].timed_out);
+  PoseSync direct(false, 2.0);
+  direct.add_image(scan(0, 1), 0.0);
+  EXPECT_EQ(direct.pop_ready(0.0).size(), 1u);
+}
