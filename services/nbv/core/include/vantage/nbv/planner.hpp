@@ -1,0 +1,105 @@
+#pragma once
+// One entry point for the node and the comparison harness: the paper's target-cone search or a
+// baseline (random views; volumetric information gain after Vasquez-Gomez et al. 2014 and
+// Delmerico et al. 2018), all over the same viewpoint space, all answering with ViewCandidates.
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "vantage/core/error.hpp"
+#include "vantage/nbv/candidates.hpp"
+#include "vantage/nbv/normals.hpp"
+#include "vantage/nbv/occlusion.hpp"
+#include "vantage/nbv/search.hpp"
+#include "vantage/nbv/targets.hpp"
+#include "vantage/nbv/viewpoint_space.hpp"
+#include "vantage/sensor_model/range_image.hpp"
+
+namespace vantage::map {
+class OccupancyMap;
+}
+
+namespace vantage::nbv {
+
+enum class Method : std::uint8_t {
+  kTargetCones = 0,      ///< the paper's search (Algorithm 1)
+  kRandom = 1,           ///< random viewpoints whose cone contains the ROI centre
+  kInformationGain = 2,  ///< unknown voxels visible from the view, on a sample of V
+};
+std::string_view to_string(Method m);
+/// "target_cones", "random", "information_gain".
+Expected<Method> method_from_string(std::string_view s);
+
+struct BaselineSettings {
+  std::uint64_t seed = 1;        ///< random generator seed (mixed with the request's sequence)
+  int sample_count = 1500;       ///< viewpoints scored by information gain
+  int ray_stride = 8;            ///< information gain: every ray_stride-th pixel in u and v
+};
+
+struct PlannerSettings {
+  Method method = Method::kTargetCones;
+  ViewpointSpaceSettings space;
+  SearchSettings search;          ///< fov/ranges/breakdown are overwritten from the sensor spec
+  NormalSettings normals;
+  OverlapSettings overlap;
+  SelectionSettings selection;
+  BaselineSettings baseline;
+};
+
+struct PlanInput {
+  std::span<Target> targets;                    ///< normals are (re)estimated in place
+  const map::OccupancyMap* map = nullptr;       ///< occlusion and information gain; null = none
+  std::span<const Eigen::Vector3f> model_points;///< the object model S
+  std::uint64_t sequence = 0;                   ///< mixed into the baselines' seed
+};
+
+struct PlanResult {
+  Method method = Method::kTargetCones;
+  std::vector<ViewCandidate> candidates;   ///< best first
+  std::size_t targets_used = 0;
+  NormalStats normals;
+  SearchStats search;
+  SelectionStats selection;
+  double normals_ms = 0.0;
+  double grid_ms = 0.0;                    ///< occlusion grid rebuild (0 when cached)
+  double total_ms = 0.0;
+};
+
+class NbvPlanner {
+ public:
+  /// The viewpoint space is centred on `roi_center_m`. Throws ConfigError on bad settings.
+  NbvPlanner(const Eigen::Vector3d& roi_center_m, const sensor_model::SensorSpec& sensor, const PlannerSettings& settings);
+  ~NbvPlanner();
+
+  const ViewpointSpace& space() const { return *space_; }
+  const PlannerSettings& settings() const { return settings_; }
+  /// Disable positions outside `box` (e.g. the workspace, or above the table only).
+  void restrict_positions(const Eigen::AlignedBox3d& box) { space_->restrict_positions(box); }
+
+  /// Rejects non-finite targets or model points (kInvalidArgument, with the index).
+  Expected<PlanResult> plan(const PlanInput& input, Method method);
+  Expected<PlanResult> plan(const PlanInput& input) { return plan(input, settings_.method); }
+
+ private:
+  Expected<PlanResult> plan_targets(const PlanInput& input, PlanResult result);
+  Expected<PlanResult> plan_random(const PlanInput& input, PlanResult result);
+  Expected<PlanResult> plan_information_gain(const PlanInput& input, PlanResult result);
+  const OcclusionGrid* grid_for(const map::OccupancyMap* map, double& ms);
+  std::vector<std::uint32_t> views_at_center(std::uint32_t position) const;
+
+  PlannerSettings settings_;
+  sensor_model::SensorSpec sensor_;
+  std::unique_ptr<ViewpointSpace> space_;
+  std::unique_ptr<NbvSearch> search_;
+  std::unique_ptr<sensor_model::RayTable> rays_;
+  OcclusionGrid grid_;
+  std::uint64_t grid_version_ = 0;
+  const map::OccupancyMap* grid_map_ = nullptr;
+  bool grid_valid_ = false;
+  std::vector<std::uint32_t> counts_;
+};
+
+}  // namespace vantage::nbv

@@ -1,0 +1,182 @@
+#include "vantage/nbv/planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <random>
+#include <string>
+
+#include "vantage/map/occupancy_map.hpp"
+
+namespace vantage::nbv {
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+}  // namespace
+
+std::string_view to_string(Method m) {
+  switch (m) {
+    case Method::kTargetCones: return "target_cones";
+    case Method::kRandom: return "random";
+    case Method::kInformationGain: return "information_gain";
+  }
+  return "unknown";
+}
+
+Expected<Method> method_from_string(std::string_view s) {
+  if (s == "target_cones") return Method::kTargetCones;
+  if (s == "random") return Method::kRandom;
+  if (s == "information_gain") return Method::kInformationGain;
+  return fail(ErrorCode::kInvalidArgument, "nbv: unknown method '" + std::string(s) +
+                                               "' (target_cones, random, information_gain)");
+}
+
+NbvPlanner::NbvPlanner(const Eigen::Vector3d& roi_center_m, const sensor_model::SensorSpec& sensor,
+                       const PlannerSettings& settings)
+    : settings_(settings), sensor_(sensor) {
+  if (auto ok = sensor_.validate(); !ok) throw ConfigError("nbv: sensor: " + ok.error().message);
+  settings_.search.fov_rad = sensor_.fov_rad;
+  settings_.search.min_range_m = sensor_.min_range_m;
+  settings_.search.max_range_m = sensor_.max_range_m;
+  settings_.search.breakdown_angle_rad = sensor_.breakdown_angle_rad;
+  space_ = std::make_unique<ViewpointSpace>(roi_center_m, settings_.space);
+  search_ = std::make_unique<NbvSearch>(*space_, settings_.search);
+  rays_ = std::make_unique<sensor_model::RayTable>(sensor_);
+}
+
+NbvPlanner::~NbvPlanner() = default;
+
+const OcclusionGrid* NbvPlanner::grid_for(const map::OccupancyMap* map, double& ms) {
+  ms = 0.0;
+  if (map == nullptr) return nullptr;
+  if (!grid_valid_ || grid_map_ != map || grid_version_ != map->version()) {
+    const auto t0 = Clock::now();
+    grid_ = OcclusionGrid::from_map(*map, settings_.search.occlusion.unknown_blocks);
+    grid_version_ = map->version();
+    grid_map_ = map;
+    grid_valid_ = true;
+    ms = ms_since(t0);
+  }
+  return &grid_;
+}
+
+std::vector<std::uint32_t> NbvPlanner::views_at_center(std::uint32_t position) const {
+  // orientations whose gaze cone contains the ROI centre
+  std::vector<std::uint32_t> out;
+  const Eigen::Vector3d to_c = (space_->center() - space_->position(position)).normalized();
+  const double c = std::cos(sensor_.fov_rad / 2);
+  for (std::uint32_t o = 0; o < space_->orientation_count(); ++o)
+    if (space_->axis(o).dot(to_c) >= c) out.push_back(position * space_->orientation_count() + o);
+  return out;
+}
+
+Expected<PlanResult> NbvPlanner::plan(const PlanInput& input, Method method) {
+  const auto t0 = Clock::now();
+  for (std::size_t i = 0; i < input.targets.size(); ++i)
+    if (!input.targets[i].position_m.allFinite())
+      return fail(ErrorCode::kInvalidArgument, "nbv: target " + std::to_string(i) + " has a non-finite position");
+  for (std::size_t i = 0; i < input.model_points.size(); ++i)
+    if (!input.model_points[i].allFinite())
+      return fail(ErrorCode::kInvalidArgument, "nbv: model point " + std::to_string(i) + " is not finite");
+  PlanResult result;
+  result.method = method;
+  Expected<PlanResult> r = fail(ErrorCode::kFailed, "nbv: no method");
+  switch (method) {
+    case Method::kTargetCones: r = plan_targets(input, std::move(result)); break;
+    case Method::kRandom: r = plan_random(input, std::move(result)); break;
+    case Method::kInformationGain: r = plan_information_gain(input, std::move(result)); break;
+  }
+  if (r) r->total_ms = ms_since(t0);
+  return r;
+}
+
+Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult result) {
+  const auto tn = Clock::now();
+  const PointIndex model({input.model_points.begin(), input.model_points.end()});
+  result.normals = estimate_normals(input.targets, model, settings_.normals);
+  result.normals_ms = ms_since(tn);
+  std::vector<SearchTarget> st;
+  st.reserve(input.targets.size());
+  std::vector<Eigen::Vector3d> target_points;
+  for (const Target& t : input.targets) {
+    st.push_back({t.position_m, t.normal});
+    target_points.push_back(t.position_m);
+  }
+  result.targets_used = st.size();
+  const OcclusionGrid* grid = grid_for(input.map, result.grid_ms);
+  auto stats = search_->run(st, grid, counts_);
+  if (!stats) return std::unexpected(stats.error());
+  result.search = *stats;
+  const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
+  result.candidates = select_top(*space_, counts_, input.model_points.empty() ? nullptr : &overlap, settings_.overlap,
+                                 settings_.selection, &result.selection);
+  return result;
+}
+
+Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult result) {
+  std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence);
+  std::vector<std::uint32_t> enabled;
+  for (std::uint32_t p = 0; p < space_->position_count(); ++p)
+    if (space_->position_enabled(p)) enabled.push_back(p);
+  if (enabled.empty()) return fail(ErrorCode::kFailed, "nbv: no enabled viewpoint position");
+  std::vector<Eigen::Vector3d> target_points;
+  for (const Target& t : input.targets) target_points.push_back(t.position_m);
+  const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
+  const int k = settings_.selection.top_k;
+  for (int tries = 0; static_cast<int>(result.candidates.size()) < k && tries < 50 * k; ++tries) {
+    const std::uint32_t pos = enabled[rng() % enabled.size()];
+    const auto views = views_at_center(pos);
+    const std::uint32_t v = views.empty() ? pos * space_->orientation_count() + static_cast<std::uint32_t>(rng() % space_->orientation_count())
+                                          : views[rng() % views.size()];
+    ViewCandidate c = make_candidate(*space_, v);
+    if (!input.model_points.empty()) {
+      c.overlap_fraction = overlap.fraction(c.T_world_sensor);
+      c.overlap_ok = c.overlap_fraction >= settings_.overlap.min_fraction;
+    }
+    result.candidates.push_back(c);
+  }
+  return result;
+}
+
+Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, PlanResult result) {
+  if (input.map == nullptr) return fail(ErrorCode::kInvalidArgument, "nbv: information gain needs a map");
+  std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence + 1);
+  std::vector<std::uint32_t> enabled;
+  for (std::uint32_t p = 0; p < space_->position_count(); ++p)
+    if (space_->position_enabled(p)) enabled.push_back(p);
+  if (enabled.empty()) return fail(ErrorCode::kFailed, "nbv: no enabled viewpoint position");
+  std::vector<Eigen::Vector3d> target_points;
+  for (const Target& t : input.targets) target_points.push_back(t.position_m);
+  const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
+  map::VisibilityOptions vo;
+  vo.ray_stride = std::max(1, settings_.baseline.ray_stride);
+  std::vector<ViewCandidate> scored;
+  for (int i = 0; i < settings_.baseline.sample_count; ++i) {
+    const std::uint32_t pos = enabled[rng() % enabled.size()];
+    const auto views = views_at_center(pos);
+    if (views.empty()) continue;
+    ViewCandidate c = make_candidate(*space_, views[rng() % views.size()]);
+    // a viewpoint inside an obstacle or unknown space is not a view (it could not be reached)
+    if (input.map->at(c.position_m) == map::Occupancy::kOccupied) continue;
+    c.score = static_cast<double>(input.map->count_unknown_visible(c.T_world_sensor, *rays_, vo));
+    scored.push_back(c);
+  }
+  std::sort(scored.begin(), scored.end(), [](const ViewCandidate& a, const ViewCandidate& b) {
+    return a.score != b.score ? a.score > b.score : a.viewpoint < b.viewpoint;
+  });
+  for (ViewCandidate& c : scored) {
+    if (static_cast<int>(result.candidates.size()) >= settings_.selection.top_k) break;
+    if (!input.model_points.empty()) {
+      ++result.selection.examined;
+      c.overlap_fraction = overlap.fraction(c.T_world_sensor);
+      c.overlap_ok = c.overlap_fraction >= settings_.overlap.min_fraction;
+      if (!c.overlap_ok && settings_.selection.require_overlap) {
+        ++result.selection.rejected_overlap;
+        continue;
+      }
+    }
+    result.candidates.push_back(c);
+  }
+  return result;
+}
+
+}  // namespace vantage::nbv

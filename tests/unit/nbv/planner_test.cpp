@@ -1,0 +1,114 @@
+// The planner facade on the box scene: the paper's method, the baselines, and bad input.
+#include <gtest/gtest.h>
+
+#include "box_scene.hpp"
+#include "vantage/map/probabilistic_map.hpp"
+#include "vantage/map/scan_integrator.hpp"
+#include "vantage/nbv/planner.hpp"
+
+namespace vantage::nbv {
+namespace {
+using namespace testing;
+
+struct PlannerFixture : ::testing::Test {
+  sensor_model::SensorSpec spec = [] {
+    sensor_model::SensorSpec s;
+    s.width = s.height = 160;
+    return s;
+  }();
+  sensor_model::RayTable rays{spec};
+  Eigen::AlignedBox3d roi{Eigen::Vector3d(-0.3, -0.3, -0.05), Eigen::Vector3d(0.3, 0.3, 0.4)};
+  map::GridSpec grid = [] {
+    map::GridSpec g;
+    g.origin_m = Eigen::Vector3d(-1.28, -1.28, -0.02);
+    return g;
+  }();
+  map::ProbabilisticMap pmap{grid};
+  TargetSet set{TargetSettings{}, roi};
+  std::vector<Eigen::Vector3f> model;
+
+  void SetUp() override {
+    const auto img = scan(Eigen::Vector3d(-0.7, 0.05, 0.55), rays, 1);
+    ASSERT_TRUE(set.add_scan(img, rays, img.T_world_sensor).has_value());
+    model = hits(img, rays);
+    map::ScanIntegrator integrator;
+    ASSERT_TRUE(integrator.integrate(pmap, img).has_value());
+  }
+  PlannerSettings settings(Method m) const {
+    PlannerSettings s;
+    s.method = m;
+    s.space.radii_m = {0.45, 0.6, 0.75};
+    s.space.position_theta_cells = s.space.position_phi_cells = 24;
+    s.space.orientation_theta_cells = s.space.orientation_phi_cells = 24;
+    s.selection.top_k = 8;
+    s.baseline.sample_count = 300;
+    return s;
+  }
+  Eigen::Vector3d center() const { return Eigen::Vector3d(0, 0, 0.1); }
+};
+
+TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
+  NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
+  planner.restrict_positions(Eigen::AlignedBox3d(Eigen::Vector3d(-2, -2, 0.05), Eigen::Vector3d(2, 2, 2)));
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1};
+  auto r = planner.plan(in);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  ASSERT_EQ(r->candidates.size(), 8U);
+  EXPECT_GT(r->search.occluded, 0U);
+  for (std::size_t i = 0; i < r->candidates.size(); ++i) {
+    const auto& c = r->candidates[i];
+    if (i > 0) {
+      EXPECT_LE(c.count, r->candidates[i - 1].count);
+    }
+    EXPECT_TRUE(c.roll_free);
+    EXPECT_TRUE(c.overlap_ok);
+    EXPECT_GE(c.overlap_fraction, planner.settings().overlap.min_fraction);
+    EXPECT_LE(c.overlap_fraction, 1.0);
+    EXPECT_NEAR((c.T_world_sensor.translation() - c.position_m).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((c.T_world_sensor.linear().col(2) - c.axis).norm(), 0.0, 1e-9);
+    EXPECT_GT(c.position_m.z(), 0.05);
+  }
+  // the first scan came from -x: the unseen floor and face lie on the +x side
+  EXPECT_GT(r->candidates.front().position_m.x(), 0.0);
+  EXPECT_GT(r->candidates.front().count, set.size() / 10);
+}
+
+TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
+  NbvPlanner random(center(), spec, settings(Method::kRandom));
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3};
+  auto r = random.plan(in);
+  ASSERT_TRUE(r.has_value());
+  ASSERT_EQ(r->candidates.size(), 8U);
+  for (const auto& c : r->candidates) {
+    const double a = std::acos(std::clamp(c.axis.dot((center() - c.position_m).normalized()), -1.0, 1.0));
+    EXPECT_LE(a, spec.fov_rad / 2 + 1e-9);
+  }
+  NbvPlanner gain(center(), spec, settings(Method::kInformationGain));
+  auto g = gain.plan(in);
+  ASSERT_TRUE(g.has_value()) << g.error().message;
+  ASSERT_FALSE(g->candidates.empty());
+  for (std::size_t i = 1; i < g->candidates.size(); ++i) EXPECT_LE(g->candidates[i].score, g->candidates[i - 1].score);
+  EXPECT_GT(g->candidates.front().score, 0.0);
+  // no map: information gain refuses with a reason
+  PlanInput no_map{set.mutable_targets(), nullptr, model, 3};
+  auto bad = gain.plan(no_map);
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+}
+
+TEST_F(PlannerFixture, NonFiniteInputIsRejected) {
+  NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
+  set.mutable_targets()[2].position_m.x() = std::numeric_limits<double>::infinity();
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1};
+  auto r = planner.plan(in);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("target 2"), std::string::npos);
+  set.mutable_targets()[2].position_m.x() = 0.0;
+  model[5].y() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(planner.plan(in).has_value());
+  EXPECT_FALSE(method_from_string("nope").has_value());
+  EXPECT_EQ(*method_from_string("information_gain"), Method::kInformationGain);
+}
+
+}  // namespace
+}  // namespace vantage::nbv
