@@ -1,0 +1,81 @@
+#pragma once
+// The heartbeat every service publishes on vantage/status: state, progress, versions and per-stage
+// timing, so a node stays thin: construct one, attach it to the wait loop, record stages.
+//
+//   StatusPublisher status(participant, "mapping");
+//   status.attach(loop);                       // publishes every second
+//   { auto timer = status.time("integrate"); integrate(scan); }
+//   status.set_state(msg::kStateReady);
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "vantage/dds/participant.hpp"
+#include "vantage/dds/wait_loop.hpp"
+
+namespace vantage::dds {
+
+class StatusPublisher {
+ public:
+  StatusPublisher(Participant& participant, std::string service);
+  /// Publishes a final kStateStopping.
+  ~StatusPublisher();
+  StatusPublisher(const StatusPublisher&) = delete;
+  StatusPublisher& operator=(const StatusPublisher&) = delete;
+
+  /// Publishes at once when the state or detail changes.
+  void set_state(msg::ServiceState state, std::string detail = "");
+  void set_run_id(std::string run_id) { run_id_ = std::move(run_id); }
+  void set_last_sequence(std::uint64_t sequence) { last_sequence_ = sequence; }
+  void set_versions(std::uint64_t map_version, std::uint64_t model_version);
+  void count_processed(std::uint64_t n = 1) { processed_ += n; }
+  /// Readers whose rejected_count() is added to the published rejected count.
+  template <typename T>
+  void watch(const Reader<T>& reader) {
+    rejected_sources_.push_back([&reader] { return reader.rejected_count(); });
+  }
+  /// Adds one timing sample of `stage` (created on first use; at most msg::kMaxStages stages).
+  void record(const std::string& stage, double seconds);
+
+  /// Times a scope into record().
+  class ScopedTimer {
+   public:
+    ScopedTimer(StatusPublisher& owner, std::string stage)
+        : owner_(owner), stage_(std::move(stage)), start_(std::chrono::steady_clock::now()) {}
+    ~ScopedTimer() {
+      owner_.record(stage_, std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+    }
+    ScopedTimer(const ScopedTimer&) = delete;
+    ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+   private:
+    StatusPublisher& owner_;
+    std::string stage_;
+    std::chrono::steady_clock::time_point start_;
+  };
+  [[nodiscard]] ScopedTimer time(std::string stage) { return ScopedTimer(*this, std::move(stage)); }
+
+  /// Publishes now.
+  void publish();
+  /// Publishes every `period` from `loop`.
+  void attach(WaitLoop& loop, std::chrono::nanoseconds period = std::chrono::seconds(1));
+  msg::ServiceState state() const { return state_; }
+
+ private:
+  struct Stage {
+    std::string name;
+    double last_s = 0.0, sum_s = 0.0, max_s = 0.0;
+    std::uint64_t count = 0;
+  };
+  Writer<msg::ServiceStatus> writer_;
+  std::string service_;
+  std::string run_id_;
+  msg::ServiceState state_ = msg::kStateStarting;
+  std::string detail_;
+  std::uint64_t last_sequence_ = 0, map_version_ = 0, model_version_ = 0, processed_ = 0;
+  std::vector<std::function<std::uint64_t()>> rejected_sources_;
+  std::vector<Stage> stages_;
+};
+
+}  // namespace vantage::dds

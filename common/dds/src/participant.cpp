@@ -1,0 +1,323 @@
+#include "vantage/dds/participant.hpp"
+
+#include <cstdlib>
+#include <map>
+#include <set>
+
+#include <fastdds/dds/core/status/LivelinessChangedStatus.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fmt/format.h>
+
+#include "vantage/logging/log.hpp"
+
+#ifndef VANTAGE_DDS_DEFAULT_PROFILES
+#define VANTAGE_DDS_DEFAULT_PROFILES "config/dds/profiles.xml"
+#endif
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace vantage::dds {
+namespace {
+
+std::string env_or(const char* name, std::string fallback) {
+  const char* value = std::getenv(name);
+  return (value != nullptr && *value != '\0') ? std::string(value) : std::move(fallback);
+}
+
+// Fast DDS keeps loaded profiles in a process-wide manager and complains when a file is loaded
+// twice: load each file once.
+void load_profiles_once(const std::string& file) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  std::lock_guard lock(mutex);
+  if (loaded.contains(file)) return;
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
+    throw ConfigError(fmt::format("{}: cannot load the Fast DDS XML profiles (set VANTAGE_DDS_PROFILES)", file));
+  }
+  loaded.insert(file);
+}
+
+// Bounded wait on a predicate over counters updated by DDS listeners.
+template <typename Predicate>
+bool wait_until(std::mutex& mutex, std::condition_variable& cv, std::chrono::nanoseconds timeout, Predicate predicate) {
+  std::unique_lock lock(mutex);
+  return cv.wait_for(lock, timeout, predicate);
+}
+
+}  // namespace
+
+std::string resolve_profiles_file(const ParticipantOptions& options) {
+  if (!options.profiles_file.empty()) return options.profiles_file;
+  return env_or("VANTAGE_DDS_PROFILES", VANTAGE_DDS_DEFAULT_PROFILES);
+}
+
+void Notifier::notify() {
+  {
+    std::lock_guard lock(mutex_);
+    ++count_;
+  }
+  cv_.notify_all();
+}
+
+std::uint64_t Notifier::count() const {
+  std::lock_guard lock(mutex_);
+  return count_;
+}
+
+std::uint64_t Notifier::wait_for(std::uint64_t seen, std::chrono::nanoseconds timeout) const {
+  std::unique_lock lock(mutex_);
+  cv_.wait_for(lock, timeout, [&] { return count_ != seen; });
+  return count_;
+}
+
+namespace detail {
+
+struct ParticipantImpl {
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  int domain_id = 0;
+  std::string profile;
+  std::shared_ptr<Notifier> notifier = std::make_shared<Notifier>();
+  std::mutex mutex;                                   // guards the two maps
+  std::map<std::string, fdds::TypeSupport> types;     // by type name
+  std::map<std::string, fdds::Topic*> topics;         // by topic name
+  std::shared_ptr<spdlog::logger> log = logging::get("dds");
+
+  fdds::Topic* topic(std::string_view name, std::unique_ptr<fdds::TopicDataType> type) {
+    std::lock_guard lock(mutex);
+    const std::string type_name = type->getName();
+    if (!types.contains(type_name)) {
+      fdds::TypeSupport support(type.release());
+      if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+        throw std::runtime_error(fmt::format("cannot register type {}", type_name));
+      }
+      types.emplace(type_name, support);
+    }
+    const std::string topic_name(name);
+    auto it = topics.find(topic_name);
+    if (it != topics.end()) {
+      if (it->second->get_type_name() != type_name) {
+        throw std::logic_error(fmt::format("topic {} already has type {}, not {}", topic_name,
+                                           it->second->get_type_name(), type_name));
+      }
+      return it->second;
+    }
+    fdds::Topic* created = participant->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (created == nullptr) throw std::runtime_error(fmt::format("cannot create topic {}", topic_name));
+    topics.emplace(topic_name, created);
+    return created;
+  }
+
+  ~ParticipantImpl() {
+    if (participant == nullptr) return;
+    participant->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+};
+
+struct WriterImpl : fdds::DataWriterListener {
+  std::shared_ptr<ParticipantImpl> owner;
+  fdds::DataWriter* writer = nullptr;
+  std::string topic;
+  mutable std::mutex mutex;
+  mutable std::condition_variable cv;
+  std::size_t matched = 0;
+
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& info) override {
+    {
+      std::lock_guard lock(mutex);
+      matched = static_cast<std::size_t>(std::max(0, info.current_count));
+    }
+    cv.notify_all();
+  }
+
+  ~WriterImpl() override {
+    if (writer == nullptr) return;
+    writer->set_listener(nullptr);
+    owner->publisher->delete_datawriter(writer);
+  }
+};
+
+struct ReaderImpl : fdds::DataReaderListener {
+  std::shared_ptr<ParticipantImpl> owner;
+  fdds::DataReader* reader = nullptr;
+  std::string topic;
+  mutable std::mutex mutex;
+  mutable std::condition_variable cv;
+  std::size_t matched = 0;
+  std::size_t alive = 0;
+  std::atomic<std::uint64_t> rejected{0};
+  std::atomic<std::uint64_t> accepted{0};
+
+  void on_data_available(fdds::DataReader*) override { owner->notifier->notify(); }
+
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& info) override {
+    {
+      std::lock_guard lock(mutex);
+      matched = static_cast<std::size_t>(std::max(0, info.current_count));
+    }
+    cv.notify_all();
+    owner->notifier->notify();
+  }
+
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& status) override {
+    {
+      std::lock_guard lock(mutex);
+      alive = static_cast<std::size_t>(std::max(0, status.alive_count));
+    }
+    cv.notify_all();
+    owner->notifier->notify();
+  }
+
+  ~ReaderImpl() override {
+    if (reader == nullptr) return;
+    reader->set_listener(nullptr);
+    owner->subscriber->delete_datareader(reader);
+  }
+};
+
+std::shared_ptr<WriterImpl> make_writer(const std::shared_ptr<ParticipantImpl>& participant, std::string_view topic,
+                                        std::string_view role, std::unique_ptr<fdds::TopicDataType> type) {
+  fdds::Topic* t = participant->topic(topic, std::move(type));
+  auto impl = std::make_shared<WriterImpl>();
+  impl->owner = participant;
+  impl->topic = std::string(topic);
+  const std::string profile = fmt::format("{}.writer", role);
+  impl->writer = participant->publisher->create_datawriter_with_profile(t, profile, impl.get());
+  if (impl->writer == nullptr) {
+    throw ConfigError(fmt::format("cannot create a DataWriter for {} with profile {} (check config/dds/profiles.xml)",
+                                  topic, profile));
+  }
+  return impl;
+}
+
+std::shared_ptr<ReaderImpl> make_reader(const std::shared_ptr<ParticipantImpl>& participant, std::string_view topic,
+                                        std::string_view role, std::unique_ptr<fdds::TopicDataType> type) {
+  fdds::Topic* t = participant->topic(topic, std::move(type));
+  auto impl = std::make_shared<ReaderImpl>();
+  impl->owner = participant;
+  impl->topic = std::string(topic);
+  const std::string profile = fmt::format("{}.reader", role);
+  impl->reader = participant->subscriber->create_datareader_with_profile(t, profile, impl.get());
+  if (impl->reader == nullptr) {
+    throw ConfigError(fmt::format("cannot create a DataReader for {} with profile {} (check config/dds/profiles.xml)",
+                                  topic, profile));
+  }
+  return impl;
+}
+
+bool write(WriterImpl& writer, const void* sample) {
+  // Fast DDS 2.x takes a non-const pointer but does not modify the sample.
+  return writer.writer->write(const_cast<void*>(sample));
+}
+
+std::size_t writer_matched(const WriterImpl& writer) {
+  std::lock_guard lock(writer.mutex);
+  return writer.matched;
+}
+
+bool writer_wait_matched(const WriterImpl& writer, std::size_t count, std::chrono::nanoseconds timeout) {
+  return wait_until(writer.mutex, writer.cv, timeout, [&] { return writer.matched >= count; });
+}
+
+bool writer_wait_acknowledged(const WriterImpl& writer, std::chrono::nanoseconds timeout) {
+  const auto seconds = std::chrono::duration_cast<std::chrono::seconds>(timeout);
+  const eprosima::fastrtps::Duration_t duration(static_cast<std::int32_t>(seconds.count()),
+                                                static_cast<std::uint32_t>((timeout - seconds).count()));
+  return writer.writer->wait_for_acknowledgments(duration) == ReturnCode_t::RETCODE_OK;
+}
+
+const std::string& writer_topic(const WriterImpl& writer) { return writer.topic; }
+
+bool reader_take(ReaderImpl& reader, void* sample) {
+  fdds::SampleInfo info;
+  while (reader.reader->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) return true;  // others are disposal/unregistration notices
+  }
+  return false;
+}
+
+void reader_rejected(ReaderImpl& reader, const Error& error) {
+  const auto n = ++reader.rejected;
+  reader.owner->log->warn("rejected a sample on {} ({} so far): {}", reader.topic, n, error.message);
+}
+
+void reader_accepted(ReaderImpl& reader) { ++reader.accepted; }
+std::uint64_t reader_rejected_count(const ReaderImpl& reader) { return reader.rejected.load(); }
+std::uint64_t reader_accepted_count(const ReaderImpl& reader) { return reader.accepted.load(); }
+
+std::size_t reader_matched(const ReaderImpl& reader) {
+  std::lock_guard lock(reader.mutex);
+  return reader.matched;
+}
+
+std::size_t reader_alive_writers(const ReaderImpl& reader) {
+  std::lock_guard lock(reader.mutex);
+  return reader.alive;
+}
+
+bool reader_wait_matched(const ReaderImpl& reader, std::size_t count, std::chrono::nanoseconds timeout) {
+  return wait_until(reader.mutex, reader.cv, timeout, [&] { return reader.matched >= count; });
+}
+
+const std::string& reader_topic(const ReaderImpl& reader) { return reader.topic; }
+const std::shared_ptr<Notifier>& reader_notifier(const ReaderImpl& reader) { return reader.owner->notifier; }
+
+}  // namespace detail
+
+Participant::Participant(const ParticipantOptions& options) : impl_(std::make_shared<detail::ParticipantImpl>()) {
+  const std::string file = resolve_profiles_file(options);
+  load_profiles_once(file);
+  impl_->profile = !options.profile.empty() ? options.profile : env_or("VANTAGE_DDS_PARTICIPANT", "vantage.local");
+  if (options.domain_id >= 0) {
+    impl_->domain_id = options.domain_id;
+  } else {
+    const std::string env = env_or("VANTAGE_DDS_DOMAIN", "0");
+    char* end = nullptr;
+    const long id = std::strtol(env.c_str(), &end, 10);
+    if (end == env.c_str() || *end != '\0' || id < 0 || id > 232) {
+      throw ConfigError(fmt::format("VANTAGE_DDS_DOMAIN: '{}' is not a domain id in 0..232", env));
+    }
+    impl_->domain_id = static_cast<int>(id);
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(impl_->profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw ConfigError(fmt::format("{}: no participant profile '{}' (VANTAGE_DDS_PARTICIPANT)", file, impl_->profile));
+  }
+  qos.name(options.name.empty() ? std::string("vantage") : options.name);
+  impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(impl_->domain_id), qos);
+  if (impl_->participant == nullptr) {
+    throw ConfigError(fmt::format("{}: cannot create a participant on domain {} with profile '{}'", file,
+                                  impl_->domain_id, impl_->profile));
+  }
+  impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (impl_->publisher == nullptr || impl_->subscriber == nullptr) {
+    throw std::runtime_error("cannot create the DDS publisher and subscriber");
+  }
+}
+
+Participant::~Participant() = default;
+Participant::Participant(Participant&&) noexcept = default;
+Participant& Participant::operator=(Participant&&) noexcept = default;
+
+int Participant::domain_id() const { return impl_->domain_id; }
+const std::string& Participant::profile() const { return impl_->profile; }
+const std::shared_ptr<Notifier>& Participant::notifier() const { return impl_->notifier; }
+fdds::DomainParticipant* Participant::native() const { return impl_->participant; }
+
+}  // namespace vantage::dds

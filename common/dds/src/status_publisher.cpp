@@ -1,0 +1,77 @@
+#include "vantage/dds/status_publisher.hpp"
+
+#include <algorithm>
+
+#include "vantage/dds/convert.hpp"
+#include "vantage/logging/log.hpp"
+
+namespace vantage::dds {
+
+StatusPublisher::StatusPublisher(Participant& participant, std::string service)
+    : writer_(participant.writer(topics::kStatus)), service_(std::move(service)) {
+  publish();
+}
+
+StatusPublisher::~StatusPublisher() {
+  state_ = msg::kStateStopping;
+  try {
+    publish();
+  } catch (...) {  // never throw from a destructor
+  }
+}
+
+void StatusPublisher::set_state(msg::ServiceState state, std::string detail) {
+  if (state == state_ && detail == detail_) return;
+  state_ = state;
+  detail_ = std::move(detail);
+  publish();
+}
+
+void StatusPublisher::set_versions(std::uint64_t map_version, std::uint64_t model_version) {
+  map_version_ = map_version;
+  model_version_ = model_version;
+}
+
+void StatusPublisher::record(const std::string& stage, double seconds) {
+  auto it = std::find_if(stages_.begin(), stages_.end(), [&](const Stage& s) { return s.name == stage; });
+  if (it == stages_.end()) {
+    if (stages_.size() >= msg::kMaxStages) return;
+    stages_.push_back(Stage{stage});
+    it = stages_.end() - 1;
+  }
+  it->last_s = seconds;
+  it->sum_s += seconds;
+  it->max_s = std::max(it->max_s, seconds);
+  ++it->count;
+}
+
+void StatusPublisher::publish() {
+  msg::ServiceStatus m;
+  m.header(make_header(run_id_, last_sequence_, ""));
+  m.service(service_);
+  m.state(state_);
+  m.detail(detail_);
+  m.last_sequence(last_sequence_);
+  m.map_version(map_version_);
+  m.model_version(model_version_);
+  m.processed_count(processed_);
+  std::uint64_t rejected = 0;
+  for (const auto& source : rejected_sources_) rejected += source();
+  m.rejected_count(rejected);
+  for (const auto& s : stages_) {
+    msg::StageTiming t;
+    t.stage(s.name);
+    t.last_s(s.last_s);
+    t.mean_s(s.count > 0 ? s.sum_s / static_cast<double>(s.count) : 0.0);
+    t.max_s(s.max_s);
+    t.count(s.count);
+    m.stages().push_back(t);
+  }
+  if (auto ok = writer_.write(m); !ok) logging::get("dds")->warn("status of {}: {}", service_, ok.error().message);
+}
+
+void StatusPublisher::attach(WaitLoop& loop, std::chrono::nanoseconds period) {
+  loop.every(period, [this] { publish(); }, "status:" + service_);
+}
+
+}  // namespace vantage::dds

@@ -1,0 +1,221 @@
+// The DDS runtime in one process: the QoS each role profile gives, the shared-memory segment,
+// durable snapshots for late joiners, the wait loop (handlers off the DDS threads, timers, a
+// throwing handler), status heartbeats with liveliness, and test domain ids.
+
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <gtest/gtest.h>
+
+#include "support/test_images.hpp"
+#include "vantage/dds/domain.hpp"
+#include "vantage/dds/participant.hpp"
+#include "vantage/dds/status_publisher.hpp"
+#include "vantage/dds/wait_loop.hpp"
+
+namespace vantage::dds {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+ParticipantOptions options(const std::string& name) { return ParticipantOptions().with_name(name).with_domain(test_domain_id()); }
+
+TEST(Profiles, RolesGiveTheirQos) {
+  Participant participant(options("qos"));
+  fdds::Publisher* publisher = participant.native()->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  fdds::Subscriber* subscriber = participant.native()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  ASSERT_NE(publisher, nullptr);
+  ASSERT_NE(subscriber, nullptr);
+  fdds::DataWriterQos w;
+  fdds::DataReaderQos r;
+
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile("sensor_data.writer", w), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(w.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
+  EXPECT_EQ(w.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
+  EXPECT_EQ(w.endpoint().history_memory_policy, eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_EQ(w.resource_limits().max_samples, 16);
+  ASSERT_EQ(subscriber->get_datareader_qos_from_profile("sensor_data.reader", r), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(r.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
+
+  for (const char* role : {"map_snapshot", "map_delta", "state", "status"}) {
+    ASSERT_EQ(publisher->get_datawriter_qos_from_profile(std::string(role) + ".writer", w), ReturnCode_t::RETCODE_OK) << role;
+    EXPECT_EQ(w.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS) << role;
+    EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS) << role;
+    ASSERT_EQ(subscriber->get_datareader_qos_from_profile(std::string(role) + ".reader", r), ReturnCode_t::RETCODE_OK) << role;
+    EXPECT_EQ(r.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS) << role;
+  }
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile("map_snapshot.writer", w), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(w.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
+  EXPECT_EQ(w.history().depth, 1);
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile("map_delta.writer", w), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(w.history().depth, 32);
+
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile("status.writer", w), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(w.liveliness().kind, fdds::AUTOMATIC_LIVELINESS_QOS);
+  EXPECT_EQ(w.liveliness().lease_duration, eprosima::fastrtps::Duration_t(3, 0));
+  EXPECT_EQ(w.liveliness().announcement_period, eprosima::fastrtps::Duration_t(1, 0));
+  ASSERT_EQ(subscriber->get_datareader_qos_from_profile("status.reader", r), ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(r.liveliness().lease_duration, eprosima::fastrtps::Duration_t(3, 0));
+
+  for (const char* role : {"event", "command"}) {
+    ASSERT_EQ(publisher->get_datawriter_qos_from_profile(std::string(role) + ".writer", w), ReturnCode_t::RETCODE_OK) << role;
+    EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS) << role;
+    EXPECT_EQ(w.durability().kind, fdds::VOLATILE_DURABILITY_QOS) << role;
+  }
+  participant.native()->delete_publisher(publisher);
+  participant.native()->delete_subscriber(subscriber);
+}
+
+TEST(Profiles, LocalParticipantHasA32MbSharedMemorySegmentAndUdpFallback) {
+  Participant participant(options("transports"));
+  EXPECT_EQ(participant.profile(), "vantage.local");
+  fdds::DomainParticipantQos qos;
+  ASSERT_EQ(participant.native()->get_qos(qos), ReturnCode_t::RETCODE_OK);
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  bool shm = false, udp = false;
+  for (const auto& t : qos.transport().user_transports) {
+    if (auto* d = dynamic_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(t.get())) {
+      shm = true;
+      EXPECT_EQ(d->segment_size(), 32u << 20);
+    }
+    if (auto* d = dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(t.get())) {
+      udp = true;
+      EXPECT_EQ(d->receiveBufferSize, 4u << 20);
+    }
+  }
+  EXPECT_TRUE(shm);
+  EXPECT_TRUE(udp);
+}
+
+TEST(Profiles, BadProfileNameIsAConfigError) {
+  EXPECT_THROW(Participant(ParticipantOptions().with_domain(test_domain_id()).with_profile("no.such.profile")), ConfigError);
+  EXPECT_THROW(Participant(ParticipantOptions().with_domain(test_domain_id()).with_profiles_file("/nonexistent/profiles.xml")), ConfigError);
+}
+
+TEST(Domain, TestDomainIdIsUsable) {
+  const int id = test_domain_id();
+  EXPECT_GE(id, 0);
+  EXPECT_LE(id, 232);
+  EXPECT_EQ(id, test_domain_id());
+}
+
+TEST(Durability, LateReaderGetsTheLatestSnapshot) {
+  Participant mapping(options("mapping"));
+  auto writer = mapping.writer(topics::kMapSnapshot);
+  for (std::uint64_t version = 1; version <= 3; ++version) {
+    msg::MapSnapshot s;
+    s.header(make_header("run", version, "world"));
+    s.version(version);
+    s.grid().voxel_m(0.01);
+    s.grid().dims({8, 8, 8});
+    s.payload({1, 2, 3});
+    ASSERT_TRUE(writer.write(s));
+  }
+  Participant late(options("late"));
+  auto reader = late.reader(topics::kMapSnapshot);
+  auto snapshot = reader.wait_take(10s);
+  ASSERT_TRUE(snapshot.has_value());
+  EXPECT_EQ(snapshot->version(), 3u);  // KEEP_LAST 1: only the latest
+  EXPECT_FALSE(reader.wait_take(300ms).has_value());
+}
+
+TEST(WaitLoop, HandlersRunOnTheLoopThreadAndSurviveExceptions) {
+  Participant a(options("a"));
+  Participant b(options("b"));
+  auto writer = a.writer(topics::kScanRequest);
+  auto reader = b.reader(topics::kScanRequest);
+  ASSERT_TRUE(writer.wait_for_matched(1, 10s));
+  WaitLoop loop(b);
+  std::vector<std::uint64_t> seen;
+  const auto loop_thread = std::this_thread::get_id();
+  bool off_thread = false;
+  loop.on(reader, [&](msg::ScanRequest&& request) {
+    off_thread |= std::this_thread::get_id() != loop_thread;
+    if (request.request_id() == 2) throw std::runtime_error("handler failure on purpose");
+    seen.push_back(request.request_id());
+    if (request.request_id() == 4) loop.stop();
+  });
+  int ticks = 0;
+  loop.every(5ms, [&] { ++ticks; });
+  for (std::uint64_t id = 1; id <= 4; ++id) {
+    msg::ScanRequest r;
+    r.header(make_header("run", id, "world"));
+    r.request_id(id);
+    ASSERT_TRUE(writer.write(r));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  while (!loop.stopped() && std::chrono::steady_clock::now() - start < 10s) loop.spin_once(100ms);
+  EXPECT_EQ(seen, (std::vector<std::uint64_t>{1, 3, 4}));
+  EXPECT_EQ(loop.handler_failures(), 1u);
+  EXPECT_FALSE(off_thread);
+  EXPECT_GT(ticks, 0);
+}
+
+TEST(WaitLoop, StopRequestEndsRun) {
+  Participant p(options("stop"));
+  WaitLoop loop(p);
+  clear_stop();
+  std::thread stopper([] {
+    std::this_thread::sleep_for(100ms);
+    request_stop();
+  });
+  loop.run();  // returns only because of request_stop (what SIGINT/SIGTERM do)
+  stopper.join();
+  EXPECT_TRUE(stop_requested());
+  clear_stop();
+}
+
+TEST(Status, HeartbeatCarriesStateTimingAndLiveliness) {
+  Participant monitor(options("monitor"));
+  auto reader = monitor.reader(topics::kStatus);
+  {
+    Participant service(options("service"));
+    StatusPublisher status(service, "mapping");
+    status.set_versions(5, 2);
+    status.set_last_sequence(9);
+    status.record("integrate", 0.020);
+    status.record("integrate", 0.040);
+    status.set_state(msg::kStateReady, "waiting");
+    std::optional<msg::ServiceStatus> ready;
+    const auto start = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - start < 10s) {
+      auto s = reader.wait_take(1s);
+      if (s && s->state() == msg::kStateReady) {
+        ready = s;
+        break;
+      }
+    }
+    ASSERT_TRUE(ready.has_value());
+    EXPECT_EQ(ready->service().to_string(), "mapping");
+    EXPECT_EQ(ready->map_version(), 5u);
+    EXPECT_EQ(ready->model_version(), 2u);
+    EXPECT_EQ(ready->last_sequence(), 9u);
+    ASSERT_EQ(ready->stages().size(), 1u);
+    EXPECT_EQ(ready->stages()[0].count(), 2u);
+    EXPECT_DOUBLE_EQ(ready->stages()[0].mean_s(), 0.030);
+    EXPECT_DOUBLE_EQ(ready->stages()[0].max_s(), 0.040);
+    EXPECT_EQ(reader.alive_writers(), 1u);
+  }
+  // The service is gone: its last word was kStateStopping, and no writer is alive any more.
+  std::optional<msg::ServiceStatus> last;
+  while (auto s = reader.wait_take(1s)) last = s;
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->state(), msg::kStateStopping);
+  const auto start = std::chrono::steady_clock::now();
+  while (reader.alive_writers() > 0 && std::chrono::steady_clock::now() - start < 10s) std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(reader.alive_writers(), 0u);
+}
+
+}  // namespace
+}  // namespace vantage::dds
