@@ -10,7 +10,7 @@ workspace:                      # the paper's imaging workspace: a 2.56 m cube a
   voxel_m: 0.01
 
 roi:                            # what planners know of the object: it lies inside this box
-  center_m: [0.45, 0.0, 0.33]
+  center_m: [0.42, 0.0, 0.33]
   half_extents_m: [0.15, 0.15, 0.14]
 
 object:
@@ -19,7 +19,7 @@ object:
   up_axis: y
   target_size_m: 0.25           # largest extent after the up-axis turn
   anchor: bottom_center         # the pose places the bunny's bottom centre
-  pose: {xyz: [0.45, 0.0, 0.20], rpy_deg: [0, 0, 160]}   # face turned towards the robot
+  pose: {xyz: [0.42, 0.0, 0.20], rpy_deg: [0, 0, 160]}   # face turned towards the robot
 
 supports:
   - name: floor
@@ -30,27 +30,30 @@ supports:
     shape: cylinder
     radius_m: 0.11
     height_m: 0.20
-    pose: {xyz: [0.45, 0.0, 0.10]}
+    pose: {xyz: [0.42, 0.0, 0.10]}
 
 obstacles:
   - name: post                  # beside the bunny, taller than it: hides its left flank
     shape: box
     size_m: [0.05, 0.05, 0.75]
-    pose: {xyz: [0.42, 0.24, 0.375]}
+    pose: {xyz: [0.40, 0.24, 0.375]}
   - name: wall                  # low wall on the right, between the robot's side and the bunny
     shape: box
     size_m: [0.32, 0.03, 0.36]
-    pose: {xyz: [0.40, -0.23, 0.18]}
+    pose: {xyz: [0.38, -0.23, 0.18]}
   - name: ball                  # on the floor in front of the pedestal: blocks low views
     shape: sphere
     radius_m: 0.06
-    pose: {xyz: [0.28, 0.10, 0.06]}
+    pose: {xyz: [0.25, 0.10, 0.06]}
 
 robot:
   urdf: ../robots/kuka_kr5_sixx_r650/kr5_sixx_r650.urdf
   base_pose: {xyz: [0.0, 0.0, 0.0]}
-  initial_joints_deg: [0, -20, -60, 0, 60, 0]
-  # sensor_mount omitted: the arm's default mount (8 cm beyond the flange, looking along axis 6)
+  initial_joints_deg: [-17.4, -36.6, 42.4, -30.7, -42.0, -57.0]   # looks down at the bunny from the robot side
+  # As in the paper, the scanner looks at right angles to the last joint (whose rotation sweeps the
+  # line scanner): 6 cm beyond the flange on axis 6, viewing axis along the flange's y axis. This
+  # lets the wrist stay level while the sensor looks up or down, which opens most views to a 6R arm.
+  sensor_mount: {xyz: [0, 0, 0.06], rpy_deg: [-90, 0, 0]}
 
 sensor:                         # Hokuyo URG-04LX swept into a 256x256 image
   width: 256

@@ -51,7 +51,10 @@ obstacles:
 robot:
   builtin: large_6r
   base_pose: {xyz: [0.0, 0.0, 0.0]}
-  initial_joints_deg: [0, 0, 0, 0, 45, 0]
+  initial_joints_deg: [-5.9, -54.1, 135.5, -35.8, -26.5, -54.1]   # looks down at the chair from the robot side
+  # As in the paper, the scanner looks at right angles to the last joint: 6 cm beyond the flange on
+  # axis 6, viewing along the flange's y axis, so the wrist can pass under the seat and look up.
+  sensor_mount: {xyz: [0, 0, 0.06], rpy_deg: [-90, 0, 0]}
 
 sensor:
   width: 256

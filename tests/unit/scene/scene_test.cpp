@@ -64,8 +64,9 @@ TEST(Scene, BunnyLoads) {
   EXPECT_EQ(s.setup.workspace.dims(), Eigen::Vector3i(256, 256, 256));
   EXPECT_NEAR(s.setup.sensor.spec.fov_rad, std::numbers::pi / 4, 1e-12);
   EXPECT_TRUE(s.setup.sensor.noise.enabled);
-  EXPECT_FALSE(s.setup.robot.T_flange_sensor.has_value());
-  EXPECT_NEAR(s.setup.robot.initial_joints_rad[4], 60 * std::numbers::pi / 180, 1e-12);
+  ASSERT_TRUE(s.setup.robot.T_flange_sensor.has_value());
+  EXPECT_NEAR(s.setup.robot.T_flange_sensor->translation().z(), 0.06, 1e-12);
+  EXPECT_NEAR(s.setup.robot.initial_joints_rad[4], -42.0 * std::numbers::pi / 180, 1e-12);
   const auto b = s.world.object.mesh_world.bounds();
   // Target size: the largest extent after the up-axis turn (x in the file) becomes 0.25 m; the
   // height (y in the file) is unaffected by the pose's yaw.
@@ -79,9 +80,9 @@ TEST(Scene, BunnyLoads) {
   EXPECT_EQ(s.world.obstacles[0].kind, BodyKind::kSupport);
   EXPECT_EQ(s.world.obstacles[2].name, "post");
   EXPECT_EQ(s.world.obstacles[2].kind, BodyKind::kObstacle);
-  // The bunny lies in the ROI, about 0.45 m from the base.
+  // The bunny lies in the ROI, about 0.42 m from the base.
   for (const auto& v : s.world.object.mesh_world.vertices) EXPECT_TRUE(s.setup.roi.contains(v.cast<double>()));
-  EXPECT_NEAR(b.center().head<2>().norm(), 0.45, 0.03);
+  EXPECT_NEAR(b.center().head<2>().norm(), 0.42, 0.03);
   EXPECT_EQ(s.world.merged().size(), 3674u + 12 + 128 + 12 + 12 + 1280);
 }
 
@@ -105,7 +106,7 @@ TEST(Scene, ChairLoads) {
 TEST(Scene, SetupOnlyReadsNoMesh) {
   const SceneSetup s = load_scene_setup(kScenes / "bunny.yaml");
   EXPECT_EQ(s.name, "bunny");
-  EXPECT_NEAR(s.roi.center_m.x(), 0.45, 1e-12);
+  EXPECT_NEAR(s.roi.center_m.x(), 0.42, 1e-12);
   EXPECT_TRUE(s.roi.half_extents_m.has_value());
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
 
 namespace vantage::sensor_sim {
 namespace {
@@ -57,6 +58,7 @@ Expected<sensor_model::RangeImage> Scanner::scan(const geometry::Pose& T_world_s
   const double cos_breakdown = std::cos(spec.breakdown_angle_rad);
   ScanStats s;
   s.in_cone = static_cast<int>(cone.size());
+  s.mesh_hits.assign(static_cast<std::size_t>(caster_.mesh_count()), 0);
   for (std::size_t i = 0; i < cone.size(); ++i) {
     const RayHit& h = hits_[i];
     float& r = image.ranges_m[static_cast<std::size_t>(cone[i])];
@@ -87,9 +89,10 @@ Expected<sensor_model::RangeImage> Scanner::scan(const geometry::Pose& T_world_s
     }
     r = static_cast<float>(range);
     ++s.valid;
+    ++s.mesh_hits[static_cast<std::size_t>(h.mesh)];
     if (caster_.is_dynamic(h.mesh)) ++s.robot_hits;
   }
-  if (stats) *stats = s;
+  if (stats) *stats = std::move(s);
   return image;
 }
 

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "vantage/core/error.hpp"
 #include "vantage/geometry/geometry.hpp"
@@ -39,6 +40,7 @@ struct ScanStats {
   int too_close = 0;     ///< -Inf: closer than min range
   int grazing = 0;       ///< NaN: incidence beyond the breakdown angle
   int robot_hits = 0;    ///< finite returns on dynamic meshes (the arm seeing itself)
+  std::vector<int> mesh_hits;  ///< finite returns per MeshId
 };
 
 class Scanner {

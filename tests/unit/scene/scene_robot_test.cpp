@@ -1,0 +1,147 @@
+// The default scenes are usable by the pipeline: the arm builds, its initial configuration is
+// within limits, free of self collision and clear of every body, its first scan sees the object
+// (and not itself); typical views around the ROI are IK-reachable, the chair's under-seat view
+// included; and the simulated sensor stamps the reported state while casting from the true one.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "vantage/evaluator/evaluator.hpp"
+#include "vantage/kinematics/collision_model.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/scene/scene.hpp"
+#include "vantage/sensor_sim/simulated_sensor.hpp"
+
+namespace vantage {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+const std::filesystem::path kScenes = std::filesystem::path(VANTAGE_SOURCE_DIR) / "config/scenes";
+
+sensor_sim::NoiseSettings off() {
+  sensor_sim::NoiseSettings n;
+  n.enabled = false;
+  return n;
+}
+
+bool reachable(const kinematics::ArmModel& arm, const Eigen::Vector3d& p, const Eigen::Vector3d& target,
+               kinematics::Joints* q = nullptr) {
+  for (double roll = -std::numbers::pi; roll < std::numbers::pi; roll += 15 * kDeg) {
+    const auto sols = arm.inverse(geometry::look_along(p, target - p, roll));
+    if (!sols.empty()) {
+      if (q) *q = sols[0].q;
+      return true;
+    }
+  }
+  return false;
+}
+
+class DefaultScene : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(DefaultScene, InitialConfigurationIsValidAndSeesTheObject) {
+  const auto scene = scene::load_scene(kScenes / (std::string(GetParam()) + ".yaml"));
+  const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+  const kinematics::Joints q0 = robot::initial_joints(scene.setup.robot);
+  EXPECT_TRUE(arm.within_limits(q0));
+  kinematics::RobotCollisionModel collision(arm);
+  EXPECT_FALSE(collision.self_collision(q0));
+  // The padded sphere cover of every moving link stays clear of every body.
+  const evaluator::SurfaceDistance world(scene.world.merged());
+  std::vector<kinematics::Sphere> spheres;
+  collision.spheres(q0, spheres);
+  ASSERT_FALSE(spheres.empty());
+  for (const auto& s : spheres) {
+    EXPECT_GT(world.distance(s.center_m.cast<float>()), s.radius_m) << "sphere at " << s.center_m.transpose();
+  }
+  // The workspace holds the arm at its initial configuration.
+  std::vector<geometry::Pose> frames;
+  arm.link_poses(q0, frames);
+  for (const auto& T : frames) EXPECT_TRUE(scene.setup.workspace.contains(T.translation())) << T.translation().transpose();
+
+  sensor_sim::SimulatedSensor sim(scene, arm, off());
+  sensor_sim::ScanStats stats;
+  auto image = sim.scan(q0, q0, 1, 0.0, &stats);
+  ASSERT_TRUE(image) << image.error().message;
+  EXPECT_GT(stats.mesh_hits[sensor_sim::SimulatedSensor::kObjectMesh], 5000) << GetParam();
+  EXPECT_EQ(stats.robot_hits, 0);
+  EXPECT_EQ(stats.too_close, 0);
+}
+
+TEST_P(DefaultScene, TypicalViewsAreReachable) {
+  const auto scene = scene::load_scene_setup(kScenes / (std::string(GetParam()) + ".yaml"));
+  const auto arm = robot::make_arm(scene.robot, scene.file);
+  const Eigen::Vector3d c = scene.roi.center_m;
+  // Scanning distances that suit each arm: the KR5 reaches ~0.65 m, the large arm ~1.6 m.
+  const double standoff = std::string(GetParam()) == "bunny" ? 0.30 : 0.76;
+  int total = 0, ok = 0;
+  for (double el = 15; el <= 75; el += 15) {
+    for (double az = 0; az < 360; az += 30) {
+      const Eigen::Vector3d d(std::cos(el * kDeg) * std::cos(az * kDeg), std::cos(el * kDeg) * std::sin(az * kDeg),
+                              std::sin(el * kDeg));
+      ++total;
+      ok += reachable(arm, c + standoff * d, c);
+    }
+  }
+  std::printf("%s: %d of %d views on a %.2f m sphere about the ROI are IK-reachable\n", GetParam(), ok, total, standoff);
+  EXPECT_GE(ok, total * 3 / 4);
+  // The far side (behind the object, seen from the robot) and straight above.
+  EXPECT_TRUE(reachable(arm, c + standoff * Eigen::Vector3d(0.7071, 0, 0.7071), c));
+  EXPECT_TRUE(reachable(arm, c + Eigen::Vector3d(0, 0, standoff), c));
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, DefaultScene, ::testing::Values("bunny", "chair"));
+
+// The paper's point: the arm reaches under the chair's seat and scans its underside.
+TEST(ChairScene, UnderSeatViewReachableAndSeesTheUnderside) {
+  const auto scene = scene::load_scene(kScenes / "chair.yaml");
+  const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+  const Eigen::Vector3d seat_underside(1.05, 0.0, 0.41);
+  const Eigen::Vector3d eye(0.85, 0.0, 0.25);  // below the seat's front edge
+  kinematics::Joints q;
+  ASSERT_TRUE(reachable(arm, eye, seat_underside, &q));
+  sensor_sim::SimulatedSensor sim(scene, arm, off());
+  auto image = sim.scan(q, q, 1, 0.0);
+  ASSERT_TRUE(image);
+  const sensor_model::RayTable rays(sim.spec());
+  int underside = 0;
+  for (const auto& p : sensor_model::to_points(*image, rays)) {
+    underside += std::abs(p.point.z() - 0.41f) < 0.003f && std::abs(p.point.x() - 1.05f) < 0.2f &&
+                 std::abs(p.point.y()) < 0.2f;
+  }
+  EXPECT_GT(underside, 2000);
+}
+
+TEST(SimulatedSensor, StampsReportedStateAndSeesItself) {
+  const auto scene = scene::load_scene(kScenes / "bunny.yaml");
+  const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+  sensor_sim::SimulatedSensor sim(scene, arm, off());
+  const kinematics::Joints q0 = robot::initial_joints(scene.setup.robot);
+  kinematics::Joints q_rep = q0;
+  q_rep[1] += 0.01;  // the encoders are off by 10 mrad
+  auto truth = sim.scan(q0, q0, 3, 1.5);
+  auto reported = sim.scan(q0, q_rep, 4, 2.5);
+  ASSERT_TRUE(truth && reported);
+  EXPECT_EQ(truth->ranges_m.size(), reported->ranges_m.size());
+  for (std::size_t i = 0; i < truth->ranges_m.size(); ++i) {
+    const float a = truth->ranges_m[i], b = reported->ranges_m[i];
+    ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << i;  // cast from the same true pose
+  }
+  EXPECT_TRUE(reported->T_world_sensor.isApprox(arm.forward(q_rep), 1e-12));
+  EXPECT_FALSE(reported->T_world_sensor.isApprox(arm.forward(q0), 1e-6));
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(reported->joints_rad[static_cast<std::size_t>(i)], q_rep[i]);
+  EXPECT_EQ(reported->sequence, 4u);
+  EXPECT_EQ(reported->stamp_s, 2.5);
+  EXPECT_TRUE(reported->validate());
+  // Looking down at its own base from above: the scan sees the robot.
+  kinematics::Joints q_self;
+  ASSERT_TRUE(reachable(arm, Eigen::Vector3d(0.25, -0.25, 0.55), Eigen::Vector3d(0.0, 0.0, 0.15), &q_self));
+  sensor_sim::ScanStats stats;
+  ASSERT_TRUE(sim.scan(q_self, q_self, 5, 0.0, &stats));
+  EXPECT_GT(stats.robot_hits, 500);
+  const kinematics::Joints nan_q = kinematics::Joints::Constant(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_FALSE(sim.scan(nan_q, q0, 6, 0.0));
+}
+
+}  // namespace
+}  // namespace vantage
