@@ -47,6 +47,9 @@ struct Topic {
 namespace topics {
 // name                                                                        producer -> consumers
 inline constexpr Topic<msg::JointState> kJointState{"vantage/arm/joint_state", role::kState};            // arm -> sensor, coordinator, recorder
+// Simulation only, ground truth: the arm's TRUE joints (no encoder noise or calibration offset);
+// only the sensor simulator may subscribe (it casts rays from the true pose).
+inline constexpr Topic<msg::JointState> kTrueJointState{"vantage/sim/true_joint_state", role::kState};   // arm_sim -> sensor_sim only
 inline constexpr Topic<msg::JointTrajectory> kTrajectory{"vantage/arm/trajectory", role::kCommand};      // coordinator -> arm
 inline constexpr Topic<msg::MotionResult> kMotionResult{"vantage/arm/motion_result", role::kEvent};      // arm -> coordinator
 inline constexpr Topic<msg::ScanRequest> kScanRequest{"vantage/sensor/scan_request", role::kCommand};    // coordinator -> sensor
