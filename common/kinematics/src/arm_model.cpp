@@ -103,9 +103,45 @@ double angle_distance(double a, double b) {
   return std::abs(d);
 }
 
+void ArmModel::Impl::prepare() {
+  for (std::size_t j = 0; j < 6; ++j) {
+    fixed_R[j] = T_parent_joint[j].linear();
+    fixed_t[j] = T_parent_joint[j].translation();
+    fixed_identity[j] = (fixed_R[j] - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() == 0.0;
+    axis_index[j] = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(std::abs(axis[j][k]) - 1.0) < 1e-15) {
+        axis_index[j] = k;
+        axis_sign[j] = axis[j][k] > 0 ? 1.0 : -1.0;
+      }
+    }
+  }
+}
+
+void ArmModel::Impl::step(int j, double q, Eigen::Matrix3d& R, Eigen::Vector3d& p) const {
+  const auto ji = static_cast<std::size_t>(j);
+  p += R * fixed_t[ji];
+  if (!fixed_identity[ji]) R = R * fixed_R[ji];
+  const int k = axis_index[ji];
+  if (k >= 0) {
+    // Rotation about a coordinate axis only mixes the other two columns.
+    const double c = std::cos(q), s = axis_sign[ji] * std::sin(q);
+    const int a = (k + 1) % 3, b = (k + 2) % 3;
+    const Eigen::Vector3d ca = R.col(a), cb = R.col(b);
+    R.col(a) = c * ca + s * cb;
+    R.col(b) = c * cb - s * ca;
+  } else {
+    R = R * Eigen::AngleAxisd(q, axis[ji]).toRotationMatrix();
+  }
+}
+
 Pose ArmModel::Impl::chain(const Joints& q) const {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 6; ++i) step(i, q[i], R, p);
   Pose T = Pose::Identity();
-  for (int i = 0; i < 6; ++i) T = T * T_parent_joint[i] * Eigen::AngleAxisd(q[i], axis[i]);
+  T.linear() = R;
+  T.translation() = p;
   return T;
 }
 
@@ -239,6 +275,7 @@ ArmModel ArmModel::from_urdf_string(std::string_view xml, const std::filesystem:
     impl->home[j] = (lo <= 0.0 && hi >= 0.0) ? 0.0 : 0.5 * (lo + hi);
   }
 
+  impl->prepare();
   impl->params = options.params ? *options.params : detail::derive_params(*impl, source);
   impl->derivation = detail::verify_params(*impl, impl->params, 200);
   if (impl->derivation.max_position_error_m > 1e-7 || impl->derivation.max_rotation_error_rad > 1e-7) {
@@ -333,7 +370,15 @@ const Pose& ArmModel::T_parent_joint(int joint) const { return impl_->T_parent_j
 const Eigen::Vector3d& ArmModel::joint_axis(int joint) const { return impl_->axis.at(static_cast<std::size_t>(joint)); }
 const Joints& ArmModel::home() const { return impl_->home; }
 
-Pose ArmModel::forward_flange(const Joints& q) const { return impl_->T_world_base * impl_->chain(q); }
+Pose ArmModel::forward_flange(const Joints& q) const {
+  Eigen::Matrix3d R = impl_->T_world_base.linear();
+  Eigen::Vector3d p = impl_->T_world_base.translation();
+  for (int i = 0; i < 6; ++i) impl_->step(i, q[i], R, p);
+  Pose T = Pose::Identity();
+  T.linear() = R;
+  T.translation() = p;
+  return T;
+}
 Pose ArmModel::forward(const Joints& q) const { return forward_flange(q) * impl_->mount.T_flange_sensor; }
 
 void ArmModel::link_poses(const Joints& q, std::vector<Pose>& out) const {
@@ -343,13 +388,17 @@ void ArmModel::link_poses(const Joints& q, std::vector<Pose>& out) const {
 }
 
 void ArmModel::link_poses(const Joints& q, FramePoses& out) const {
-  Pose T = impl_->T_world_base;
-  out[0] = T;
+  out[0] = impl_->T_world_base;
+  Eigen::Matrix3d R = impl_->T_world_base.linear();
+  Eigen::Vector3d p = impl_->T_world_base.translation();
   for (int i = 0; i < 6; ++i) {
-    T = T * impl_->T_parent_joint[i] * Eigen::AngleAxisd(q[i], impl_->axis[i]);
-    out[static_cast<std::size_t>(i) + 1] = T;
+    impl_->step(i, q[i], R, p);
+    Pose& T = out[static_cast<std::size_t>(i) + 1];
+    T.linear() = R;
+    T.translation() = p;
+    T.makeAffine();
   }
-  out[kSensorFrame] = T * impl_->mount.T_flange_sensor;
+  out[kSensorFrame] = out[6] * impl_->mount.T_flange_sensor;
 }
 
 }  // namespace vantage::kinematics

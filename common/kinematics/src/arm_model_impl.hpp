@@ -23,6 +23,17 @@ struct ArmModel::Impl {
   DerivationReport derivation;
   Joints home = Joints::Zero();
 
+  // Precomputed for fast FK: fixed rotation (identity flagged), translation, and the axis as a
+  // signed coordinate axis when it is one (0/1/2 = x/y/z, -1 = general).
+  std::array<Eigen::Matrix3d, 6> fixed_R;
+  std::array<Eigen::Vector3d, 6> fixed_t;
+  std::array<bool, 6> fixed_identity{};
+  std::array<int, 6> axis_index{};
+  std::array<double, 6> axis_sign{};
+  void prepare();
+  /// Applies joint j at angle q to (R, p): (R, p) <- (R, p) * T_parent_joint[j] * Rot(axis_j, q).
+  void step(int j, double q, Eigen::Matrix3d& R, Eigen::Vector3d& p) const;
+
   /// T_base_flange through the URDF chain.
   geometry::Pose chain(const Joints& q) const;
   void update_sensor_shape();

@@ -14,7 +14,9 @@ using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
 struct RobotCollisionModel::Impl {
   ArmModel arm;
   SphereModelSettings settings;
-  std::vector<LinkSphere> spheres;
+  std::vector<LinkSphere> spheres;  // exported: padded, base only if asked
+  std::vector<LinkSphere> tight;    // every frame, no padding: a sound prefilter for the mesh checks
+  std::array<std::size_t, ArmModel::kNumFrames> tight_first{}, tight_count{};
   std::array<std::shared_ptr<Bvh>, ArmModel::kNumFrames> bvh;
   std::array<Eigen::Vector3d, ArmModel::kNumFrames> bound_center;  // bounding sphere per frame, frame coordinates
   std::array<double, ArmModel::kNumFrames> bound_radius{};
@@ -112,10 +114,29 @@ void cover(const std::vector<Eigen::Vector3d>& pts, int frame, const SphereModel
   }
 }
 
-bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, int a, int b) {
+using TightCenters = std::vector<Eigen::Vector3d>;
+
+void tight_centers(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, TightCenters& out) {
+  out.resize(m.tight.size());
+  for (std::size_t i = 0; i < m.tight.size(); ++i) out[i] = T[static_cast<std::size_t>(m.tight[i].frame)] * m.tight[i].center_link_m;
+}
+
+bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, const TightCenters& c, int a, int b) {
   const auto ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b);
   const double d = (T[ia] * m.bound_center[ia] - T[ib] * m.bound_center[ib]).norm();
   if (d > m.bound_radius[ia] + m.bound_radius[ib]) return false;
+  // The tight spheres cover each mesh: when no sphere of a meets one of b, the meshes are apart.
+  bool overlap = false;
+  for (std::size_t i = m.tight_first[ia]; i < m.tight_first[ia] + m.tight_count[ia] && !overlap; ++i) {
+    for (std::size_t j = m.tight_first[ib]; j < m.tight_first[ib] + m.tight_count[ib]; ++j) {
+      const double r = m.tight[i].radius_m + m.tight[j].radius_m;
+      if ((c[i] - c[j]).squaredNorm() <= r * r) {
+        overlap = true;
+        break;
+      }
+    }
+  }
+  if (!overlap) return false;
   fcl::CollisionRequestd req;
   fcl::CollisionResultd res;
   fcl::collide(m.bvh[ia].get(), fcl::Transform3d(T[ia].matrix()), m.bvh[ib].get(), fcl::Transform3d(T[ib].matrix()), req, res);
@@ -142,24 +163,32 @@ RobotCollisionModel::RobotCollisionModel(const ArmModel& arm, const SphereModelS
       extent[fi] = std::max(extent[fi], static_cast<double>(v.norm()));
     }
     m.bound_radius[fi] = r + 1e-6;
+    SphereModelSettings tight_settings = settings;
+    tight_settings.padding_m = 0.0;
+    m.tight_first[fi] = m.tight.size();
+    cover(surface_samples(mesh, spacing), f, tight_settings, spacing, m.tight);
+    m.tight_count[fi] = m.tight.size() - m.tight_first[fi];
     if (f == 0 && !settings.include_base) continue;
-    const std::size_t first = m.spheres.size();
-    cover(surface_samples(mesh, spacing), f, settings, spacing, m.spheres);
-    for (std::size_t s = first; s < m.spheres.size(); ++s) {
-      extent[fi] = std::max(extent[fi], m.spheres[s].center_link_m.norm() + m.spheres[s].radius_m);
+    for (std::size_t s = m.tight_first[fi]; s < m.tight.size(); ++s) {
+      LinkSphere padded = m.tight[s];
+      padded.radius_m += settings.padding_m;
+      m.spheres.push_back(padded);
+      extent[fi] = std::max(extent[fi], padded.center_link_m.norm() + padded.radius_m);
     }
   }
 
   // Self-collision pairs: non-adjacent frames; pairs touching at home are allowed (built that way).
   ArmModel::FramePoses T;
   arm.link_poses(arm.home(), T);
+  TightCenters centers;
+  tight_centers(m, T, centers);
   auto adjacent = [](int a, int b) { return b - a == 1; };  // frames a < b; sensor (7) follows the flange (6)
   for (int a = 0; a < ArmModel::kNumFrames; ++a) {
     for (int b = a + 1; b < ArmModel::kNumFrames; ++b) {
       if (!m.bvh[static_cast<std::size_t>(a)] || !m.bvh[static_cast<std::size_t>(b)]) continue;
       if (adjacent(a, b)) {
         m.allowed.push_back({a, b});
-      } else if (pair_collides(m, T, a, b)) {
+      } else if (pair_collides(m, T, centers, a, b)) {
         m.allowed.push_back({a, b});
       } else {
         m.checked.push_back({a, b});
@@ -209,8 +238,10 @@ void RobotCollisionModel::spheres(const Joints& q, std::vector<Sphere>& out) con
 bool RobotCollisionModel::self_collision(const Joints& q) const {
   ArmModel::FramePoses T;
   impl_->arm.link_poses(q, T);
+  thread_local TightCenters centers;
+  tight_centers(*impl_, T, centers);
   for (const auto& p : impl_->checked) {
-    if (pair_collides(*impl_, T, p.a, p.b)) return true;
+    if (pair_collides(*impl_, T, centers, p.a, p.b)) return true;
   }
   return false;
 }
@@ -218,9 +249,11 @@ bool RobotCollisionModel::self_collision(const Joints& q) const {
 std::vector<FramePair> RobotCollisionModel::self_collision_pairs(const Joints& q) const {
   ArmModel::FramePoses T;
   impl_->arm.link_poses(q, T);
+  TightCenters centers;
+  tight_centers(*impl_, T, centers);
   std::vector<FramePair> out;
   for (const auto& p : impl_->checked) {
-    if (pair_collides(*impl_, T, p.a, p.b)) out.push_back(p);
+    if (pair_collides(*impl_, T, centers, p.a, p.b)) out.push_back(p);
   }
   return out;
 }

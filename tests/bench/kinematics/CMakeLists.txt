@@ -1,0 +1,6 @@
+add_executable(bench_kinematics bench_kinematics.cpp)
+target_include_directories(bench_kinematics SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(bench_kinematics PRIVATE vantage::kinematics urdfdom::urdfdom_model vantage::warnings)
+target_compile_definitions(bench_kinematics PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+add_test(NAME bench_kinematics_short COMMAND bench_kinematics --short)
+set_tests_properties(bench_kinematics_short PROPERTIES LABELS bench TIMEOUT 60)
