@@ -1,0 +1,128 @@
+#include "vantage/arm_sim/world_collision.hpp"
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/narrowphase/collision.h>
+
+#include <algorithm>
+
+namespace vantage::arm_sim {
+
+using geometry::Pose;
+using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
+
+namespace {
+
+std::shared_ptr<Bvh> make_bvh(const geometry::TriangleMesh& mesh) {
+  auto m = std::make_shared<Bvh>();
+  std::vector<fcl::Vector3d> v;
+  v.reserve(mesh.vertices.size());
+  for (const auto& p : mesh.vertices) v.emplace_back(p.cast<double>());
+  std::vector<fcl::Triangle> t;
+  t.reserve(mesh.triangles.size());
+  for (const auto& f : mesh.triangles) {
+    t.emplace_back(static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2]));
+  }
+  m->beginModel(static_cast<int>(t.size()), static_cast<int>(v.size()));
+  m->addSubModel(v, t);
+  m->endModel();
+  return m;
+}
+
+}  // namespace
+
+struct WorldCollision::Impl {
+  kinematics::ArmModel arm;
+  kinematics::RobotCollisionModel robot;
+  bool check_self = true;
+  std::vector<std::shared_ptr<Bvh>> world;
+  std::vector<Eigen::AlignedBox3d> world_box;
+  std::vector<std::string> names;
+  std::array<std::shared_ptr<Bvh>, kinematics::ArmModel::kNumFrames> link;
+  std::array<Eigen::Vector3d, kinematics::ArmModel::kNumFrames> link_center;  // bounding sphere, link frame
+  std::array<double, kinematics::ArmModel::kNumFrames> link_radius{};
+
+  Impl(const kinematics::ArmModel& a, bool self) : arm(a), robot(a), check_self(self) {}
+
+  // Robot frame f at pose T against world mesh w.
+  bool collide(int f, const Pose& T, std::size_t w) const {
+    const auto fi = static_cast<std::size_t>(f);
+    const Eigen::Vector3d c = T * link_center[fi];
+    // Sphere vs box prefilter.
+    if (world_box[w].exteriorDistance(c) > link_radius[fi]) return false;
+    fcl::CollisionRequestd req;
+    fcl::CollisionResultd res;
+    fcl::collide(link[fi].get(), fcl::Transform3d(T.matrix()), world[w].get(), fcl::Transform3d::Identity(), req, res);
+    return res.isCollision();
+  }
+
+  template <typename OnContact>
+  void scan(const Joints& q, OnContact&& on_contact) const {
+    kinematics::ArmModel::FramePoses T;
+    arm.link_poses(q, T);
+    for (int f = 1; f < kinematics::ArmModel::kNumFrames; ++f) {
+      if (!link[static_cast<std::size_t>(f)]) continue;
+      for (std::size_t w = 0; w < world.size(); ++w) {
+        if (collide(f, T[static_cast<std::size_t>(f)], w) && !on_contact(f, static_cast<int>(w))) return;
+      }
+    }
+  }
+};
+
+WorldCollision::WorldCollision(const kinematics::ArmModel& arm, std::vector<geometry::TriangleMesh> meshes,
+                               std::vector<std::string> names, bool check_self)
+    : impl_(std::make_unique<Impl>(arm, check_self)) {
+  Impl& m = *impl_;
+  for (std::size_t w = 0; w < meshes.size(); ++w) {
+    if (meshes[w].empty()) continue;
+    m.world.push_back(make_bvh(meshes[w]));
+    const Eigen::AlignedBox3f b = meshes[w].bounds();
+    m.world_box.emplace_back(b.min().cast<double>(), b.max().cast<double>());
+    m.names.push_back(w < names.size() ? names[w] : "obstacle " + std::to_string(w));
+  }
+  for (int f = 0; f < kinematics::ArmModel::kNumFrames; ++f) {
+    const auto& mesh = arm.shape(f).mesh;
+    if (mesh.empty()) continue;
+    const auto fi = static_cast<std::size_t>(f);
+    m.link[fi] = make_bvh(mesh);
+    m.link_center[fi] = mesh.bounds().center().cast<double>();
+    double r = 0.0;
+    for (const auto& v : mesh.vertices) r = std::max(r, (v.cast<double>() - m.link_center[fi]).norm());
+    m.link_radius[fi] = r + 1e-6;
+  }
+}
+
+WorldCollision::WorldCollision(WorldCollision&&) noexcept = default;
+WorldCollision& WorldCollision::operator=(WorldCollision&&) noexcept = default;
+WorldCollision::~WorldCollision() = default;
+
+std::vector<Contact> WorldCollision::contacts(const Joints& q) const {
+  std::vector<Contact> out;
+  const auto& frames = impl_->arm.frame_names();
+  impl_->scan(q, [&](int f, int w) {
+    out.push_back(Contact{f, frames[static_cast<std::size_t>(f)], w, impl_->names[static_cast<std::size_t>(w)]});
+    return true;
+  });
+  if (impl_->check_self) {
+    for (const auto& p : impl_->robot.self_collision_pairs(q)) {
+      out.push_back(Contact{p.a, frames[static_cast<std::size_t>(p.a)], -1, frames[static_cast<std::size_t>(p.b)]});
+    }
+  }
+  return out;
+}
+
+bool WorldCollision::in_collision(const Joints& q) const {
+  bool hit = false;
+  impl_->scan(q, [&](int, int) {
+    hit = true;
+    return false;
+  });
+  return hit || (impl_->check_self && impl_->robot.self_collision(q));
+}
+
+double WorldCollision::max_displacement_m(const Joints& qa, const Joints& qb) const {
+  return impl_->robot.max_displacement_m(qa, qb);
+}
+
+std::size_t WorldCollision::world_size() const { return impl_->world.size(); }
+
+}  // namespace vantage::arm_sim
