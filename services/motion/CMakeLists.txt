@@ -1,0 +1,20 @@
+# motion: SBIC-PRM over the map replica, IK goal selection, C-space exploration (core), and the
+# vantage_motion process (node). OMPL stays private to the core.
+if(NOT TARGET vantage::kinematics OR NOT TARGET vantage::map)
+  message(STATUS "motion: waiting for vantage::kinematics and vantage::map")
+  return()
+endif()
+add_library(motion_core
+  core/src/roadmap.cpp
+  core/src/map_checker.cpp
+  core/src/planner.cpp)
+add_library(vantage::motion_core ALIAS motion_core)
+target_include_directories(motion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_link_libraries(motion_core
+  PUBLIC vantage::core vantage::geometry vantage::sensor_model vantage::kinematics vantage::map Eigen3::Eigen
+  PRIVATE vantage::ompl vantage::warnings)
+set_target_properties(motion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
+  add_subdirectory(node)
+endif()

@@ -1,0 +1,141 @@
+#pragma once
+// Goal selection and exploration on top of the SBIC-PRM roadmap (the paper's Section IV and
+// Algorithm 2): view poses -> all closed-form IK solutions over several rolls about the viewing
+// axis -> known-free goals -> a roadmap path, candidate after candidate, with a reason for each
+// failure; and, when no modelling view is reachable, the exploration view that resolves the most
+// C-space (weighted unknown samples, edges and goal configurations it would see).
+
+#include <chrono>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "vantage/geometry/geometry.hpp"
+#include "vantage/kinematics/arm_model.hpp"
+#include "vantage/motion/map_checker.hpp"
+#include "vantage/motion/roadmap.hpp"
+#include "vantage/sensor_model/range_image.hpp"
+
+namespace vantage::motion {
+
+/// Outcome of a plan request; the IDL's PlanStatus mirrors it.
+enum class PlanStatus : std::uint8_t {
+  kOk = 0,
+  kNoIk = 1,               ///< no inverse kinematics solution within the joint limits
+  kGoalsInCollision = 2,   ///< every IK goal collides (map obstacle or self-collision)
+  kGoalsUnknown = 3,       ///< no goal is known free; some touch unknown space
+  kUnreachable = 4,        ///< free goals exist but no path in the known free space
+  kTimeout = 5,
+  kStartInvalid = 6,       ///< the current configuration is not in known free space / out of limits
+  kInvalidRequest = 7,     ///< malformed request (non-finite pose, empty list, ...)
+  kNothingToExplore = 8,   ///< no reachable configuration would see anything unknown
+};
+std::string_view to_string(PlanStatus status);
+
+/// A view pose to reach; when roll_free the planner may turn the sensor about its viewing axis
+/// (the cone is symmetric), else only the given roll is used.
+struct ViewGoal {
+  geometry::Pose T_world_sensor = geometry::Pose::Identity();
+  bool roll_free = true;
+};
+
+struct CandidateReport {
+  std::size_t view_index = 0;
+  PlanStatus status = PlanStatus::kOk;
+  std::string reason;
+  int ik_solutions = 0;    ///< over all rolls
+  int free_goals = 0, unknown_goals = 0, colliding_goals = 0;
+};
+
+struct PlannerSettings {
+  int rolls = 8;                     ///< rolls about the viewing axis per view, evenly over 2*pi
+  std::size_t max_goals = 24;        ///< free goals per view passed to the roadmap (nearest first)
+  double time_budget_s = 2.0;        ///< per request; candidates after it report kTimeout
+  bool simplify = true;              ///< OMPL shortcutting, every motion checked in known free space
+  double simplify_time_s = 0.05;     ///< bound on simplification, s
+  bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
+  // Exploration gain (see README): sum of weights of unknown items the scan would see.
+  std::size_t explore_candidates = 96;  ///< reachable nodes scored (seeded subset when more)
+  double goal_weight = 10.0;            ///< an unknown IK goal of a requested view
+  double unknown_voxel_weight = 0.002;  ///< per unknown voxel the scan would see (tie-breaker)
+  int visibility_ray_stride = 16;       ///< pixel stride of the unknown-voxel count
+  double min_view_change_m = 0.05;      ///< exploration views must move the sensor this far ...
+  double min_view_change_rad = 0.17;    ///< ... or turn it this much
+  std::size_t local_samples = 120;      ///< samples added around the start per exploration request
+  double local_sigma_rad = 0.35;        ///< their Gaussian spread per joint, rad
+  std::uint32_t seed = 7;
+};
+
+struct Plan {
+  PlanStatus status = PlanStatus::kOk;
+  std::string reason;
+  std::vector<Joints> path;          ///< start first, goal last; empty unless kOk
+  std::size_t view_index = 0;        ///< the view reached (view planning)
+  double roll_rad = 0.0;             ///< roll about the viewing axis of the reached goal
+  double length_rad = 0.0;           ///< joint-space Euclidean length
+  bool exploration = false;
+  double gain = 0.0;                 ///< exploration gain of the chosen view
+  std::size_t gain_items = 0;        ///< unknown samples/edges/goals it would see
+  std::vector<CandidateReport> candidates;
+  double seconds = 0.0;
+  std::uint64_t map_version = 0;
+};
+
+/// Joint-space trajectory with time stamps from the velocity limits.
+struct JointTrajectory {
+  std::vector<Joints> positions_rad;
+  std::vector<double> time_from_start_s;
+};
+/// Each segment takes max_i |dq_i| / (speed_scale * vmax_i).
+JointTrajectory time_parametrize(std::span<const Joints> path, const kinematics::JointLimits& limits,
+                                 double speed_scale = 0.5);
+
+class MotionPlanner {
+ public:
+  /// All references must outlive the planner.
+  MotionPlanner(const kinematics::ArmModel& arm, const MapChecker& checker, Roadmap& roadmap,
+                const sensor_model::SensorSpec& sensor, PlannerSettings settings = {});
+  ~MotionPlanner();
+
+  /// Algorithm 2: the first view (in the given order) with a known-free path from `start`.
+  Plan plan_to_views(const Joints& start, std::span<const ViewGoal> views);
+  /// An exploration view reachable from `start`; `views` are the modelling views it should unlock
+  /// (their unknown IK goals weigh goal_weight each).
+  Plan plan_exploration(const Joints& start, std::span<const ViewGoal> views);
+
+  /// Every segment of `path` is a known-free, self-collision-free motion in the current map.
+  bool path_is_free(std::span<const Joints> path) const;
+  /// IK goals of one view over the configured rolls (within limits), with the roll of each.
+  std::vector<std::pair<Joints, double>> goals_for_view(const ViewGoal& view, const Joints& seed,
+                                                        int* ik_status = nullptr) const;
+
+  const PlannerSettings& settings() const { return settings_; }
+
+ private:
+  std::vector<Joints> finish_path(std::vector<Joints> path) const;
+
+  const kinematics::ArmModel& arm_;
+  const MapChecker& checker_;
+  Roadmap& roadmap_;
+  sensor_model::SensorSpec sensor_;
+  PlannerSettings settings_;
+  struct Simplifier;
+  std::unique_ptr<Simplifier> simplifier_;
+  std::uint32_t explore_round_ = 0;
+};
+
+/// OMPL's RRTConnect with the same validity (map + self-collision through `checker`), for the
+/// benchmark: a path start -> goal or a failure, within `time_s`.
+struct RrtResult {
+  bool solved = false;
+  std::vector<Joints> path;
+  double length_rad = 0.0;
+  double seconds = 0.0;
+};
+RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLimits& limits, const Joints& start,
+                      const Joints& goal, double time_s, bool simplify);
+
+double path_length(std::span<const Joints> path);
+
+}  // namespace vantage::motion

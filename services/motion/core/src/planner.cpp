@@ -1,0 +1,506 @@
+#include "vantage/motion/planner.hpp"
+
+#include <ompl/base/MotionValidator.h>
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateValidityChecker.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace vantage::motion {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+std::string_view to_string(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk: return "ok";
+    case PlanStatus::kNoIk: return "no inverse kinematics solution";
+    case PlanStatus::kGoalsInCollision: return "all goals in collision";
+    case PlanStatus::kGoalsUnknown: return "all goals in unknown space";
+    case PlanStatus::kUnreachable: return "unreachable in the known free space";
+    case PlanStatus::kTimeout: return "timeout";
+    case PlanStatus::kStartInvalid: return "start configuration invalid";
+    case PlanStatus::kInvalidRequest: return "invalid request";
+    case PlanStatus::kNothingToExplore: return "nothing to explore";
+  }
+  return "unknown";
+}
+
+double path_length(std::span<const Joints> path) {
+  double len = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) len += (path[i] - path[i - 1]).norm();
+  return len;
+}
+
+JointTrajectory time_parametrize(std::span<const Joints> path, const kinematics::JointLimits& limits,
+                                 double speed_scale) {
+  JointTrajectory t;
+  double time = 0.0;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (i > 0) {
+      double seg = 0.0;
+      for (int j = 0; j < 6; ++j)
+        seg = std::max(seg, std::abs(path[i][j] - path[i - 1][j]) / (speed_scale * limits.max_velocity_rad_s[j]));
+      time += seg;
+    }
+    t.positions_rad.push_back(path[i]);
+    t.time_from_start_s.push_back(time);
+  }
+  return t;
+}
+
+namespace {
+
+Joints to_joints(const ob::State* s) {
+  const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+  Joints q;
+  for (int j = 0; j < 6; ++j) q[j] = v[j];
+  return q;
+}
+
+void from_joints(const Joints& q, ob::State* s) {
+  auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+  for (int j = 0; j < 6; ++j) v[j] = q[j];
+}
+
+bool config_free(const WorkspaceChecker& c, const Joints& q) {
+  return c.check_config(q, nullptr).status == Status::kFree && !c.self_collision(q);
+}
+
+bool motion_free(const WorkspaceChecker& c, const Joints& a, const Joints& b) {
+  return c.check_motion(a, b, nullptr).status == Status::kFree && !c.motion_self_collision(a, b);
+}
+
+class Validity final : public ob::StateValidityChecker {
+ public:
+  Validity(const ob::SpaceInformationPtr& si, const WorkspaceChecker& c) : ob::StateValidityChecker(si), c_(c) {}
+  bool isValid(const ob::State* s) const override { return config_free(c_, to_joints(s)); }
+
+ private:
+  const WorkspaceChecker& c_;
+};
+
+// Straight joint-space motions in known free space, at the checker's resolution.
+class Motion final : public ob::MotionValidator {
+ public:
+  Motion(const ob::SpaceInformationPtr& si, const WorkspaceChecker& c) : ob::MotionValidator(si), c_(c) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    const bool ok = motion_free(c_, to_joints(s1), to_joints(s2));
+    if (ok) ++valid_; else ++invalid_;
+    return ok;
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    if (checkMotion(s1, s2)) return true;
+    // Bisect for the last valid fraction (conservative: the returned state's motion is checked).
+    const Joints a = to_joints(s1), b = to_joints(s2);
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 12; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (motion_free(c_, a, a + (b - a) * mid)) lo = mid; else hi = mid;
+    }
+    if (last_valid.first) from_joints(a + (b - a) * lo, last_valid.first);
+    last_valid.second = lo;
+    return false;
+  }
+
+ private:
+  const WorkspaceChecker& c_;
+};
+
+ob::SpaceInformationPtr make_space(const WorkspaceChecker& c, const Joints& lower, const Joints& upper) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  auto space = std::make_shared<ob::RealVectorStateSpace>(6);
+  ob::RealVectorBounds bounds(6);
+  for (int j = 0; j < 6; ++j) {
+    bounds.setLow(static_cast<unsigned>(j), lower[j]);
+    bounds.setHigh(static_cast<unsigned>(j), upper[j]);
+  }
+  space->setBounds(bounds);
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  si->setStateValidityChecker(std::make_shared<Validity>(si, c));
+  si->setMotionValidator(std::make_shared<Motion>(si, c));
+  si->setup();
+  return si;
+}
+
+og::PathGeometric to_ompl(const ob::SpaceInformationPtr& si, std::span<const Joints> path) {
+  og::PathGeometric p(si);
+  ob::State* s = si->allocState();
+  for (const auto& q : path) {
+    from_joints(q, s);
+    p.append(s);
+  }
+  si->freeState(s);
+  return p;
+}
+
+std::vector<Joints> from_ompl(const og::PathGeometric& p) {
+  std::vector<Joints> out;
+  for (std::size_t i = 0; i < p.getStateCount(); ++i) out.push_back(to_joints(p.getState(i)));
+  return out;
+}
+
+}  // namespace
+
+struct MotionPlanner::Simplifier {
+  ob::SpaceInformationPtr si;
+  og::PathSimplifier simplifier;
+  Simplifier(const WorkspaceChecker& c, const kinematics::JointLimits& lim)
+      : si(make_space(c, lim.lower_rad, lim.upper_rad)), simplifier(si) {}
+};
+
+MotionPlanner::MotionPlanner(const kinematics::ArmModel& arm, const MapChecker& checker, Roadmap& roadmap,
+                             const sensor_model::SensorSpec& sensor, PlannerSettings settings)
+    : arm_(arm), checker_(checker), roadmap_(roadmap), sensor_(sensor), settings_(settings),
+      simplifier_(std::make_unique<Simplifier>(checker, arm.limits())) {}
+
+MotionPlanner::~MotionPlanner() = default;
+
+bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
+  if (path.empty()) return false;
+  if (!config_free(checker_, path.front())) return false;
+  for (std::size_t i = 1; i < path.size(); ++i)
+    if (!motion_free(checker_, path[i - 1], path[i])) return false;
+  return true;
+}
+
+std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
+  if (settings_.simplify && path.size() > 2) {
+    og::PathGeometric p = to_ompl(simplifier_->si, path);
+    auto& ps = simplifier_->simplifier;
+    const auto t0 = std::chrono::steady_clock::now();
+    ps.reduceVertices(p);
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < settings_.simplify_time_s) {
+      if (!ps.shortcutPath(p, 20, 10)) break;
+    }
+    ps.collapseCloseVertices(p);
+    std::vector<Joints> s = from_ompl(p);
+    // The endpoints must stay exact; the simplified path is accepted only if it checks free.
+    if (s.size() >= 2 && (s.front() - path.front()).norm() < 1e-9 && (s.back() - path.back()).norm() < 1e-9 &&
+        path_is_free(s))
+      return s;
+  }
+  return path;
+}
+
+std::vector<std::pair<Joints, double>> MotionPlanner::goals_for_view(const ViewGoal& view, const Joints& seed,
+                                                                     int* ik_status) const {
+  std::vector<std::pair<Joints, double>> out;
+  const geometry::Pose& T_world_sensor = view.T_world_sensor;
+  const int rolls = view.roll_free ? std::max(1, settings_.rolls) : 1;
+  int status = static_cast<int>(kinematics::IkStatus::kUnreachable);
+  for (int k = 0; k < rolls; ++k) {
+    const double roll = 2.0 * std::numbers::pi * k / rolls;
+    geometry::Pose T = T_world_sensor;
+    T.linear() = T_world_sensor.linear() * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const auto ik = arm_.inverse(T, &seed);
+    if (ik.ok()) status = 0;
+    else if (status != 0) status = std::min(status, static_cast<int>(ik.status));
+    for (const auto& sol : ik) out.emplace_back(sol.q, roll);
+  }
+  if (ik_status) *ik_status = status;
+  return out;
+}
+
+Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal> views) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_budget_s));
+  Plan plan;
+  plan.map_version = checker_.map().version();
+  auto done = [&](Plan& p) -> Plan& {
+    p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    return p;
+  };
+  if (views.empty()) {
+    plan.status = PlanStatus::kInvalidRequest;
+    plan.reason = "no view poses";
+    return done(plan);
+  }
+  if (!start.allFinite() || !arm_.within_limits(start, 1e-6) || !config_free(checker_, start)) {
+    plan.status = PlanStatus::kStartInvalid;
+    plan.reason = "start configuration out of limits or not in known free space";
+    return done(plan);
+  }
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    CandidateReport rep;
+    rep.view_index = v;
+    if (Clock::now() > deadline) {
+      rep.status = PlanStatus::kTimeout;
+      rep.reason = "time budget spent before this candidate";
+      plan.candidates.push_back(rep);
+      continue;
+    }
+    if (!geometry::is_finite(views[v].T_world_sensor) || !geometry::is_rigid(views[v].T_world_sensor, 1e-6)) {
+      rep.status = PlanStatus::kInvalidRequest;
+      rep.reason = "non-finite or non-rigid pose";
+      plan.candidates.push_back(rep);
+      continue;
+    }
+    int ik_status = 0;
+    auto goals = goals_for_view(views[v], start, &ik_status);
+    rep.ik_solutions = static_cast<int>(goals.size());
+    if (goals.empty()) {
+      rep.status = PlanStatus::kNoIk;
+      rep.reason = std::string(kinematics::to_string(static_cast<kinematics::IkStatus>(ik_status)));
+      plan.candidates.push_back(rep);
+      continue;
+    }
+    std::vector<std::pair<Joints, double>> free_goals;
+    for (const auto& g : goals) {
+      if (checker_.self_collision(g.first)) {
+        ++rep.colliding_goals;
+        continue;
+      }
+      switch (checker_.check_config(g.first, nullptr).status) {
+        case Status::kFree: ++rep.free_goals; free_goals.push_back(g); break;
+        case Status::kUnknown: ++rep.unknown_goals; break;
+        case Status::kOccupied: ++rep.colliding_goals; break;
+      }
+    }
+    if (free_goals.empty()) {
+      rep.status = rep.unknown_goals > 0 ? PlanStatus::kGoalsUnknown : PlanStatus::kGoalsInCollision;
+      rep.reason = std::to_string(rep.unknown_goals) + " goals touch unknown space, " +
+                   std::to_string(rep.colliding_goals) + " collide";
+      plan.candidates.push_back(rep);
+      continue;
+    }
+    std::sort(free_goals.begin(), free_goals.end(), [&](const auto& a, const auto& b) {
+      return (a.first - start).norm() < (b.first - start).norm();
+    });
+    if (free_goals.size() > settings_.max_goals) free_goals.resize(settings_.max_goals);
+    std::vector<Joints> qs;
+    for (const auto& g : free_goals) qs.push_back(g.first);
+    auto res = roadmap_.query(start, qs, deadline);
+    if (!res) {
+      rep.status = res.error() == QueryFailure::kTimeout ? PlanStatus::kTimeout : PlanStatus::kUnreachable;
+      rep.reason = std::string(to_string(res.error()));
+      plan.candidates.push_back(rep);
+      continue;
+    }
+    std::vector<Joints> path = finish_path(std::move(res->path));
+    if (!path_is_free(path)) {  // never expected: the roadmap checked every edge
+      rep.status = PlanStatus::kUnreachable;
+      rep.reason = "path failed the final known-free validation";
+      plan.candidates.push_back(rep);
+      continue;
+    }
+    rep.status = PlanStatus::kOk;
+    rep.reason = "ok";
+    plan.candidates.push_back(rep);
+    plan.status = PlanStatus::kOk;
+    plan.reason = "view " + std::to_string(v);
+    plan.view_index = v;
+    plan.roll_rad = free_goals[res->goal_index].second;
+    plan.length_rad = path_length(path);
+    plan.path = std::move(path);
+    if (settings_.add_goal_to_roadmap) roadmap_.add_sample(plan.path.back());
+    return done(plan);
+  }
+  // Report the most informative failure: any unreachable-but-free view first.
+  plan.status = PlanStatus::kNoIk;
+  int best = -1;
+  for (const auto& c : plan.candidates) {
+    const int rank = c.status == PlanStatus::kUnreachable ? 5 : c.status == PlanStatus::kTimeout ? 4
+                   : c.status == PlanStatus::kGoalsUnknown ? 3 : c.status == PlanStatus::kGoalsInCollision ? 2
+                   : c.status == PlanStatus::kNoIk ? 1 : 0;
+    if (rank > best) {
+      best = rank;
+      plan.status = c.status;
+    }
+  }
+  plan.reason = "no view reachable: " + std::string(to_string(plan.status)) + " (best of " +
+                std::to_string(views.size()) + " candidates)";
+  return done(plan);
+}
+
+Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGoal> views) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_budget_s));
+  Plan plan;
+  plan.exploration = true;
+  plan.map_version = checker_.map().version();
+  auto done = [&](Plan& p) -> Plan& {
+    p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    return p;
+  };
+  if (!start.allFinite() || !arm_.within_limits(start, 1e-6) || !config_free(checker_, start)) {
+    plan.status = PlanStatus::kStartInvalid;
+    plan.reason = "start configuration out of limits or not in known free space";
+    return done(plan);
+  }
+
+  // Where the map is known first is around the robot: densify the roadmap there (SBIC-PRM's
+  // samples near the sensed free space), so that reachable candidates exist from the first scan.
+  if (settings_.local_samples > 0) {
+    ompl::RNG rng(settings_.seed + static_cast<std::uint32_t>(++explore_round_));
+    std::vector<Joints> local{start};
+    const auto& lim = arm_.limits();
+    for (std::size_t i = 0; i < settings_.local_samples; ++i) {
+      // Several scales: early on only small motions stay in the known volume.
+      const double sigma = settings_.local_sigma_rad / static_cast<double>(1u << (i % 4));
+      Joints q;
+      for (int j = 0; j < 6; ++j)
+        q[j] = std::clamp(rng.gaussian(start[j], sigma), lim.lower_rad[j], lim.upper_rad[j]);
+      local.push_back(q);
+    }
+    roadmap_.add_samples(local);
+  }
+
+  // Unknown items: waiting samples, waiting edges, unknown goals of the requested views.
+  struct Item {
+    Eigen::Vector3d p;
+    double w;
+  };
+  std::vector<Item> items;
+  std::vector<int> comp;
+  std::vector<std::size_t> sizes;
+  roadmap_.components(comp, sizes);
+  const auto reach = roadmap_.reachable_nodes(start);
+  std::vector<char> start_comp(sizes.size(), 0);
+  for (std::size_t n : reach) start_comp[static_cast<std::size_t>(comp[n])] = 1;
+  for (std::size_t i = 0; i < roadmap_.sample_count(); ++i) {
+    if (roadmap_.sample_state(i) != SampleState::kWaiting) continue;
+    // It opens up the edges it would get to nodes, more so into components the start cannot reach.
+    double w = 1.0;
+    for (std::uint32_t e : roadmap_.sample_edges(i)) {
+      const auto [a, b] = roadmap_.edge_ends(e);
+      const std::size_t o = a == i ? b : a;
+      if (roadmap_.sample_state(o) != SampleState::kNode) continue;
+      w += 0.25;
+      if (!start_comp[static_cast<std::size_t>(comp[o])]) w += 0.25 * std::log2(1.0 + static_cast<double>(sizes[static_cast<std::size_t>(comp[o])]));
+    }
+    items.push_back({roadmap_.sample_blocker(i).cast<double>(), w});
+  }
+  for (std::size_t e = 0; e < roadmap_.edge_count(); ++e) {
+    if (roadmap_.edge_state(e) != EdgeState::kWaiting) continue;
+    const auto [a, b] = roadmap_.edge_ends(e);
+    const int ca = comp[a], cb = comp[b];
+    double w = 0.5;  // a shortcut within one component
+    if (ca != cb && ca >= 0 && cb >= 0) {
+      w = 1.0 + std::log2(1.0 + static_cast<double>(std::min(sizes[static_cast<std::size_t>(ca)], sizes[static_cast<std::size_t>(cb)])));
+      if (start_comp[static_cast<std::size_t>(ca)] != start_comp[static_cast<std::size_t>(cb)]) w *= 2.0;
+    }
+    items.push_back({roadmap_.edge_blocker(e).cast<double>(), w});
+  }
+  for (const auto& view : views) {
+    if (!geometry::is_finite(view.T_world_sensor)) continue;
+    for (const auto& [q, roll] : goals_for_view(view, start)) {
+      if (checker_.self_collision(q)) continue;
+      const CheckResult r = checker_.check_config(q, nullptr);
+      if (r.status == Status::kUnknown) items.push_back({r.blocker_point_m.cast<double>(), settings_.goal_weight});
+    }
+  }
+
+  // Candidate configurations: reachable nodes (a seeded subset when many).
+  std::vector<std::size_t> cand = reach;
+  if (cand.size() > settings_.explore_candidates) {
+    ompl::RNG rng(settings_.seed);
+    for (std::size_t i = 0; i < settings_.explore_candidates; ++i) {
+      const auto j = i + static_cast<std::size_t>(rng.uniformInt(0, static_cast<int>(cand.size() - 1 - i)));
+      std::swap(cand[i], cand[j]);
+    }
+    cand.resize(settings_.explore_candidates);
+  }
+  const geometry::Pose T_start = arm_.forward(start);
+  const double cos_half = std::cos(0.5 * sensor_.fov_rad);
+  struct Scored {
+    std::size_t node;
+    double gain;
+    std::size_t seen;
+  };
+  std::vector<Scored> scored;
+  for (std::size_t node : cand) {
+    if (Clock::now() > deadline) break;
+    const geometry::Pose T = arm_.forward(roadmap_.sample(node));
+    if (geometry::translation_distance(T, T_start) < settings_.min_view_change_m &&
+        geometry::rotation_angle(T, T_start) < settings_.min_view_change_rad)
+      continue;  // the scan there would repeat the last one
+    const Eigen::Vector3d o = T.translation();
+    const Eigen::Vector3d z = T.linear().col(2);
+    double gain = 0.0;
+    std::size_t seen = 0;
+    for (const auto& it : items) {
+      const Eigen::Vector3d v = it.p - o;
+      const double d = v.norm();
+      if (d < sensor_.min_range_m || d > sensor_.max_range_m) continue;
+      if (v.dot(z) < cos_half * d) continue;
+      // Line of sight through free or unknown space (an occupied voxel hides it).
+      if (checker_.map().segment(o, o + v * std::max(0.0, 1.0 - 0.5 * checker_.map().spec().voxel_m / d)) ==
+          map::VolumeStatus::kOccupied)
+        continue;
+      gain += it.w;
+      ++seen;
+    }
+    gain += settings_.unknown_voxel_weight *
+            static_cast<double>(checker_.map().count_unknown_visible(T, sensor_, settings_.visibility_ray_stride));
+    if (gain > 0.0) scored.push_back({node, gain, seen});
+  }
+  std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
+  for (const auto& s : scored) {
+    if (Clock::now() > deadline) {
+      plan.status = PlanStatus::kTimeout;
+      plan.reason = "time budget spent while planning to the exploration view";
+      return done(plan);
+    }
+    const Joints goal = roadmap_.sample(s.node);
+    auto res = roadmap_.query(start, std::span<const Joints>(&goal, 1), deadline);
+    if (!res) continue;
+    std::vector<Joints> path = finish_path(std::move(res->path));
+    if (!path_is_free(path)) continue;
+    plan.status = PlanStatus::kOk;
+    plan.reason = "exploration view, gain " + std::to_string(s.gain);
+    plan.gain = s.gain;
+    plan.gain_items = s.seen;
+    plan.length_rad = path_length(path);
+    plan.path = std::move(path);
+    return done(plan);
+  }
+  plan.status = PlanStatus::kNothingToExplore;
+  plan.reason = "no reachable configuration sees unknown C-space (" + std::to_string(cand.size()) +
+                " candidates, " + std::to_string(items.size()) + " unknown items)";
+  return done(plan);
+}
+
+RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLimits& limits, const Joints& start,
+                      const Joints& goal, double time_s, bool simplify) {
+  RrtResult out;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto si = make_space(checker, limits.lower_rad, limits.upper_rad);
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+  ob::ScopedState<> s(si->getStateSpace()), g(si->getStateSpace());
+  from_joints(start, s.get());
+  from_joints(goal, g.get());
+  pdef->setStartAndGoalStates(s, g);
+  og::RRTConnect planner(si);
+  planner.setProblemDefinition(pdef);
+  planner.setup();
+  const auto solved = planner.solve(ob::timedPlannerTerminationCondition(time_s));
+  if (solved == ob::PlannerStatus::EXACT_SOLUTION) {
+    auto* p = pdef->getSolutionPath()->as<og::PathGeometric>();
+    if (simplify) {
+      og::PathSimplifier ps(si);
+      ps.reduceVertices(*p);
+      ps.shortcutPath(*p, 20, 10);
+      ps.collapseCloseVertices(*p);
+    }
+    out.path = from_ompl(*p);
+    out.solved = true;
+    out.length_rad = path_length(out.path);
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace vantage::motion

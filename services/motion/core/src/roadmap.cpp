@@ -1,0 +1,554 @@
+#include "vantage/motion/roadmap.hpp"
+
+#include <ompl/datastructures/NearestNeighborsGNAT.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <limits>
+#include <queue>
+
+namespace vantage::motion {
+
+std::string_view to_string(QueryFailure failure) {
+  switch (failure) {
+    case QueryFailure::kStartNotFree: return "start configuration not in known free space";
+    case QueryFailure::kStartNotConnected: return "start cannot be connected to the roadmap";
+    case QueryFailure::kGoalsNotConnected: return "no goal can be connected to the roadmap";
+    case QueryFailure::kNoPath: return "start and goals lie in different known-free components";
+    case QueryFailure::kTimeout: return "timeout";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr std::uint32_t kEdgeBit = 0x80000000u;
+constexpr std::uint32_t kQueryId = 0x7fffffffu;  // the scratch point of nearest-neighbour queries
+
+struct Watch {
+  std::uint32_t item;   // sample id, or edge id | kEdgeBit
+  std::uint32_t epoch;  // the item's epoch when registered; stale once the item is re-checked
+};
+
+struct SampleData {
+  Joints q;
+  SampleState state = SampleState::kWaiting;
+  std::uint32_t epoch = 0;
+  Eigen::Vector3f blocker{0, 0, 0};
+  std::vector<std::uint32_t> edges;
+};
+
+struct EdgeData {
+  std::uint32_t a = 0, b = 0;
+  EdgeState state = EdgeState::kInactive;
+  std::int8_t self = -1;  // -1 not yet checked, 0 free, 1 self-colliding
+  std::uint32_t epoch = 0;
+  double length = 0.0;
+  Eigen::Vector3f blocker{0, 0, 0};
+};
+
+}  // namespace
+
+struct Roadmap::Impl {
+  const WorkspaceChecker& checker;
+  Joints lower, upper;
+  RoadmapSettings settings;
+
+  std::vector<SampleData> samples;
+  std::vector<EdgeData> edges;
+  std::vector<std::vector<Watch>> watchers;  // per brick
+  std::size_t watch_count = 0;
+
+  mutable Joints scratch;
+  ompl::NearestNeighborsGNAT<std::uint32_t> nn;
+
+  // Update work lists, deduplicated with a stamp per item.
+  std::vector<std::uint32_t> sample_stamp, edge_stamp;
+  std::uint32_t stamp = 0;
+  std::vector<BrickId> touched;
+
+  Impl(const WorkspaceChecker& c, const Joints& lo, const Joints& hi, RoadmapSettings s)
+      : checker(c), lower(lo), upper(hi), settings(s), watchers(c.brick_count()) {
+    nn.setDistanceFunction([this](const std::uint32_t& x, const std::uint32_t& y) {
+      return (point(x) - point(y)).norm();
+    });
+  }
+
+  const Joints& point(std::uint32_t id) const { return id == kQueryId ? scratch : samples[id].q; }
+
+  void watch(std::uint32_t item, std::uint32_t epoch, std::vector<BrickId>& bricks) {
+    std::sort(bricks.begin(), bricks.end());
+    bricks.erase(std::unique(bricks.begin(), bricks.end()), bricks.end());
+    for (BrickId b : bricks) {
+      if (b >= watchers.size()) continue;
+      watchers[b].push_back({item, epoch});
+      ++watch_count;
+    }
+  }
+
+  std::vector<std::uint32_t> nearest(const Joints& q, std::size_t k) const {
+    scratch = q;
+    std::vector<std::uint32_t> out;
+    const_cast<ompl::NearestNeighborsGNAT<std::uint32_t>&>(nn).nearestK(kQueryId, k, out);
+    return out;
+  }
+
+  void link_neighbours(std::uint32_t i) {
+    // k nearest samples (asking for one more: the sample itself comes back first).
+    std::vector<std::uint32_t> near;
+    nn.nearestK(i, settings.neighbours + 1, near);
+    for (std::uint32_t j : near) {
+      if (j == i) continue;
+      const double d = (samples[i].q - samples[j].q).norm();
+      if (d > settings.max_edge_rad) continue;
+      const auto& ei = samples[i].edges;
+      const bool exists = std::any_of(ei.begin(), ei.end(), [&](std::uint32_t e) {
+        return edges[e].a == j || edges[e].b == j;
+      });
+      if (exists) continue;
+      const auto e = static_cast<std::uint32_t>(edges.size());
+      EdgeData ed;
+      ed.a = i;
+      ed.b = j;
+      ed.length = d;
+      edges.push_back(ed);
+      samples[i].edges.push_back(e);
+      samples[j].edges.push_back(e);
+    }
+  }
+
+  // Re-classifies one sample; returns its previous state.
+  SampleState check_sample(std::uint32_t i, UpdateStats& st) {
+    auto& s = samples[i];
+    const SampleState before = s.state;
+    if (before == SampleState::kDropped) return before;
+    ++s.epoch;
+    ++st.samples_checked;
+    touched.clear();
+    const CheckResult r = checker.check_config(s.q, &touched);
+    switch (r.status) {
+      case Status::kFree:
+        s.state = SampleState::kNode;
+        break;
+      case Status::kUnknown:
+        s.state = SampleState::kWaiting;
+        s.blocker = r.blocker_point_m;
+        break;
+      case Status::kOccupied:
+        s.state = SampleState::kDropped;
+        ++st.samples_dropped;
+        break;
+    }
+    if (s.state != SampleState::kDropped) watch(i, s.epoch, touched);
+    if (before == SampleState::kNode && s.state != SampleState::kNode) ++st.nodes_lost;
+    if (before != SampleState::kNode && s.state == SampleState::kNode) ++st.nodes_added;
+    return before;
+  }
+
+  void check_edge(std::uint32_t e, UpdateStats& st) {
+    auto& ed = edges[e];
+    if (ed.state == EdgeState::kBlocked) return;
+    const EdgeState before = ed.state;
+    ++ed.epoch;
+    if (samples[ed.a].state != SampleState::kNode || samples[ed.b].state != SampleState::kNode) {
+      ed.state = EdgeState::kInactive;
+      if (before == EdgeState::kFree) ++st.edges_lost;
+      return;
+    }
+    ++st.edges_checked;
+    if (ed.self < 0) ed.self = checker.motion_self_collision(samples[ed.a].q, samples[ed.b].q) ? 1 : 0;
+    if (ed.self == 1) {
+      ed.state = EdgeState::kBlocked;
+      if (before == EdgeState::kFree) ++st.edges_lost;
+      return;
+    }
+    touched.clear();
+    const CheckResult r = checker.check_motion(samples[ed.a].q, samples[ed.b].q, &touched);
+    switch (r.status) {
+      case Status::kFree: ed.state = EdgeState::kFree; break;
+      case Status::kUnknown:
+        ed.state = EdgeState::kWaiting;
+        ed.blocker = r.blocker_point_m;
+        break;
+      case Status::kOccupied: ed.state = EdgeState::kBlocked; break;
+    }
+    if (ed.state != EdgeState::kBlocked) watch(e | kEdgeBit, ed.epoch, touched);
+    if (before == EdgeState::kFree && ed.state != EdgeState::kFree) ++st.edges_lost;
+    if (before != EdgeState::kFree && ed.state == EdgeState::kFree) ++st.edges_freed;
+  }
+
+  // Checks the queued samples, then every edge the queue or a node change can affect.
+  void process(std::vector<std::uint32_t>& sample_queue, std::vector<std::uint32_t>& edge_queue,
+               UpdateStats& st) {
+    for (std::uint32_t i : sample_queue) {
+      const SampleState before = check_sample(i, st);
+      const SampleState after = samples[i].state;
+      if ((before == SampleState::kNode) != (after == SampleState::kNode)) {
+        for (std::uint32_t e : samples[i].edges) {
+          if (edge_stamp[e] != stamp) {
+            edge_stamp[e] = stamp;
+            edge_queue.push_back(e);
+          }
+        }
+      }
+    }
+    for (std::uint32_t e : edge_queue) check_edge(e, st);
+  }
+
+  void begin_round() {
+    ++stamp;
+    sample_stamp.resize(samples.size(), 0);
+    edge_stamp.resize(edges.size(), 0);
+  }
+
+  void compute_components(std::vector<int>& comp, std::vector<std::size_t>& sizes) const {
+    comp.assign(samples.size(), -1);
+    sizes.clear();
+    std::vector<std::uint32_t> stack;
+    for (std::uint32_t i = 0; i < samples.size(); ++i) {
+      if (samples[i].state != SampleState::kNode || comp[i] >= 0) continue;
+      const int c = static_cast<int>(sizes.size());
+      sizes.push_back(0);
+      comp[i] = c;
+      stack.push_back(i);
+      while (!stack.empty()) {
+        const std::uint32_t u = stack.back();
+        stack.pop_back();
+        ++sizes[static_cast<std::size_t>(c)];
+        for (std::uint32_t e : samples[u].edges) {
+          const auto& ed = edges[e];
+          if (ed.state != EdgeState::kFree) continue;
+          const std::uint32_t v = ed.a == u ? ed.b : ed.a;
+          if (comp[v] < 0) {
+            comp[v] = c;
+            stack.push_back(v);
+          }
+        }
+      }
+    }
+  }
+
+  bool motion_free(const Joints& a, const Joints& b) const {
+    if (checker.check_motion(a, b, nullptr).status != Status::kFree) return false;
+    return !checker.motion_self_collision(a, b);
+  }
+
+  // Free connections from q to nodes, preferring distinct components: (node, cost).
+  std::vector<std::pair<std::uint32_t, double>> connect(const Joints& q, const std::vector<int>& comp,
+                                                        Clock::time_point deadline, bool& timed_out) const {
+    std::vector<std::pair<std::uint32_t, double>> out;
+    std::vector<int> seen;
+    for (std::uint32_t s : nearest(q, settings.connect_tries)) {
+      if (Clock::now() > deadline) {
+        timed_out = true;
+        break;
+      }
+      if (samples[s].state != SampleState::kNode) continue;
+      if (std::find(seen.begin(), seen.end(), comp[s]) != seen.end()) continue;
+      const double d = (q - samples[s].q).norm();
+      if (d > settings.max_edge_rad) continue;
+      if (!motion_free(q, samples[s].q)) continue;
+      out.emplace_back(s, d);
+      seen.push_back(comp[s]);
+      if (out.size() >= settings.connect_max) break;
+    }
+    return out;
+  }
+};
+
+Roadmap::Roadmap(const WorkspaceChecker& checker, const Joints& lower_rad, const Joints& upper_rad,
+                 RoadmapSettings settings)
+    : impl_(std::make_unique<Impl>(checker, lower_rad, upper_rad, settings)) {}
+
+Roadmap::~Roadmap() = default;
+
+UpdateStats Roadmap::initialize() {
+  auto& m = *impl_;
+  const auto t0 = Clock::now();
+  UpdateStats st;
+  ompl::RNG rng(m.settings.seed);
+  m.samples.clear();
+  m.edges.clear();
+  m.nn.clear();
+  for (auto& w : m.watchers) w.clear();
+  m.watch_count = 0;
+  m.samples.reserve(m.settings.sample_count);
+  std::vector<std::uint32_t> ids;
+  while (m.samples.size() < m.settings.sample_count) {
+    SampleData s;
+    for (int j = 0; j < 6; ++j) s.q[j] = rng.uniformReal(m.lower[j], m.upper[j]);
+    // Self-collision never changes: such samples are never placed.
+    if (m.checker.self_collision(s.q)) continue;
+    ids.push_back(static_cast<std::uint32_t>(m.samples.size()));
+    m.samples.push_back(std::move(s));
+  }
+  m.nn.add(ids);
+  for (std::uint32_t i : ids) m.link_neighbours(i);
+  st = rebuild();
+  st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return st;
+}
+
+UpdateStats Roadmap::rebuild() {
+  auto& m = *impl_;
+  const auto t0 = Clock::now();
+  UpdateStats st;
+  for (auto& w : m.watchers) w.clear();
+  m.watch_count = 0;
+  m.begin_round();
+  std::vector<std::uint32_t> sq(m.samples.size());
+  for (std::uint32_t i = 0; i < sq.size(); ++i) sq[i] = i;
+  std::vector<std::uint32_t> eq(m.edges.size());
+  for (std::uint32_t e = 0; e < eq.size(); ++e) {
+    eq[e] = e;
+    m.edge_stamp[e] = m.stamp;
+  }
+  // Every edge is queued: process() then skips nothing and adds nothing twice.
+  for (auto& s : m.samples)
+    if (s.state != SampleState::kDropped) s.state = SampleState::kWaiting;
+  for (auto& e : m.edges)
+    if (e.state != EdgeState::kBlocked) e.state = EdgeState::kInactive;
+  m.process(sq, eq, st);
+  st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return st;
+}
+
+UpdateStats Roadmap::update(const BrickChange& change) {
+  auto& m = *impl_;
+  const auto t0 = Clock::now();
+  UpdateStats st;
+  m.begin_round();
+  std::vector<std::uint32_t> sq, eq;
+  auto scan = [&](BrickId b, bool lost_free) {
+    if (b >= m.watchers.size()) return;
+    auto& list = m.watchers[b];
+    std::size_t keep = 0;
+    for (const Watch& w : list) {
+      const bool is_edge = (w.item & kEdgeBit) != 0;
+      const std::uint32_t id = w.item & ~kEdgeBit;
+      bool stale, fire;
+      if (is_edge) {
+        const auto& ed = m.edges[id];
+        stale = ed.epoch != w.epoch || ed.state == EdgeState::kBlocked || ed.state == EdgeState::kInactive;
+        fire = !stale && (ed.state == EdgeState::kWaiting || lost_free);
+        if (fire && m.edge_stamp[id] != m.stamp) {
+          m.edge_stamp[id] = m.stamp;
+          eq.push_back(id);
+        }
+      } else {
+        const auto& s = m.samples[id];
+        stale = s.epoch != w.epoch || s.state == SampleState::kDropped;
+        fire = !stale && (s.state == SampleState::kWaiting || lost_free);
+        if (fire && m.sample_stamp[id] != m.stamp) {
+          m.sample_stamp[id] = m.stamp;
+          sq.push_back(id);
+        }
+      }
+      // A fired item re-registers with a new epoch: drop its old entry now.
+      if (!stale && !fire) list[keep++] = w;
+    }
+    m.watch_count -= list.size() - keep;
+    list.resize(keep);
+  };
+  // Bricks that lost free voxels fire free items as well as waiting ones.
+  for (BrickId b : change.lost_free) scan(b, true);
+  for (BrickId b : change.changed) scan(b, false);
+  m.process(sq, eq, st);
+  st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return st;
+}
+
+std::size_t Roadmap::add_sample(const Joints& q) { return add_samples(std::span<const Joints>(&q, 1)).first; }
+
+std::pair<std::size_t, std::size_t> Roadmap::add_samples(std::span<const Joints> qs) {
+  auto& m = *impl_;
+  const auto first = static_cast<std::uint32_t>(m.samples.size());
+  for (const auto& q : qs) {
+    SampleData s;
+    s.q = q;
+    if (m.checker.self_collision(q)) s.state = SampleState::kDropped;
+    m.samples.push_back(std::move(s));
+  }
+  const auto last = static_cast<std::uint32_t>(m.samples.size());
+  std::vector<std::uint32_t> ids;
+  for (std::uint32_t i = first; i < last; ++i) ids.push_back(i);
+  m.nn.add(ids);
+  const std::size_t first_edge = m.edges.size();
+  for (std::uint32_t i = first; i < last; ++i) m.link_neighbours(i);
+  UpdateStats st;
+  m.begin_round();
+  std::vector<std::uint32_t> sq, eq;
+  for (std::uint32_t i = first; i < last; ++i)
+    if (m.samples[i].state != SampleState::kDropped) sq.push_back(i);
+  // New edges are checked once (process() would queue them again when an end becomes a node:
+  // the stamps prevent it).
+  for (std::size_t e = first_edge; e < m.edges.size(); ++e) {
+    m.edge_stamp[e] = m.stamp;
+    eq.push_back(static_cast<std::uint32_t>(e));
+  }
+  m.process(sq, eq, st);
+  return {first, last};
+}
+
+std::expected<QueryResult, QueryFailure> Roadmap::query(const Joints& start, std::span<const Joints> goals,
+                                                        Clock::time_point deadline) const {
+  const auto& m = *impl_;
+  if (m.checker.check_config(start, nullptr).status != Status::kFree || m.checker.self_collision(start))
+    return std::unexpected(QueryFailure::kStartNotFree);
+  if (goals.empty()) return std::unexpected(QueryFailure::kGoalsNotConnected);
+
+  // A direct free motion needs no roadmap.
+  for (std::size_t g = 0; g < goals.size(); ++g) {
+    if ((goals[g] - start).norm() <= m.settings.max_edge_rad && m.motion_free(start, goals[g])) {
+      QueryResult r;
+      r.path = {start, goals[g]};
+      r.goal_index = g;
+      r.length_rad = (goals[g] - start).norm();
+      return r;
+    }
+  }
+  if (Clock::now() > deadline) return std::unexpected(QueryFailure::kTimeout);
+
+  std::vector<int> comp;
+  std::vector<std::size_t> sizes;
+  m.compute_components(comp, sizes);
+  bool timed_out = false;
+  const auto from_start = m.connect(start, comp, deadline, timed_out);
+  if (timed_out) return std::unexpected(QueryFailure::kTimeout);
+  if (from_start.empty()) return std::unexpected(QueryFailure::kStartNotConnected);
+  std::vector<char> start_comp(sizes.size(), 0);
+  for (const auto& [n, c] : from_start) start_comp[static_cast<std::size_t>(comp[n])] = 1;
+
+  // Goal connections: only into components the start reaches (others cannot help).
+  const std::uint32_t n = static_cast<std::uint32_t>(m.samples.size());
+  std::vector<std::vector<std::pair<std::size_t, double>>> to_goal(n);  // node -> (goal, cost)
+  bool any_goal_connection = false, any_reachable = false;
+  for (std::size_t g = 0; g < goals.size(); ++g) {
+    for (const auto& [node, cost] : m.connect(goals[g], comp, deadline, timed_out)) {
+      any_goal_connection = true;
+      if (!start_comp[static_cast<std::size_t>(comp[node])]) continue;
+      any_reachable = true;
+      to_goal[node].emplace_back(g, cost);
+    }
+    if (timed_out) return std::unexpected(QueryFailure::kTimeout);
+  }
+  if (!any_goal_connection) return std::unexpected(QueryFailure::kGoalsNotConnected);
+  if (!any_reachable) return std::unexpected(QueryFailure::kNoPath);
+
+  // A* over free edges; the terminal is reached through any node's goal connection.
+  auto h = [&](std::uint32_t u) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& q : goals) best = std::min(best, (m.samples[u].q - q).norm());
+    return best;
+  };
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> g_cost(n, kInf);
+  std::vector<std::uint32_t> parent(n, kQueryId);
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  for (const auto& [node, cost] : from_start) {
+    g_cost[node] = cost;
+    open.emplace(cost + h(node), node);
+  }
+  double best_total = kInf;
+  std::uint32_t best_node = kQueryId;
+  std::size_t best_goal = 0;
+  double best_goal_cost = 0.0;
+  std::size_t expanded = 0;
+  while (!open.empty()) {
+    const auto [f, u] = open.top();
+    open.pop();
+    if (f >= best_total) break;
+    if (f > g_cost[u] + h(u) + 1e-12) continue;  // stale entry
+    if ((++expanded & 255u) == 0 && Clock::now() > deadline) return std::unexpected(QueryFailure::kTimeout);
+    for (const auto& [goal, cost] : to_goal[u]) {
+      if (g_cost[u] + cost < best_total) {
+        best_total = g_cost[u] + cost;
+        best_node = u;
+        best_goal = goal;
+        best_goal_cost = cost;
+      }
+    }
+    for (std::uint32_t e : m.samples[u].edges) {
+      const auto& ed = m.edges[e];
+      if (ed.state != EdgeState::kFree) continue;
+      const std::uint32_t v = ed.a == u ? ed.b : ed.a;
+      const double c = g_cost[u] + ed.length;
+      if (c < g_cost[v]) {
+        g_cost[v] = c;
+        parent[v] = u;
+        open.emplace(c + h(v), v);
+      }
+    }
+  }
+  if (best_node == kQueryId) return std::unexpected(QueryFailure::kNoPath);
+  QueryResult r;
+  r.goal_index = best_goal;
+  r.length_rad = best_total;
+  r.path.push_back(goals[best_goal]);
+  for (std::uint32_t u = best_node; u != kQueryId; u = parent[u]) r.path.push_back(m.samples[u].q);
+  r.path.push_back(start);
+  std::reverse(r.path.begin(), r.path.end());
+  (void)best_goal_cost;
+  return r;
+}
+
+std::vector<std::size_t> Roadmap::reachable_nodes(const Joints& start) const {
+  const auto& m = *impl_;
+  std::vector<std::size_t> out;
+  if (m.checker.check_config(start, nullptr).status != Status::kFree) return out;
+  std::vector<int> comp;
+  std::vector<std::size_t> sizes;
+  m.compute_components(comp, sizes);
+  bool timed_out = false;
+  std::vector<char> reach(sizes.size(), 0);
+  for (const auto& [node, cost] : m.connect(start, comp, Clock::time_point::max(), timed_out))
+    reach[static_cast<std::size_t>(comp[node])] = 1;
+  for (std::size_t i = 0; i < m.samples.size(); ++i)
+    if (comp[i] >= 0 && reach[static_cast<std::size_t>(comp[i])]) out.push_back(i);
+  return out;
+}
+
+RoadmapStats Roadmap::stats() const {
+  const auto& m = *impl_;
+  RoadmapStats s;
+  s.samples = m.samples.size();
+  for (const auto& x : m.samples) {
+    if (x.state == SampleState::kNode) ++s.nodes;
+    else if (x.state == SampleState::kWaiting) ++s.waiting;
+    else ++s.dropped;
+  }
+  s.edges = m.edges.size();
+  for (const auto& e : m.edges) {
+    switch (e.state) {
+      case EdgeState::kFree: ++s.free_edges; break;
+      case EdgeState::kWaiting: ++s.waiting_edges; break;
+      case EdgeState::kBlocked: ++s.blocked_edges; break;
+      case EdgeState::kInactive: ++s.inactive_edges; break;
+    }
+  }
+  std::vector<int> comp;
+  std::vector<std::size_t> sizes;
+  m.compute_components(comp, sizes);
+  s.components = sizes.size();
+  s.watches = m.watch_count;
+  return s;
+}
+
+const RoadmapSettings& Roadmap::settings() const { return impl_->settings; }
+std::size_t Roadmap::sample_count() const { return impl_->samples.size(); }
+const Joints& Roadmap::sample(std::size_t i) const { return impl_->samples[i].q; }
+SampleState Roadmap::sample_state(std::size_t i) const { return impl_->samples[i].state; }
+Eigen::Vector3f Roadmap::sample_blocker(std::size_t i) const { return impl_->samples[i].blocker; }
+std::size_t Roadmap::edge_count() const { return impl_->edges.size(); }
+std::pair<std::size_t, std::size_t> Roadmap::edge_ends(std::size_t e) const {
+  return {impl_->edges[e].a, impl_->edges[e].b};
+}
+EdgeState Roadmap::edge_state(std::size_t e) const { return impl_->edges[e].state; }
+Eigen::Vector3f Roadmap::edge_blocker(std::size_t e) const { return impl_->edges[e].blocker; }
+std::span<const std::uint32_t> Roadmap::sample_edges(std::size_t i) const { return impl_->samples[i].edges; }
+void Roadmap::components(std::vector<int>& component_of, std::vector<std::size_t>& sizes) const {
+  impl_->compute_components(component_of, sizes);
+}
+
+}  // namespace vantage::motion

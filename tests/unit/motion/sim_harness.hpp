@@ -1,0 +1,111 @@
+#pragma once
+// Test and benchmark harness: a default scene with the simulated scanner (ground truth, as the
+// sensor simulator would see it), the mapping side (ProbabilisticMap + ScanIntegrator, seeded
+// with the robot's start volume), and the motion side exactly as the node runs it (a replica fed
+// by deltas, MapChecker, Roadmap, MotionPlanner). Only the scanner touches the ground truth.
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "vantage/kinematics/collision_model.hpp"
+#include "vantage/map/map_replica.hpp"
+#include "vantage/map/probabilistic_map.hpp"
+#include "vantage/map/scan_integrator.hpp"
+#include "vantage/motion/map_checker.hpp"
+#include "vantage/motion/planner.hpp"
+#include "vantage/motion/roadmap.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/scene/scene.hpp"
+#include "vantage/sensor_sim/scanner.hpp"
+
+namespace vantage::motion::test {
+
+inline map::GridSpec grid_of(const scene::Workspace& w) {
+  map::GridSpec g;
+  g.origin_m = w.origin_m;
+  g.voxel_m = w.voxel_m;
+  g.dims = w.dims();
+  return g;
+}
+
+struct SimHarness {
+  scene::Scene scene;
+  kinematics::ArmModel arm;
+  kinematics::RobotCollisionModel robot;
+  sensor_sim::Scanner scanner;
+  map::ProbabilisticMap primary;
+  map::ScanIntegrator integrator;
+  map::MapReplica replica;
+  MapChecker checker;
+  Roadmap roadmap;
+  MotionPlanner planner;
+  Joints q_initial;
+  std::uint64_t sequence = 0;
+  double last_update_s = 0.0;
+  UpdateStats last_update;
+
+  explicit SimHarness(const std::string& scene_name, RoadmapSettings rs = {}, PlannerSettings ps = {},
+                      double start_margin_m = 0.05)
+      : scene(scene::load_scene(scene::resolve_scene_path(scene_name))),
+        arm(robot::make_arm(scene.setup.robot, scene.setup.file)),
+        robot(arm),
+        scanner(scene.setup.sensor.spec, sensor_sim::NoiseSettings{scene.setup.sensor.noise.enabled,
+                                                                   scene.setup.sensor.noise.seed,
+                                                                   scene.setup.sensor.noise.clip_sigma}),
+        primary(grid_of(scene.setup.workspace)),
+        replica(grid_of(scene.setup.workspace)),
+        checker(replica.map(), robot),
+        roadmap(checker, arm.limits().lower_rad, arm.limits().upper_rad, rs),
+        planner(arm, checker, roadmap, scene.setup.sensor.spec, ps),
+        q_initial(robot::initial_joints(scene.setup.robot)) {
+    for (const auto& body : {scene.world.object})
+      if (!scanner.caster().add_static(body.mesh_world)) throw std::runtime_error("add_static");
+    for (const auto& body : scene.world.obstacles)
+      if (!scanner.caster().add_static(body.mesh_world)) throw std::runtime_error("add_static");
+    roadmap.initialize();
+    // The mapping service seeds the robot's own start volume as free. seed_free frees voxels whose
+    // centre is inside a sphere while queries count every voxel a sphere touches: inflate (by at
+    // least a voxel) so that the start configuration itself is known free; a few centimetres more
+    // give the arm room for its first wrist motions.
+    auto start_volume = spheres(q_initial);
+    for (auto& s : start_volume) s.radius_m += start_margin_m;
+    auto seeded = integrator.seed_free(primary, start_volume);
+    if (!seeded) throw std::runtime_error(seeded.error().describe());
+    apply(seeded->delta);
+  }
+
+  std::vector<map::Sphere> spheres(const Joints& q) const {
+    std::vector<kinematics::Sphere> ks;
+    robot.spheres(q, ks);
+    std::vector<map::Sphere> out;
+    for (const auto& s : ks) out.push_back({s.center_m, s.radius_m});
+    return out;
+  }
+
+  // What the motion node does per delta: summarise against the old replica, apply, update.
+  void apply(const map::MapDelta& delta) {
+    const BrickChange change = checker.summarize(delta);
+    auto r = replica.on_delta(delta);
+    if (!r) throw std::runtime_error(r.error().describe());
+    last_update = roadmap.update(change);
+    last_update_s = last_update.seconds;
+  }
+
+  // One simulated scan from configuration q, integrated and forwarded as a delta.
+  map::ScanStats scan_at(const Joints& q) {
+    const geometry::Pose T = arm.forward(q);
+    sensor_sim::ReportedState reported;
+    reported.sequence = ++sequence;
+    reported.T_world_sensor = T;
+    for (int i = 0; i < 6; ++i) reported.joints_rad[static_cast<std::size_t>(i)] = q[i];
+    auto image = scanner.scan(T, reported, {});
+    if (!image) throw std::runtime_error(image.error().describe());
+    auto res = integrator.integrate(primary, *image, spheres(q));
+    if (!res) throw std::runtime_error(res.error().describe());
+    apply(res->delta);
+    return res->stats;
+  }
+};
+
+}  // namespace vantage::motion::test
