@@ -74,6 +74,7 @@ Expected<PlanResult> NbvPlanner::plan(const PlanInput& input, Method method) {
   for (std::size_t i = 0; i < input.targets.size(); ++i)
     if (!input.targets[i].position_m.allFinite())
       return fail(ErrorCode::kInvalidArgument, "nbv: target " + std::to_string(i) + " has a non-finite position");
+  if (auto ok = NbvSearch::sanitize(input.given_targets); !ok) return std::unexpected(ok.error());
   for (std::size_t i = 0; i < input.model_points.size(); ++i)
     if (!input.model_points[i].allFinite())
       return fail(ErrorCode::kInvalidArgument, "nbv: model point " + std::to_string(i) + " is not finite");
@@ -90,17 +91,19 @@ Expected<PlanResult> NbvPlanner::plan(const PlanInput& input, Method method) {
 }
 
 Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult result) {
-  const auto tn = Clock::now();
-  const PointIndex model({input.model_points.begin(), input.model_points.end()});
-  result.normals = estimate_normals(input.targets, model, settings_.normals);
-  result.normals_ms = ms_since(tn);
   std::vector<SearchTarget> st;
-  st.reserve(input.targets.size());
   std::vector<Eigen::Vector3d> target_points;
-  for (const Target& t : input.targets) {
-    st.push_back({t.position_m, t.normal});
-    target_points.push_back(t.position_m);
+  if (!input.given_targets.empty()) {
+    st.assign(input.given_targets.begin(), input.given_targets.end());
+  } else {
+    const auto tn = Clock::now();
+    const PointIndex model({input.model_points.begin(), input.model_points.end()});
+    result.normals = estimate_normals(input.targets, model, settings_.normals);
+    result.normals_ms = ms_since(tn);
+    st.reserve(input.targets.size());
+    for (const Target& t : input.targets) st.push_back({t.position_m, t.normal});
   }
+  for (const SearchTarget& t : st) target_points.push_back(t.position_m);
   result.targets_used = st.size();
   const OcclusionGrid* grid = grid_for(input.map, result.grid_ms);
   auto stats = search_->run(st, grid, counts_);

@@ -54,6 +54,9 @@ struct PlanInput {
   const map::OccupancyMap* map = nullptr;       ///< occlusion and information gain; null = none
   std::span<const Eigen::Vector3f> model_points;///< the object model S
   std::uint64_t sequence = 0;                   ///< mixed into the baselines' seed
+  /// Targets with normals given by the caller (a request may carry them): used instead of
+  /// `targets` when non-empty, normals taken as they are.
+  std::span<const SearchTarget> given_targets;
 };
 
 struct PlanResult {

@@ -1,0 +1,52 @@
+#include "convert.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "vantage/dds/convert.hpp"
+
+namespace vantage::nbv_node {
+
+Expected<nbv::Method> to_method(msg::ViewPlanMethod method) {
+  switch (method) {
+    case msg::kMethodPaper: return nbv::Method::kTargetCones;
+    case msg::kMethodUnknownVolume: return nbv::Method::kInformationGain;
+    case msg::kMethodRandom: return nbv::Method::kRandom;
+    case msg::kMethodBruteForce:
+      return fail(ErrorCode::kInvalidArgument,
+                  "method brute force is a reference for benchmarks (tests/bench/nbv), not served");
+  }
+  return fail(ErrorCode::kInvalidArgument, "unknown view plan method " + std::to_string(static_cast<int>(method)));
+}
+
+Expected<std::vector<nbv::SearchTarget>> to_targets(const msg::ViewPlanRequest& request) {
+  std::vector<nbv::SearchTarget> out;
+  out.reserve(request.targets().size());
+  for (std::size_t i = 0; i < request.targets().size(); ++i) {
+    const auto& t = request.targets()[i];
+    const Eigen::Vector3d p(t.position_m().x(), t.position_m().y(), t.position_m().z());
+    const Eigen::Vector3d n(t.normal().x(), t.normal().y(), t.normal().z());
+    if (!p.allFinite()) return fail(ErrorCode::kInvalidArgument, "target " + std::to_string(i) + ": non-finite position");
+    if (!n.allFinite() || std::fabs(n.norm() - 1.0) > 1e-3)
+      return fail(ErrorCode::kInvalidArgument, "target " + std::to_string(i) + ": normal is not a unit vector");
+    out.push_back({p, n.normalized()});
+  }
+  return out;
+}
+
+msg::ViewCandidate to_msg(const nbv::ViewCandidate& c) {
+  msg::ViewCandidate m;
+  m.T_world_sensor(dds::to_msg(c.T_world_sensor));
+  msg::Vector3 axis;
+  axis.x(c.axis.x());
+  axis.y(c.axis.y());
+  axis.z(c.axis.z());
+  m.viewing_axis(axis);
+  m.roll_free(c.roll_free);
+  m.score(c.score);
+  m.target_count(c.count);
+  m.overlap_fraction(std::isfinite(c.overlap_fraction) ? c.overlap_fraction : 0.0);
+  return m;
+}
+
+}  // namespace vantage::nbv_node

@@ -1,0 +1,95 @@
+#pragma once
+// The nbv process: keeps a map replica (MapDelta/MapSnapshot), the object model (ModelUpdate) and
+// the target set (RangeImage + RegisteredScan corrected pose), and answers ViewPlanRequest with
+// ViewCandidates for exactly the requested map and model versions.
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+
+#include <vantage/msg/map.h>
+#include <vantage/msg/model.h>
+#include <vantage/msg/nbv.h>
+#include <vantage/msg/sensor.h>
+
+#include "vantage/dds/participant.hpp"
+#include "vantage/dds/status_publisher.hpp"
+#include "vantage/dds/wait_loop.hpp"
+#include "vantage/map/map_replica.hpp"
+#include "vantage/nbv/planner.hpp"
+#include "vantage/scene/scene.hpp"
+
+namespace vantage::nbv_node {
+
+struct NodeSettings {
+  nbv::PlannerSettings planner;
+  nbv::TargetSettings targets;
+  double max_version_wait_s = 10.0;  ///< a request for a version not yet held waits at most this (and its time budget)
+  std::size_t max_pending_images = 16;  ///< range images kept while their RegisteredScan is awaited
+  std::string run_id;
+};
+
+/// Reads the optional nbv settings file (services/nbv/nbv.yaml format); throws ConfigError.
+NodeSettings load_settings(const std::filesystem::path& file);
+
+class NbvNode {
+ public:
+  NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, const NodeSettings& settings);
+  /// Runs until SIGINT/SIGTERM.
+  void run();
+
+ private:
+  struct Pending {
+    msg::ViewPlanRequest request;
+    std::chrono::steady_clock::time_point deadline;
+  };
+  void on_range_image(msg::RangeImage&& image);
+  void on_registered(msg::RegisteredScan&& scan);
+  void on_model(msg::ModelUpdate&& update);
+  void on_delta(msg::MapDelta&& delta);
+  void on_snapshot(msg::MapSnapshot&& snapshot);
+  void on_request(msg::ViewPlanRequest&& request);
+  void process_ready_scans();
+  void serve_pending();
+  /// nullopt: answerable now; else the reason it is not (yet).
+  std::optional<std::string> not_ready(const msg::ViewPlanRequest& request, bool& never) const;
+  void answer(const msg::ViewPlanRequest& request);
+  void reply(const msg::ViewPlanRequest& request, msg::ViewPlanStatus status, const std::string& reason,
+             msg::ViewCandidates&& out);
+  double coverage_estimate() const;
+
+  dds::Participant& participant_;
+  scene::SceneSetup setup_;
+  NodeSettings settings_;
+  dds::Reader<msg::RangeImage> images_;
+  dds::Reader<msg::RegisteredScan> registered_;
+  dds::Reader<msg::ModelUpdate> models_;
+  dds::Reader<msg::MapDelta> deltas_;
+  dds::Reader<msg::MapSnapshot> snapshots_;
+  dds::Reader<msg::ViewPlanRequest> requests_;
+  dds::Writer<msg::ViewCandidates> candidates_;
+  dds::StatusPublisher status_;
+  dds::WaitLoop loop_;
+
+  map::MapReplica replica_;
+  std::unordered_map<std::uint32_t, Eigen::Vector3f> model_;  // by model point id
+  std::uint64_t model_version_ = 0;
+  std::uint64_t model_gaps_ = 0;
+  std::map<std::uint64_t, sensor_model::RangeImage> images_by_seq_;
+  std::map<std::uint64_t, geometry::Pose> registered_pose_by_seq_;
+  std::uint64_t targets_model_version_ = 0;   // model version of the last RegisteredScan whose scan was processed
+  std::uint64_t max_registered_model_version_ = 0;
+  std::map<std::uint64_t, std::uint64_t> pending_model_version_;  // scan sequence -> model version of its registration
+  std::unique_ptr<sensor_model::RayTable> rays_;
+  std::unique_ptr<nbv::TargetSet> targets_;
+  std::unique_ptr<nbv::NbvPlanner> planner_;
+  std::deque<Pending> pending_;
+};
+
+}  // namespace vantage::nbv_node
