@@ -1,3 +1,2 @@
 add_executable(vantage_evaluate main.cpp)
 target_link_libraries(vantage_evaluate PRIVATE evaluator_core vantage::scene CLI11::CLI11 fmt::fmt vantage::warnings)
-set_target_properties(vantage_evaluate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -309,3 +309,47 @@ TEST(RayCaster, SegmentsAndCrossings) {
 
 }  // namespace
 }  // namespace vantage::sensor_sim
+
+#include "vantage/sensor_sim/scan_io.hpp"
+#include <unistd.h>
+
+namespace vantage::sensor_sim {
+namespace {
+
+TEST(ScanIo, RoundTrip) {
+  Scanner scanner(SensorSpec{}, NoiseSettings{});
+  ASSERT_TRUE(scanner.caster().add_static(scene::make_grid(20.0).transformed(plane_pose(1.2, 0.3))));
+  ASSERT_TRUE(scanner.caster().add_static(scene::make_box({0.01, 0.01, 0.01}).transformed(plane_pose(0.04, 0.0))));
+  ReportedState rep;
+  rep.sequence = 9;
+  rep.stamp_s = 1234.5;
+  rep.T_world_sensor = plane_pose(0.01, 0.2);
+  rep.joints_rad = {1, 2, 3, -1, -2, -3};
+  auto image = scanner.scan(Pose::Identity(), rep, {});
+  ASSERT_TRUE(image);
+  const auto prefix = std::filesystem::temp_directory_path() / ("vantage_scan_io_" + std::to_string(::getpid())) / "scan";
+  ASSERT_TRUE(write_scan(prefix, *image));
+  auto back = read_scan(prefix);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->sequence, 9u);
+  EXPECT_EQ(back->stamp_s, 1234.5);
+  EXPECT_EQ(back->joints_rad, rep.joints_rad);
+  EXPECT_TRUE(back->T_world_sensor.isApprox(rep.T_world_sensor, 1e-15));
+  EXPECT_EQ(back->spec.fov_rad, image->spec.fov_rad);
+  ASSERT_EQ(back->ranges_m.size(), image->ranges_m.size());
+  int kinds[4] = {0, 0, 0, 0};  // finite, +inf, -inf, nan
+  for (std::size_t i = 0; i < image->ranges_m.size(); ++i) {
+    const float a = image->ranges_m[i], b = back->ranges_m[i];
+    ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << i;
+    ++kinds[std::isnan(a) ? 3 : std::isinf(a) ? (a > 0 ? 1 : 2) : 0];
+  }
+  EXPECT_GT(kinds[0], 0);
+  EXPECT_GT(kinds[2], 0);
+  EXPECT_GT(kinds[3], 0);
+  EXPECT_TRUE(std::filesystem::exists(prefix.string() + ".ply"));
+  EXPECT_EQ(read_scan(prefix.parent_path() / "none").error().code, ErrorCode::kNotFound);
+  std::filesystem::remove_all(prefix.parent_path());
+}
+
+}  // namespace
+}  // namespace vantage::sensor_sim

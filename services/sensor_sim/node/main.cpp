@@ -1,0 +1,124 @@
+// vantage_sensor_sim: the simulated 256x256 range scanner.
+//   DDS mode:  vantage_sensor_sim --scene bunny [--domain N] [--run-id R] [--seed S]
+//   File mode: vantage_sensor_sim --scene bunny --joints-deg "0,-30,40,0,50,0" --write-scan out/scan0
+//              (one scan, no DDS; --repeat N times the scan and prints the figures)
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <numbers>
+#include <sstream>
+
+#include "sensor_sim_node.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/scene/scene.hpp"
+#include "vantage/sensor_sim/scan_io.hpp"
+#include "vantage/sensor_sim/simulated_sensor.hpp"
+
+using namespace vantage;
+
+namespace {
+
+kinematics::Joints parse_joints_deg(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    try {
+      v.push_back(std::stod(item));
+    } catch (const std::exception&) {
+      throw ConfigError(fmt::format("--joints-deg: '{}' is not a number", item));
+    }
+  }
+  if (v.size() != 6) throw ConfigError(fmt::format("--joints-deg: expected 6 comma-separated angles, got {}", v.size()));
+  kinematics::Joints q;
+  for (int i = 0; i < 6; ++i) q[i] = v[static_cast<std::size_t>(i)] * std::numbers::pi / 180.0;
+  return q;
+}
+
+int file_mode(sensor_sim::SimulatedSensor& sim, const kinematics::Joints& q_true, const kinematics::Joints& q_reported,
+              const std::string& prefix, int repeat) {
+  std::vector<double> ms;
+  sensor_sim::ScanStats stats;
+  Expected<sensor_model::RangeImage> image;
+  for (int r = 0; r < std::max(1, repeat); ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    image = sim.scan(q_true, q_reported, 1, 0.0, &stats);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (!image) {
+      std::fprintf(stderr, "vantage_sensor_sim: %s\n", image.error().message.c_str());
+      return 1;
+    }
+  }
+  if (auto ok = sensor_sim::write_scan(prefix, *image); !ok) {
+    std::fprintf(stderr, "vantage_sensor_sim: %s\n", ok.error().message.c_str());
+    return 1;
+  }
+  std::sort(ms.begin(), ms.end());
+  const auto& t = image->T_world_sensor.translation();
+  std::printf("scan -> %s.{json,ranges.f32,ply}\n", prefix.c_str());
+  std::printf("sensor (reported) at [%.3f, %.3f, %.3f]\n", t.x(), t.y(), t.z());
+  std::printf("pixels: %d in cone, %d valid (%d on the object, %d on the robot), %d no return, %d too close, %d grazing\n",
+              stats.in_cone, stats.valid, stats.mesh_hits.empty() ? 0 : stats.mesh_hits[0], stats.robot_hits,
+              stats.no_return, stats.too_close, stats.grazing);
+  std::printf("scan time: median %.2f ms, min %.2f ms over %zu scans (one core)\n", ms[ms.size() / 2], ms.front(), ms.size());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Vantage simulated range scanner (256x256, URG-04LX model)"};
+  std::string scene_arg, out_dir, run_id, joints_deg, reported_deg, write_prefix;
+  int domain = -1, repeat = 1;
+  long long seed = -1;
+  bool no_noise = false;
+  sensor_sim::node::NodeSettings settings;
+  app.add_option("--scene", scene_arg, "scene file or name (config/scenes/<name>.yaml)")->required();
+  app.add_option("--out", out_dir, "run output folder (unused: the sensor writes no files in DDS mode)");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--run-id", run_id, "run id for message headers");
+  app.add_option("--seed", seed, "noise seed (default: the scene's)");
+  app.add_flag("--no-noise", no_noise, "exact ranges");
+  app.add_flag("--true-from-reported", settings.true_from_reported,
+               "cast from the reported joints (no arm_sim truth topic)");
+  app.add_option("--joints-deg", joints_deg, "file mode: true joint angles in degrees, comma separated");
+  app.add_option("--reported-joints-deg", reported_deg, "file mode: reported joints (default: the true ones)");
+  app.add_option("--write-scan", write_prefix, "file mode: output prefix");
+  app.add_option("--repeat", repeat, "file mode: scans to time")->check(CLI::Range(1, 100000));
+  CLI11_PARSE(app, argc, argv);
+  auto log = logging::get("sensor");
+  try {
+    const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
+    auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+    sensor_sim::NoiseSettings noise = sensor_sim::noise_from(scene.setup.sensor.noise);
+    if (seed >= 0) noise.seed = static_cast<std::uint64_t>(seed);
+    if (no_noise) noise.enabled = false;
+    sensor_sim::SimulatedSensor sim(scene, std::move(arm), noise);
+
+    if (!write_prefix.empty() || !joints_deg.empty()) {
+      if (write_prefix.empty()) throw ConfigError("--joints-deg needs --write-scan <prefix>");
+      const kinematics::Joints q_true = joints_deg.empty() ? robot::initial_joints(scene.setup.robot) : parse_joints_deg(joints_deg);
+      const kinematics::Joints q_rep = reported_deg.empty() ? q_true : parse_joints_deg(reported_deg);
+      return file_mode(sim, q_true, q_rep, write_prefix, repeat);
+    }
+
+    dds::install_signal_handlers();
+    dds::ParticipantOptions options;
+    options.with_name("sensor").with_domain(domain);
+    dds::Participant participant(options);
+    settings.run_id = run_id;
+    sensor_sim::node::SensorSimNode node(participant, sim, settings);
+    log->info("scene {}: {} triangles, {}x{} rays; domain {}", scene.setup.name, sim.scanner().caster().triangle_count(),
+              sim.spec().width, sim.spec().height, participant.domain_id());
+    log->info("ready");
+    node.run();
+    log->info("stopping after {} scans", node.scans_published());
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "vantage_sensor_sim: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,62 @@
+#pragma once
+// The sensor process: answers each ScanRequest with one RangeImage cast from the arm's TRUE joint
+// state (simulation-only topic from arm_sim) and stamped with the REPORTED joint state and its
+// forward kinematics. All work runs on the node's wait loop, never in a DDS callback.
+
+#include <cstdint>
+#include <optional>
+#include <deque>
+#include <set>
+#include <string>
+
+#include "vantage/dds/participant.hpp"
+#include "vantage/dds/status_publisher.hpp"
+#include "vantage/dds/wait_loop.hpp"
+#include "vantage/sensor_sim/simulated_sensor.hpp"
+
+namespace vantage::sensor_sim::node {
+
+struct NodeSettings {
+  std::string run_id;              ///< default run id (a request's own run id wins)
+  double max_state_age_s = 2.0;    ///< a joint state older than this (receive time) is stale: the scan waits
+  double state_wait_s = 5.0;       ///< how long a request waits for a fresh joint state before it is dropped
+  bool true_from_reported = false; ///< no truth topic (hardware replay, no arm_sim): cast from the reported joints
+};
+
+class SensorSimNode {
+ public:
+  SensorSimNode(dds::Participant& participant, SimulatedSensor& sensor, const NodeSettings& settings);
+  /// Runs until SIGINT/SIGTERM.
+  void run();
+  dds::WaitLoop& loop() { return loop_; }
+  std::uint64_t scans_published() const { return published_; }
+
+ private:
+  struct Pending {
+    std::uint64_t request_id;
+    std::uint64_t sequence;
+    std::string run_id;
+    double received_s;
+  };
+  void on_request(const msg::ScanRequest& m);
+  void on_reported(const msg::JointState& m);
+  void on_true(const msg::JointState& m);
+  void serve();  // answers the pending request when the states are there
+
+  SimulatedSensor& sensor_;
+  NodeSettings settings_;
+  dds::Reader<msg::ScanRequest> requests_;
+  dds::Reader<msg::JointState> reported_;
+  dds::Reader<msg::JointState> truth_;
+  dds::Writer<msg::RangeImage> images_;
+  dds::WaitLoop loop_;
+  dds::StatusPublisher status_;
+  std::optional<kinematics::Joints> q_reported_, q_true_;
+  double reported_at_s_ = -1e9, true_at_s_ = -1e9;
+  std::deque<Pending> pending_;
+  std::set<std::uint64_t> answered_;
+  std::uint64_t published_ = 0;
+  bool warned_no_truth_ = false;
+};
+
+}  // namespace vantage::sensor_sim::node
