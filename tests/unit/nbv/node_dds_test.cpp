@@ -1,0 +1,149 @@
+// The nbv node over real DDS participants in one process (label dds): versioned answers, a bounded
+// wait for a version not yet held, no stale answers, and a full answer once map, model and scan
+// are in.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "box_scene.hpp"
+#include "nbv_node.hpp"
+#include "vantage/dds/convert.hpp"
+#include "vantage/dds/domain.hpp"
+#include "vantage/map/occupancy_map.hpp"
+
+namespace vantage::nbv_node {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct NodeTest : ::testing::Test {
+  int domain = dds::test_domain_id();
+  scene::SceneSetup setup = scene::load_scene_setup(std::string(VANTAGE_SOURCE_DIR) + "/config/scenes/bunny.yaml");
+  std::unique_ptr<dds::Participant> node_participant;
+  std::unique_ptr<NbvNode> node;
+  std::thread thread;
+  dds::Participant client{dds::ParticipantOptions{}.with_name("client").with_domain(domain)};
+  dds::Writer<msg::ViewPlanRequest> requests = client.writer(dds::topics::kViewPlanRequest);
+  dds::Reader<msg::ViewCandidates> answers = client.reader(dds::topics::kViewCandidates);
+  std::uint64_t next_id = 1;
+
+  void SetUp() override {
+    dds::clear_stop();
+    node_participant = std::make_unique<dds::Participant>(dds::ParticipantOptions{}.with_name("nbv").with_domain(domain));
+    NodeSettings settings;
+    settings.planner.space.position_theta_cells = settings.planner.space.position_phi_cells = 16;
+    settings.planner.space.orientation_theta_cells = settings.planner.space.orientation_phi_cells = 16;
+    node = std::make_unique<NbvNode>(*node_participant, setup, settings);
+    thread = std::thread([this] { node->run(); });
+    ASSERT_TRUE(requests.wait_for_matched(1, 10s));
+    ASSERT_TRUE(answers.wait_for_matched(1, 10s));
+  }
+  void TearDown() override {
+    dds::request_stop();
+    thread.join();
+    dds::clear_stop();
+  }
+  msg::ViewCandidates ask(std::uint64_t map_version, std::uint64_t model_version, double budget_s = 0.3) {
+    msg::ViewPlanRequest r;
+    r.header(dds::make_header("test", 1, "world"));
+    r.request_id(next_id++);
+    r.map_version(map_version);
+    r.model_version(model_version);
+    r.method(msg::kMethodPaper);
+    r.top_k(5);
+    r.time_budget_s(budget_s);
+    EXPECT_TRUE(requests.write(r).has_value());
+    for (auto deadline = std::chrono::steady_clock::now() + 20s; std::chrono::steady_clock::now() < deadline;) {
+      auto a = answers.wait_take(1s);
+      if (a && a->request_id() == r.request_id()) return *a;
+    }
+    ADD_FAILURE() << "no answer to request " << r.request_id();
+    return {};
+  }
+};
+
+TEST_F(NodeTest, AnswersOnlyForTheVersionsItHolds) {
+  // a map version the node does not have: bounded wait, then a status and a reason
+  const auto t0 = std::chrono::steady_clock::now();
+  auto a = ask(3, 0, 0.3);
+  EXPECT_EQ(a.status(), msg::kViewPlanVersionUnavailable);
+  EXPECT_NE(a.reason().to_string().find("map version 3"), std::string::npos) << a.reason().to_string();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+  EXPECT_TRUE(a.candidates().empty());
+  // the versions it has (none yet): no targets, so nothing to plan
+  a = ask(0, 0);
+  EXPECT_EQ(a.status(), msg::kViewPlanNoTargets) << a.reason().to_string();
+
+  // feed a map snapshot (v2), a scan with its registration (model v1) and the model update
+  dds::Writer<msg::MapSnapshot> snapshots = client.writer(dds::topics::kMapSnapshot);
+  dds::Writer<msg::RangeImage> images = client.writer(dds::topics::kRangeImage);
+  dds::Writer<msg::RegisteredScan> registered = client.writer(dds::topics::kRegisteredScan);
+  dds::Writer<msg::ModelUpdate> models = client.writer(dds::topics::kModelUpdate);
+  ASSERT_TRUE(snapshots.wait_for_matched(1, 10s) && images.wait_for_matched(1, 10s) &&
+              registered.wait_for_matched(1, 10s) && models.wait_for_matched(1, 10s));
+
+  map::GridSpec grid;
+  grid.origin_m = setup.workspace.origin_m;
+  grid.voxel_m = setup.workspace.voxel_m;
+  grid.dims = setup.workspace.dims();
+  map::OccupancyMap m(grid);
+  m.set_version(2);
+  msg::MapSnapshot snap;
+  snap.header(dds::make_header("test", 1, "world"));
+  snap.version(2);
+  snap.grid().origin_m().x(grid.origin_m.x());
+  snap.grid().origin_m().y(grid.origin_m.y());
+  snap.grid().origin_m().z(grid.origin_m.z());
+  snap.grid().voxel_m(grid.voxel_m);
+  snap.grid().dims({static_cast<std::uint32_t>(grid.dims.x()), static_cast<std::uint32_t>(grid.dims.y()),
+                    static_cast<std::uint32_t>(grid.dims.z())});
+  snap.encoding(msg::kMapEncodingVmd1);
+  snap.payload(m.encode_snapshot());
+  ASSERT_TRUE(snapshots.write(snap).has_value());
+
+  // the box scene moved under the ROI: a 0.2 m box on a floor
+  const sensor_model::RayTable rays(setup.sensor.spec);
+  const Eigen::Vector3d shift = setup.roi.center_m - Eigen::Vector3d(0, 0, 0.1);
+  auto img = nbv::testing::scan(Eigen::Vector3d(-0.5, 0.05, 0.45), rays, 1);
+  img.T_world_sensor.pretranslate(shift);
+  auto img_msg = dds::to_msg(img, "test", "sensor");
+  ASSERT_TRUE(img_msg.has_value()) << img_msg.error().message;
+  ASSERT_TRUE(images.write(*img_msg).has_value());
+  msg::RegisteredScan reg;
+  reg.header(dds::make_header("test", 1, "world"));
+  reg.status(msg::kRegistrationFirstScan);
+  reg.T_world_sensor(dds::to_msg(img.T_world_sensor));
+  reg.model_version(1);
+  ASSERT_TRUE(registered.write(reg).has_value());
+  msg::ModelUpdate mu;
+  mu.header(dds::make_header("test", 1, "world"));
+  mu.base_model_version(0);
+  mu.model_version(1);
+  std::uint32_t id = 0;
+  for (const auto& p : sensor_model::to_points(img, rays)) {
+    msg::ModelPoint mp;
+    mp.id(id++);
+    mp.position_m({p.point.x(), p.point.y(), p.point.z()});
+    mp.normal({0.0f, 0.0f, 0.0f});
+    mu.points().push_back(mp);
+  }
+  ASSERT_TRUE(models.write(mu).has_value());
+
+  // asked before everything arrived, the node waits within the budget and answers for exactly v2/v1
+  a = ask(2, 1, 8.0);
+  ASSERT_EQ(a.status(), msg::kViewPlanOk) << a.reason().to_string();
+  EXPECT_EQ(a.map_version(), 2U);
+  EXPECT_EQ(a.model_version(), 1U);
+  EXPECT_GT(a.target_count(), 20U);
+  ASSERT_FALSE(a.candidates().empty());
+  EXPECT_LE(a.candidates().size(), 5U);
+  EXPECT_TRUE(a.candidates()[0].roll_free());
+  EXPECT_GT(a.candidates()[0].target_count(), 0U);
+  // an older version is never answered from newer state
+  a = ask(1, 1);
+  EXPECT_EQ(a.status(), msg::kViewPlanVersionUnavailable);
+  EXPECT_NE(a.reason().to_string().find("superseded"), std::string::npos) << a.reason().to_string();
+}
+
+}  // namespace
+}  // namespace vantage::nbv_node
