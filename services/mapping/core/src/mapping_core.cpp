@@ -62,6 +62,13 @@ MappingSettings MappingSettings::from_yaml(const config::Node& node) {
 MappingCore::MappingCore(const map::GridSpec& grid, const MappingSettings& settings, RobotSpheresFn robot_spheres)
     : settings_(settings), map_(grid, settings.log_odds), integrator_(settings.integrator), robot_spheres_(std::move(robot_spheres)) {}
 
+void MappingCore::set_initial_version(std::uint64_t version) {
+  if (map_.version() != snapshot_version_ || scans_since_snapshot_ != 0 || last_sequence_ || seeded_)
+    throw std::logic_error("set_initial_version after the first update");
+  map_.set_version(version);
+  snapshot_version_ = version;
+}
+
 Expected<UpdateOutcome> MappingCore::seed_free(const std::array<double, 6>& joints_rad) {
   if (!robot_spheres_) return fail(ErrorCode::kFailed, "seed_free: no robot model");
   for (const double q : joints_rad)

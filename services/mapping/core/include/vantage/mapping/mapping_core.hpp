@@ -68,6 +68,10 @@ class MappingCore {
  public:
   MappingCore(const map::GridSpec& grid, const MappingSettings& settings, RobotSpheresFn robot_spheres = {});
 
+  /// The version of the empty map (before any update). A process starting its versions from its
+  /// start time lets replicas tell a restarted mapping service from an old one.
+  void set_initial_version(std::uint64_t version);
+
   /// Marks the robot's volume at `joints_rad` free (the robot is there, so no obstacle is).
   Expected<UpdateOutcome> seed_free(const std::array<double, 6>& joints_rad);
   /// Integrates one scan at its measured pose, or at `corrected` when given. Rejects (map

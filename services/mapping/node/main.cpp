@@ -1,0 +1,83 @@
+// vantage_mapping: the workspace map W. Integrates range images, publishes versioned deltas and
+// durable snapshots, writes the map as OctoMap .bt on shutdown (and on SIGUSR1).
+//   vantage_mapping --scene bunny [--config mapping.yaml] [--out DIR] [--domain N] [--run-id R]
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "mapping_node.hpp"
+#include "vantage/config/yaml.hpp"
+#include "vantage/kinematics/collision_model.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/scene/scene.hpp"
+
+using namespace vantage;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Vantage mapping: the workspace map, deltas and snapshots"};
+  std::string scene_arg, config_file, out_dir, run_id, map_file;
+  int domain = -1;
+  long long seed = 0;
+  app.add_option("--scene", scene_arg, "scene file or name (config/scenes/<name>.yaml)")->required();
+  app.add_option("--config", config_file, "YAML file with a 'mapping:' section (docs: services/mapping/README.md)");
+  app.add_option("--out", out_dir, "run output folder: the final map goes to <out>/map.bt");
+  app.add_option("--map", map_file, "final map file (.bt or .ot), overrides --out and the config");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--run-id", run_id, "run id for message headers");
+  app.add_option("--seed", seed, "unused (the launcher passes it to every service)");
+  CLI11_PARSE(app, argc, argv);
+  auto log = logging::get("mapping");
+  try {
+    // Planners' knowledge only: the setup (robot, sensor, workspace), never the scene's bodies.
+    const scene::SceneSetup setup = scene::load_scene_setup(scene::resolve_scene_path(scene_arg));
+    mapping::MappingSettings settings;
+    if (!config_file.empty()) {
+      const auto root = config::Node::load_file(config_file);
+      if (root.has("mapping")) settings = mapping::MappingSettings::from_yaml(root["mapping"]);
+    }
+    settings.integrator.max_range_m = std::min(settings.integrator.max_range_m, setup.sensor.spec.max_range_m);
+
+    map::GridSpec grid;
+    grid.origin_m = setup.workspace.origin_m;
+    grid.voxel_m = setup.workspace.voxel_m;
+    grid.dims = setup.workspace.dims();
+
+    // The robot's padded sphere cover for the self-filter and the start seed.
+    const kinematics::RobotCollisionModel robot_model(robot::make_arm(setup.robot, setup.file));
+    auto robot_spheres = [&robot_model, buffer = std::vector<kinematics::Sphere>()](const std::array<double, 6>& q,
+                                                                                 std::vector<map::Sphere>& out) mutable {
+      robot_model.spheres(Eigen::Map<const kinematics::Joints>(q.data()), buffer);
+      for (const auto& s : buffer) out.push_back(map::Sphere{s.center_m, s.radius_m});
+    };
+
+    // Versions start from the start time (<< 20), so a restarted mapping process continues above
+    // every version it published before and replicas resync from its first snapshot.
+    const auto epoch_s = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    mapping::MappingCore core(grid, settings, robot_spheres);
+    core.set_initial_version(static_cast<std::uint64_t>(epoch_s) << 20);
+
+    mapping::node::NodeSettings node_settings;
+    node_settings.run_id = run_id;
+    if (!map_file.empty()) node_settings.final_map = map_file;
+    else if (!settings.final_map.empty()) node_settings.final_map = settings.final_map;
+    else if (!out_dir.empty()) node_settings.final_map = std::filesystem::path(out_dir) / "map.bt";
+
+    dds::install_signal_handlers();
+    mapping::node::install_request_signal();
+    dds::Participant participant(dds::ParticipantOptions().with_name("mapping").with_domain(domain));
+    mapping::node::MappingNode node(participant, core, node_settings);
+    node.publish_snapshot();  // version of the empty map: replicas start from it
+    if (settings.seed_start_free) node.seed(setup.robot.initial_joints_rad);
+    log->info("scene {}: grid {}x{}x{} at {} m, domain {}, versions from {}; ready", setup.name, grid.dims.x(), grid.dims.y(),
+              grid.dims.z(), grid.voxel_m, participant.domain_id(), core.version());
+    node.run();
+    log->info("stopping after {} scans (map version {})", node.scans_integrated(), core.version());
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "vantage_mapping: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
