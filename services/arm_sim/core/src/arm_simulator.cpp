@@ -144,6 +144,7 @@ std::optional<MotionReport> ArmSimulator::advance(double dt_s) {
     const Joints qb = command_at(a, t_next) - offset_;
     const double bound = world_.max_displacement_m(qa, qb);
     const int n = std::max(1, static_cast<int>(std::ceil(bound / res)));
+    a.report.max_check_step_m = std::max(a.report.max_check_step_m, bound / n);
     for (int k = 1; k <= n; ++k) {
       const Joints q = qa + (qb - qa) * (static_cast<double>(k) / n);
       ++a.report.checks;
@@ -156,14 +157,13 @@ std::optional<MotionReport> ArmSimulator::advance(double dt_s) {
         MotionReport r = std::move(a.report);
         r.outcome = MotionOutcome::kCollision;
         r.contacts = world_.contacts(q);
-        r.reason = "collision: " + describe(r.contacts);
+        r.reason = describe(r.contacts);
         r.final_true_rad = q_true_;
         r.duration_s = stop_tau;
         active_.reset();
         return r;
       }
     }
-    a.report.max_check_step_m = std::max(a.report.max_check_step_m, bound / n);
     q_true_ = qb;
     time_s_ += t_next - a.tau_s;
     a.tau_s = t_next;
