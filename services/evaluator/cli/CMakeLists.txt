@@ -1,2 +1,2 @@
 add_executable(vantage_evaluate main.cpp)
-target_link_libraries(vantage_evaluate PRIVATE evaluator_core vantage::scene CLI11::CLI11 fmt::fmt vantage::warnings)
+target_link_libraries(vantage_evaluate PRIVATE evaluator_core vantage::scene vantage::robot CLI11::CLI11 fmt::fmt vantage::warnings)

@@ -10,6 +10,8 @@
 
 #include "vantage/evaluator/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
+#include "vantage/evaluator/reachability.hpp"
+#include "vantage/robot/robot.hpp"
 #include "vantage/scene/scene.hpp"
 
 using namespace vantage;
@@ -19,7 +21,7 @@ int main(int argc, char** argv) {
   std::string scene_arg, cloud_path, json_path, gt_path;
   evaluator::EvaluatorSettings settings;
   double radius_mm = 5.0;
-  bool no_scannable = false;
+  bool no_scannable = false, reachable = false, crop_roi = false;
   int seed = 1;
   app.add_option("--scene", scene_arg, "scene file or name (config/scenes/<name>.yaml)")->required();
   app.add_option("--cloud", cloud_path, "model cloud (.ply or .pcd), world frame");
@@ -29,6 +31,9 @@ int main(int argc, char** argv) {
   app.add_option("--directions", settings.scannable.directions_per_sphere, "viewpoints per sphere for the scannable mask")
       ->check(CLI::Range(1, 100000));
   app.add_flag("--no-scannable", no_scannable, "skip the scannable mask");
+  app.add_flag("--reachable", reachable,
+               "scannable only from poses the arm reaches (IK within limits, no self or scene collision)");
+  app.add_flag("--crop-roi", crop_roi, "drop cloud points outside the region of interest (raw scans)");
   app.add_option("--json", json_path, "also write the figures as JSON");
   app.add_option("--write-ground-truth", gt_path, "write the ground-truth samples (PLY) and exit unless --cloud");
   CLI11_PARSE(app, argc, argv);
@@ -42,7 +47,11 @@ int main(int argc, char** argv) {
   try {
     const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
     const auto t0 = std::chrono::steady_clock::now();
-    evaluator::Evaluator ev(scene, settings);
+    evaluator::ReachabilityFn reach;
+    if (reachable && settings.compute_scannable) {
+      reach = evaluator::make_arm_reachability(robot::make_arm(scene.setup.robot, scene.setup.file), scene.world);
+    }
+    evaluator::Evaluator ev(scene, settings, reach);
     const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!gt_path.empty()) {
       if (auto ok = evaluator::write_ply(gt_path, ev.ground_truth().points); !ok) {
@@ -57,16 +66,22 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "vantage_evaluate: %s\n", cloud.error().message.c_str());
       return 1;
     }
+    const std::size_t read_points = cloud->size();
+    if (crop_roi) {
+      std::erase_if(*cloud, [&](const Eigen::Vector3f& p) { return !scene.setup.roi.contains(p.cast<double>()); });
+    }
     const evaluator::Report r = ev.evaluate(*cloud);
     const auto& sr = ev.scannable_result();
     std::printf("scene               %s (%s)\n", scene.setup.name.c_str(), scene.setup.file.c_str());
-    std::printf("cloud               %s: %zu points\n", cloud_path.c_str(), r.cloud_points);
+    std::printf("cloud               %s: %zu points%s\n", cloud_path.c_str(), read_points,
+                crop_roi ? fmt::format(", {} inside the ROI", r.cloud_points).c_str() : "");
     std::printf("ground truth        %d points on the object (seed %d), radius %.1f mm\n", r.ground_truth_points, seed,
                 radius_mm);
     std::printf("coverage            %.2f %%\n", 100.0 * r.coverage);
     if (settings.compute_scannable) {
-      std::printf("scannable           %.2f %% of the surface (%d points; %d/%d viewpoints free, setup %.2f s)\n",
-                  100.0 * r.scannable_fraction, r.scannable_points, sr.viewpoints_free, sr.viewpoints_total, setup_s);
+      std::printf("scannable           %.2f %% of the surface (%d points; viewpoints: %d candidates, %d free, %d %s; setup %.2f s)\n",
+                  100.0 * r.scannable_fraction, r.scannable_points, sr.viewpoints_total, sr.viewpoints_free,
+                  sr.viewpoints_reachable, reachable ? "reachable by the arm" : "used (no reachability test)", setup_s);
       std::printf("scannable coverage  %.2f %%\n", 100.0 * r.scannable_coverage);
     }
     std::printf("accuracy            mean %.2f mm, p95 %.2f mm, max %.2f mm (%zu points)\n", 1000 * r.accuracy.mean_m,

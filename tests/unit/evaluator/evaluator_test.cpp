@@ -10,6 +10,7 @@
 
 #include "vantage/evaluator/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
+#include "vantage/evaluator/reachability.hpp"
 #include "vantage/scene/primitives.hpp"
 #include "vantage/scene/scene.hpp"
 
@@ -164,6 +165,30 @@ TEST(Scannable, OccludedBottomAndReachability) {
       EXPECT_EQ(plus_x.mask[i], 0) << "-x face point seen";
     }
   }
+}
+
+TEST(Reachability, ArmPosesAndScannableSubset) {
+  const auto s = cube_on_floor();  // large_6r at the origin, cube at 0.5 m
+  const auto arm = kinematics::ArmModel::builtin("large_6r", geometry::Pose::Identity());
+  const auto reach = make_arm_reachability(arm, s.world);
+  // A pose the arm takes (FK of a collision-free configuration) is reachable; one 5 m away is not.
+  kinematics::Joints q;
+  q << 0.3, -0.4, 1.2, 0.2, 0.9, 0.1;
+  EXPECT_TRUE(reach(arm.forward(q)));
+  geometry::Pose far = arm.forward(q);
+  far.translation() += Eigen::Vector3d(5, 0, 0);
+  EXPECT_FALSE(reach(far));
+  // A pose inside the cube: IK may solve it, the links would hit the cube.
+  EXPECT_FALSE(reach(geometry::look_along(Eigen::Vector3d(0.5, 0, 0.1), Eigen::Vector3d(1, 0, 0))));
+  // Reachability only removes points from the scannable mask.
+  const auto gt = sample_surface(s.world.object.mesh_world, 2000, 1);
+  ScannableSettings settings;
+  settings.directions_per_sphere = 100;
+  const auto all = scannable_mask(gt, s.world, s.setup, settings);
+  const auto arm_only = scannable_mask(gt, s.world, s.setup, settings, reach);
+  EXPECT_LE(arm_only.viewpoints_reachable, all.viewpoints_reachable);
+  EXPECT_GT(arm_only.viewpoints_reachable, 0);
+  for (std::size_t i = 0; i < gt.points.size(); ++i) EXPECT_LE(arm_only.mask[i], all.mask[i]);
 }
 
 TEST(Evaluator, BunnySceneReport) {
