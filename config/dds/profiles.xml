@@ -5,14 +5,20 @@
 
   Participants (choose with $VANTAGE_DDS_PARTICIPANT, default "vantage.local"):
     vantage.local   shared memory (32 MB segment) for processes on this host, UDPv4 as fallback
-    vantage.shm     shared memory only (one host, no network at all)
+    vantage.shm     shared memory only (one host, no network at all). Not recommended: with Fast DDS
+                    2.9.1 on a loaded 2-core host it lost samples and stalled reliable writers within
+                    a few hundred 256 KB round trips, which vantage.local (same data path, UDP also
+                    present) never did; see docs/architecture.md.
     vantage.udp     UDPv4 only, 4 MB socket buffers: several hosts, or as a latency reference
   Several hosts with a discovery server: vantage.udp plus ROS_DISCOVERY_SERVER=<ip>:<port> (Fast DDS
   turns SIMPLE participants into clients of that server), see docs/architecture.md.
 
   Endpoint QoS by role: "<role>.writer" / "<role>.reader"; the topic -> role table is
   common/dds/include/vantage/dds/topics.hpp. Large or unbounded types use the realloc memory policy
-  and few preallocated samples (a RangeImage's max size is ~0.5 MB).
+  and few preallocated samples (a RangeImage's max size is ~0.5 MB). Writers send heartbeats every
+  50 ms (Fast DDS default: 3 s): a reliable history is freed only by acknowledgements, which readers
+  send in reply to heartbeats; with the default a burst of range images on shared memory filled the
+  KEEP_ALL history and blocked the writer.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -88,9 +94,9 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>16</max_samples>
+          <max_samples>32</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>16</max_samples_per_instance>
+          <max_samples_per_instance>32</max_samples_per_instance>
           <allocated_samples>2</allocated_samples>
         </resourceLimitsQos>
       </topic>
@@ -103,15 +109,18 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="sensor_data.reader">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>16</max_samples>
+          <max_samples>32</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>16</max_samples_per_instance>
+          <max_samples_per_instance>32</max_samples_per_instance>
           <allocated_samples>2</allocated_samples>
         </resourceLimitsQos>
       </topic>
@@ -138,6 +147,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="map_snapshot.reader">
@@ -169,6 +181,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="map_delta.reader">
@@ -200,6 +215,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="event.reader">
@@ -232,6 +250,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="command.reader">
@@ -262,6 +283,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="state.reader">
@@ -297,6 +321,9 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
+      <times>
+        <heartbeatPeriod><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="status.reader">

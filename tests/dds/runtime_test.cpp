@@ -43,7 +43,8 @@ TEST(Profiles, RolesGiveTheirQos) {
   EXPECT_EQ(w.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
   EXPECT_EQ(w.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
   EXPECT_EQ(w.endpoint().history_memory_policy, eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
-  EXPECT_EQ(w.resource_limits().max_samples, 16);
+  EXPECT_EQ(w.resource_limits().max_samples, 32);
+  EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod, eprosima::fastrtps::Duration_t(0, 50000000));
   ASSERT_EQ(subscriber->get_datareader_qos_from_profile("sensor_data.reader", r), ReturnCode_t::RETCODE_OK);
   EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(r.history().kind, fdds::KEEP_ALL_HISTORY_QOS);

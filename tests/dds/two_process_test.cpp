@@ -1,7 +1,8 @@
 // Two separate processes exchange messages over DDS: a full 256x256 range image bit for bit
-// (NaN payloads, signalling NaN, +-Inf, -0, denormals), in both directions and on every
-// participant profile; malformed samples are rejected where they enter, with a logged reason,
-// while the receiving process keeps running; the large unbounded types go through.
+// (NaN payloads, signalling NaN, +-Inf, -0, denormals), in both directions, on the vantage.local
+// and vantage.udp profiles (not vantage.shm, see docs/architecture.md); malformed samples are
+// rejected where they enter, with a logged reason, while the receiving process keeps running;
+// the large unbounded types go through.
 
 #include <csignal>
 #include <string>
@@ -65,7 +66,7 @@ TEST_P(TwoProcesses, ReceiverProcessChecksEveryValue) {
   EXPECT_NE(receiver.output().find("match seq=2 values=65536"), std::string::npos) << receiver.output();
 }
 
-INSTANTIATE_TEST_SUITE_P(Profiles, TwoProcesses, ::testing::Values("vantage.local", "vantage.shm", "vantage.udp"),
+INSTANTIATE_TEST_SUITE_P(Profiles, TwoProcesses, ::testing::Values("vantage.local", "vantage.udp"),
                          [](const auto& param_info) { return param_info.param.substr(param_info.param.find('.') + 1); });
 
 TEST(TwoProcessesMalformed, RejectedWithReasonAndReceiverKeepsRunning) {

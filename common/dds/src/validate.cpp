@@ -1,6 +1,7 @@
 #include "vantage/dds/validate.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -287,9 +288,18 @@ Expected<void> validate(const msg::RangeImage& m) {
   if (auto ok = in("T_world_sensor", validate(m.T_world_sensor())); !ok) return ok;
   if (auto ok = all_finite("joints_rad", m.joints_rad()); !ok) return ok;
   // REP 117: NaN, +Inf and -Inf are legal; a finite range must be a distance.
+  // Counted without branches first (vectorises: this runs on every image at every hop), then
+  // located only when there is one.
   const auto& r = m.ranges_m();
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    if (std::isfinite(r[i]) && r[i] < 0.0f) return invalid(fmt::format("ranges_m[{}] = {} is negative", i, r[i]));
+  constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
+  std::size_t negatives = 0;
+  for (const float v : r) negatives += static_cast<std::size_t>((v < 0.0f) & (v > kMinusInf));
+  if (negatives > 0) {
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (r[i] < 0.0f && r[i] > kMinusInf) {
+        return invalid(fmt::format("ranges_m[{}] = {} is negative ({} negative values)", i, r[i], negatives));
+      }
+    }
   }
   return {};
 }

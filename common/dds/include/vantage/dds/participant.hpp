@@ -9,6 +9,7 @@
 // Readers never run user code on DDS threads: the listener only wakes the participant's
 // Notifier; samples are taken (and validated) on the caller's thread, see wait_loop.hpp.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -66,6 +67,9 @@ class Notifier {
   mutable std::condition_variable cv_;
   std::uint64_t count_ = 0;
 };
+
+/// The longest a wait goes without polling its readers again.
+inline constexpr std::chrono::milliseconds kPollSlice{50};
 
 namespace detail {
 struct ParticipantImpl;
@@ -159,7 +163,8 @@ class Reader {
       if (auto sample = take()) return sample;
       const auto now = std::chrono::steady_clock::now();
       if (now >= deadline) return std::nullopt;
-      notifier->wait_for(seen, deadline - now);
+      // Sliced: a take() every kPollSlice even if a listener notification were missed.
+      notifier->wait_for(seen, std::min<std::chrono::nanoseconds>(deadline - now, kPollSlice));
     }
   }
   std::size_t matched() const { return impl_ ? detail::reader_matched(*impl_) : 0; }

@@ -1,0 +1,8 @@
+# One-way latency of a 256x256 range image between two processes (ping-pong, RTT/2), per
+# participant profile. Under ctest (label bench) it runs the short form: 200 samples per profile.
+add_executable(dds_latency_bench latency_bench.cpp)
+target_link_libraries(dds_latency_bench PRIVATE vantage_dds_testing vantage::dds CLI11::CLI11 vantage::warnings)
+target_compile_definitions(dds_latency_bench PRIVATE VANTAGE_DDS_PEER="$<TARGET_FILE:dds_peer>")
+add_dependencies(dds_latency_bench dds_peer)
+add_test(NAME dds_latency_bench COMMAND dds_latency_bench --samples 200)
+set_tests_properties(dds_latency_bench PROPERTIES LABELS bench TIMEOUT 180)
