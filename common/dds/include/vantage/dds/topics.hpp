@@ -50,9 +50,6 @@ inline constexpr Topic<msg::JointState> kJointState{"vantage/arm/joint_state", r
 // Simulation only: the arm's TRUE joint state (ground truth), from which sensor_sim casts its rays
 // while it stamps the measured pose. No planner, mapping or registration process may read it.
 inline constexpr Topic<msg::JointState> kTrueJointState{"vantage/sim/true_joint_state", role::kState};   // arm_sim -> sensor_sim
-// Simulation only, ground truth: the arm's TRUE joints (no encoder noise or calibration offset);
-// only the sensor simulator may subscribe (it casts rays from the true pose).
-inline constexpr Topic<msg::JointState> kTrueJointState{"vantage/sim/true_joint_state", role::kState};   // arm_sim -> sensor_sim only
 inline constexpr Topic<msg::JointTrajectory> kTrajectory{"vantage/arm/trajectory", role::kCommand};      // coordinator -> arm
 inline constexpr Topic<msg::MotionResult> kMotionResult{"vantage/arm/motion_result", role::kEvent};      // arm -> coordinator
 inline constexpr Topic<msg::ScanRequest> kScanRequest{"vantage/sensor/scan_request", role::kCommand};    // coordinator -> sensor
