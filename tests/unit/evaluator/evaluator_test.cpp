@@ -167,6 +167,17 @@ TEST(Scannable, OccludedBottomAndReachability) {
   }
 }
 
+TEST(Scannable, InwardWoundMeshIsTurnedOutwards) {
+  auto s = cube_on_floor();
+  for (auto& t : s.world.object.mesh_world.triangles) std::swap(t[1], t[2]);
+  EvaluatorSettings settings;
+  settings.samples = 6000;
+  settings.scannable.directions_per_sphere = 200;
+  const Evaluator ev(s, settings);
+  const Report r = ev.evaluate({});
+  EXPECT_NEAR(r.scannable_fraction, 5.0 / 6.0, 0.02);
+}
+
 TEST(Reachability, ArmPosesAndScannableSubset) {
   const auto s = cube_on_floor();  // large_6r at the origin, cube at 0.5 m
   const auto arm = kinematics::ArmModel::builtin("large_6r", geometry::Pose::Identity());

@@ -291,6 +291,19 @@ Evaluator::Evaluator(const scene::Scene& scene, const EvaluatorSettings& setting
     : settings_(settings),
       samples_(sample_surface(scene.world.object.mesh_world, settings.samples, settings.seed)),
       surface_(scene.world.object.mesh_world) {
+  // Meshes wound inwards (negative signed volume) would make every point face away from every
+  // viewpoint: turn their normals outwards.
+  const auto& m = scene.world.object.mesh_world;
+  double volume = 0.0;
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3d a = m.vertices[static_cast<std::size_t>(t[0])].cast<double>();
+    const Eigen::Vector3d b = m.vertices[static_cast<std::size_t>(t[1])].cast<double>();
+    const Eigen::Vector3d c = m.vertices[static_cast<std::size_t>(t[2])].cast<double>();
+    volume += a.dot(b.cross(c)) / 6.0;
+  }
+  if (volume < 0.0) {
+    for (auto& n : samples_.normals) n = -n;
+  }
   if (settings_.compute_scannable) {
     scannable_ = scannable_mask(samples_, scene.world, scene.setup, settings_.scannable, reachable);
   } else {
