@@ -3,6 +3,7 @@
 //   sensor_sim_bench [--repeats N]
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,7 +13,10 @@
 
 #include "vantage/scene/primitives.hpp"
 #include "vantage/scene/mesh_io.hpp"
+#include "vantage/robot/robot.hpp"
+#include "vantage/scene/scene.hpp"
 #include "vantage/sensor_sim/scanner.hpp"
+#include "vantage/sensor_sim/simulated_sensor.hpp"
 
 using namespace vantage;
 using Clock = std::chrono::steady_clock;
@@ -21,6 +25,13 @@ namespace {
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// CPU time of this thread: on a shared, loaded machine wall time mostly measures the neighbours.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 // A wavy height field: 2 * cells^2 triangles, 1.2 m across, amplitude 5 cm.
@@ -54,21 +65,21 @@ Row run(const std::string& name, const geometry::TriangleMesh& mesh_world, int r
   for (int r = 0; r < repeats + 1; ++r) {
     sensor_sim::ReportedState rep;
     rep.sequence = static_cast<std::uint64_t>(r);
-    t0 = Clock::now();
+    double c0 = thread_cpu_ms();
     auto image = scanner.scan(T, rep, {}, &stats);
-    const double ms = ms_since(t0);
+    const double ms = thread_cpu_ms() - c0;
     if (!image) std::abort();
     if (r > 0) packet.push_back(ms);  // first scan warms caches
     // Reference: the same rays one by one (rtcIntersect1).
     const auto& rays = scanner.rays();
     const Eigen::Vector3f o = T.translation().cast<float>();
     const Eigen::Matrix3f R = T.linear().cast<float>();
-    t0 = Clock::now();
+    c0 = thread_cpu_ms();
     int hits = 0;
     for (int i : rays.cone_pixels()) {
       hits += scanner.caster().cast(o, R * rays.dir(i), 0.0f, 3.0f).mesh >= 0;
     }
-    const double ms1 = ms_since(t0);
+    const double ms1 = thread_cpu_ms() - c0;
     if (hits < 0) std::abort();
     if (r > 0) single.push_back(ms1);
   }
@@ -98,13 +109,37 @@ int main(int argc, char** argv) {
   } else {
     std::printf("bunny not loaded: %s\n", bunny.error().message.c_str());
   }
-  std::printf("\n256x256 scan (pi/4 cone, %d rays), one core, median of %d\n",
+  // The default scenes as the node scans them: static bodies plus the arm's links posed by FK.
+  for (const char* name : {"bunny", "chair"}) {
+    const auto sc = scene::load_scene(std::string(VANTAGE_SOURCE_DIR) + "/config/scenes/" + name + ".yaml");
+    sensor_sim::NoiseSettings noise;
+    const auto t0 = Clock::now();
+    sensor_sim::SimulatedSensor sim(sc, robot::make_arm(sc.setup.robot, sc.setup.file), noise);
+    const double build_ms = ms_since(t0);
+    const auto q = robot::initial_joints(sc.setup.robot);
+    std::vector<double> ms;
+    sensor_sim::ScanStats stats;
+    for (int r = 0; r < repeats + 1; ++r) {
+      const double c1 = thread_cpu_ms();
+      if (!sim.scan(q, q, static_cast<std::uint64_t>(r), 0.0, &stats)) std::abort();
+      if (r > 0) ms.push_back(thread_cpu_ms() - c1);
+    }
+    std::sort(ms.begin(), ms.end());
+    rows.push_back({std::string(name) + " scene + arm links", sim.scanner().caster().triangle_count(), build_ms,
+                    ms[ms.size() / 2], 0.0, stats.valid});
+  }
+  std::printf("\n256x256 scan (pi/4 cone, %d rays), one core, median thread CPU time of %d scans (build: wall)\n",
               static_cast<int>(sensor_model::RayTable(sensor_model::SensorSpec{}).cone_pixels().size()), repeats);
   std::printf("%-28s %10s %10s %12s %12s %10s %12s %8s\n", "mesh", "triangles", "build ms", "packet16 ms",
               "single ms", "single/pk", "budget 20ms", "valid");
   for (const auto& r : rows) {
-    std::printf("%-28s %10zu %10.2f %12.2f %12.2f %10.2f %11.2fx %8d\n", r.name.c_str(), r.triangles, r.build_ms,
-                r.packet_ms, r.single_ms, r.single_ms / r.packet_ms, 20.0 / r.packet_ms, r.valid);
+    if (r.single_ms > 0) {
+      std::printf("%-28s %10zu %10.2f %12.2f %12.2f %10.2f %11.2fx %8d\n", r.name.c_str(), r.triangles, r.build_ms,
+                  r.packet_ms, r.single_ms, r.single_ms / r.packet_ms, 20.0 / r.packet_ms, r.valid);
+    } else {
+      std::printf("%-28s %10zu %10.2f %12.2f %12s %10s %11.2fx %8d\n", r.name.c_str(), r.triangles, r.build_ms,
+                  r.packet_ms, "-", "-", 20.0 / r.packet_ms, r.valid);
+    }
   }
   return 0;
 }
