@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <fstream>
 #include <string>
+#include <unistd.h>
 
 #include "vantage/scene/mesh_io.hpp"
 #include "vantage/scene/primitives.hpp"
@@ -54,6 +56,22 @@ TEST(MeshIo, LoadsPlyAndReportsMissing) {
   auto bad = load_mesh(kScenes / "bunny.yaml");  // not a mesh
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().code, ErrorCode::kIoError);
+}
+
+TEST(MeshIo, LoadsStlAndObj) {
+  auto stl = load_mesh(std::filesystem::path(VANTAGE_SOURCE_DIR) / "config/robots/kuka_kr5_sixx_r650/meshes/base_link.STL");
+  ASSERT_TRUE(stl) << stl.error().message;
+  EXPECT_GT(stl->size(), 100u);
+  const auto obj = std::filesystem::temp_directory_path() / ("vantage_quad_" + std::to_string(::getpid()) + ".obj");
+  {
+    std::ofstream f(obj);
+    f << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";  // one quad: triangulated
+  }
+  auto quad = load_mesh(obj);
+  std::filesystem::remove(obj);
+  ASSERT_TRUE(quad) << quad.error().message;
+  EXPECT_EQ(quad->size(), 2u);
+  EXPECT_NEAR(quad->area(), 1.0, 1e-6);
 }
 
 TEST(Scene, BunnyLoads) {
@@ -179,6 +197,10 @@ TEST(SceneErrors, BadValues) {
   expect_error("{builtin: large_6r}", "{builtin: large_6r, initial_joints_deg: [0, 0, 0]}", {"robot.initial_joints_deg", "6 joint"});
   expect_error("object:", "obstacles: {a: 1}\nobject:", {"obstacles", "list"});
   expect_error("object:", "obstacles: [{shape: sphere, radius_m: 0}]\nobject:", {"obstacles[0].radius_m", "within"});
+  expect_error("object:", "supports: [{shape: box, size_m: [1, 1, 1], colour: red}]\nobject:", {"supports[0].colour", "unknown key"});
+  expect_error("{shape: box, size_m: [0.1, 0.1, 0.1],", "{mesh: meshes/bunny.ply, up_axis: w,", {"object.up_axis", "must be one of"});
+  expect_error("{shape: box, size_m: [0.1, 0.1, 0.1],", "{mesh: meshes/bunny.ply, anchor: top,", {"object.anchor", "must be one of"});
+  expect_error("{shape: box, size_m: [0.1, 0.1, 0.1],", "{mesh: meshes/bunny.ply, scale: -2,", {"object.scale", "> 0"});
 }
 
 TEST(SceneErrors, ConflictingKeys) {
