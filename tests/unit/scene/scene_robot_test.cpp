@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "vantage/evaluator/evaluator.hpp"
+#include "vantage/evaluator/reachability.hpp"
 #include "vantage/kinematics/collision_model.hpp"
 #include "vantage/robot/robot.hpp"
 #include "vantage/scene/scene.hpp"
@@ -91,6 +92,44 @@ TEST_P(DefaultScene, TypicalViewsAreReachable) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, DefaultScene, ::testing::Values("bunny", "chair"));
+
+// The bunny's obstacles matter: they block arm poses that reach views, and they hide surface that
+// the arm could otherwise scan.
+TEST(BunnyScene, ObstaclesBlockPosesAndOccludeSurface) {
+  const auto scene = scene::load_scene(kScenes / "bunny.yaml");
+  const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+  scene::SceneWorld bare = scene.world;
+  std::erase_if(bare.obstacles, [](const scene::Body& b) { return b.kind == scene::BodyKind::kObstacle; });
+  ASSERT_EQ(bare.obstacles.size(), 2u);  // floor and pedestal
+  const auto with = evaluator::make_arm_reachability(arm, scene.world);
+  const auto without = evaluator::make_arm_reachability(arm, bare);
+  const Eigen::Vector3d c = scene.setup.roi.center_m;
+  int free_with = 0, free_without = 0;
+  for (double el = 0; el <= 75; el += 15) {
+    for (double az = 0; az < 360; az += 20) {
+      const Eigen::Vector3d p = c + 0.3 * Eigen::Vector3d(std::cos(el * kDeg) * std::cos(az * kDeg),
+                                                          std::cos(el * kDeg) * std::sin(az * kDeg), std::sin(el * kDeg));
+      const auto T = geometry::look_along(p, c - p, 0.0);
+      const bool a = with(T), b = without(T);
+      EXPECT_LE(a, b);  // obstacles only ever take poses away
+      free_with += a;
+      free_without += b;
+    }
+  }
+  std::printf("bunny: %d of 108 views collision-free with the obstacles, %d without\n", free_with, free_without);
+  EXPECT_LT(free_with, free_without - 5);
+  // Scannable surface from arm-reachable poses, with and without the obstacles.
+  const auto gt = evaluator::sample_surface(scene.world.object.mesh_world, 3000, 1);
+  evaluator::ScannableSettings settings;
+  settings.directions_per_sphere = 120;
+  const auto m_with = evaluator::scannable_mask(gt, scene.world, scene.setup, settings, with);
+  const auto m_without = evaluator::scannable_mask(gt, bare, scene.setup, settings, without);
+  const double f_with = std::count(m_with.mask.begin(), m_with.mask.end(), 1) / 3000.0;
+  const double f_without = std::count(m_without.mask.begin(), m_without.mask.end(), 1) / 3000.0;
+  std::printf("bunny: scannable from reachable poses %.1f %% with the obstacles, %.1f %% without\n", 100 * f_with,
+              100 * f_without);
+  EXPECT_LT(f_with, f_without - 0.02);
+}
 
 // The paper's point: the arm reaches under the chair's seat and scans its underside.
 TEST(ChairScene, UnderSeatViewReachableAndSeesTheUnderside) {
