@@ -3,6 +3,7 @@
 //   dds_peer receive-image --domain D [--seed S] [--count N]   check N images bit for bit (exit 0)
 //   dds_peer guard         --domain D    accept/reject images in a WaitLoop until SIGTERM
 //   dds_peer echo          --domain D    send every image on the ping topic back on the pong topic
+//   dds_peer status        --domain D    heartbeat as service "peer" (kStateReady) until SIGTERM
 //   dds_peer send-large    --domain D [--count BYTES]  one MapSnapshot of BYTES and a ModelUpdate
 //                                        of BYTES/28 points (the unbounded, realloc-policy types)
 // --profile chooses the participant profile (vantage.local, vantage.shm, vantage.udp).
@@ -14,6 +15,7 @@
 
 #include "support/test_images.hpp"
 #include "vantage/dds/participant.hpp"
+#include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
 
 namespace {
@@ -129,6 +131,19 @@ int guard(Participant& participant) {
   return 0;
 }
 
+int status(Participant& participant) {
+  vantage::dds::install_signal_handlers();
+  vantage::dds::WaitLoop loop(participant);
+  vantage::dds::StatusPublisher heartbeat(participant, "peer");
+  heartbeat.attach(loop, 200ms);
+  heartbeat.set_versions(3, 4);
+  heartbeat.record("work", 0.25);
+  heartbeat.set_state(vantage::msg::kStateReady, "peer ready");
+  say("ready");
+  loop.run();
+  return 0;  // ~StatusPublisher publishes kStateStopping
+}
+
 int echo(Participant& participant) {
   vantage::dds::install_signal_handlers();
   auto ping = participant.reader(kPing);
@@ -163,6 +178,7 @@ int main(int argc, char** argv) {
     if (mode == "receive-image") return receive_images(participant, seed, count);
     if (mode == "guard") return guard(participant);
     if (mode == "echo") return echo(participant);
+    if (mode == "status") return status(participant);
     if (mode == "send-large") return send_large(participant, count);
     say("unknown mode " + mode);
     return 64;

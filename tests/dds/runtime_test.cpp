@@ -206,6 +206,9 @@ TEST(Status, HeartbeatCarriesStateTimingAndLiveliness) {
     EXPECT_EQ(ready->stages()[0].count(), 2u);
     EXPECT_DOUBLE_EQ(ready->stages()[0].mean_s(), 0.030);
     EXPECT_DOUBLE_EQ(ready->stages()[0].max_s(), 0.040);
+    // Liveliness is its own notification: it may come after the data.
+    const auto t0 = std::chrono::steady_clock::now();
+    while (reader.alive_writers() != 1 && std::chrono::steady_clock::now() - t0 < 10s) std::this_thread::sleep_for(20ms);
     EXPECT_EQ(reader.alive_writers(), 1u);
   }
   // The service is gone: its last word was kStateStopping, and no writer is alive any more.

@@ -6,6 +6,7 @@
 
 #include <csignal>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -126,6 +127,40 @@ TEST(TwoProcessesLarge, UnboundedMapSnapshotAndModelUpdateGoThrough) {
   ASSERT_EQ(update->points().size(), static_cast<std::size_t>(bytes) / 28);
   EXPECT_EQ(update->points().back().id(), update->points().size() - 1);
   EXPECT_EQ(sender.wait(30s), 0) << sender.output();
+}
+
+TEST(TwoProcessesStatus, HeartbeatAndLivelinessOfAnotherProcess) {
+  Participant participant(ParticipantOptions().with_name("monitor").with_domain(test_domain_id()));
+  auto reader = participant.reader(topics::kStatus);
+  ChildProcess peer(VANTAGE_DDS_PEER, peer_args("status", "vantage.local"));
+  std::optional<msg::ServiceStatus> ready;
+  const auto start = std::chrono::steady_clock::now();
+  while (!ready && std::chrono::steady_clock::now() - start < 30s) {
+    auto s = reader.wait_take(1s);
+    if (s && s->state() == msg::kStateReady) ready = s;
+  }
+  ASSERT_TRUE(ready.has_value()) << peer.output();
+  EXPECT_EQ(ready->service().to_string(), "peer");
+  EXPECT_EQ(ready->detail().to_string(), "peer ready");
+  EXPECT_EQ(ready->map_version(), 3u);
+  EXPECT_EQ(ready->model_version(), 4u);
+  ASSERT_EQ(ready->stages().size(), 1u);
+  EXPECT_EQ(ready->stages()[0].stage().to_string(), "work");
+  auto wait_alive = [&](std::size_t n) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (reader.alive_writers() != n && std::chrono::steady_clock::now() - t0 < 10s) std::this_thread::sleep_for(20ms);
+    return reader.alive_writers() == n;
+  };
+  EXPECT_TRUE(wait_alive(1));
+  // Periodic heartbeats keep coming.
+  EXPECT_TRUE(reader.wait_take(5s).has_value());
+  peer.signal(SIGTERM);
+  EXPECT_EQ(peer.wait(20s), 0) << peer.output();
+  std::optional<msg::ServiceStatus> last;
+  while (auto s = reader.wait_take(1s)) last = s;
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->state(), msg::kStateStopping);
+  EXPECT_TRUE(wait_alive(0));
 }
 
 }  // namespace
