@@ -31,7 +31,7 @@ supports:
   - name: floor
     shape: box
     size_m: [2.56, 2.56, 0.02]
-    pose: {xyz: [0.68, 0.0, -0.01]}
+    pose: {xyz: [0.68, 0.0, -0.011]}   # top 1 mm below the robot base: the base stands free of contact
 
 obstacles:
   - name: cabinet               # beside the chair on its left: occludes and blocks the left side

@@ -55,6 +55,13 @@ TEST_P(DefaultScene, InitialConfigurationIsValidAndSeesTheObject) {
   for (const auto& s : spheres) {
     EXPECT_GT(world.distance(s.center_m.cast<float>()), s.radius_m) << "sphere at " << s.center_m.transpose();
   }
+  // The base stands on the floor without touching it (a ground-truth collision check must not see contact).
+  const auto base = arm.shape(0).mesh.transformed(arm.T_world_base());
+  if (!base.empty()) {
+    const double floor_top = scene.world.obstacles[0].mesh_world.bounds().max().z();
+    EXPECT_EQ(scene.world.obstacles[0].name, "floor");
+    EXPECT_GT(base.bounds().min().z(), floor_top) << GetParam();
+  }
   // The workspace holds the arm at its initial configuration.
   std::vector<geometry::Pose> frames;
   arm.link_poses(q0, frames);
