@@ -285,7 +285,8 @@ Participant::Participant(const ParticipantOptions& options) : impl_(std::make_sh
   if (options.domain_id >= 0) {
     impl_->domain_id = options.domain_id;
   } else {
-    const std::string env = env_or("VANTAGE_DDS_DOMAIN", "0");
+    // VANTAGE_DOMAIN is the name docs/contracts.md gives the nodes' --domain default.
+    const std::string env = env_or("VANTAGE_DDS_DOMAIN", env_or("VANTAGE_DOMAIN", "0"));
     char* end = nullptr;
     const long id = std::strtol(env.c_str(), &end, 10);
     if (end == env.c_str() || *end != '\0' || id < 0 || id > 232) {

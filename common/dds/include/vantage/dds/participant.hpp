@@ -40,7 +40,7 @@ namespace vantage::dds {
 /// initialisers that leave fields out):  ParticipantOptions().with_name("mapping")
 struct ParticipantOptions {
   std::string name;            ///< participant name shown by tools; default "vantage"
-  int domain_id = -1;          ///< < 0: $VANTAGE_DDS_DOMAIN, else 0
+  int domain_id = -1;          ///< < 0: $VANTAGE_DDS_DOMAIN, else $VANTAGE_DOMAIN, else 0
   std::string profile;         ///< "": $VANTAGE_DDS_PARTICIPANT, else "vantage.local" (SHM + UDP)
   std::string profiles_file;   ///< "": $VANTAGE_DDS_PROFILES, else <source>/config/dds/profiles.xml
 
