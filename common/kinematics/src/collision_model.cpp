@@ -1,10 +1,16 @@
 #include "vantage/kinematics/collision_model.hpp"
 
-#include <fcl/narrowphase/collision.h>
 #include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <numbers>
+#include <random>
+
+#include "shapes.hpp"
 
 namespace vantage::kinematics {
 
@@ -22,6 +28,16 @@ struct RobotCollisionModel::Impl {
   std::array<double, ArmModel::kNumFrames> bound_radius{};
   std::vector<FramePair> checked, allowed;
   Joints lever = Joints::Zero();
+
+  // For costly pairs whose relative pose depends on one joint (after revolving the farther body
+  // about its own joint axis when two joints lie between): the mesh distance over a grid of that
+  // joint's angle. distance(grid) > lever * |q - grid| proves the pair apart without FCL.
+  struct PairTable {
+    int joint = -1;
+    double lever_m = 0.0;
+    std::vector<float> distance_m;  // over [-pi, pi) in equal steps
+  };
+  std::vector<PairTable> tables;  // parallel to `checked`; joint < 0: none
 
   explicit Impl(const ArmModel& a, const SphereModelSettings& s) : arm(a), settings(s) {}
 };
@@ -121,10 +137,23 @@ void tight_centers(const RobotCollisionModel::Impl& m, const ArmModel::FramePose
   for (std::size_t i = 0; i < m.tight.size(); ++i) out[i] = T[static_cast<std::size_t>(m.tight[i].frame)] * m.tight[i].center_link_m;
 }
 
-bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, const TightCenters& c, int a, int b) {
+bool table_proves_apart(const RobotCollisionModel::Impl::PairTable& t, const Joints& q) {
+  if (t.joint < 0) return false;
+  const double x = std::remainder(q[t.joint], 2.0 * std::numbers::pi);
+  const auto n = static_cast<double>(t.distance_m.size());
+  const double step = 2.0 * std::numbers::pi / n;
+  const double u = (x + std::numbers::pi) / step;
+  const double k = std::round(u);
+  const auto idx = static_cast<std::size_t>(k >= n ? k - n : k);
+  return t.distance_m[idx] > t.lever_m * std::abs(u - k) * step + 1e-6;
+}
+
+bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, const TightCenters& c, int a, int b,
+                   const RobotCollisionModel::Impl::PairTable* table = nullptr, const Joints* q = nullptr) {
   const auto ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b);
   const double d = (T[ia] * m.bound_center[ia] - T[ib] * m.bound_center[ib]).norm();
   if (d > m.bound_radius[ia] + m.bound_radius[ib]) return false;
+  if (table && q && table_proves_apart(*table, *q)) return false;
   // The tight spheres cover each mesh: when no sphere of a meets one of b, the meshes are apart.
   bool overlap = false;
   for (std::size_t i = m.tight_first[ia]; i < m.tight_first[ia] + m.tight_count[ia] && !overlap; ++i) {
@@ -141,6 +170,99 @@ bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePose
   fcl::CollisionResultd res;
   fcl::collide(m.bvh[ia].get(), fcl::Transform3d(T[ia].matrix()), m.bvh[ib].get(), fcl::Transform3d(T[ib].matrix()), req, res);
   return res.isCollision();
+}
+
+// Body b (frame c's coordinates) revolved about the axis `u` through frame c's origin: stacked
+// cylinders whose radius per 2 mm slice is the largest radius of any triangle reaching into the
+// slice (a point's distance from a line is convex, so a triangle's maximum is at a vertex).
+geometry::TriangleMesh revolve(const geometry::TriangleMesh& mesh, const Eigen::Vector3d& u) {
+  constexpr double kSlice = 0.002;
+  double hmin = 1e300, hmax = -1e300;
+  for (const auto& v : mesh.vertices) {
+    const double h = v.cast<double>().dot(u);
+    hmin = std::min(hmin, h);
+    hmax = std::max(hmax, h);
+  }
+  const int n = std::max(1, static_cast<int>(std::ceil((hmax - hmin) / kSlice)));
+  std::vector<double> radius(static_cast<std::size_t>(n), 0.0);
+  for (const auto& t : mesh.triangles) {
+    double lo = 1e300, hi = -1e300, r = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d v = mesh.vertices[static_cast<std::size_t>(t[k])].cast<double>();
+      const double h = v.dot(u);
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+      r = std::max(r, (v - h * u).norm());
+    }
+    const int a = std::clamp(static_cast<int>((lo - hmin) / kSlice), 0, n - 1);
+    const int b = std::clamp(static_cast<int>((hi - hmin) / kSlice), 0, n - 1);
+    for (int s = a; s <= b; ++s) radius[static_cast<std::size_t>(s)] = std::max(radius[static_cast<std::size_t>(s)], r);
+  }
+  Pose R = Pose::Identity();
+  R.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), u).toRotationMatrix();
+  geometry::TriangleMesh out;
+  for (int s = 0; s < n; ++s) {
+    if (radius[static_cast<std::size_t>(s)] <= 0.0) continue;
+    Pose T = R;
+    T.translation() = (hmin + (s + 0.5) * kSlice) * u;
+    out.append(detail::cylinder_mesh(radius[static_cast<std::size_t>(s)] + 1e-5, kSlice + 1e-5, 24).transformed(T));
+  }
+  return out;
+}
+
+void build_pair_tables(RobotCollisionModel::Impl& m) {
+  using PairTable = RobotCollisionModel::Impl::PairTable;
+  const ArmModel& arm = m.arm;
+  m.tables.assign(m.checked.size(), PairTable{});
+  std::mt19937_64 rng(7);
+  std::vector<Joints> samples(16);
+  for (auto& q : samples) {
+    for (int i = 0; i < 6; ++i) {
+      q[i] = std::uniform_real_distribution<double>(arm.limits().lower_rad[i], arm.limits().upper_rad[i])(rng);
+    }
+  }
+  constexpr int kGrid = 180;  // 2 degrees
+  for (std::size_t p = 0; p < m.checked.size(); ++p) {
+    const int a = m.checked[p].a, b = m.checked[p].b;
+    const int c = std::min(b, 6);  // the moving frame that carries b
+    const int between = c - a;
+    if (between < 1 || between > 2) continue;
+    // Only where the mesh check is costly (near-contact pairs with fine meshes).
+    double cost_us = 0.0;
+    for (const auto& q : samples) {
+      ArmModel::FramePoses T;
+      arm.link_poses(q, T);
+      const auto t0 = std::chrono::steady_clock::now();
+      fcl::CollisionRequestd req;
+      fcl::CollisionResultd res;
+      fcl::collide(m.bvh[static_cast<std::size_t>(a)].get(), fcl::Transform3d(T[static_cast<std::size_t>(a)].matrix()),
+                   m.bvh[static_cast<std::size_t>(b)].get(), fcl::Transform3d(T[static_cast<std::size_t>(b)].matrix()), req, res);
+      cost_us += std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    }
+    if (cost_us / static_cast<double>(samples.size()) < 20.0) continue;
+    geometry::TriangleMesh body = arm.shape(b).mesh;
+    if (b == ArmModel::kSensorFrame) body = body.transformed(arm.mount().T_flange_sensor);
+    if (between == 2) body = revolve(body, arm.joint_axis(c - 1));
+    double lever = 0.0;
+    for (const auto& v : body.vertices) lever = std::max(lever, static_cast<double>(v.norm()));
+    if (between == 2) lever += arm.T_parent_joint(c - 1).translation().norm();
+    const auto moving = make_bvh(body);
+    PairTable t;
+    t.joint = a;
+    t.lever_m = lever;
+    t.distance_m.resize(kGrid);
+    for (int k = 0; k < kGrid; ++k) {
+      const double g = -std::numbers::pi + 2.0 * std::numbers::pi * k / kGrid;
+      Pose T = arm.T_parent_joint(a) * Eigen::AngleAxisd(g, arm.joint_axis(a));
+      if (between == 2) T = T * arm.T_parent_joint(a + 1);
+      fcl::DistanceRequestd req;
+      fcl::DistanceResultd res;
+      fcl::distance(m.bvh[static_cast<std::size_t>(a)].get(), fcl::Transform3d::Identity(), moving.get(),
+                    fcl::Transform3d(T.matrix()), req, res);
+      t.distance_m[static_cast<std::size_t>(k)] = static_cast<float>(std::max(0.0, res.min_distance) * 0.999);
+    }
+    m.tables[p] = std::move(t);
+  }
 }
 
 }  // namespace
@@ -196,6 +318,9 @@ RobotCollisionModel::RobotCollisionModel(const ArmModel& arm, const SphereModelS
     }
   }
 
+  m.tables.assign(m.checked.size(), Impl::PairTable{});
+  if (settings.self_collision_tables) build_pair_tables(m);
+
   // Lever arms: joint j turns frames j+1..7; the origin of frame j+1 lies on axis j, so the distance
   // of any downstream point from that origin (chain of fixed link offsets + local extent) bounds its
   // distance from the axis in every configuration.
@@ -240,8 +365,9 @@ bool RobotCollisionModel::self_collision(const Joints& q) const {
   impl_->arm.link_poses(q, T);
   thread_local TightCenters centers;
   tight_centers(*impl_, T, centers);
-  for (const auto& p : impl_->checked) {
-    if (pair_collides(*impl_, T, centers, p.a, p.b)) return true;
+  for (std::size_t i = 0; i < impl_->checked.size(); ++i) {
+    const auto& p = impl_->checked[i];
+    if (pair_collides(*impl_, T, centers, p.a, p.b, &impl_->tables[i], &q)) return true;
   }
   return false;
 }
@@ -252,8 +378,9 @@ std::vector<FramePair> RobotCollisionModel::self_collision_pairs(const Joints& q
   TightCenters centers;
   tight_centers(*impl_, T, centers);
   std::vector<FramePair> out;
-  for (const auto& p : impl_->checked) {
-    if (pair_collides(*impl_, T, centers, p.a, p.b)) out.push_back(p);
+  for (std::size_t i = 0; i < impl_->checked.size(); ++i) {
+    const auto& p = impl_->checked[i];
+    if (pair_collides(*impl_, T, centers, p.a, p.b, &impl_->tables[i], &q)) out.push_back(p);
   }
   return out;
 }

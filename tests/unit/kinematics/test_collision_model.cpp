@@ -102,6 +102,26 @@ TEST_P(CollisionBothArms, HomeIsFreeAndAFoldedArmCollides) {
   EXPECT_TRUE(wrist_sensor_checked);
 }
 
+TEST_P(CollisionBothArms, SelfCollisionTablesChangeNoAnswer) {
+  const ArmModel arm = ArmModel::builtin(GetParam(), test::test_base());
+  SphereModelSettings plain;
+  plain.self_collision_tables = false;
+  const RobotCollisionModel fast(arm), exact(arm, plain);
+  std::mt19937_64 rng(31);
+  int collide = 0, disagree = 0;
+  constexpr int kN = 3000;
+  for (int n = 0; n < kN; ++n) {
+    Joints q = test::random_joints(arm.limits(), rng);
+    if (n % 3 == 0) q[4] = std::uniform_real_distribution<double>(-2.2, 2.2)(rng);  // wrist near its folds
+    const bool a = fast.self_collision(q), b = exact.self_collision(q);
+    collide += b ? 1 : 0;
+    disagree += a != b ? 1 : 0;
+  }
+  EXPECT_EQ(disagree, 0);
+  std::printf("[%s] %d/%d configurations in self-collision; tables and exact checks agree on all\n", GetParam().c_str(),
+              collide, kN);
+}
+
 TEST_P(CollisionBothArms, MaxDisplacementBoundsTheTravelOfEveryPoint) {
   const ArmModel arm = ArmModel::builtin(GetParam(), test::test_base());
   const RobotCollisionModel robot(arm);

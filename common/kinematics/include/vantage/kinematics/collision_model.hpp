@@ -28,6 +28,10 @@ struct SphereModelSettings {
   int max_spheres_per_link = 12;
   double sample_spacing_m = 0.005;    ///< surface sampling for the cover; the radius includes this bound
   bool include_base = false;          ///< the base link never moves: planners usually leave it out
+  /// Self-collision: for costly near-contact pairs (e.g. the KR5's forearm and palm) precompute the
+  /// mesh distance over a 2-degree grid of the one joint their relative pose depends on; a distance
+  /// above the lever-arm bound proves the pair apart without FCL (exact, only faster).
+  bool self_collision_tables = true;
 };
 
 /// One sphere of the cover, in its link's frame.
