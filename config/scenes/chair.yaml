@@ -34,10 +34,10 @@ supports:
     pose: {xyz: [0.68, 0.0, -0.011]}   # top 1 mm below the robot base: the base stands free of contact
 
 obstacles:
-  - name: cabinet               # beside the chair on its left: occludes and blocks the left side
+  - name: cabinet               # 5 cm beside the chair on its left: occludes it and keeps the arm out of that side
     shape: box
     size_m: [0.40, 0.30, 0.90]
-    pose: {xyz: [1.05, 0.62, 0.45]}
+    pose: {xyz: [1.05, 0.42, 0.45]}
   - name: column                # between robot and chair's right front: blocks sweeping motions
     shape: cylinder
     radius_m: 0.07

@@ -98,23 +98,23 @@ TEST_P(DefaultScene, TypicalViewsAreReachable) {
   EXPECT_TRUE(reachable(arm, c + Eigen::Vector3d(0, 0, standoff), c));
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, DefaultScene, ::testing::Values("bunny", "chair"));
-
-// The bunny's obstacles matter: they block arm poses that reach views, and they hide surface that
+// Each scene's obstacles matter: they block arm poses that reach views, and they hide surface that
 // the arm could otherwise scan.
-TEST(BunnyScene, ObstaclesBlockPosesAndOccludeSurface) {
-  const auto scene = scene::load_scene(kScenes / "bunny.yaml");
+TEST_P(DefaultScene, ObstaclesBlockPosesAndOccludeSurface) {
+  const std::string name = GetParam();
+  const auto scene = scene::load_scene(kScenes / (name + ".yaml"));
+  const double standoff = name == "bunny" ? 0.30 : 0.76;
   const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
   scene::SceneWorld bare = scene.world;
   std::erase_if(bare.obstacles, [](const scene::Body& b) { return b.kind == scene::BodyKind::kObstacle; });
-  ASSERT_EQ(bare.obstacles.size(), 2u);  // floor and pedestal
+  ASSERT_LT(bare.obstacles.size(), scene.world.obstacles.size());
   const auto with = evaluator::make_arm_reachability(arm, scene.world);
   const auto without = evaluator::make_arm_reachability(arm, bare);
   const Eigen::Vector3d c = scene.setup.roi.center_m;
   int free_with = 0, free_without = 0;
   for (double el = 0; el <= 75; el += 15) {
     for (double az = 0; az < 360; az += 20) {
-      const Eigen::Vector3d p = c + 0.3 * Eigen::Vector3d(std::cos(el * kDeg) * std::cos(az * kDeg),
+      const Eigen::Vector3d p = c + standoff * Eigen::Vector3d(std::cos(el * kDeg) * std::cos(az * kDeg),
                                                           std::cos(el * kDeg) * std::sin(az * kDeg), std::sin(el * kDeg));
       const auto T = geometry::look_along(p, c - p, 0.0);
       const bool a = with(T), b = without(T);
@@ -123,7 +123,7 @@ TEST(BunnyScene, ObstaclesBlockPosesAndOccludeSurface) {
       free_without += b;
     }
   }
-  std::printf("bunny: %d of 108 views collision-free with the obstacles, %d without\n", free_with, free_without);
+  std::printf("%s: %d of 108 views collision-free with the obstacles, %d without\n", name.c_str(), free_with, free_without);
   EXPECT_LT(free_with, free_without - 5);
   // Scannable surface from arm-reachable poses, with and without the obstacles.
   const auto gt = evaluator::sample_surface(scene.world.object.mesh_world, 3000, 1);
@@ -133,10 +133,14 @@ TEST(BunnyScene, ObstaclesBlockPosesAndOccludeSurface) {
   const auto m_without = evaluator::scannable_mask(gt, bare, scene.setup, settings, without);
   const double f_with = std::count(m_with.mask.begin(), m_with.mask.end(), 1) / 3000.0;
   const double f_without = std::count(m_without.mask.begin(), m_without.mask.end(), 1) / 3000.0;
-  std::printf("bunny: scannable from reachable poses %.1f %% with the obstacles, %.1f %% without\n", 100 * f_with,
+  std::printf("%s: scannable from reachable poses %.1f %% with the obstacles, %.1f %% without\n", name.c_str(), 100 * f_with,
               100 * f_without);
-  EXPECT_LT(f_with, f_without - 0.02);
+  for (std::size_t i = 0; i < gt.points.size(); ++i) EXPECT_LE(m_with.mask[i], m_without.mask[i]);
+  // The bunny's post and wall stand close; the chair's cabinet, column and crate mostly block motion.
+  EXPECT_LT(f_with, f_without - (name == "bunny" ? 0.02 : 0.01));
 }
+
+INSTANTIATE_TEST_SUITE_P(Scenes, DefaultScene, ::testing::Values("bunny", "chair"));
 
 // The paper's point: the arm reaches under the chair's seat and scans its underside.
 TEST(ChairScene, UnderSeatViewReachableAndSeesTheUnderside) {
