@@ -86,47 +86,62 @@ inline std::size_t traverse(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1
 
 namespace vantage::map::detail {
 
-/// As traverse(), but hands the visitor the linear index (x + nx*y + nx*ny*z) and never stops
-/// early: the integrator's inner loop.
+/// As traverse(), but hands the visitor the linear index (x + nx*y + nx*ny*z); the visitor
+/// returns false to stop. The integrator's inner loop: the crossing parameters are 2^-50
+/// fixed-point integers held in registers and the axis is chosen without branches, so a step is a
+/// handful of integer operations (the double version with indexed arrays spent ~20 cycles on the
+/// loop-carried chain through memory).
 template <typename Visit>
 inline std::size_t traverse_index(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
                                   Visit&& visit) {
+  constexpr double kOne = 1125899906842624.0;          // 2^50: t = 1 at the segment's end
+  constexpr std::int64_t kFar = std::int64_t{1} << 61;  // "never" (no motion along the axis)
   const std::int64_t stride[3] = {1, dims.x(), static_cast<std::int64_t>(dims.x()) * dims.y()};
-  int key[3], end[3];
-  std::int64_t step_index[3];
-  double t_max[3], t_delta[3];
-  int n = 0;
+  std::int64_t t[3], dt[3], step[3];
+  int left[3];
   std::int64_t index = 0;
+  int n = 0;
   for (int a = 0; a < 3; ++a) {
-    key[a] = std::clamp(static_cast<int>(g0[a]), 0, dims[a] - 1);
-    end[a] = std::clamp(static_cast<int>(g1[a]), 0, dims[a] - 1);
-    index += key[a] * stride[a];
+    const int key = std::clamp(static_cast<int>(g0[a]), 0, dims[a] - 1);
+    const int end = std::clamp(static_cast<int>(g1[a]), 0, dims[a] - 1);
+    index += key * stride[a];
+    left[a] = std::abs(end - key);
+    n += left[a];
     const double d = g1[a] - g0[a];
-    n += std::abs(end[a] - key[a]);
-    if (d > 0) {
-      step_index[a] = stride[a];
-      t_delta[a] = 1.0 / d;
-      t_max[a] = (key[a] + 1 - g0[a]) / d;
-    } else if (d < 0) {
-      step_index[a] = -stride[a];
-      t_delta[a] = -1.0 / d;
-      t_max[a] = (g0[a] - key[a]) / -d;
+    if (d != 0.0) {
+      const double inv = 1.0 / std::abs(d);
+      const double first = (d > 0 ? (key + 1 - g0[a]) : (g0[a] - key)) * inv;
+      dt[a] = static_cast<std::int64_t>(std::min(inv * kOne, 0.25 * static_cast<double>(kFar)));
+      t[a] = static_cast<std::int64_t>(std::min(first * kOne, 0.25 * static_cast<double>(kFar)));
+      step[a] = d > 0 ? stride[a] : -stride[a];
     } else {
-      step_index[a] = 0;
-      t_delta[a] = std::numeric_limits<double>::infinity();
-      t_max[a] = std::numeric_limits<double>::infinity();
+      dt[a] = 0;
+      t[a] = kFar;
+      step[a] = 0;
     }
   }
-  // Remaining steps per axis guard against round-off stepping an axis past its end voxel.
-  int left[3] = {std::abs(end[0] - key[0]), std::abs(end[1] - key[1]), std::abs(end[2] - key[2])};
-  visit(static_cast<std::uint32_t>(index));
+  std::int64_t tx = t[0], ty = t[1], tz = t[2];
+  const std::int64_t dx = dt[0], dy = dt[1], dz = dt[2], sx = step[0], sy = step[1], sz = step[2];
+  int lx = left[0], ly = left[1], lz = left[2];
+  if (!visit(static_cast<std::uint32_t>(index))) return 1;
   for (int i = 0; i < n; ++i) {
-    int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    if (left[a] == 0) a = left[0] ? 0 : (left[1] ? 1 : 2);
-    --left[a];
-    index += step_index[a];
-    t_max[a] += t_delta[a];
-    visit(static_cast<std::uint32_t>(index));
+    std::int64_t bx = (tx <= ty) & (tx <= tz);
+    std::int64_t by = (1 - bx) & (ty <= tz);
+    std::int64_t bz = 1 - bx - by;
+    // Round-off may pick an axis that is already at its end voxel: take one with steps left.
+    if ((bx & (lx == 0)) | (by & (ly == 0)) | (bz & (lz == 0))) [[unlikely]] {
+      bx = lx > 0;
+      by = !bx && ly > 0;
+      bz = 1 - bx - by;
+    }
+    lx -= static_cast<int>(bx);
+    ly -= static_cast<int>(by);
+    lz -= static_cast<int>(bz);
+    index += ((-bx) & sx) + ((-by) & sy) + ((-bz) & sz);
+    tx += (-bx) & dx;
+    ty += (-by) & dy;
+    tz += (-bz) & dz;
+    if (!visit(static_cast<std::uint32_t>(index))) return static_cast<std::size_t>(i) + 2;
   }
   return static_cast<std::size_t>(n) + 1;
 }

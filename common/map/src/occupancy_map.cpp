@@ -24,6 +24,11 @@ OccupancyMap::OccupancyMap(const GridSpec& spec) : spec_(spec) {
                                                     spec_.voxel_m, spec_.dims.x(), spec_.dims.y(), spec_.dims.z()));
   state_.assign(spec_.voxel_count(), kUnknownByte);
   brick_dims_ = (spec_.dims.array() + (kBrick - 1)) / kBrick;
+  const auto nx = static_cast<std::uint32_t>(spec_.dims.x()), nxy = nx * static_cast<std::uint32_t>(spec_.dims.y());
+  if (std::has_single_bit(nx) && std::has_single_bit(nxy)) {
+    shift_x_ = std::countr_zero(nx);
+    shift_xy_ = std::countr_zero(nxy);
+  }
   bricks_.resize(static_cast<std::size_t>(brick_dims_.prod()));
   rebuild_summary();
 }
@@ -48,12 +53,21 @@ void OccupancyMap::rebuild_summary() {
     }
 }
 
+std::uint32_t OccupancyMap::brick_of_index(std::uint32_t index) const {
+  if (shift_x_ < 0) return brick_of(spec_.key(index));
+  const std::uint32_t x = index & ((1u << shift_x_) - 1);
+  const std::uint32_t y = (index >> shift_x_) & ((1u << (shift_xy_ - shift_x_)) - 1);
+  const std::uint32_t z = index >> shift_xy_;
+  return (x / kBrick) + static_cast<std::uint32_t>(brick_dims_.x()) *
+                            ((y / kBrick) + static_cast<std::uint32_t>(brick_dims_.y()) * (z / kBrick));
+}
+
 void OccupancyMap::set_state(std::uint32_t index, Occupancy state) {
   const auto s = static_cast<std::uint8_t>(state);
   const std::uint8_t old = state_[index];
   if (old == s) return;
   state_[index] = s;
-  BrickCounts& b = bricks_[brick_of(spec_.key(index))];
+  BrickCounts& b = bricks_[brick_of_index(index)];
   if (old == kOccupiedByte) --b.occupied;
   if (old == kUnknownByte) --b.unknown;
   if (s == kOccupiedByte) ++b.occupied;

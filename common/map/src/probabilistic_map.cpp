@@ -84,6 +84,7 @@ MapDelta ProbabilisticMap::update_bits(std::span<std::uint64_t> hit_bits, std::s
   MapDelta d{version(), version() + 1, {}};
   const std::size_t words = std::min(hit_bits.size(), miss_bits.size());
   auto run = [&](std::size_t w0, std::size_t w1, std::vector<std::pair<std::uint32_t, Occupancy>>& out) {
+    out.reserve(64 * 1024);
     for (std::size_t w = w0; w < w1; ++w) {
       const std::uint64_t hb = hit_bits[w];
       std::uint64_t all = hb | miss_bits[w];

@@ -171,6 +171,7 @@ struct ScanIntegrator::Impl {
     const Impl& im;
     bool dedup;
     double inv_voxel;
+    int stop_run;
     std::size_t steps = 0, segments = 0;
 
     void segment(int p, double d0, double d1) {
@@ -181,7 +182,25 @@ struct ScanIntegrator::Impl {
       const Eigen::Vector3d a = a0 + t0 * (b0 - a0), b = a0 + t1 * (b0 - a0);
       ++segments;
       std::uint64_t* const out = bits;
-      steps += detail::traverse_index(a, b, g.dims, [out](std::uint32_t i) { out[i >> 6] |= 1ull << (i & 63); });
+      if (stop_run <= 0) {
+        steps += detail::traverse_index(a, b, g.dims, [out](std::uint32_t i) {
+          out[i >> 6] |= 1ull << (i & 63);
+          return true;
+        });
+        return;
+      }
+      // From the far end back: once `stop_run` voxels in a row were already cleared by
+      // neighbouring rays, the rest of the way back is theirs too.
+      int run = 0;
+      const int limit = stop_run;
+      steps += detail::traverse_index(b, a, g.dims, [out, &run, limit](std::uint32_t i) {
+        std::uint64_t& w = out[i >> 6];
+        const std::uint64_t bit = 1ull << (i & 63);
+        if (w & bit) return ++run < limit;
+        w |= bit;
+        run = 0;
+        return true;
+      });
     }
 
     void single(int p, double d0) {
@@ -276,7 +295,7 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   // Free space: the root's four quadrants in two fixed halves, each with its own sets, so the
   // result is the same with one thread or two.
   auto make_tracer = [&](std::uint64_t* bits, std::uint64_t* claims) {
-    return Impl::Tracer{g, rays, R, origin_g, bits, claims, im.range, reach, im, dedup, inv};
+    return Impl::Tracer{g, rays, R, origin_g, bits, claims, im.range, reach, im, dedup, inv, settings_.stop_after_cleared};
   };
   auto run_half = [&](Impl::Tracer& tr, int half) {
     if (im.levels == 0) {

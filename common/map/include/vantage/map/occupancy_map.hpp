@@ -98,11 +98,13 @@ class OccupancyMap {
     std::uint16_t unknown = 0;
   };
   std::uint32_t brick_of(const Eigen::Vector3i& key) const;
+  std::uint32_t brick_of_index(std::uint32_t index) const;
   template <typename VoxelTest>
   VolumeStatus scan_region(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, bool outside,
                            const QueryOptions& options, VoxelTest&& touches) const;
 
   GridSpec spec_;
+  int shift_x_ = -1, shift_xy_ = -1;  // log2 of dims.x and dims.x*dims.y when powers of two (fast key)
   std::uint64_t version_ = 0;
   std::vector<std::uint8_t> state_;   // Occupancy per voxel
   Eigen::Vector3i brick_dims_;

@@ -30,6 +30,9 @@ struct IntegratorSettings {
   /// traces every ray in full (the exact method, slow).
   double bundle_width_voxels = 1.0;
   bool dedup_endpoints = true;       ///< single rays ending in an already traced endpoint voxel are skipped
+  /// Segments are traced from their far end back and stop after this many consecutive voxels
+  /// neighbouring rays already cleared (0 = trace every segment in full).
+  int stop_after_cleared = 0;
   /// A sensor origin farther than this outside the grid's box is rejected as a bad pose, m.
   double max_origin_outside_m = 1.0;
   int threads = 2;                   ///< worker threads for tracing and updating (1 or 2); same result either way
