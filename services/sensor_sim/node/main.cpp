@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <numbers>
 #include <sstream>
 
@@ -40,12 +41,19 @@ kinematics::Joints parse_joints_deg(const std::string& text) {
 
 int file_mode(sensor_sim::SimulatedSensor& sim, const kinematics::Joints& q_true, const kinematics::Joints& q_reported,
               const std::string& prefix, int repeat) {
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
+  const auto cpu_now = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  };
   sensor_sim::ScanStats stats;
   Expected<sensor_model::RangeImage> image;
   for (int r = 0; r < std::max(1, repeat); ++r) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpu_now();
     image = sim.scan(q_true, q_reported, 1, 0.0, &stats);
+    cpu_ms.push_back(cpu_now() - c0);
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (!image) {
       std::fprintf(stderr, "vantage_sensor_sim: %s\n", image.error().message.c_str());
@@ -57,13 +65,15 @@ int file_mode(sensor_sim::SimulatedSensor& sim, const kinematics::Joints& q_true
     return 1;
   }
   std::sort(ms.begin(), ms.end());
+  std::sort(cpu_ms.begin(), cpu_ms.end());
   const auto& t = image->T_world_sensor.translation();
   std::printf("scan -> %s.{json,ranges.f32,ply}\n", prefix.c_str());
   std::printf("sensor (reported) at [%.3f, %.3f, %.3f]\n", t.x(), t.y(), t.z());
   std::printf("pixels: %d in cone, %d valid (%d on the object, %d on the robot), %d no return, %d too close, %d grazing\n",
               stats.in_cone, stats.valid, stats.mesh_hits.empty() ? 0 : stats.mesh_hits[0], stats.robot_hits,
               stats.no_return, stats.too_close, stats.grazing);
-  std::printf("scan time: median %.2f ms, min %.2f ms over %zu scans (one core)\n", ms[ms.size() / 2], ms.front(), ms.size());
+  std::printf("scan time: median %.2f ms wall, %.2f ms thread CPU (min %.2f) over %zu scans (one core)\n",
+              ms[ms.size() / 2], cpu_ms[cpu_ms.size() / 2], cpu_ms.front(), ms.size());
   return 0;
 }
 
