@@ -93,23 +93,46 @@ void cover(const std::vector<Eigen::Vector3d>& pts, int frame, const SphereModel
   for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
   const Eigen::Matrix3d E = es.eigenvectors();  // columns ascending; col(2) is the long axis
-  double tmin = 1e300, tmax = -1e300, rc = 0.0;
+  Eigen::AlignedBox3d extent;
+  double rc = 0.0;
   for (const auto& p : pts) {
     const Eigen::Vector3d l = E.transpose() * (p - mean);
-    tmin = std::min(tmin, l.z());
-    tmax = std::max(tmax, l.z());
+    extent.extend(l);
     rc = std::max(rc, std::hypot(l.x(), l.y()));
   }
-  const double L = tmax - tmin;
+  const Eigen::Vector3d ext = extent.sizes();
   const double R = s.max_sphere_radius_m;
-  int n = s.max_spheres_per_link;
-  if (rc < R) n = static_cast<int>(std::ceil(L / (2.0 * std::sqrt(R * R - rc * rc))));
-  n = std::clamp(n, 1, std::max(1, s.max_spheres_per_link));
+  const int max_n = std::max(1, s.max_spheres_per_link);
+  // Slender links: slabs along the long axis. Thick links: a grid over the principal axes, as
+  // fine as the sphere budget allows (slabs alone would leave the cross-section's radius).
+  std::array<int, 3> cells = {1, 1, 1};
+  if (rc < R) {
+    cells[2] = std::clamp(static_cast<int>(std::ceil(ext.z() / (2.0 * std::sqrt(R * R - rc * rc)))), 1, max_n);
+  } else {
+    for (double cell = ext.maxCoeff() / max_n; cell < 1e3; cell *= 1.05) {
+      std::array<int, 3> c{};
+      long total = 1;
+      for (int i = 0; i < 3; ++i) {
+        c[static_cast<std::size_t>(i)] = std::max(1, static_cast<int>(std::ceil(ext[i] / cell - 1e-9)));
+        total *= c[static_cast<std::size_t>(i)];
+      }
+      if (total <= max_n) {
+        cells = c;
+        break;
+      }
+    }
+  }
+  const int n = cells[0] * cells[1] * cells[2];
   std::vector<Eigen::AlignedBox3d> boxes(static_cast<std::size_t>(n));
   std::vector<int> slab(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3d l = E.transpose() * (pts[i] - mean);
-    const int k = L > 0 ? std::clamp(static_cast<int>((l.z() - tmin) / L * n), 0, n - 1) : 0;
+    int k = 0;
+    for (int a = 2; a >= 0; --a) {
+      const int na = cells[static_cast<std::size_t>(a)];
+      const double u = ext[a] > 0 ? (l[a] - extent.min()[a]) / ext[a] : 0.0;
+      k = k * na + std::clamp(static_cast<int>(u * na), 0, na - 1);
+    }
     slab[i] = k;
     boxes[static_cast<std::size_t>(k)].extend(l);
   }
