@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <random>
 #include <string>
 
 #include "synthetic_scan.hpp"
@@ -187,6 +188,43 @@ int main(int argc, char** argv) {
     std::printf("octomap insertPointCloud: %.1f ms cpu (%.1f ms wall) over %d scans; ratio octomap/ours (cpu, same scans): %.1fx\n",
                 sum_ocpu / n_o, sum_owall / n_o, n_o, sum_ocpu / sum_cpu_o);
   std::printf("exact traversal: %.2f M voxel steps per scan\n", exact_steps / 1e6 / n_scans);
+
+  // Planner queries on the resulting map (what motion and nbv call per configuration / view).
+  {
+    const auto& om = m1.occupancy();
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> ux(-1.0, 1.0), uy(-1.0, 1.0), uz(0.1, 1.5), ua(-3.0, 3.0);
+    auto time_us = [](int n, auto&& f) {
+      const double c0 = thread_cpu_ms();
+      for (int i = 0; i < n; ++i) f(i);
+      return (thread_cpu_ms() - c0) * 1e3 / n;
+    };
+    std::vector<std::vector<map::Sphere>> arms;
+    for (int i = 0; i < 2000; ++i) {
+      // A 20-sphere "arm": a chain from a random point in a random direction, radius 5 cm.
+      const Eigen::Vector3d p0(ux(rng), uy(rng), uz(rng));
+      const Eigen::Vector3d d = Eigen::Vector3d(ux(rng), uy(rng), ux(rng)).normalized();
+      std::vector<map::Sphere> arm;
+      for (int k = 0; k < 20; ++k) arm.push_back({p0 + d * (0.04 * k), 0.05});
+      arms.push_back(arm);
+    }
+    std::size_t counts[3] = {0, 0, 0};
+    const double us_spheres = time_us(2000, [&](int i) { ++counts[static_cast<int>(om.spheres(arms[static_cast<std::size_t>(i)]))]; });
+    const double us_spheres_fast = time_us(2000, [&](int i) { (void)om.spheres(arms[static_cast<std::size_t>(i)], map::QueryOptions{true}); });
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> segs;
+    for (int i = 0; i < 20000; ++i) {
+      const Eigen::Vector3d a(ux(rng), uy(rng), uz(rng));
+      segs.push_back({a, a + 0.3 * Eigen::Vector3d(ux(rng), uy(rng), ux(rng)).normalized()});
+    }
+    const double us_seg = time_us(20000, [&](int i) { (void)om.segment(segs[static_cast<std::size_t>(i)].first, segs[static_cast<std::size_t>(i)].second); });
+    std::vector<geometry::Pose> boxes;
+    for (int i = 0; i < 2000; ++i) boxes.push_back(geometry::from_xyz_rpy({ux(rng), uy(rng), uz(rng)}, {ua(rng), ua(rng), ua(rng)}));
+    const double us_box = time_us(2000, [&](int i) { (void)om.box(boxes[static_cast<std::size_t>(i)], Eigen::Vector3d(0.05, 0.05, 0.15)); });
+    const double us_gain = time_us(20, [&](int i) { (void)om.count_unknown_visible(map::test::orbit_pose(i, 20, 1.2), rays, map::VisibilityOptions{4, -1}); });
+    std::printf("queries (cpu): 20-sphere set %.2f us (%.2f us stop_at_unknown; free/unknown/occupied %zu/%zu/%zu of 2000), "
+                "0.3 m segment %.2f us, 10x10x30 cm box %.2f us, exploration gain (stride 4) %.0f us\n",
+                us_spheres, us_spheres_fast, counts[0], counts[1], counts[2], us_seg, us_box, us_gain);
+  }
 
   const double agree_single = per_scan_total.touched ? 100.0 * per_scan_total.agree / per_scan_total.touched : 0.0;
   const Agreement cum = compare(m1.occupancy(), exact_cum.occupancy());
