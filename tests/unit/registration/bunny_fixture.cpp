@@ -77,8 +77,8 @@ sensor_model::RangeImage BunnyWorld::scan(const View& view, std::uint64_t sequen
   return *image;
 }
 
-ScanInput BunnyWorld::scan_input(const View& view, std::uint64_t sequence) {
-  return scan_from_image(scan(view, sequence), scanner_.rays());
+ScanInput BunnyWorld::scan_input(const View& view, std::uint64_t sequence, const ImageFilterSettings& filter) {
+  return scan_from_image(scan(view, sequence), scanner_.rays(), filter);
 }
 
 std::vector<geometry::Pose> ring_views(const Eigen::Vector3d& center, int count, double distance_m,

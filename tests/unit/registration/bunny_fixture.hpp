@@ -39,7 +39,7 @@ class BunnyWorld {
   std::vector<Eigen::Vector3f> ground_truth_samples(int count, std::uint64_t seed) const;
 
   sensor_model::RangeImage scan(const View& view, std::uint64_t sequence);
-  ScanInput scan_input(const View& view, std::uint64_t sequence);
+  ScanInput scan_input(const View& view, std::uint64_t sequence, const ImageFilterSettings& filter = {});
   const sensor_model::RayTable& rays() const { return scanner_.rays(); }
 
  private:

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include <Eigen/Cholesky>
 #include <fmt/format.h>
 
 #include "vantage/sensor_model/range_image.hpp"
@@ -125,7 +126,10 @@ ScanInput scan_from_image(const sensor_model::RangeImage& image, const sensor_mo
       const int idx = v * W + u;
       const float r0 = image.ranges_m[static_cast<std::size_t>(idx)];
       if (!std::isfinite(r0) || !rays.in_cone(idx)) continue;
-      double sum = 0.0;
+      // Least-squares plane r = c0 + c1 du + c2 dv over the same-surface neighbours, evaluated at
+      // the pixel: unbiased on slopes and where the window is cut by an edge, unlike a mean.
+      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d b = Eigen::Vector3d::Zero();
       int n = 0;
       for (int dv = -k; dv <= k; ++dv) {
         const int vv = v + dv;
@@ -135,13 +139,17 @@ ScanInput scan_from_image(const sensor_model::RangeImage& image, const sensor_mo
           if (uu < 0 || uu >= W) continue;
           const float r = image.ranges_m[static_cast<std::size_t>(vv * W + uu)];
           if (std::isfinite(r) && std::abs(r - r0) <= step) {
-            sum += r;
+            const Eigen::Vector3d x(1.0, du, dv);
+            A.noalias() += x * x.transpose();
+            b.noalias() += static_cast<double>(r - r0) * x;
             ++n;
           }
         }
       }
       if (n < min_valid) continue;
-      scan.points_sensor.push_back(rays.dir(idx) * static_cast<float>(sum / n));
+      const Eigen::Vector3d c = A.ldlt().solve(b);
+      if (!c.allFinite() || std::abs(c(0)) > filter.max_range_step_m) continue;
+      scan.points_sensor.push_back(rays.dir(idx) * (r0 + static_cast<float>(c(0))));
     }
   }
   return scan;

@@ -16,12 +16,12 @@ namespace vantage::registration {
 struct IcpSettings {
   int max_iterations = 40;                   ///< Gauss-Newton iterations at most
   double max_correspondence_start_m = 0.03;  ///< correspondence gate in the first iteration
-  double max_correspondence_final_m = 0.01;  ///< gate after annealing; also the overlap radius
+  double max_correspondence_final_m = 0.005; ///< gate after annealing; also the overlap radius
   int anneal_iterations = 8;
   /// Pairs farther apart across the model surface than max(gate * fraction, min) are dropped.
   double tangential_gate_fraction = 0.5;
   double tangential_gate_min_m = 0.004;                 ///< iterations over which the gate shrinks (geometric)
-  double robust_scale_m = 0.005;             ///< Cauchy scale on the point-to-plane residual
+  double robust_scale_m = 0.002;             ///< Cauchy scale on the point-to-plane residual
   double converged_translation_m = 1e-5;     ///< stop when a step moves less than this ...
   double converged_rotation_rad = 1e-6;      ///< ... and rotates less than this
   int threads = 2;                           ///< OpenMP threads for correspondence search

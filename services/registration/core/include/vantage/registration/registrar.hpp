@@ -84,9 +84,10 @@ struct ScanInput {
 
 /// Range-image denoising before anything else sees the scan: the mean range over a window of
 /// pixels on the same surface. The URG-04LX's range noise (sigma ~3 mm) otherwise dominates the
-/// registration error: a 5x5 window cuts it five-fold, at a bias of ~0.1 mm on curved parts.
+/// registration error: a 5x5 window (a local plane fit) cuts it about
+/// four-fold, at a bias of ~0.1 mm on curved parts.
 struct ImageFilterSettings {
-  int half_window = 2;             ///< window of (2k+1)^2 pixels; 0 disables the filter
+  int half_window = 3;             ///< window of (2k+1)^2 pixels; 0 disables the filter
   double max_range_step_m = 0.015; ///< neighbours farther in range belong to another surface
   double min_valid_fraction = 0.5; ///< fewer same-surface neighbours: the pixel (an edge) is dropped
 };
