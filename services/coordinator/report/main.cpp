@@ -13,6 +13,7 @@
 #include "vantage/coordinator/report.hpp"
 #include "vantage/evaluator/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
+#include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
 #include "vantage/scene/mesh_io.hpp"
@@ -55,8 +56,9 @@ int main(int argc, char** argv) {
     }
     const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
     const kinematics::ArmModel arm = robot::make_arm(scene.setup.robot, scene.setup.file);
-    // Scannable: seen from some pose the arm can take (IK within limits; the path is not asked).
-    const evaluator::ReachabilityFn reachable = [&arm](const geometry::Pose& T) { return !arm.inverse(T).solutions.empty(); };
+    // Scannable: seen from some pose the arm can take (IK within limits, any roll, no collision with
+    // itself or the scene; whether a path exists is not asked).
+    const evaluator::ReachabilityFn reachable = evaluator::make_arm_reachability(arm, scene.world);
     evaluator::EvaluatorSettings settings;
     settings.compute_scannable = !no_scannable;
     log->info("sampling the ground truth of {} ({} points){}", scene.setup.name, settings.samples,
