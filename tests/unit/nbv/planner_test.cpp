@@ -50,7 +50,7 @@ struct PlannerFixture : ::testing::Test {
 TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
   NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
   planner.restrict_positions(Eigen::AlignedBox3d(Eigen::Vector3d(-2, -2, 0.05), Eigen::Vector3d(2, 2, 2)));
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
   auto r = planner.plan(in);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   ASSERT_EQ(r->candidates.size(), 8U);
@@ -75,7 +75,7 @@ TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
 
 TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   NbvPlanner random(center(), spec, settings(Method::kRandom));
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3, {}};
   auto r = random.plan(in);
   ASSERT_TRUE(r.has_value());
   ASSERT_EQ(r->candidates.size(), 8U);
@@ -90,7 +90,7 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   for (std::size_t i = 1; i < g->candidates.size(); ++i) EXPECT_LE(g->candidates[i].score, g->candidates[i - 1].score);
   EXPECT_GT(g->candidates.front().score, 0.0);
   // no map: information gain refuses with a reason
-  PlanInput no_map{set.mutable_targets(), nullptr, model, 3};
+  PlanInput no_map{set.mutable_targets(), nullptr, model, 3, {}};
   auto bad = gain.plan(no_map);
   ASSERT_FALSE(bad.has_value());
   EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
@@ -99,7 +99,7 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
 TEST_F(PlannerFixture, NonFiniteInputIsRejected) {
   NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
   set.mutable_targets()[2].position_m.x() = std::numeric_limits<double>::infinity();
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
   auto r = planner.plan(in);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("target 2"), std::string::npos);

@@ -214,6 +214,15 @@ TEST(NbvOcclusion, BrickWalkAgreesWithVoxelWalk) {
     EXPECT_GT(blocked, 1000);
     EXPECT_LT(blocked, 19000);
     EXPECT_EQ(differ, 0);
+    // nearly axis-parallel rays (a component of 1e-12 .. 1e-6) must terminate and agree too
+    for (int i = 0; i < 3000; ++i) {
+      const Eigen::Vector3d a = kCenter + Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.5;
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[i % 3] = (i % 2 ? 1.0 : -1.0) * 0.9;
+      d[(i + 1) % 3] = std::pow(10.0, -6.0 - (i % 7)) * (i % 5 ? 1 : -1);
+      differ += grid.blocked(a, a + d) != ref.blocked(a, a + d);
+    }
+    EXPECT_LE(differ, 3);
   }
 }
 

@@ -147,11 +147,40 @@ bool OcclusionGrid::blocking(int x, int y, int z) const {
   return (word >> ((static_cast<unsigned>(y & 7) << 3) | static_cast<unsigned>(x & 7))) & 1U;
 }
 
-bool OcclusionGrid::walk_brick(const Eigen::Vector3d& p0, const Eigen::Vector3d& d, double t0, double t1,
-                               const Eigen::Vector3i& brick) const {
-  const Eigen::Vector3i lo = brick * kBrick;
-  const Eigen::Vector3i hi = (lo.array() + (kBrick - 1)).min(spec_.dims.array() - 1);
-  return walk(p0, d, t0, t1, lo, hi, [&](const int* c, double, double) { return blocking(c[0], c[1], c[2]); });
+bool OcclusionGrid::walk_brick(const Eigen::Vector3d& p0, const Eigen::Vector3d& d, const Eigen::Vector3d& inv,
+                               double t0, double t1, const Eigen::Vector3i& brick, std::size_t brick_index) const {
+  // Amanatides-Woo over the (at most) 8^3 voxels of one brick, reading the brick's 8 words (one
+  // cache line) directly: word z, bit (y * 8 + x) in brick-local coordinates.
+  const std::uint64_t* w = bits_.data() + brick_index * 8;
+  int lo[3], hi[3], c[3], step[3];
+  double tmax[3], tdelta[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = brick[a] * kBrick;
+    hi[a] = std::min(lo[a] + kBrick - 1, spec_.dims[a] - 1);
+    c[a] = std::clamp(static_cast<int>(std::floor(p0[a] + d[a] * t0)), lo[a], hi[a]);
+    if (d[a] > 0.0) {
+      step[a] = 1;
+      tmax[a] = (c[a] + 1 - p0[a]) * inv[a];
+      tdelta[a] = inv[a];
+    } else if (d[a] < 0.0) {
+      step[a] = -1;
+      tmax[a] = (c[a] - p0[a]) * inv[a];
+      tdelta[a] = -inv[a];
+    } else {
+      step[a] = 0;
+      tmax[a] = kInf;
+      tdelta[a] = kInf;
+    }
+  }
+  for (;;) {
+    if ((w[c[2] - lo[2]] >> ((static_cast<unsigned>(c[1] - lo[1]) << 3) | static_cast<unsigned>(c[0] - lo[0]))) & 1U)
+      return true;
+    const int a = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+    if (tmax[a] >= t1) return false;
+    c[a] += step[a];
+    if (c[a] < lo[a] || c[a] > hi[a]) return false;
+    tmax[a] += tdelta[a];
+  }
 }
 
 bool OcclusionGrid::blocked(const Eigen::Vector3d& a_world, const Eigen::Vector3d& b_world) const {
@@ -170,27 +199,50 @@ bool OcclusionGrid::blocked(const Eigen::Vector3d& a_world, const Eigen::Vector3
     return blocking(k.x(), k.y(), k.z());
   }
   const Eigen::Vector3i hi_b = nb_ - Eigen::Vector3i::Ones();
-  double t = t0;
-  for (;;) {
+  Eigen::Vector3d inv;
+  for (int a = 0; a < 3; ++a) inv[a] = d[a] != 0.0 ? 1.0 / d[a] : kInf;
+  const double skip_per_brick = kBrick / dmax;
+  auto brick_at = [&](double t) {
     const Eigen::Vector3d p = p0 + d * t;
     Eigen::Vector3i b;
-    for (int a = 0; a < 3; ++a) b[a] = std::clamp(static_cast<int>(std::floor(p[a] / kBrick)), 0, hi_b[a]);
+    for (int a = 0; a < 3; ++a) b[a] = std::clamp(static_cast<int>(std::floor(p[a] * (1.0 / kBrick))), 0, hi_b[a]);
+    return b;
+  };
+  double t = t0;
+  Eigen::Vector3i b = brick_at(t);
+  for (;;) {
     const std::size_t bi = static_cast<std::size_t>(b.x()) +
                            static_cast<std::size_t>(nb_.x()) * (static_cast<std::size_t>(b.y()) + static_cast<std::size_t>(nb_.y()) * static_cast<std::size_t>(b.z()));
     const int k = brick_dist_[bi];
-    // parametric exit of brick b
+    // parametric exit of brick b, and the axis it leaves by (bricks are stepped, not re-derived
+    // from the point, so that a ray nearly parallel to a face always makes progress)
     double t_exit = kInf;
+    int exit_axis = 0;
     for (int a = 0; a < 3; ++a) {
-      if (d[a] > 0.0) t_exit = std::min(t_exit, ((b[a] + 1) * kBrick - p0[a]) / d[a]);
-      else if (d[a] < 0.0) t_exit = std::min(t_exit, (b[a] * kBrick - p0[a]) / d[a]);
+      double te = kInf;
+      if (d[a] > 0.0) te = ((b[a] + 1) * kBrick - p0[a]) * inv[a];
+      else if (d[a] < 0.0) te = (b[a] * kBrick - p0[a]) * inv[a];
+      if (te < t_exit) {
+        t_exit = te;
+        exit_axis = a;
+      }
     }
+    t_exit = std::max(t_exit, t);
     if (k == 0) {
-      if (walk_brick(p0, d, t, std::min(t_exit, t1), b)) return true;
+      if (walk_brick(p0, d, inv, t, std::min(t_exit, t1), b, bi)) return true;
     } else if (k > 1) {
-      t_exit = std::max(t_exit, t + (k - 1) * kBrick / dmax);
+      const double t_jump = t + (k - 1) * skip_per_brick;
+      if (t_jump > t_exit) {
+        if (t_jump >= t1) return false;
+        t = t_jump;
+        b = brick_at(t);
+        continue;
+      }
     }
     if (t_exit >= t1) return false;
-    t = t_exit + 1e-9;
+    t = t_exit;
+    b[exit_axis] += d[exit_axis] > 0.0 ? 1 : -1;
+    if (b[exit_axis] < 0 || b[exit_axis] > hi_b[exit_axis]) return false;
   }
 }
 

@@ -45,8 +45,8 @@ class OcclusionGrid {
 
  private:
   bool blocking(int x, int y, int z) const;
-  bool walk_brick(const Eigen::Vector3d& p0, const Eigen::Vector3d& d, double t0, double t1,
-                  const Eigen::Vector3i& brick) const;
+  bool walk_brick(const Eigen::Vector3d& p0, const Eigen::Vector3d& d, const Eigen::Vector3d& inv, double t0,
+                  double t1, const Eigen::Vector3i& brick, std::size_t brick_index) const;
 
   map::GridSpec spec_;
   bool unknown_blocks_ = false;
