@@ -3,7 +3,9 @@
 // are in.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <thread>
+#include <unistd.h>
 
 #include "box_scene.hpp"
 #include "nbv_node.hpp"
@@ -143,6 +145,26 @@ TEST_F(NodeTest, AnswersOnlyForTheVersionsItHolds) {
   a = ask(1, 1);
   EXPECT_EQ(a.status(), msg::kViewPlanVersionUnavailable);
   EXPECT_NE(a.reason().to_string().find("superseded"), std::string::npos) << a.reason().to_string();
+}
+
+}  // namespace
+}  // namespace vantage::nbv_node
+
+namespace vantage::nbv_node {
+namespace {
+
+TEST(NbvSettings, ShippedFileLoadsAndTyposAreErrors) {
+  const auto s = load_settings(std::string(VANTAGE_SOURCE_DIR) + "/services/nbv/nbv.yaml");
+  EXPECT_EQ(s.planner.space.radii_m.size(), 4U);
+  EXPECT_EQ(s.planner.space.orientation_phi_cells, 32);
+  EXPECT_EQ(s.planner.method, nbv::Method::kTargetCones);
+  const auto dir = std::filesystem::temp_directory_path() / ("nbv_settings_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bad.yaml") << "search: {unknown_block: true}\n";
+  EXPECT_THROW(load_settings(dir / "bad.yaml"), ConfigError);
+  std::ofstream(dir / "bad2.yaml") << "viewpoint_space: {radii_m: [0.3, -1]}\n";
+  EXPECT_THROW(load_settings(dir / "bad2.yaml"), ConfigError);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
