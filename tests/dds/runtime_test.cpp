@@ -147,8 +147,6 @@ TEST(WaitLoop, HandlersRunOnTheLoopThreadAndSurviveExceptions) {
     seen.push_back(request.request_id());
     if (request.request_id() == 4) loop.stop();
   });
-  int ticks = 0;
-  loop.every(5ms, [&] { ++ticks; });
   for (std::uint64_t id = 1; id <= 4; ++id) {
     msg::ScanRequest r;
     r.header(make_header("run", id, "world"));
@@ -160,7 +158,20 @@ TEST(WaitLoop, HandlersRunOnTheLoopThreadAndSurviveExceptions) {
   EXPECT_EQ(seen, (std::vector<std::uint64_t>{1, 3, 4}));
   EXPECT_EQ(loop.handler_failures(), 1u);
   EXPECT_FALSE(off_thread);
-  EXPECT_GT(ticks, 0);
+}
+
+TEST(WaitLoop, TimersRunUntilStopped) {
+  Participant p(options("timers"));
+  WaitLoop loop(p);
+  int ticks = 0;
+  loop.every(5ms, [&] {
+    if (++ticks == 3) loop.stop();
+  });
+  loop.every(1ms, [] { throw std::runtime_error("a failing task does not stop the others"); });
+  const auto start = std::chrono::steady_clock::now();
+  while (!loop.stopped() && std::chrono::steady_clock::now() - start < 10s) loop.spin_once(100ms);
+  EXPECT_EQ(ticks, 3);
+  EXPECT_GE(loop.handler_failures(), 1u);
 }
 
 TEST(WaitLoop, StopRequestEndsRun) {

@@ -16,6 +16,8 @@ StatusPublisher::~StatusPublisher() {
   state_ = msg::kStateStopping;
   try {
     publish();
+    // The process usually ends right after: give the last word a moment to be acknowledged.
+    writer_.wait_for_acknowledgments(std::chrono::seconds(1));
   } catch (...) {  // never throw from a destructor
   }
 }

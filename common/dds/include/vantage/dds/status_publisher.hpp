@@ -19,7 +19,7 @@ namespace vantage::dds {
 class StatusPublisher {
  public:
   StatusPublisher(Participant& participant, std::string service);
-  /// Publishes a final kStateStopping.
+  /// Publishes a final kStateStopping and waits (<= 1 s) for it to be acknowledged.
   ~StatusPublisher();
   StatusPublisher(const StatusPublisher&) = delete;
   StatusPublisher& operator=(const StatusPublisher&) = delete;
