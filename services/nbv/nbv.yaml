@@ -30,5 +30,5 @@ overlap:
   image_bins: 32
   voxel_m: 0.005
 baseline:
-  sample_count: 1500
+  sample_count: 500
   ray_stride: 8

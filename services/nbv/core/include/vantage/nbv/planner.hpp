@@ -35,7 +35,7 @@ Expected<Method> method_from_string(std::string_view s);
 
 struct BaselineSettings {
   std::uint64_t seed = 1;        ///< random generator seed (mixed with the request's sequence)
-  int sample_count = 1500;       ///< viewpoints scored by information gain
+  int sample_count = 500;        ///< viewpoints scored by information gain (each casts (w/stride)*(h/stride) rays)
   int ray_stride = 8;            ///< information gain: every ray_stride-th pixel in u and v
 };
 
