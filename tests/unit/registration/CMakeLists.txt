@@ -8,6 +8,8 @@ target_link_libraries(registration_test_support
 
 add_executable(registration_unit_tests
   bunny_run_test.cpp
-  icp_test.cpp)
-target_link_libraries(registration_unit_tests PRIVATE registration_test_support GTest::gtest_main vantage::warnings)
+  icp_test.cpp
+  checks_test.cpp
+  output_test.cpp)
+target_link_libraries(registration_unit_tests PRIVATE registration_test_support evaluator_core GTest::gtest_main vantage::warnings)
 gtest_discover_tests(registration_unit_tests PROPERTIES LABELS unit TIMEOUT 120)

@@ -1,0 +1,205 @@
+// Refusals: too little overlap and a degenerate (planar) scan are refused with a reason and never
+// fused at the pose ICP produced; the failure policies; held-back scans retried; checkpoints.
+#include <filesystem>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "bunny_fixture.hpp"
+#include "vantage/scene/primitives.hpp"
+
+namespace vantage::registration {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+testing::View exact(const geometry::Pose& T) { return {T, T}; }
+
+TEST(Checks, LowOverlapIsRefusedHeldBackAndRetriedOnceTheModelGrows) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  Registrar reg(s);
+  const auto views = testing::ring_views(world.center(), 4, 0.45, 30 * kDeg, 0.0, 60 * kDeg);  // 0, 60, 120, 180
+  ASSERT_EQ(reg.process(world.scan_input(exact(views[0]), 1)).scan.status, ScanStatus::kModelInitialised);
+  // The far side first: nothing in the model overlaps it.
+  const auto back = reg.process(world.scan_input(exact(views[3]), 2));
+  EXPECT_EQ(back.scan.status, ScanStatus::kHeldBack);
+  EXPECT_EQ(back.scan.reason, FailureReason::kLowOverlap) << back.scan.reason_text;
+  EXPECT_LT(back.scan.overlap, s.min_overlap);
+  EXPECT_NE(back.scan.reason_text.find("overlap"), std::string::npos);
+  EXPECT_EQ(reg.model().version(), 1u);  // not fused
+  EXPECT_EQ(reg.held_back(), 1u);
+  // 60 and 120 degrees close the gap; after them the held-back scan registers.
+  EXPECT_EQ(reg.process(world.scan_input(exact(views[1]), 3)).scan.status, ScanStatus::kRegistered);
+  const auto third = reg.process(world.scan_input(exact(views[2]), 4));
+  EXPECT_EQ(third.scan.status, ScanStatus::kRegistered);
+  ASSERT_EQ(third.retried.size(), 1u);
+  EXPECT_EQ(third.retried[0].sequence, 2u);
+  EXPECT_EQ(third.retried[0].status, ScanStatus::kRegistered) << third.retried[0].reason_text;
+  EXPECT_TRUE(third.retried[0].retried);
+  EXPECT_LT(geometry::translation_distance(third.retried[0].T_world_sensor, views[3]), 0.003);
+  EXPECT_EQ(third.updates.size(), 2u);  // the scan itself and the retried one
+  EXPECT_EQ(reg.held_back(), 0u);
+  EXPECT_EQ(reg.model().version(), 4u);
+}
+
+TEST(Checks, LowOverlapWithFuseAtReportedFusesAtTheReportedPoseAndFlags) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  s.on_failure = FailurePolicy::kFuseAtReported;
+  Registrar reg(s);
+  const auto views = testing::ring_views(world.center(), 2, 0.45, 30 * kDeg, 0.0, 180 * kDeg);
+  reg.process(world.scan_input(exact(views[0]), 1));
+  const geometry::Pose reported = views[1] * geometry::from_xyz_rpy({0.004, 0, 0}, {0, 0.3 * kDeg, 0});
+  const auto out = reg.process(world.scan_input({views[1], reported}, 2));
+  EXPECT_EQ(out.scan.status, ScanStatus::kFusedAtReported);
+  EXPECT_EQ(out.scan.reason, FailureReason::kLowOverlap);
+  EXPECT_TRUE(out.scan.T_world_sensor.isApprox(reported, 1e-12));  // exactly the reported pose
+  EXPECT_EQ(reg.model().version(), 2u);
+  EXPECT_GT(out.scan.points_fused, 1000u);
+}
+
+class PlaneWorld {
+ public:
+  PlaneWorld() : scanner_(sensor_model::SensorSpec{}, sensor_sim::NoiseSettings{}) {
+    geometry::Pose T = geometry::Pose::Identity();
+    T.translation() = Eigen::Vector3d(0.4, 0.0, 0.2);
+    EXPECT_TRUE(scanner_.caster().add_static(scene::make_grid(1.0, 4).transformed(T)).has_value());
+    roi_.min_m = {0.25, -0.15, 0.19};
+    roi_.max_m = {0.55, 0.15, 0.35};
+  }
+  ScanInput scan(const geometry::Pose& T_true, const geometry::Pose& T_reported, std::uint64_t seq) {
+    sensor_sim::ReportedState rep;
+    rep.sequence = seq;
+    rep.T_world_sensor = T_reported;
+    auto image = scanner_.scan(T_true, rep, {});
+    EXPECT_TRUE(image.has_value());
+    return scan_from_image(*image, scanner_.rays());
+  }
+  Aabb roi() const { return roi_; }
+
+ private:
+  sensor_sim::Scanner scanner_;
+  Aabb roi_;
+};
+
+TEST(Checks, APlaneIsDegenerateAndRefused) {
+  for (const FailurePolicy policy : {FailurePolicy::kHoldBack, FailurePolicy::kFuseAtReported, FailurePolicy::kDiscard}) {
+    PlaneWorld world;
+    RegistrarSettings s;
+    s.model.roi = world.roi();
+    s.on_failure = policy;
+    Registrar reg(s);
+    const Eigen::Vector3d target(0.4, 0.0, 0.2);
+    const geometry::Pose a = geometry::look_along({0.4, -0.1, 0.6}, target - Eigen::Vector3d(0.4, -0.1, 0.6));
+    const geometry::Pose b = geometry::look_along({0.45, 0.05, 0.6}, target - Eigen::Vector3d(0.45, 0.05, 0.6));
+    ASSERT_EQ(reg.process(world.scan(a, a, 1)).scan.status, ScanStatus::kModelInitialised);
+    // Reported 5 mm off along the plane: ICP cannot see that, and must not pretend it did.
+    const geometry::Pose reported = geometry::Pose(Eigen::Translation3d(0.005, 0.0, 0.0)) * b;
+    const auto out = reg.process(world.scan(b, reported, 2));
+    EXPECT_EQ(out.scan.reason, FailureReason::kDegenerate) << out.scan.reason_text;
+    EXPECT_NE(out.scan.reason_text.find("degenerate"), std::string::npos);
+    EXPECT_LT(out.scan.degeneracy_ratio, s.min_degeneracy_ratio);
+    EXPECT_GT(out.scan.overlap, 0.5);  // plenty of overlap: the refusal is for degeneracy alone
+    EXPECT_TRUE(out.scan.T_world_sensor.isApprox(reported, 1e-12));
+    switch (policy) {
+      case FailurePolicy::kHoldBack:
+        EXPECT_EQ(out.scan.status, ScanStatus::kHeldBack);
+        EXPECT_EQ(reg.model().version(), 1u);
+        break;
+      case FailurePolicy::kFuseAtReported:
+        EXPECT_EQ(out.scan.status, ScanStatus::kFusedAtReported);
+        EXPECT_EQ(reg.model().version(), 2u);
+        break;
+      case FailurePolicy::kDiscard:
+        EXPECT_EQ(out.scan.status, ScanStatus::kDiscarded);
+        EXPECT_EQ(reg.model().version(), 1u);
+        break;
+    }
+  }
+}
+
+TEST(Checks, InvalidPoseAndEmptyScanAreRefused) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  Registrar reg(s);
+  ScanInput bad;
+  bad.sequence = 1;
+  bad.T_world_sensor_reported.matrix()(0, 3) = std::numeric_limits<double>::quiet_NaN();
+  bad.points_sensor.assign(500, Eigen::Vector3f(0, 0, 0.5));
+  EXPECT_EQ(reg.process(bad).scan.reason, FailureReason::kInvalidInput);
+  ScanInput empty;
+  empty.sequence = 2;
+  const auto out = reg.process(empty);
+  EXPECT_EQ(out.scan.status, ScanStatus::kDiscarded);
+  EXPECT_EQ(out.scan.reason, FailureReason::kTooFewPoints);
+  EXPECT_EQ(reg.model().version(), 0u);
+  EXPECT_TRUE(reg.model().empty());
+}
+
+TEST(Checks, SettingsAreValidated) {
+  RegistrarSettings s;
+  s.model.roi.min_m = {0.0, 0.0, 0.0};
+  s.model.roi.max_m = {0.3, 0.3, 0.3};
+  EXPECT_TRUE(s.validate().has_value());
+  s.min_overlap = 1.5;
+  EXPECT_FALSE(s.validate().has_value());
+  EXPECT_THROW(Registrar{s}, ConfigError);
+  s.min_overlap = 0.3;
+  s.model.voxel_m = 0.0;
+  EXPECT_FALSE(s.validate().has_value());
+}
+
+TEST(Model, CheckpointRoundTripAndVersionedUpdates) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  Registrar reg(s);
+  const auto views = testing::ring_views(world.center(), 2, 0.45, 30 * kDeg, 0.0, 40 * kDeg);
+  const auto first = reg.process(world.scan_input(exact(views[0]), 1));
+  ASSERT_EQ(first.updates.size(), 1u);
+  EXPECT_EQ(first.updates[0].base_version, 0u);
+  EXPECT_EQ(first.updates[0].new_version, 1u);
+  EXPECT_EQ(first.updates[0].created, reg.model().size());
+  EXPECT_EQ(first.updates[0].changed.size(), reg.model().size());
+  const std::size_t size1 = reg.model().size();
+  const auto second = reg.process(world.scan_input(exact(views[1]), 2));
+  ASSERT_EQ(second.updates.size(), 1u);
+  const ModelUpdate& u = second.updates[0];
+  EXPECT_EQ(u.base_version, 1u);
+  EXPECT_EQ(u.new_version, 2u);
+  EXPECT_EQ(u.created, reg.model().size() - size1);
+  EXPECT_LT(u.changed.size(), reg.model().size());  // only what changed
+  for (std::size_t i = 1; i < u.changed.size(); ++i) ASSERT_LT(u.changed[i - 1].id, u.changed[i].id);
+  for (const auto& p : u.changed) {
+    ASSERT_LT(p.id, reg.model().size());
+    EXPECT_EQ(p.position_m, reg.model().points()[p.id].position_m);
+  }
+
+  const auto file = std::filesystem::temp_directory_path() / "vantage_registration_model_test.bin";
+  ASSERT_TRUE(reg.model().save(file).has_value());
+  auto loaded = ObjectModel::load(file, s.model);
+  ASSERT_TRUE(loaded.has_value()) << loaded.error().describe();
+  EXPECT_EQ(loaded->version(), reg.model().version());
+  ASSERT_EQ(loaded->size(), reg.model().size());
+  for (std::size_t i = 0; i < loaded->size(); ++i) {
+    const auto& a = loaded->points()[i];
+    const auto& b = reg.model().points()[i];
+    ASSERT_EQ(a.observations, b.observations);
+    ASSERT_LT((a.position_m - b.position_m).norm(), 1e-5f);
+    ASSERT_LT((a.normal - b.normal).norm(), 1e-3f);
+  }
+  ModelSettings other = s.model;
+  other.voxel_m = 0.004;
+  EXPECT_FALSE(ObjectModel::load(file, other).has_value());
+  std::filesystem::resize_file(file, 100);
+  EXPECT_FALSE(ObjectModel::load(file, s.model).has_value());
+  std::filesystem::remove(file);
+  EXPECT_EQ(ObjectModel::load(file, s.model).error().code, ErrorCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace vantage::registration
