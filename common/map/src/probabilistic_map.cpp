@@ -45,10 +45,6 @@ double ProbabilisticMap::probability_at(std::uint32_t index) const {
   return 1.0 / (1.0 + std::exp(-q / kLogOddsScale));
 }
 
-std::int8_t ProbabilisticMap::apply_q(std::int8_t value, std::int8_t delta) const {
-  const int base = value == kUnknownLogOdds ? 0 : value;
-  return static_cast<std::int8_t>(std::clamp(base + delta, static_cast<int>(min_q_), static_cast<int>(max_q_)));
-}
 
 void ProbabilisticMap::set_log_odds(std::uint32_t index, std::int8_t value) {
   log_odds_[index] = value;

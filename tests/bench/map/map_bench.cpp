@@ -1,7 +1,7 @@
 // Scan integration benchmark: the project's integrator against OctoMap's insertPointCloud on the
 // same simulated 256x256 scans (object at ~1 m, wall at ~2 m, 1 cm voxels), and the project's
 // classification against an exact per-ray Amanatides-Woo traversal (no deduplication).
-//   map_bench [--scans N] [--octomap-scans N] [--check] [--bundle VOXELS] [--stop-run N] [--repeat R]
+//   map_bench [--scans N] [--octomap-scans N] [--check] [--bundle VOXELS] [--stop-run N] [--repeat R] [--no-exact]
 // --check exits non-zero when agreement < 98 % or an exactly-occupied voxel is called free.
 
 #include <octomap/OcTree.h>
@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   double bundle = -1;
   int stop_run = -1;
   int repeat = 1;
+  bool compare_exact = true;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--scans") && i + 1 < argc) n_scans = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--octomap-scans") && i + 1 < argc) n_octomap = std::atoi(argv[++i]);
@@ -65,8 +66,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--bundle") && i + 1 < argc) bundle = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--stop-run") && i + 1 < argc) stop_run = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--no-exact")) compare_exact = false;
     else {
-      std::fprintf(stderr, "usage: %s [--scans N] [--octomap-scans N] [--check] [--bundle VOXELS] [--stop-run N] [--repeat R]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--scans N] [--octomap-scans N] [--check] [--bundle VOXELS] [--stop-run N] [--repeat R] [--no-exact]\n", argv[0]);
       return 2;
     }
   }
@@ -157,6 +159,7 @@ int main(int argc, char** argv) {
     }
 
     // Classification of this scan alone, ours vs exact, both on fresh maps.
+    if (compare_exact) {
     map::ProbabilisticMap fresh_ours(grid), fresh_exact(grid);
     map::ScanIntegrator single(s1);
     (void)single.integrate(fresh_ours, img);
@@ -168,6 +171,7 @@ int main(int argc, char** argv) {
     per_scan_total.touched += a.touched;
     per_scan_total.agree += a.agree;
     per_scan_total.exact_occ_called_free += a.exact_occ_called_free;
+    }
 
     const auto delta_bytes = map::encode(r1->delta).size();
     sum_delta += delta_bytes;
@@ -235,7 +239,10 @@ int main(int argc, char** argv) {
               cum.exact_occ_called_free);
   const bool same_12 = m1.occupancy().same_states(m2.occupancy());
   std::printf("1-thread and 2-thread maps identical: %s\n", same_12 ? "yes" : "no");
-  if (agree_single < 98.0 || agree_cum < 98.0 || per_scan_total.exact_occ_called_free || cum.exact_occ_called_free || !same_12) ok = false;
+  if (!compare_exact) std::printf("(exact comparison skipped: --no-exact)\n");
+  if (compare_exact && (agree_single < 98.0 || agree_cum < 98.0)) ok = false;
+  if (!compare_exact) {
+  } else if (agree_single < 98.0 || agree_cum < 98.0 || per_scan_total.exact_occ_called_free || cum.exact_occ_called_free || !same_12) ok = false;
   if (check) {
     std::printf("check: %s\n", ok ? "PASS" : "FAIL");
     return ok ? 0 : 1;

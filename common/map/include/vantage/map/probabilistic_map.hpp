@@ -64,7 +64,11 @@ class ProbabilisticMap {
   std::int8_t clamp_max_q() const { return max_q_; }
 
  private:
-  std::int8_t apply_q(std::int8_t value, std::int8_t delta) const;
+  std::int8_t apply_q(std::int8_t value, std::int8_t delta) const {
+    const int base = value == kUnknownLogOdds ? 0 : value;
+    const int v = base + delta;
+    return static_cast<std::int8_t>(v < min_q_ ? min_q_ : (v > max_q_ ? max_q_ : v));
+  }
 
   LogOddsSettings settings_;
   OccupancyMap map_;
