@@ -72,7 +72,7 @@ TEST(System, ShortRunOfEveryProcessOnTheBunny) {
   for (const auto& p : read_json(out / "processes.json")) {
     EXPECT_TRUE(p.at("clean").get<bool>()) << p.at("name") << " exited with " << p.at("exit_code");
   }
-  for (const char* file : {"model/cloud.ply", "model/mesh.ply", "map/final.bt", "report.html", "report.json"}) {
+  for (const char* file : {"model/cloud.ply", "model/mesh.ply", "map.bt", "report.html", "report.json"}) {
     EXPECT_TRUE(fs::exists(out / file)) << file;
   }
   const json report = read_json(out / "report.json");
@@ -111,6 +111,6 @@ TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
     EXPECT_TRUE(proc.at("clean").get<bool>()) << proc.at("name") << " exited with " << proc.at("exit_code");
   }
   EXPECT_TRUE(fs::exists(out / "model" / "cloud.ply"));
-  EXPECT_TRUE(fs::exists(out / "map" / "final.bt"));
+  EXPECT_TRUE(fs::exists(out / "map.bt"));
   EXPECT_GE(read_json(out / "run.json").at("iterations").size(), 1u);
 }

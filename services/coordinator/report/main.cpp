@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
     input->outputs.clear();
     for (const auto& [label, rel] : {std::pair{"point cloud (PLY)", "model/cloud.ply"},
                                      std::pair{"point cloud (PCD)", "model/cloud.pcd"},
-                                     std::pair{"mesh", "model/mesh.ply"}, std::pair{"workspace map (octovis)", "map/final.bt"},
+                                     std::pair{"mesh", "model/mesh.ply"}, std::pair{"workspace map (octovis)", "map.bt"},
                                      std::pair{"run record", "run.json"}, std::pair{"logs", "logs/"}}) {
       if (fs::exists(dir / rel)) input->outputs.emplace_back(label, rel);
     }
