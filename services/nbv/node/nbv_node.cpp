@@ -203,6 +203,7 @@ void NbvNode::process_ready_scans() {
     }
     targets_model_version_ = std::max(targets_model_version_, pending_model_version_[it->first]);
     pending_model_version_.erase(it->first);
+    last_processed_seq_ = std::max(last_processed_seq_, it->first);
     status_.set_last_sequence(it->first);
     status_.count_processed();
     images_by_seq_.erase(img);
@@ -255,9 +256,13 @@ std::optional<std::string> NbvNode::not_ready(const msg::ViewPlanRequest& req, b
     return fmt::format("map version {} not received (holding {})", req.map_version(), replica_.version());
   if (model_version_ < req.model_version())
     return fmt::format("model version {} not received (holding {})", req.model_version(), model_version_);
-  // the targets of the scan that produced this model version must be in
-  if (req.model_version() > 0 && targets_model_version_ < req.model_version())
-    return fmt::format("scan for model version {} not processed (range image or registration missing)", req.model_version());
+  // the targets of the request's scan (or of the scan that produced this model version) must be in
+  const std::uint64_t seq = req.header().scan_sequence();
+  const bool scan_in = seq > 0 ? last_processed_seq_ >= seq : true;
+  const bool model_scan_in = req.model_version() == 0 || targets_model_version_ >= req.model_version();
+  if (!scan_in && !model_scan_in)
+    return fmt::format("scan {} (model version {}) not turned into targets yet (range image or registration missing)", seq,
+                       req.model_version());
   return std::nullopt;
 }
 

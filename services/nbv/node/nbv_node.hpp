@@ -85,6 +85,7 @@ class NbvNode {
   std::map<std::uint64_t, geometry::Pose> registered_pose_by_seq_;
   std::uint64_t targets_model_version_ = 0;   // model version of the last RegisteredScan whose scan was processed
   std::uint64_t max_registered_model_version_ = 0;
+  std::uint64_t last_processed_seq_ = 0;      // highest scan sequence turned into targets
   std::map<std::uint64_t, std::uint64_t> pending_model_version_;  // scan sequence -> model version of its registration
   std::unique_ptr<sensor_model::RayTable> rays_;
   std::unique_ptr<nbv::TargetSet> targets_;

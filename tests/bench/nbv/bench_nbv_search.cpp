@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
     const double cpu_median = cpu_times[cpu_times.size() / 2];
 
     // brute force on a random subset of viewpoints, rays cast by the map owner's exact DDA
-    const std::size_t subset_n = short_run ? 4000 : (n <= 200 ? 60000 : 12000);
+    const std::size_t subset_n = short_run ? 4000 : (n <= 200 ? 60000 : 30000);
     std::mt19937 rng(7U + static_cast<std::uint32_t>(n));
     std::vector<std::uint32_t> subset(subset_n);
     for (auto& v : subset) v = static_cast<std::uint32_t>(rng() % space.size());
