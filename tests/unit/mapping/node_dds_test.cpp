@@ -100,5 +100,44 @@ TEST_F(NodeTest, ReplicaFromSnapshotsAndDeltasEqualsTheNodesMap) {
   EXPECT_EQ(back->occupancy().count_differences(core.map().occupancy()), 0u);
 }
 
+TEST_F(NodeTest, IntegratesAtTheRegisteredPoseWhenConfigured) {
+  MappingSettings settings;
+  settings.use_registered_pose = true;
+  settings.registered_pose_timeout_s = 60.0;
+  MappingCore registered_core(map::GridSpec{}, settings);
+  registered_core.set_initial_version(2000);
+  MappingNode node(node_participant, registered_core, NodeSettings{});
+  dds::Writer<msg::RegisteredScan> registrations = client.writer(dds::topics::kRegisteredScan);
+  ASSERT_TRUE(images.wait_for_matched(1, 10s));
+  ASSERT_TRUE(registrations.wait_for_matched(1, 10s));
+  ASSERT_TRUE(deltas.wait_for_matched(1, 10s));
+
+  // The arm reports a pose 5 cm off; registration corrects it to the true one.
+  auto m = image(0, 1);
+  auto truth = dds::to_pose(m.T_world_sensor());
+  ASSERT_TRUE(truth);
+  m.T_world_sensor().position().x(m.T_world_sensor().position().x() + 0.05);
+  ASSERT_TRUE(images.write(m));
+  spin(node, [] { return false; }, 2s);
+  EXPECT_EQ(deltas_seen, 0u);  // waits for the registration result
+
+  msg::RegisteredScan reg;
+  reg.header(dds::make_header("test", m.header().scan_sequence(), "world"));
+  reg.status(msg::kRegistrationOk);
+  reg.T_world_sensor(dds::to_msg(*truth));
+  reg.fitness_rmse_m(0.002);
+  reg.inlier_fraction(0.9);
+  ASSERT_TRUE(registrations.write(reg));
+  ASSERT_TRUE(spin(node, [&] { return deltas_seen >= 1; }));
+  EXPECT_EQ(registered_core.version(), 2001u);
+
+  // The same scan integrated locally at the true pose gives the same map.
+  MappingCore local(map::GridSpec{}, MappingSettings{});
+  auto img = dds::to_range_image(m);
+  ASSERT_TRUE(img);
+  ASSERT_TRUE(local.integrate(*img, *truth));
+  EXPECT_TRUE(local.map().occupancy().same_states(registered_core.map().occupancy()));
+}
+
 }  // namespace
 }  // namespace vantage::mapping::node
