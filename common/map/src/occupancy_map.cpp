@@ -189,8 +189,8 @@ VolumeStatus OccupancyMap::segment(const Eigen::Vector3d& a_world, const Eigen::
   if (!detail::clip_to_grid(g0, g1, spec_.dims, t0, t1)) return VolumeStatus::kUnknown;
   const Eigen::Vector3d c0 = g0 + t0 * (g1 - g0), c1 = g0 + t1 * (g1 - g0);
   const std::uint8_t* st = state_.data();
-  detail::traverse(c0, c1, spec_.dims, [&](int x, int y, int z) {
-    const std::uint8_t s = st[spec_.index({x, y, z})];
+  detail::traverse_index(c0, c1, spec_.dims, [&](std::uint32_t i) {
+    const std::uint8_t s = st[i];
     if (s == kOccupiedByte) {
       result = VolumeStatus::kOccupied;
       return false;
@@ -236,8 +236,7 @@ std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_se
       if (!detail::clip_to_grid(g0, g1, spec_.dims, t0, t1)) continue;
       // A ray that starts outside the grid enters it through unknown space only; start at entry.
       const Eigen::Vector3d c0 = g0 + t0 * (g1 - g0), c1 = g0 + t1 * (g1 - g0);
-      detail::traverse(c0, c1, spec_.dims, [&](int x, int y, int z) {
-        const std::uint32_t i = spec_.index({x, y, z});
+      detail::traverse_index(c0, c1, spec_.dims, [&](std::uint32_t i) {
         const std::uint8_t s = st[i];
         if (s == kOccupiedByte) return false;
         if (s == kUnknownByte) {
