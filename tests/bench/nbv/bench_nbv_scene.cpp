@@ -164,9 +164,14 @@ int main(int argc, char** argv) {
       std::printf("%s: %s\n", std::string(nbv::to_string(method)).c_str(), b.error().message.c_str());
       continue;
     }
-    std::printf("baseline %-16s %.1f ms, best score %.0f, overlap %.2f\n", std::string(nbv::to_string(method)).c_str(),
-                b->total_ms, b->candidates.empty() ? 0.0 : b->candidates.front().score,
-                b->candidates.empty() ? 0.0 : b->candidates.front().overlap_fraction);
+    std::uint32_t best_count = 0;
+    for (const auto& cand : b->candidates) best_count = std::max(best_count, cand.count);
+    std::printf("baseline %-16s %.1f ms, first candidate: score %.0f, %u targets, overlap %.2f; best of %zu: %u targets (paper's best: %u)\n",
+                std::string(nbv::to_string(method)).c_str(), b->total_ms,
+                b->candidates.empty() ? 0.0 : b->candidates.front().score,
+                b->candidates.empty() ? 0U : b->candidates.front().count,
+                b->candidates.empty() ? 0.0 : b->candidates.front().overlap_fraction, b->candidates.size(), best_count,
+                r->candidates.empty() ? 0U : r->candidates.front().count);
   }
   return differ <= subset_n / 1000 ? 0 : 1;
 }

@@ -89,6 +89,18 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   ASSERT_FALSE(g->candidates.empty());
   for (std::size_t i = 1; i < g->candidates.size(); ++i) EXPECT_LE(g->candidates[i].score, g->candidates[i - 1].score);
   EXPECT_GT(g->candidates.front().score, 0.0);
+  // the baselines report the paper's score too (targets seen), for side-by-side comparison;
+  // none can beat the paper's best view
+  PlannerSettings ps = settings(Method::kTargetCones);
+  ps.selection.require_overlap = false;  // its first candidate is then the global maximum
+  NbvPlanner paper(center(), spec, ps);
+  auto p = paper.plan(in);
+  ASSERT_TRUE(p.has_value());
+  std::uint32_t best_baseline = 0;
+  for (const auto& c : g->candidates) best_baseline = std::max(best_baseline, c.count);
+  for (const auto& c : r->candidates) best_baseline = std::max(best_baseline, c.count);
+  EXPECT_GT(best_baseline, 0U);
+  EXPECT_LE(best_baseline, p->candidates.front().count);
   // no map: information gain refuses with a reason
   PlanInput no_map{set.mutable_targets(), nullptr, model, 3, {}};
   auto bad = gain.plan(no_map);

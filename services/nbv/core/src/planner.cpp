@@ -69,6 +69,26 @@ std::vector<std::uint32_t> NbvPlanner::views_at_center(std::uint32_t position) c
   return out;
 }
 
+void NbvPlanner::count_targets(const PlanInput& input, std::vector<ViewCandidate>& candidates, PlanResult& result) {
+  std::vector<SearchTarget> st;
+  if (!input.given_targets.empty()) {
+    st.assign(input.given_targets.begin(), input.given_targets.end());
+  } else {
+    const PointIndex model({input.model_points.begin(), input.model_points.end()});
+    result.normals = estimate_normals(input.targets, model, settings_.normals);
+    for (const Target& t : input.targets) st.push_back({t.position_m, t.normal});
+  }
+  result.targets_used = st.size();
+  if (st.empty() || candidates.empty()) return;
+  const OcclusionGrid* grid = grid_for(input.map, result.grid_ms);
+  std::vector<std::uint32_t> views;
+  for (const auto& c : candidates) views.push_back(c.viewpoint);
+  const auto counts = search_->brute_force(st, views, [grid](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return grid != nullptr && grid->blocked(b, a);  // the same walk as the search, from the target's side
+  });
+  for (std::size_t i = 0; i < candidates.size(); ++i) candidates[i].count = counts[i];
+}
+
 Expected<PlanResult> NbvPlanner::plan(const PlanInput& input, Method method) {
   const auto t0 = Clock::now();
   for (std::size_t i = 0; i < input.targets.size(); ++i)
@@ -137,6 +157,7 @@ Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult 
     }
     result.candidates.push_back(c);
   }
+  count_targets(input, result.candidates, result);
   return result;
 }
 
@@ -179,6 +200,7 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
     }
     result.candidates.push_back(c);
   }
+  count_targets(input, result.candidates, result);
   return result;
 }
 

@@ -92,6 +92,8 @@ class NbvPlanner {
   Expected<PlanResult> plan_information_gain(const PlanInput& input, PlanResult result);
   const OcclusionGrid* grid_for(const map::OccupancyMap* map, double& ms);
   std::vector<std::uint32_t> views_at_center(std::uint32_t position) const;
+  /// Fills each candidate's target count (the paper's score) for the baselines, so methods compare.
+  void count_targets(const PlanInput& input, std::vector<ViewCandidate>& candidates, PlanResult& result);
 
   PlannerSettings settings_;
   sensor_model::SensorSpec sensor_;
