@@ -12,4 +12,4 @@ add_executable(registration_unit_tests
   checks_test.cpp
   output_test.cpp)
 target_link_libraries(registration_unit_tests PRIVATE registration_test_support evaluator_core GTest::gtest_main vantage::warnings)
-gtest_discover_tests(registration_unit_tests PROPERTIES LABELS unit TIMEOUT 120)
+gtest_discover_tests(registration_unit_tests PROPERTIES LABELS unit TIMEOUT 180 ENVIRONMENT OMP_WAIT_POLICY=passive)

@@ -37,12 +37,12 @@ struct Accum {
 // One pass of correspondences at pose T: J = [((q - c) x n) / L, n], r = n . (q - m).
 Accum accumulate(const ObjectModel& model, std::span<const Eigen::Vector3f> pts, const Eigen::Isometry3d& T,
                  const Eigen::Vector3d& c, double L, float gate, double tangential_gate, double robust_scale,
-                 int threads) {
+                 int threads, int stride = 1) {
   const double tangential_gate_sq = tangential_gate * tangential_gate;
   const auto R = T.rotation().cast<float>().eval();
   const Eigen::Vector3f t = T.translation().cast<float>();
   const auto model_points = model.points();
-  const int n = static_cast<int>(pts.size());
+  const int n = static_cast<int>(pts.size()) / stride;
   const double inv_scale_sq = 1.0 / (robust_scale * robust_scale);
   std::vector<Accum> partial(static_cast<std::size_t>(std::max(threads, 1)));
 #pragma omp parallel num_threads(threads)
@@ -54,7 +54,7 @@ Accum accumulate(const ObjectModel& model, std::span<const Eigen::Vector3f> pts,
 #endif
 #pragma omp for schedule(static)
     for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3f q = R * pts[static_cast<std::size_t>(i)] + t;
+      const Eigen::Vector3f q = R * pts[static_cast<std::size_t>(i * stride)] + t;
       Neighbour nb;
       if (!model.nearest(q, gate, nb)) continue;
       const ModelPoint& mp = model_points[nb.id];
@@ -111,7 +111,7 @@ IcpResult align_point_to_plane(const ObjectModel& model, std::span<const Eigen::
     const Eigen::Vector3d c = T * centroid_sensor;
     const Accum acc = accumulate(model, points_sensor, T, c, L, static_cast<float>(gate),
                                  std::max(gate * s.tangential_gate_fraction, s.tangential_gate_min_m), s.robust_scale_m,
-                                 threads);
+                                 threads, k < s.anneal_iterations ? std::max(s.coarse_stride, 1) : 1);
     result.iterations = k + 1;
     if (acc.inliers < 6) break;
     Eigen::LDLT<Mat6> ldlt(acc.H);

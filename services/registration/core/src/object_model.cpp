@@ -125,7 +125,7 @@ void ObjectModel::refresh_surface(std::span<const std::uint32_t> touched) {
 
   const int n = static_cast<int>(ids.size());
   const double boundary_offset_m = settings_.boundary_offset_fraction * settings_.normal_radius_m;
-#pragma omp parallel
+#pragma omp parallel num_threads(std::max(settings_.threads, 1))
   {
     std::vector<std::pair<std::uint32_t, float>> found;
 #pragma omp for schedule(dynamic, 256)

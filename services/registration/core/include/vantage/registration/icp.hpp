@@ -21,6 +21,7 @@ struct IcpSettings {
   /// Pairs farther apart across the model surface than max(gate * fraction, min) are dropped.
   double tangential_gate_fraction = 0.5;
   double tangential_gate_min_m = 0.004;                 ///< iterations over which the gate shrinks (geometric)
+  int coarse_stride = 4;                     ///< while the gate anneals, use every n-th point only
   double robust_scale_m = 0.002;             ///< Cauchy scale on the point-to-plane residual
   double converged_translation_m = 1e-5;     ///< stop when a step moves less than this ...
   double converged_rotation_rad = 1e-6;      ///< ... and rotates less than this

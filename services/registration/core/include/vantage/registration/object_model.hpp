@@ -35,6 +35,7 @@ struct ModelSettings {
   Aabb roi;                        ///< region of interest (world); points outside are not fused
   double voxel_m = 0.003;          ///< fusion voxel edge; one model point per occupied voxel
   double normal_radius_m = 0.008;  ///< neighbourhood radius of the surface fit (normals, positions)
+  int threads = 2;                 ///< OpenMP threads for the surface fit
   int min_normal_neighbours = 5;   ///< fewer neighbours leave the normal invalid (zero)
   /// Move each voxel centroid along its normal onto a quadratic fitted to its neighbourhood
   /// (moving least squares): removes most of the range noise across the surface (the URG-04LX
