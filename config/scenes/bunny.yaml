@@ -49,11 +49,12 @@ obstacles:
 robot:
   urdf: ../robots/kuka_kr5_sixx_r650/kr5_sixx_r650.urdf
   base_pose: {xyz: [0.0, 0.0, 0.0]}
-  initial_joints_deg: [-17.4, -36.6, 42.4, -30.7, -42.0, -57.0]   # looks down at the bunny from the robot side
+  initial_joints_deg: [11.9, -35.3, 48.2, 88.2, -82.1, -132.0]   # 0.30 m from the ROI centre, 55 deg above it, from the robot side
   # As in the paper, the scanner looks at right angles to the last joint (whose rotation sweeps the
-  # line scanner): 6 cm beyond the flange on axis 6, viewing axis along the flange's y axis. This
-  # lets the wrist stay level while the sensor looks up or down, which opens most views to a 6R arm.
-  sensor_mount: {xyz: [0, 0, 0.06], rpy_deg: [-90, 0, 0]}
+  # line scanner): 6 cm beyond the flange on axis 6 (the KR5 flange frame's x axis), viewing axis
+  # along the flange's y axis. This lets the wrist stay level while the sensor looks up or down,
+  # which opens most views to a 6R arm.
+  sensor_mount: {xyz: [0.06, 0, 0], rpy_deg: [-90, 0, 0]}
 
 sensor:                         # Hokuyo URG-04LX swept into a 256x256 image
   width: 256

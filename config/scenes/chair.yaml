@@ -1,21 +1,25 @@
 # The paper's experiment: a chair (four legs, seat 0.45 m high, back) in a workspace with
 # obstacles, scanned by a larger 6R arm ("large_6r", KR16-like, ~1.6 m reach) that can reach under
-# the seat. Format: docs/scenes.md. World: z up, metres; the robot base at the origin.
+# the seat (the paper's Figure 4). The chair stands 1.45 m out: nearer, the forearm must slope down
+# through the seat to put the sensor under it (at 1.05 m no upward view more than ~2 cm inside the
+# front edge is collision-free); here the forearm comes in nearly level below the seat, and upward
+# views are free out to its centre (scene_robot_test). Views from behind the chair are then out of reach.
+# Format: docs/scenes.md. World: z up, metres; the robot base at the origin.
 name: chair
 description: chair from primitives, large 6R arm, a cabinet, a column and a box nearby
 
-workspace:                      # 2.56 m cube at 1 cm, shifted to hold the arm's front half and the chair
-  origin_m: [-0.60, -1.28, -0.04]
+workspace:                      # 2.56 m cube at 1 cm, shifted to hold the arm's front half, the chair and the crate
+  origin_m: [-0.45, -1.28, -0.04]
   size_m: 2.56
   voxel_m: 0.01
 
 roi:
-  center_m: [1.05, 0.0, 0.45]
+  center_m: [1.45, 0.0, 0.45]
   half_extents_m: [0.28, 0.28, 0.46]
 
 object:
   name: chair                   # parts placed in the chair frame: origin on the floor, seat centre above it
-  pose: {xyz: [1.05, 0.0, 0.0], rpy_deg: [0, 0, 0]}   # back towards +x, away from the robot
+  pose: {xyz: [1.45, 0.0, 0.0], rpy_deg: [0, 0, 0]}   # back towards +x, away from the robot
   parts:
     - {name: seat, shape: box, size_m: [0.44, 0.44, 0.04], pose: {xyz: [0, 0, 0.43]}}
     - {name: leg_fl, shape: box, size_m: [0.04, 0.04, 0.41], pose: {xyz: [-0.19, 0.19, 0.205]}}
@@ -31,13 +35,13 @@ supports:
   - name: floor
     shape: box
     size_m: [2.56, 2.56, 0.02]
-    pose: {xyz: [0.68, 0.0, -0.011]}   # top 1 mm below the robot base: the base stands free of contact
+    pose: {xyz: [0.83, 0.0, -0.011]}   # under the workspace; top 1 mm below the robot base: the base stands free of contact
 
 obstacles:
   - name: cabinet               # 5 cm beside the chair on its left: occludes it and keeps the arm out of that side
     shape: box
     size_m: [0.40, 0.30, 0.90]
-    pose: {xyz: [1.05, 0.42, 0.45]}
+    pose: {xyz: [1.45, 0.42, 0.45]}
   - name: column                # between robot and chair's right front: blocks sweeping motions
     shape: cylinder
     radius_m: 0.07
@@ -46,14 +50,15 @@ obstacles:
   - name: crate                 # behind the chair on the floor
     shape: box
     size_m: [0.30, 0.40, 0.30]
-    pose: {xyz: [1.60, -0.35, 0.15], rpy_deg: [0, 0, 20]}
+    pose: {xyz: [1.85, -0.50, 0.15], rpy_deg: [0, 0, 20]}
 
 robot:
   builtin: large_6r
   base_pose: {xyz: [0.0, 0.0, 0.0]}
-  initial_joints_deg: [-5.9, -54.1, 135.5, -35.8, -26.5, -54.1]   # looks down at the chair from the robot side
+  initial_joints_deg: [-4.2, -4.6, 127.2, -8.1, -68.2, -81.6]   # 0.85 m from the ROI centre, 55 deg above it, from the robot side
   # As in the paper, the scanner looks at right angles to the last joint: 6 cm beyond the flange on
-  # axis 6, viewing along the flange's y axis, so the wrist can pass under the seat and look up.
+  # axis 6 (the large_6r flange frame's z axis), viewing along the flange's y axis, so the wrist can
+  # pass under the seat and look up.
   sensor_mount: {xyz: [0, 0, 0.06], rpy_deg: [-90, 0, 0]}
 
 sensor:

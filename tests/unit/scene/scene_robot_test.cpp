@@ -1,10 +1,13 @@
 // The default scenes are usable by the pipeline: the arm builds, its initial configuration is
 // within limits, free of self collision and clear of every body, its first scan sees the object
-// (and not itself); typical views around the ROI are IK-reachable, the chair's under-seat view
-// included; and the simulated sensor stamps the reported state while casting from the true one.
+// (and not itself); typical views around the ROI are IK-reachable; the chair's under-seat views
+// are reachable free of collision out to the seat centre; and the simulated sensor stamps the
+// reported state while casting from the true one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <numbers>
 
 #include "vantage/evaluator/evaluator.hpp"
@@ -38,6 +41,26 @@ bool reachable(const kinematics::ArmModel& arm, const Eigen::Vector3d& p, const 
   return false;
 }
 
+// A configuration that puts the sensor at T (any of 12 rolls) within limits, free of self collision
+// and with every padded link sphere clear of the world (what evaluator::make_arm_reachability accepts).
+std::optional<kinematics::Joints> free_configuration(const kinematics::ArmModel& arm,
+                                                     const kinematics::RobotCollisionModel& collision,
+                                                     const evaluator::SurfaceDistance& world, const geometry::Pose& T) {
+  std::vector<kinematics::Sphere> spheres;
+  for (int k = 0; k < 12; ++k) {
+    const auto Tk = T * geometry::Pose(Eigen::AngleAxisd(2.0 * std::numbers::pi * k / 12, Eigen::Vector3d::UnitZ()));
+    for (const auto& sol : arm.inverse(Tk)) {
+      if (collision.self_collision(sol.q)) continue;
+      collision.spheres(sol.q, spheres);
+      if (std::all_of(spheres.begin(), spheres.end(),
+                      [&](const auto& s) { return world.distance(s.center_m.template cast<float>()) > s.radius_m; })) {
+        return sol.q;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
 class DefaultScene : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(DefaultScene, InitialConfigurationIsValidAndSeesTheObject) {
@@ -66,6 +89,17 @@ TEST_P(DefaultScene, InitialConfigurationIsValidAndSeesTheObject) {
   std::vector<geometry::Pose> frames;
   arm.link_poses(q0, frames);
   for (const auto& T : frames) EXPECT_TRUE(scene.setup.workspace.contains(T.translation())) << T.translation().transpose();
+  // ... and the object and every obstacle (the floor, a support, spans it).
+  const auto inside = [&](const geometry::TriangleMesh& m) {
+    const auto b = m.bounds();
+    return scene.setup.workspace.contains(b.min().cast<double>()) && scene.setup.workspace.contains(b.max().cast<double>());
+  };
+  EXPECT_TRUE(inside(scene.world.object.mesh_world));
+  for (const auto& b : scene.world.obstacles) {
+    if (b.kind == scene::BodyKind::kObstacle) {
+      EXPECT_TRUE(inside(b.mesh_world)) << b.name;
+    }
+  }
 
   sensor_sim::SimulatedSensor sim(scene, arm, off());
   sensor_sim::ScanStats stats;
@@ -80,8 +114,10 @@ TEST_P(DefaultScene, TypicalViewsAreReachable) {
   const auto scene = scene::load_scene_setup(kScenes / (std::string(GetParam()) + ".yaml"));
   const auto arm = robot::make_arm(scene.robot, scene.file);
   const Eigen::Vector3d c = scene.roi.center_m;
-  // Scanning distances that suit each arm: the KR5 reaches ~0.65 m, the large arm ~1.6 m.
-  const double standoff = std::string(GetParam()) == "bunny" ? 0.30 : 0.76;
+  // Scanning distances that suit each arm: the KR5 reaches ~0.65 m, the large arm ~1.6 m (the chair
+  // stands 1.45 m out so that the arm reaches under its seat; a larger sphere leaves its back out of reach).
+  const bool bunny = std::string(GetParam()) == "bunny";
+  const double standoff = bunny ? 0.30 : 0.60;
   int total = 0, ok = 0;
   for (double el = 15; el <= 75; el += 15) {
     for (double az = 0; az < 360; az += 30) {
@@ -93,8 +129,11 @@ TEST_P(DefaultScene, TypicalViewsAreReachable) {
   }
   std::printf("%s: %d of %d views on a %.2f m sphere about the ROI are IK-reachable\n", GetParam(), ok, total, standoff);
   EXPECT_GE(ok, total * 3 / 4);
-  // The far side (behind the object, seen from the robot) and straight above.
-  EXPECT_TRUE(reachable(arm, c + standoff * Eigen::Vector3d(0.7071, 0, 0.7071), c));
+  // Straight above, and for the bunny the far side (behind it, seen from the robot); the chair's
+  // back is beyond the large arm's reach: its far-side views are traded for those under the seat.
+  if (bunny) {
+    EXPECT_TRUE(reachable(arm, c + standoff * Eigen::Vector3d(0.7071, 0, 0.7071), c));
+  }
   EXPECT_TRUE(reachable(arm, c + Eigen::Vector3d(0, 0, standoff), c));
 }
 
@@ -142,22 +181,63 @@ TEST_P(DefaultScene, ObstaclesBlockPosesAndOccludeSurface) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, DefaultScene, ::testing::Values("bunny", "chair"));
 
-// The paper's point: the arm reaches under the chair's seat and scans its underside.
-TEST(ChairScene, UnderSeatViewReachableAndSeesTheUnderside) {
+// The paper's point (Figure 4): the arm reaches under the chair's seat and scans its underside.
+// Views from 0.15-0.25 m below the underside, looking straight up, over a grid from near the seat's
+// front edge to its centre; each counts if some IK solution is within limits, free of self collision
+// and clear of every body (evaluator::make_arm_reachability, padded link spheres).
+TEST(ChairScene, UnderSeatViewsReachableAndSeeTheUnderside) {
   const auto scene = scene::load_scene(kScenes / "chair.yaml");
   const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
-  const Eigen::Vector3d seat_underside(1.05, 0.0, 0.41);
-  const Eigen::Vector3d eye(0.85, 0.0, 0.25);  // below the seat's front edge
-  kinematics::Joints q;
-  ASSERT_TRUE(reachable(arm, eye, seat_underside, &q));
+  const auto reach = evaluator::make_arm_reachability(arm, scene.world);
+  // The seat is the chair's widest part: the bounds give its front edge (towards the robot) and centre.
+  const auto b = scene.world.object.mesh_world.bounds();
+  const double front_x = b.min().x(), center_x = 0.5 * (b.min().x() + b.max().x()), center_y = 0.5 * (b.min().y() + b.max().y());
+  ASSERT_NEAR(center_x - front_x, 0.22, 1e-4);
+  constexpr double kUnderside = 0.41;  // seat top 0.45 m, 4 cm thick (chair.yaml)
+  int total = 0, ok = 0;
+  for (const double inset : {0.05, 0.10, 0.15, 0.22}) {  // 0.22: the seat centre
+    int ok_here = 0;
+    for (const double dy : {-0.08, 0.0, 0.08}) {
+      for (const double depth : {0.15, 0.20, 0.25}) {
+        const Eigen::Vector3d eye(front_x + inset, center_y + dy, kUnderside - depth);
+        ++total;
+        ok_here += reach(geometry::look_along(eye, Eigen::Vector3d::UnitZ(), 0.0));
+      }
+    }
+    std::printf("chair: %d of 9 upward views reachable and collision-free %.2f m inside the seat's front edge\n", ok_here, inset);
+    EXPECT_GE(ok_here, 1) << inset;  // out to the seat centre
+    ok += ok_here;
+  }
+  std::printf("chair: %d of %d upward views under the seat reachable and collision-free\n", ok, total);
+  EXPECT_GE(ok, 24);
+  // Tilted 20 degrees away from the robot, the centre opens further.
+  int tilted = 0;
+  const Eigen::Vector3d d(std::sin(20 * kDeg), 0, std::cos(20 * kDeg));
+  for (const double dy : {-0.08, 0.0, 0.08}) {
+    for (const double depth : {0.15, 0.20, 0.25}) {
+      tilted += reach(geometry::look_along(Eigen::Vector3d(center_x, center_y + dy, kUnderside) - depth / d.z() * d, d, 0.0));
+    }
+  }
+  std::printf("chair: %d of 9 views of the seat centre tilted 20 deg reachable and collision-free\n", tilted);
+  EXPECT_GE(tilted, 2);
+
+  // One of them, 0.15 m inside the front edge: the arm stays in the workspace and the scan sees the underside.
+  kinematics::RobotCollisionModel collision(arm);
+  const evaluator::SurfaceDistance world(scene.world.merged());
+  const Eigen::Vector3d eye(front_x + 0.15, center_y, kUnderside - 0.20);
+  const auto q = free_configuration(arm, collision, world, geometry::look_along(eye, Eigen::Vector3d::UnitZ(), 0.0));
+  ASSERT_TRUE(q);
+  std::vector<geometry::Pose> frames;
+  arm.link_poses(*q, frames);
+  for (const auto& T : frames) EXPECT_TRUE(scene.setup.workspace.contains(T.translation())) << T.translation().transpose();
   sensor_sim::SimulatedSensor sim(scene, arm, off());
-  auto image = sim.scan(q, q, 1, 0.0);
+  auto image = sim.scan(*q, *q, 1, 0.0);
   ASSERT_TRUE(image);
   const sensor_model::RayTable rays(sim.spec());
   int underside = 0;
   for (const auto& p : sensor_model::to_points(*image, rays)) {
-    underside += std::abs(p.point.z() - 0.41f) < 0.003f && std::abs(p.point.x() - 1.05f) < 0.2f &&
-                 std::abs(p.point.y()) < 0.2f;
+    underside += std::abs(p.point.z() - static_cast<float>(kUnderside)) < 0.003f &&
+                 std::abs(p.point.x() - static_cast<float>(center_x)) < 0.2f && std::abs(p.point.y() - static_cast<float>(center_y)) < 0.2f;
   }
   EXPECT_GT(underside, 2000);
 }

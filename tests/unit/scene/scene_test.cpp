@@ -83,8 +83,10 @@ TEST(Scene, BunnyLoads) {
   EXPECT_NEAR(s.setup.sensor.spec.fov_rad, std::numbers::pi / 4, 1e-12);
   EXPECT_TRUE(s.setup.sensor.noise.enabled);
   ASSERT_TRUE(s.setup.robot.T_flange_sensor.has_value());
-  EXPECT_NEAR(s.setup.robot.T_flange_sensor->translation().z(), 0.06, 1e-12);
-  EXPECT_NEAR(s.setup.robot.initial_joints_rad[4], -42.0 * std::numbers::pi / 180, 1e-12);
+  // 6 cm along axis 6 (the KR5 flange frame's x axis), viewing along the flange's y axis.
+  EXPECT_TRUE(s.setup.robot.T_flange_sensor->translation().isApprox(Eigen::Vector3d(0.06, 0, 0), 1e-12));
+  EXPECT_TRUE((s.setup.robot.T_flange_sensor->linear() * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitY(), 1e-12));
+  EXPECT_NEAR(s.setup.robot.initial_joints_rad[4], -82.1 * std::numbers::pi / 180, 1e-12);
   const auto b = s.world.object.mesh_world.bounds();
   // Target size: the largest extent after the up-axis turn (x in the file) becomes 0.25 m; the
   // height (y in the file) is unaffected by the pose's yaw.
@@ -115,7 +117,7 @@ TEST(Scene, ChairLoads) {
   // Seat top at 0.45 m.
   double seat_top = 0;
   for (const auto& v : s.world.object.mesh_world.vertices) {
-    if (v.x() < 0.835f) seat_top = std::max(seat_top, double(v.z()));  // the seat's front edge
+    if (v.x() < b.min().x() + 0.005f) seat_top = std::max(seat_top, double(v.z()));  // the seat's front edge
   }
   EXPECT_NEAR(seat_top, 0.45, 1e-6);
   EXPECT_TRUE(s.setup.workspace.box().contains(b.cast<double>()));
