@@ -1,8 +1,9 @@
-if(NOT TARGET vantage::motion_core OR NOT TARGET vantage::sensor_sim_core OR NOT TARGET vantage::robot)
+if(NOT TARGET vantage::motion_core OR NOT TARGET vantage::sensor_sim_core OR NOT TARGET vantage::robot
+   OR NOT TARGET vantage::arm_sim_core)
   return()
 endif()
 add_executable(bench_motion bench_motion.cpp)
-target_link_libraries(bench_motion PRIVATE vantage::motion_core vantage::sensor_sim_core vantage::robot vantage::scene
-                      vantage::map vantage::warnings)
+target_link_libraries(bench_motion PRIVATE vantage::motion_core vantage::sensor_sim_core vantage::arm_sim_core
+                      vantage::robot vantage::scene vantage::map vantage::warnings)
 add_test(NAME motion.bench COMMAND bench_motion --short)
-set_tests_properties(motion.bench PROPERTIES LABELS bench TIMEOUT 300)
+set_tests_properties(motion.bench PROPERTIES LABELS bench TIMEOUT 600)

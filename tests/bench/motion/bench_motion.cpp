@@ -1,6 +1,8 @@
-// Motion benchmark: SBIC-PRM incremental update per scan delta (roadmap >= 2,000 nodes), roadmap
-// path queries, and OMPL's RRTConnect with the same validity checker on the same queries, side
-// by side. `bench_motion --short` is the ctest version.
+// Motion benchmark: SBIC-PRM incremental roadmap update after one scan's delta (roadmap of
+// >= 2,000 nodes), roadmap path queries, and OMPL's RRTConnect with the same validity checker on
+// the same queries, side by side with ratios. Map knowledge as in the planner tests: the robot's
+// volumes at ground-truth-free configurations plus simulated scans.
+//   bench_motion [--short] [--scene bunny|chair]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include <vector>
 
 #include "../../unit/motion/sim_harness.hpp"
+#include "vantage/arm_sim/world_collision.hpp"
 
 using namespace vantage;
 using namespace vantage::motion;
@@ -16,12 +19,7 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-[[maybe_unused]] double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-[[maybe_unused]] double percentile(std::vector<double> v, double p) {
+double pct(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
@@ -36,33 +34,97 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--scene") == 0 && i + 1 < argc) scene = argv[++i];
   }
   RoadmapSettings rs;
-  rs.sample_count = short_run ? 1500 : 4000;
-  PlannerSettings ps;
-  const auto t_init = Clock::now();
-  test::SimHarness h(scene, rs, ps);
-  std::printf("scene %s: %zu samples, %zu candidate edges, init %.3f s\n", scene.c_str(), h.roadmap.sample_count(),
-              h.roadmap.edge_count(), since(t_init));
-
-  // Build map knowledge: scan, explore, scan ... (what the exploration phase does).
-  Joints q = h.q_initial;
-  std::vector<double> update_ms, update_nodes;
-  std::printf("%5s %9s %9s %8s %8s %8s %8s %10s %10s %9s\n", "scan", "changed", "update_ms", "nodes", "waiting",
-              "free_e", "wait_e", "s_checked", "e_checked", "scan_ms");
-  const int scans = short_run ? 4 : 10;
-  for (int s = 0; s < scans; ++s) {
-    const auto st = h.scan_at(q);
-    const auto rst = h.roadmap.stats();
-    update_ms.push_back(h.last_update_s * 1e3);
-    update_nodes.push_back(static_cast<double>(rst.nodes));
-    std::printf("%5d %9zu %9.2f %8zu %8zu %8zu %8zu %10zu %10zu %9.1f\n", s, st.changed, h.last_update_s * 1e3,
-                rst.nodes, rst.waiting, rst.free_edges, rst.waiting_edges, h.last_update.samples_checked,
-                h.last_update.edges_checked, st.total_ms);
-    const Plan p = h.planner.plan_exploration(q, {});
-    if (p.status != PlanStatus::kOk) {
-      std::printf("exploration: %s\n", p.reason.c_str());
-      break;
-    }
-    q = p.path.back();
+  rs.sample_count = short_run ? 2500 : 3500;
+  test::SimHarness h(scene, rs);
+  std::vector<std::string> names{h.scene.world.object.name};
+  std::vector<geometry::TriangleMesh> meshes{h.scene.world.object.mesh_world};
+  for (const auto& b : h.scene.world.obstacles) {
+    meshes.push_back(b.mesh_world);
+    names.push_back(b.name);
   }
+  const arm_sim::WorldCollision truth(h.arm, meshes, names);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto& lim = h.arm.limits();
+  auto random_free = [&] {
+    for (;;) {
+      Joints q;
+      for (int j = 0; j < 6; ++j) q[j] = lim.lower_rad[j] + u(rng) * (lim.upper_rad[j] - lim.lower_rad[j]);
+      if (!truth.in_collision(q) && !h.robot.self_collision(q)) return q;
+    }
+  };
+
+  // Map knowledge: robot volumes at visited configurations (they join the roadmap), scans.
+  std::vector<Joints> visited;
+  for (int i = 0; i < (short_run ? 400 : 800); ++i) visited.push_back(random_free());
+  h.seed_robot_volumes(visited);
+  h.roadmap.add_samples(visited);
+  for (int s = 0; s < 12; ++s) h.scan_at(visited[rng() % visited.size()]);
+  auto st = h.roadmap.stats();
+  std::printf("scene %s: %zu samples, %zu nodes, %zu waiting, %zu free edges, %zu waiting edges, %zu watches\n",
+              scene.c_str(), st.samples, st.nodes, st.waiting, st.free_edges, st.waiting_edges, st.watches);
+
+  // 1. Incremental update after one scan's delta, vs re-checking everything.
+  std::printf("\n%-6s %10s %11s %9s %9s %9s %9s\n", "scan", "changed", "update_ms", "s_check", "e_check", "suspects", "nodes");
+  std::vector<double> upd_ms;
+  const int scans = short_run ? 3 : 10;
+  for (int s = 0; s < scans; ++s) {
+    const auto stats = h.scan_at(visited[rng() % visited.size()]);
+    upd_ms.push_back(h.last_update_s * 1e3);
+    std::printf("%-6d %10zu %11.2f %9zu %9zu %9zu %9zu\n", s, stats.changed, h.last_update_s * 1e3,
+                h.last_update.samples_checked, h.last_update.edges_checked, h.last_update.free_items_tested,
+                h.roadmap.stats().nodes);
+  }
+  st = h.roadmap.stats();
+  double rebuild_ms = 0.0;
+  if (!short_run) {  // the reference: re-checking every sample and edge of the same roadmap
+    const auto t_rebuild = Clock::now();
+    h.roadmap.rebuild();
+    rebuild_ms = since(t_rebuild) * 1e3;
+  }
+  std::printf("incremental update: median %.2f ms, max %.2f ms; full re-check of the same roadmap (%zu nodes): %.1f ms; ratio %.1fx\n",
+              pct(upd_ms, 0.5), pct(upd_ms, 1.0), st.nodes, rebuild_ms, rebuild_ms / std::max(1e-9, pct(upd_ms, 0.5)));
+
+  // 2. Path queries between known-free configurations, roadmap vs RRTConnect (same checker).
+  std::vector<std::size_t> nodes;
+  for (std::size_t i = 0; i < h.roadmap.sample_count(); ++i)
+    if (h.roadmap.sample_state(i) == SampleState::kNode) nodes.push_back(i);
+  const int queries = short_run ? 20 : 100;
+  std::vector<double> prm_ms, rrt_ms, prm_len, rrt_len;
+  int prm_ok = 0, rrt_ok = 0, both = 0;
+  for (int k = 0; k < queries; ++k) {
+    const Joints a = h.roadmap.sample(nodes[rng() % nodes.size()]);
+    const Joints b = h.roadmap.sample(nodes[rng() % nodes.size()]);
+    const auto t0 = Clock::now();
+    auto r = h.roadmap.query(a, std::span<const Joints>(&b, 1));
+    const double tp = since(t0) * 1e3;
+    const RrtResult rr = rrt_connect(h.checker, lim, a, b, 1.0, false);
+    if (r) {
+      ++prm_ok;
+      prm_ms.push_back(tp);
+    }
+    if (rr.solved) {
+      ++rrt_ok;
+      rrt_ms.push_back(rr.seconds * 1e3);
+    }
+    if (r && rr.solved) {
+      ++both;
+      prm_len.push_back(path_length(r->path));
+      rrt_len.push_back(rr.length_rad);
+    }
+  }
+  double pl = 0, rl = 0;
+  for (std::size_t i = 0; i < prm_len.size(); ++i) {
+    pl += prm_len[i];
+    rl += rrt_len[i];
+  }
+  std::printf("\n%d queries between roadmap nodes (raw paths, no smoothing)\n", queries);
+  std::printf("%-22s %8s %12s %12s %16s\n", "planner", "solved", "median_ms", "p90_ms", "mean_len_rad(*)");
+  std::printf("%-22s %8d %12.3f %12.3f %16.3f\n", "SBIC-PRM query", prm_ok, pct(prm_ms, 0.5), pct(prm_ms, 0.9),
+              both ? pl / both : 0.0);
+  std::printf("%-22s %8d %12.3f %12.3f %16.3f\n", "OMPL RRTConnect", rrt_ok, pct(rrt_ms, 0.5), pct(rrt_ms, 0.9),
+              both ? rl / both : 0.0);
+  std::printf("ratios RRTConnect / SBIC-PRM: time %.1fx (median), path length %.2fx   (*) over the %d queries both solved\n",
+              pct(rrt_ms, 0.5) / std::max(1e-9, pct(prm_ms, 0.5)), both ? rl / std::max(1e-9, pl) : 0.0, both);
   return 0;
 }

@@ -5,3 +5,12 @@ endif()
 add_executable(test_motion_roadmap test_roadmap.cpp)
 target_link_libraries(test_motion_roadmap PRIVATE vantage::motion_core GTest::gtest_main vantage::warnings)
 gtest_discover_tests(test_motion_roadmap TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 60)
+
+# Planner tests in the default scenes: need the scanner and the simulated arm.
+if(TARGET vantage::sensor_sim_core AND TARGET vantage::arm_sim_core AND TARGET vantage::robot)
+  add_executable(test_motion_planner test_planner.cpp)
+  target_link_libraries(test_motion_planner PRIVATE vantage::motion_core vantage::sensor_sim_core
+                        vantage::arm_sim_core vantage::robot vantage::scene vantage::map GTest::gtest_main
+                        vantage::warnings)
+  gtest_discover_tests(test_motion_planner TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
+endif()

@@ -4,6 +4,8 @@
 // with the robot's start volume), and the motion side exactly as the node runs it (a replica fed
 // by deltas, MapChecker, Roadmap, MotionPlanner). Only the scanner touches the ground truth.
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -88,9 +90,68 @@ struct SimHarness {
     const BrickChange change = checker.summarize(delta);
     auto r = replica.on_delta(delta);
     if (!r) throw std::runtime_error(r.error().describe());
+    checker.refresh(change);
     last_update = roadmap.update(change);
     last_update_s = last_update.seconds;
   }
+
+  // The robot's own volume at q is free (it stands there): what mapping seeds at the start; the
+  // tests also use it for configurations they place the robot at to build map knowledge.
+  // Map knowledge "seeded by hand" for tests: the robot's volumes at configurations it could
+  // stand at (spheres + margin) become free, except voxels within a voxel of the ground-truth
+  // surfaces (so the seeded free space is truly free). One version step, like a scan.
+  void seed_robot_volumes(const std::vector<Joints>& qs, double margin_m = 0.01) {
+    const auto& spec = primary.spec();
+    if (truth_occupied_.empty()) rasterize_truth();
+    std::vector<std::uint32_t> misses;
+    for (const auto& q : qs)
+      for (const auto& s : spheres(q)) {
+        const double r = s.radius_m + margin_m;
+        const Eigen::Vector3i lo = spec.key_at(s.center_m - Eigen::Vector3d::Constant(r));
+        const Eigen::Vector3i hi = spec.key_at(s.center_m + Eigen::Vector3d::Constant(r));
+        for (int z = lo.z(); z <= hi.z(); ++z)
+          for (int y = lo.y(); y <= hi.y(); ++y)
+            for (int x = lo.x(); x <= hi.x(); ++x) {
+              const Eigen::Vector3i key(x, y, z);
+              if (!spec.contains(key) || (spec.center(key) - s.center_m).norm() > r) continue;
+              const std::uint32_t i = spec.index(key);
+              if (!truth_occupied_[i]) misses.push_back(i);
+            }
+      }
+    std::sort(misses.begin(), misses.end());
+    misses.erase(std::unique(misses.begin(), misses.end()), misses.end());
+    apply(primary.update({}, misses));
+  }
+
+  // Ground-truth surface voxels, dilated by one voxel (test seeding only; planners never see it).
+  void rasterize_truth() {
+    const auto& spec = primary.spec();
+    truth_occupied_.assign(spec.voxel_count(), 0);
+    std::vector<const scene::Body*> bodies{&scene.world.object};
+    for (const auto& b : scene.world.obstacles) bodies.push_back(&b);
+    const double step = 0.4 * spec.voxel_m;
+    for (const auto* b : bodies) {
+      const auto& m = b->mesh_world;
+      for (const auto& t : m.triangles) {
+        const Eigen::Vector3d a = m.vertices[t[0]].cast<double>(), e1 = m.vertices[t[1]].cast<double>() - a,
+                              e2 = m.vertices[t[2]].cast<double>() - a;
+        const int n1 = std::max(1, static_cast<int>(std::ceil(e1.norm() / step)));
+        const int n2 = std::max(1, static_cast<int>(std::ceil(e2.norm() / step)));
+        for (int i = 0; i <= n1; ++i)
+          for (int j = 0; j <= n2 - i * n2 / n1; ++j) {
+            const Eigen::Vector3d p = a + e1 * (double(i) / n1) + e2 * (double(j) / n2);
+            const Eigen::Vector3i k = spec.key_at(p);
+            for (int dz = -1; dz <= 1; ++dz)
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                  const Eigen::Vector3i kk = k + Eigen::Vector3i(dx, dy, dz);
+                  if (spec.contains(kk)) truth_occupied_[spec.index(kk)] = 1;
+                }
+          }
+      }
+    }
+  }
+  std::vector<std::uint8_t> truth_occupied_;
 
   // One simulated scan from configuration q, integrated and forwarded as a delta.
   map::ScanStats scan_at(const Joints& q) {

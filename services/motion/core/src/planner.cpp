@@ -51,7 +51,7 @@ JointTrajectory time_parametrize(std::span<const Joints> path, const kinematics:
       double seg = 0.0;
       for (int j = 0; j < 6; ++j)
         seg = std::max(seg, std::abs(path[i][j] - path[i - 1][j]) / (speed_scale * limits.max_velocity_rad_s[j]));
-      time += seg;
+      time += std::max(seg, 1e-3);  // times strictly increase even for a repeated point
     }
     t.positions_rad.push_back(path[i]);
     t.time_from_start_s.push_back(time);
@@ -162,7 +162,8 @@ struct MotionPlanner::Simplifier {
 MotionPlanner::MotionPlanner(const kinematics::ArmModel& arm, const MapChecker& checker, Roadmap& roadmap,
                              const sensor_model::SensorSpec& sensor, PlannerSettings settings)
     : arm_(arm), checker_(checker), roadmap_(roadmap), sensor_(sensor), settings_(settings),
-      simplifier_(std::make_unique<Simplifier>(checker, arm.limits())) {}
+      simplifier_(std::make_unique<Simplifier>(checker, arm.limits())),
+      rays_(std::make_unique<sensor_model::RayTable>(sensor)) {}
 
 MotionPlanner::~MotionPlanner() = default;
 
@@ -175,6 +176,10 @@ bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
 }
 
 std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
+  // Drop repeated points (a goal equal to a node, a start equal to the goal).
+  path.erase(std::unique(path.begin(), path.end(), [](const Joints& a, const Joints& b) { return (a - b).norm() < 1e-12; }),
+             path.end());
+  if (path.size() == 1) path.push_back(path.front());
   if (settings_.simplify && path.size() > 2) {
     og::PathGeometric p = to_ompl(simplifier_->si, path);
     auto& ps = simplifier_->simplifier;
@@ -210,6 +215,27 @@ std::vector<std::pair<Joints, double>> MotionPlanner::goals_for_view(const ViewG
   }
   if (ik_status) *ik_status = status;
   return out;
+}
+
+std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size_t count) {
+  ompl::RNG rng(settings_.seed + static_cast<std::uint32_t>(++explore_round_));
+  std::vector<Joints> local{center};
+  const auto& lim = arm_.limits();
+  const Joints& lever = checker_.robot().lever_arms_m();
+  for (std::size_t i = 0; i < count; ++i) {
+    // Link travel of a few centimetres to a few decimetres, spread over all joints or over the
+    // wrist only (early on only small motions, mostly of the wrist, stay in known space).
+    const double travel_m = settings_.local_travel_m / static_cast<double>(1u << (i % 4));
+    const bool wrist_only = (i / 4) % 2 == 0;
+    const int first = wrist_only ? 3 : 0;
+    Joints q = center;
+    for (int j = first; j < 6; ++j) {
+      const double sigma = travel_m / (std::max(lever[j], 0.05) * std::sqrt(6.0 - first));
+      q[j] = std::clamp(rng.gaussian(center[j], sigma), lim.lower_rad[j], lim.upper_rad[j]);
+    }
+    local.push_back(q);
+  }
+  return local;
 }
 
 Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal> views) {
@@ -282,6 +308,32 @@ Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal>
     std::vector<Joints> qs;
     for (const auto& g : free_goals) qs.push_back(g.first);
     auto res = roadmap_.query(start, qs, deadline);
+    if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0) {
+      // Densify where this query needs it (around the start and the nearest goals), then retry:
+      // the free goals themselves join the roadmap (Algorithm 2: "Add q_g to the Roadmap").
+      std::vector<Joints> local = local_samples(start, settings_.query_local_samples);
+      for (std::size_t g = 0; g < std::min<std::size_t>(qs.size(), 3); ++g) {
+        auto around = local_samples(qs[g], settings_.query_local_samples);
+        local.insert(local.end(), around.begin(), around.end());
+      }
+      roadmap_.add_samples(local);
+      res = roadmap_.query(start, qs, deadline);
+    }
+    if (!res && res.error() != QueryFailure::kTimeout && settings_.rrt_fallback_s > 0.0) {
+      // OMPL's RRTConnect in the same known free space for the nearest goals; its vertices join the
+      // roadmap so that the next query finds the way directly.
+      const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+      for (std::size_t g = 0; g < std::min<std::size_t>(qs.size(), 2) && left > 0.05; ++g) {
+        RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, qs[g], std::min(settings_.rrt_fallback_s, left / 2), false);
+        if (!rrt.solved) continue;
+        roadmap_.add_samples(rrt.path);
+        QueryResult q;
+        q.path = std::move(rrt.path);
+        q.goal_index = g;
+        res = std::move(q);
+        break;
+      }
+    }
     if (!res) {
       rep.status = res.error() == QueryFailure::kTimeout ? PlanStatus::kTimeout : PlanStatus::kUnreachable;
       rep.reason = std::string(to_string(res.error()));
@@ -344,17 +396,7 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
   // Where the map is known first is around the robot: densify the roadmap there (SBIC-PRM's
   // samples near the sensed free space), so that reachable candidates exist from the first scan.
   if (settings_.local_samples > 0) {
-    ompl::RNG rng(settings_.seed + static_cast<std::uint32_t>(++explore_round_));
-    std::vector<Joints> local{start};
-    const auto& lim = arm_.limits();
-    for (std::size_t i = 0; i < settings_.local_samples; ++i) {
-      // Several scales: early on only small motions stay in the known volume.
-      const double sigma = settings_.local_sigma_rad / static_cast<double>(1u << (i % 4));
-      Joints q;
-      for (int j = 0; j < 6; ++j)
-        q[j] = std::clamp(rng.gaussian(start[j], sigma), lim.lower_rad[j], lim.upper_rad[j]);
-      local.push_back(q);
-    }
+    std::vector<Joints> local = local_samples(start, settings_.local_samples);
     roadmap_.add_samples(local);
   }
 
@@ -421,8 +463,12 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     std::size_t seen;
   };
   std::vector<Scored> scored;
+  bool scoring_timed_out = false;
   for (std::size_t node : cand) {
-    if (Clock::now() > deadline) break;
+    if (Clock::now() > deadline) {
+      scoring_timed_out = true;
+      break;
+    }
     const geometry::Pose T = arm_.forward(roadmap_.sample(node));
     if (geometry::translation_distance(T, T_start) < settings_.min_view_change_m &&
         geometry::rotation_angle(T, T_start) < settings_.min_view_change_rad)
@@ -443,8 +489,9 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
       gain += it.w;
       ++seen;
     }
-    gain += settings_.unknown_voxel_weight *
-            static_cast<double>(checker_.map().count_unknown_visible(T, sensor_, settings_.visibility_ray_stride));
+    map::VisibilityOptions vis;
+    vis.ray_stride = settings_.visibility_ray_stride;
+    gain += settings_.unknown_voxel_weight * static_cast<double>(checker_.map().count_unknown_visible(T, *rays_, vis));
     if (gain > 0.0) scored.push_back({node, gain, seen});
   }
   std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
@@ -465,6 +512,11 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     plan.gain_items = s.seen;
     plan.length_rad = path_length(path);
     plan.path = std::move(path);
+    return done(plan);
+  }
+  if (scoring_timed_out) {
+    plan.status = PlanStatus::kTimeout;
+    plan.reason = "time budget spent while scoring exploration views";
     return done(plan);
   }
   plan.status = PlanStatus::kNothingToExplore;

@@ -156,12 +156,6 @@ struct Roadmap::Impl {
       return;
     }
     ++st.edges_checked;
-    if (ed.self < 0) ed.self = checker.motion_self_collision(samples[ed.a].q, samples[ed.b].q) ? 1 : 0;
-    if (ed.self == 1) {
-      ed.state = EdgeState::kBlocked;
-      if (before == EdgeState::kFree) ++st.edges_lost;
-      return;
-    }
     touched.clear();
     const CheckResult r = checker.check_motion(samples[ed.a].q, samples[ed.b].q, &touched);
     switch (r.status) {
@@ -171,6 +165,12 @@ struct Roadmap::Impl {
         ed.blocker = r.blocker_point_m;
         break;
       case Status::kOccupied: ed.state = EdgeState::kBlocked; break;
+    }
+    // Self-collision never changes: checked once, and only for edges free in the map (the costly
+    // mesh test is skipped for the many edges that wait in unknown space).
+    if (ed.state == EdgeState::kFree) {
+      if (ed.self < 0) ed.self = checker.motion_self_collision(samples[ed.a].q, samples[ed.b].q) ? 1 : 0;
+      if (ed.self == 1) ed.state = EdgeState::kBlocked;
     }
     if (ed.state != EdgeState::kBlocked) watch(e | kEdgeBit, ed.epoch, touched);
     if (before == EdgeState::kFree && ed.state != EdgeState::kFree) ++st.edges_lost;
@@ -319,6 +319,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   UpdateStats st;
   m.begin_round();
   std::vector<std::uint32_t> sq, eq;
+  std::vector<std::pair<std::uint32_t, BrickId>> suspects;  // free items in lost-free bricks
   auto scan = [&](BrickId b, bool lost_free) {
     if (b >= m.watchers.size()) return;
     auto& list = m.watchers[b];
@@ -330,7 +331,12 @@ UpdateStats Roadmap::update(const BrickChange& change) {
       if (is_edge) {
         const auto& ed = m.edges[id];
         stale = ed.epoch != w.epoch || ed.state == EdgeState::kBlocked || ed.state == EdgeState::kInactive;
-        fire = !stale && (ed.state == EdgeState::kWaiting || lost_free);
+        if (!stale && lost_free && ed.state == EdgeState::kFree) {
+          suspects.emplace_back(w.item, b);  // tested below; the entry stays
+          list[keep++] = w;
+          continue;
+        }
+        fire = !stale && ed.state == EdgeState::kWaiting;
         if (fire && m.edge_stamp[id] != m.stamp) {
           m.edge_stamp[id] = m.stamp;
           eq.push_back(id);
@@ -338,7 +344,12 @@ UpdateStats Roadmap::update(const BrickChange& change) {
       } else {
         const auto& s = m.samples[id];
         stale = s.epoch != w.epoch || s.state == SampleState::kDropped;
-        fire = !stale && (s.state == SampleState::kWaiting || lost_free);
+        if (!stale && lost_free && s.state == SampleState::kNode) {
+          suspects.emplace_back(w.item, b);
+          list[keep++] = w;
+          continue;
+        }
+        fire = !stale && s.state == SampleState::kWaiting;
         if (fire && m.sample_stamp[id] != m.stamp) {
           m.sample_stamp[id] = m.stamp;
           sq.push_back(id);
@@ -353,6 +364,38 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   // Bricks that lost free voxels fire free items as well as waiting ones.
   for (BrickId b : change.lost_free) scan(b, true);
   for (BrickId b : change.changed) scan(b, false);
+  // Free items near voxels that stopped being free: test against those voxels only.
+  std::sort(suspects.begin(), suspects.end());
+  suspects.erase(std::unique(suspects.begin(), suspects.end()), suspects.end());
+  std::vector<Eigen::Vector3f> voxels;
+  for (std::size_t i = 0; i < suspects.size();) {
+    const std::uint32_t item = suspects[i].first;
+    voxels.clear();
+    for (; i < suspects.size() && suspects[i].first == item; ++i) {
+      const BrickId b = suspects[i].second;
+      auto it = std::lower_bound(change.lost_voxels.begin(), change.lost_voxels.end(), b,
+                                 [](const auto& v, BrickId x) { return v.first < x; });
+      for (; it != change.lost_voxels.end() && it->first == b; ++it) voxels.push_back(it->second);
+    }
+    ++st.free_items_tested;
+    const bool is_edge = (item & kEdgeBit) != 0;
+    const std::uint32_t id = item & ~kEdgeBit;
+    // Without the voxel list (a change built by hand) every suspect is fully re-checked.
+    if (is_edge) {
+      const auto& ed = m.edges[id];
+      if (change.lost_voxels.empty() || m.checker.motion_touches(m.samples[ed.a].q, m.samples[ed.b].q, voxels)) {
+        if (m.edge_stamp[id] != m.stamp) {
+          m.edge_stamp[id] = m.stamp;
+          eq.push_back(id);
+        }
+      }
+    } else if (change.lost_voxels.empty() || m.checker.config_touches(m.samples[id].q, voxels)) {
+      if (m.sample_stamp[id] != m.stamp) {
+        m.sample_stamp[id] = m.stamp;
+        sq.push_back(id);
+      }
+    }
+  }
   m.process(sq, eq, st);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;

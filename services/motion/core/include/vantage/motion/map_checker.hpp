@@ -27,6 +27,8 @@ class MapChecker final : public WorkspaceChecker {
 
   CheckResult check_config(const Joints& q, std::vector<BrickId>* touched) const override;
   CheckResult check_motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched) const override;
+  bool config_touches(const Joints& q, std::span<const Eigen::Vector3f> voxels) const override;
+  bool motion_touches(const Joints& a, const Joints& b, std::span<const Eigen::Vector3f> voxels) const override;
   bool self_collision(const Joints& q) const override;
   bool motion_self_collision(const Joints& a, const Joints& b) const override;
   std::size_t brick_count() const override { return brick_count_; }
@@ -34,6 +36,10 @@ class MapChecker final : public WorkspaceChecker {
   /// The bricks `delta` changes, and those where a free voxel stops being free. Call it BEFORE
   /// applying the delta to the map (it reads the old states).
   BrickChange summarize(const map::MapDelta& delta) const;
+  /// Refreshes the checker's per-brick voxel masks AFTER the delta was applied to the map (then
+  /// hand the change to Roadmap::update). refresh_all() after loading a snapshot.
+  void refresh(const BrickChange& change);
+  void refresh_all();
 
   const map::OccupancyMap& map() const { return map_; }
   const kinematics::RobotCollisionModel& robot() const { return robot_; }
@@ -49,7 +55,20 @@ class MapChecker final : public WorkspaceChecker {
   CheckResult check_spheres(const Joints& q, std::vector<BrickId>* touched) const;
   void add_overlapped(const map::Sphere& s, std::vector<BrickId>& out) const;
 
+  // Per brick, bit (x + 8 y) of word z: non-free voxels, occupied voxels (outside the grid counts
+  // as unknown). The robot's spheres are tested row by row against them: a wholly free brick
+  // costs one test, a mixed one a few dozen word operations instead of 512 voxel reads.
+  struct BrickMask {
+    std::uint64_t nonfree[8];
+    std::uint64_t occupied[8];
+  };
+  void refresh_brick(BrickId b);
+  // Map status of one sphere; on unknown, the blocker voxel's brick and centre.
+  Status sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point) const;
+
   const map::OccupancyMap& map_;
+  std::vector<BrickMask> masks_;
+  std::vector<std::uint8_t> any_nonfree_;
   const kinematics::RobotCollisionModel& robot_;
   double step_m_;
   Eigen::Vector3i brick_dims_;

@@ -55,6 +55,7 @@ struct PlannerSettings {
   bool simplify = true;              ///< OMPL shortcutting, every motion checked in known free space
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
+  double rrt_fallback_s = 0.5;       ///< when the roadmap has no path: RRTConnect per goal (2 nearest), s; 0: off
   // Exploration gain (see README): sum of weights of unknown items the scan would see.
   std::size_t explore_candidates = 96;  ///< reachable nodes scored (seeded subset when more)
   double goal_weight = 10.0;            ///< an unknown IK goal of a requested view
@@ -63,7 +64,8 @@ struct PlannerSettings {
   double min_view_change_m = 0.05;      ///< exploration views must move the sensor this far ...
   double min_view_change_rad = 0.17;    ///< ... or turn it this much
   std::size_t local_samples = 120;      ///< samples added around the start per exploration request
-  double local_sigma_rad = 0.35;        ///< their Gaussian spread per joint, rad
+  std::size_t query_local_samples = 24; ///< added around start and goals when a first query fails
+  double local_travel_m = 0.4;          ///< their largest typical link travel (scales /1, /2, /4, /8), m
   std::uint32_t seed = 7;
 };
 
@@ -114,6 +116,8 @@ class MotionPlanner {
 
  private:
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
+  // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
+  std::vector<Joints> local_samples(const Joints& center, std::size_t count);
 
   const kinematics::ArmModel& arm_;
   const MapChecker& checker_;
@@ -123,6 +127,7 @@ class MotionPlanner {
   struct Simplifier;
   std::unique_ptr<Simplifier> simplifier_;
   std::uint32_t explore_round_ = 0;
+  std::unique_ptr<sensor_model::RayTable> rays_;
 };
 
 /// OMPL's RRTConnect with the same validity (map + self-collision through `checker`), for the

@@ -45,10 +45,14 @@ struct RoadmapStats {
 struct BrickChange {
   std::vector<BrickId> changed;    ///< bricks where any voxel changed state
   std::vector<BrickId> lost_free;  ///< bricks where a voxel that was free became unknown or occupied
+  /// Those voxels (brick, world centre), sorted by brick: free items in a lost_free brick are
+  /// first tested against just these voxels and fully re-checked only when they touch one.
+  std::vector<std::pair<BrickId, Eigen::Vector3f>> lost_voxels;
 };
 
 struct UpdateStats {
   std::size_t samples_checked = 0, edges_checked = 0;
+  std::size_t free_items_tested = 0;  ///< free nodes/edges tested against lost-free voxels only
   std::size_t nodes_added = 0, nodes_lost = 0, samples_dropped = 0;
   std::size_t edges_freed = 0, edges_lost = 0;
   double seconds = 0.0;

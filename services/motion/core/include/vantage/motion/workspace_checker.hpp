@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <vector>
 
 namespace vantage::motion {
@@ -48,6 +49,14 @@ class WorkspaceChecker {
   /// Self-collision of one configuration and along a -> b (same sampling as check_motion).
   virtual bool self_collision(const Joints& q) const = 0;
   virtual bool motion_self_collision(const Joints& a, const Joints& b) const = 0;
+
+  /// Whether the robot's volume at q (or swept along a -> b) touches any of the voxels with the
+  /// given centres: the cheap test of a free item against voxels that stopped being free. The
+  /// default says yes (the item is then fully re-checked).
+  virtual bool config_touches(const Joints& /*q*/, std::span<const Eigen::Vector3f> /*voxels*/) const { return true; }
+  virtual bool motion_touches(const Joints& /*a*/, const Joints& /*b*/, std::span<const Eigen::Vector3f> /*voxels*/) const {
+    return true;
+  }
 
   /// Number of bricks (ids are 0 .. brick_count()-1).
   virtual std::size_t brick_count() const = 0;

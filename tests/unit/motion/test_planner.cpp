@@ -1,0 +1,180 @@
+// Planner safety, success rate and exploration in the default scenes, with maps built by
+// integrating simulated scans and every returned path executed by the simulated arm against the
+// ground truth. Seeded; prints the figures the issue asks for.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include "sim_harness.hpp"
+#include "vantage/arm_sim/arm_simulator.hpp"
+
+namespace vantage::motion::test {
+namespace {
+
+std::vector<geometry::TriangleMesh> ground_truth(const scene::Scene& s, std::vector<std::string>& names) {
+  std::vector<geometry::TriangleMesh> out{s.world.object.mesh_world};
+  names = {s.world.object.name};
+  for (const auto& b : s.world.obstacles) {
+    out.push_back(b.mesh_world);
+    names.push_back(b.name);
+  }
+  return out;
+}
+
+arm_sim::ArmSimSettings exact_arm() {
+  arm_sim::ArmSimSettings s;
+  s.encoder.calibration_offset_rad = Joints::Zero();
+  s.encoder.noise_sigma_rad = 0.0;
+  return s;
+}
+
+struct Execution {
+  bool reached = false;
+  bool collision = false;
+  std::string reason;
+};
+
+Execution execute(arm_sim::ArmSimulator& sim, const SimHarness& h, const std::vector<Joints>& path) {
+  const JointTrajectory t = time_parametrize(path, h.arm.limits(), 0.5);
+  arm_sim::Trajectory traj;
+  for (std::size_t i = 0; i < t.positions_rad.size(); ++i) {
+    arm_sim::TrajectoryPoint p;
+    p.positions_rad = t.positions_rad[i];
+    p.time_from_start_s = t.time_from_start_s[i];
+    traj.points.push_back(p);
+  }
+  const arm_sim::MotionReport r = sim.execute(traj);
+  return {r.outcome == arm_sim::MotionOutcome::kReached, r.outcome == arm_sim::MotionOutcome::kCollision, r.reason};
+}
+
+// Independent of MapChecker: the map's own sphere query along the path at half its step.
+bool known_free_independent(const SimHarness& h, const std::vector<Joints>& path) {
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const double d = h.robot.max_displacement_m(path[i - 1], path[i]);
+    const int n = std::max(1, static_cast<int>(std::ceil(d / (0.5 * h.checker.step_m()))));
+    for (int k = 0; k <= n; ++k) {
+      const Joints q = path[i - 1] + (path[i] - path[i - 1]) * (static_cast<double>(k) / n);
+      if (h.replica.map().spheres(h.spheres(q)) != map::VolumeStatus::kFree) return false;
+      if (h.robot.self_collision(q)) return false;
+    }
+  }
+  return true;
+}
+
+// Map knowledge "seeded by hand" from the simulation: the robot's volumes at `configs` random
+// ground-truth-free configurations (as if it had stood there: a robot occupies only free space),
+// one delta, then `scans` simulated scans from some of them. The configurations join the
+// roadmap (places the robot has been). Returns them.
+std::vector<Joints> add_knowledge(SimHarness& h, const arm_sim::WorldCollision& truth, std::mt19937& rng, int configs,
+                                  int scans) {
+  std::vector<Joints> qs;
+  const auto& lim = h.arm.limits();
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  while (static_cast<int>(qs.size()) < configs) {
+    Joints q;
+    for (int j = 0; j < 6; ++j) q[j] = lim.lower_rad[j] + u(rng) * (lim.upper_rad[j] - lim.lower_rad[j]);
+    if (truth.in_collision(q) || h.robot.self_collision(q)) continue;
+    qs.push_back(q);
+  }
+  h.seed_robot_volumes(qs);
+  h.roadmap.add_samples(qs);
+  for (int s = 0; s < scans; ++s) h.scan_at(qs[rng() % qs.size()]);
+  return qs;
+}
+
+struct Tally {
+  int queries = 0, ok = 0, unsafe = 0, collisions = 0, rejected = 0, reachable_failures = 0;
+  std::map<std::string, int> reasons;
+};
+
+void run_scene(const std::string& name, std::uint32_t seed, Tally& tally) {
+  RoadmapSettings rs;
+  rs.sample_count = 2500;
+  rs.seed = seed;
+  PlannerSettings ps;
+  ps.time_budget_s = 5.0;
+  SimHarness h(name, rs, ps);
+  std::vector<std::string> names;
+  auto meshes = ground_truth(h.scene, names);
+  const arm_sim::WorldCollision truth(h.arm, meshes, names);
+  arm_sim::ArmSimulator sim(h.arm, meshes, names, exact_arm(), h.q_initial);
+  std::mt19937 rng(seed);
+  h.scan_at(h.q_initial);
+  Joints start = h.q_initial;
+  std::vector<Joints> visited;
+  for (const auto& [configs, scans] : {std::pair{60, 4}, std::pair{150, 8}, std::pair{300, 12}}) {
+    const auto added = add_knowledge(h, truth, rng, configs, scans);
+    visited.insert(visited.end(), added.begin(), added.end());
+    const auto st = h.roadmap.stats();
+    int stage_ok = 0;
+    for (int k = 0; k < 36; ++k) {
+      // Views the arm can take: half at places it has been, half at new ground-truth-free places.
+      Joints q;
+      if (k % 2 == 0) {
+        q = visited[rng() % visited.size()];
+      } else {
+        do {
+          for (int j = 0; j < 6; ++j)
+            q[j] = std::uniform_real_distribution<double>(h.arm.limits().lower_rad[j], h.arm.limits().upper_rad[j])(rng);
+        } while (truth.in_collision(q));
+      }
+      const ViewGoal view{h.arm.forward(q), true};
+      const Plan plan = h.planner.plan_to_views(start, std::span<const ViewGoal>(&view, 1));
+      ++tally.queries;
+      if (plan.status == PlanStatus::kOk) {
+        ++tally.ok;
+        ++stage_ok;
+        if (!known_free_independent(h, plan.path)) ++tally.unsafe;
+        const Execution e = execute(sim, h, plan.path);
+        if (!e.reached) {
+          ++(e.collision ? tally.collisions : tally.rejected);
+          ADD_FAILURE() << name << ": executed path not reached: " << e.reason;
+          start = sim.true_joints();
+        } else {
+          start = plan.path.back();
+        }
+        continue;
+      }
+      ++tally.reasons[std::string(to_string(plan.status))];
+      if (plan.status != PlanStatus::kUnreachable && plan.status != PlanStatus::kTimeout) continue;
+      // Oracle: is some free goal of this view reachable in the known free space at all?
+      int tried = 0;
+      for (const auto& [qg, roll] : h.planner.goals_for_view(view, start)) {
+        if (h.checker.check_config(qg, nullptr).status != Status::kFree || h.checker.self_collision(qg)) continue;
+        if (++tried > 2) break;
+        const RrtResult r = rrt_connect(h.checker, h.arm.limits(), start, qg, 1.0, false);
+        if (r.solved) {
+          ++tally.reachable_failures;
+          ++tally.reasons["  of which RRTConnect reached: " + std::string(to_string(plan.status))];
+          break;
+        }
+      }
+    }
+    const int stage = configs;
+    std::printf("[%s] stage %d configurations: %zu nodes, %zu free edges, %zu waiting; %d/36 planned\n", name.c_str(),
+                stage, st.nodes, st.free_edges, st.waiting, stage_ok);
+  }
+}
+
+TEST(MotionPlanner, SafetyAndSuccessOverSeededQueries) {
+  Tally tally;
+  run_scene("bunny", 11, tally);
+  run_scene("chair", 12, tally);
+  const int reachable = tally.ok + tally.reachable_failures;
+  std::printf("queries %d, planned %d, unsafe %d, executed with collision %d, rejected by the arm %d; success on "
+              "reachable goals %d/%d (%.1f %%)\n",
+              tally.queries, tally.ok, tally.unsafe, tally.collisions, tally.rejected, tally.ok, reachable,
+              reachable ? 100.0 * tally.ok / reachable : 0.0);
+  for (const auto& [reason, n] : tally.reasons) std::printf("  failure: %-60s %d\n", reason.c_str(), n);
+  EXPECT_GE(tally.queries, 200);
+  EXPECT_EQ(tally.unsafe, 0);
+  EXPECT_EQ(tally.collisions, 0);
+  EXPECT_EQ(tally.rejected, 0);
+  EXPECT_GT(tally.ok, 20);
+  EXPECT_GE(tally.ok, 0.97 * reachable);
+}
+
+}  // namespace
+}  // namespace vantage::motion::test
