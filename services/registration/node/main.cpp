@@ -1,0 +1,61 @@
+// vantage_registration: the object model S. Registers each range image against it (seeded with
+// the reported pose), publishes RegisteredScan and ModelUpdate, writes <out>/model/cloud.ply,
+// cloud.pcd and mesh.ply at shutdown and on SIGUSR1.
+//   vantage_registration --scene bunny [--out DIR] [--domain N] [--run-id R] [--on-failure hold_back|fuse_at_reported|discard]
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+
+#include "convert.hpp"
+#include "registration_node.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/scene/scene.hpp"
+
+using namespace vantage;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Vantage registration: ICP against the object model, fusion, mesh output"};
+  std::string scene_arg, out_dir, run_id, policy = "hold_back";
+  int domain = -1;
+  long long seed = 0;
+  double voxel_m = 0.003;
+  app.add_option("--scene", scene_arg, "scene file or name (config/scenes/<name>.yaml)")->required();
+  app.add_option("--out", out_dir, "run output folder: the model goes to <out>/model/");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--run-id", run_id, "run id for message headers");
+  app.add_option("--seed", seed, "unused (the launcher passes it to every service)");
+  app.add_option("--on-failure", policy, "hold_back | fuse_at_reported | discard");
+  app.add_option("--voxel", voxel_m, "model voxel edge in metres");
+  CLI11_PARSE(app, argc, argv);
+  auto log = logging::get("registration");
+  try {
+    // Planners' knowledge only: the setup (ROI, sensor), never the scene's bodies.
+    const scene::SceneSetup setup = scene::load_scene_setup(scene::resolve_scene_path(scene_arg));
+    registration::RegistrarSettings settings;
+    settings.model.roi = registration::node::roi_box(setup.roi);
+    settings.model.voxel_m = voxel_m;
+    if (policy == "hold_back") settings.on_failure = registration::FailurePolicy::kHoldBack;
+    else if (policy == "fuse_at_reported") settings.on_failure = registration::FailurePolicy::kFuseAtReported;
+    else if (policy == "discard") settings.on_failure = registration::FailurePolicy::kDiscard;
+    else throw ConfigError("--on-failure: unknown policy '" + policy + "'");
+    if (auto ok = settings.validate(); !ok) throw ConfigError(setup.file.string() + ": registration settings: " + ok.error().message);
+    registration::node::NodeSettings node;
+    node.run_id = run_id;
+    if (!out_dir.empty()) node.out_dir = out_dir;
+
+    dds::install_signal_handlers();
+    registration::node::install_request_signal();
+    dds::Participant participant(dds::ParticipantOptions().with_name("registration").with_domain(domain));
+    registration::node::RegistrationNode n(participant, settings, node);
+    log->info("scene {}: ROI [{:.3f} {:.3f} {:.3f}]..[{:.3f} {:.3f} {:.3f}], voxel {} m, domain {}, model v{}; ready", setup.name,
+              settings.model.roi.min_m.x(), settings.model.roi.min_m.y(), settings.model.roi.min_m.z(), settings.model.roi.max_m.x(),
+              settings.model.roi.max_m.y(), settings.model.roi.max_m.z(), voxel_m, participant.domain_id(),
+              n.registrar().model().version());
+    n.run();
+    log->info("stopping: model v{}, {} points", n.registrar().model().version(), n.registrar().model().size());
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "vantage_registration: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
