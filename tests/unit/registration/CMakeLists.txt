@@ -10,6 +10,8 @@ add_executable(registration_unit_tests
   bunny_run_test.cpp
   icp_test.cpp
   checks_test.cpp
-  output_test.cpp)
-target_link_libraries(registration_unit_tests PRIVATE registration_test_support evaluator_core GTest::gtest_main vantage::warnings)
+  output_test.cpp
+  scene_run_test.cpp)
+target_link_libraries(registration_unit_tests PRIVATE registration_test_support evaluator_core arm_sim_core
+                      vantage::robot GTest::gtest_main vantage::warnings)
 gtest_discover_tests(registration_unit_tests PROPERTIES LABELS unit TIMEOUT 180 ENVIRONMENT OMP_WAIT_POLICY=passive)
