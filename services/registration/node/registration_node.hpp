@@ -33,6 +33,7 @@ class RegistrationNode {
   /// Writes cloud.ply, cloud.pcd and mesh.ply now (logged on failure).
   void write_outputs();
   const Registrar& registrar() const { return registrar_; }
+  dds::WaitLoop& loop() { return loop_; }
 
  private:
   void on_image(const msg::RangeImage& m);
