@@ -164,6 +164,8 @@ int main(int argc, char** argv) {
   const std::vector<std::string> common = {"--scene", scene_file.string(), "--out", out_dir.string(), "--domain",
                                            std::to_string(domain), "--run-id", run_id, "--seed", std::to_string(seed)};
 
+  // Registration's OpenMP threads must not spin-wait: on 2 cores they would starve every other process.
+  setenv("OMP_WAIT_POLICY", "passive", 0);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::printf("vantage: scene %s, method %s, run %s, DDS domain %d\n  output: %s\n", scene_name.c_str(),

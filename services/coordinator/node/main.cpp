@@ -39,8 +39,12 @@ int main(int argc, char** argv) {
     dds::install_signal_handlers();
     const scene::SceneSetup setup = scene::load_scene_setup(scene::resolve_scene_path(scene_arg));
     const kinematics::ArmModel arm = robot::make_arm(setup.robot, setup.file);
-    dds::Participant participant({.name = "coordinator", .domain_id = domain});
-    coordinator::DdsPipeline pipeline(participant, {.run_id = run_id, .method = method, .out_dir = out_dir}, &arm);
+    dds::Participant participant(dds::ParticipantOptions().with_name("coordinator").with_domain(domain));
+    coordinator::DdsPipelineOptions options;
+    options.run_id = run_id;
+    options.method = method;
+    options.out_dir = out_dir;
+    coordinator::DdsPipeline pipeline(participant, options, &arm);
 
     log->info("waiting for the services on domain {}", participant.domain_id());
     if (auto ok = pipeline.wait_for_services(coordinator::Seconds(30.0)); !ok) {
