@@ -2,7 +2,7 @@ if(NOT TARGET vantage::motion_core)
   return()
 endif()
 
-add_executable(test_motion_roadmap test_roadmap.cpp)
+add_executable(test_motion_roadmap test_roadmap.cpp test_map_checker.cpp)
 target_link_libraries(test_motion_roadmap PRIVATE vantage::motion_core GTest::gtest_main vantage::warnings)
 gtest_discover_tests(test_motion_roadmap TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 60)
 
@@ -13,4 +13,9 @@ if(TARGET vantage::sensor_sim_core AND TARGET vantage::arm_sim_core AND TARGET v
                         vantage::arm_sim_core vantage::robot vantage::scene vantage::map GTest::gtest_main
                         vantage::warnings)
   gtest_discover_tests(test_motion_planner TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
+  add_executable(test_motion_exploration test_exploration.cpp)
+  target_link_libraries(test_motion_exploration PRIVATE vantage::motion_core vantage::sensor_sim_core
+                        vantage::arm_sim_core vantage::robot vantage::scene vantage::map GTest::gtest_main
+                        vantage::warnings)
+  gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
 endif()

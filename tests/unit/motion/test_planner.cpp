@@ -49,14 +49,20 @@ Execution execute(arm_sim::ArmSimulator& sim, const SimHarness& h, const std::ve
   return {r.outcome == arm_sim::MotionOutcome::kReached, r.outcome == arm_sim::MotionOutcome::kCollision, r.reason};
 }
 
-// Independent of MapChecker: the map's own sphere query along the path at half its step.
+// Independent of MapChecker: the map's own sphere query along the path at a quarter of the check
+// step, with the spheres shrunk by half a step. What the planner guarantees: links move at most one
+// step between its checks, so every link point stays within half a step of a checked position, i.e.
+// inside its padded sphere shrunk by half a step (padding 1 cm > half the 1 cm step).
 bool known_free_independent(const SimHarness& h, const std::vector<Joints>& path) {
+  const double shrink = 0.5 * h.checker.step_m();
   for (std::size_t i = 1; i < path.size(); ++i) {
     const double d = h.robot.max_displacement_m(path[i - 1], path[i]);
-    const int n = std::max(1, static_cast<int>(std::ceil(d / (0.5 * h.checker.step_m()))));
+    const int n = std::max(1, static_cast<int>(std::ceil(d / (0.25 * h.checker.step_m()))));
     for (int k = 0; k <= n; ++k) {
       const Joints q = path[i - 1] + (path[i] - path[i - 1]) * (static_cast<double>(k) / n);
-      if (h.replica.map().spheres(h.spheres(q)) != map::VolumeStatus::kFree) return false;
+      auto spheres = h.spheres(q);
+      for (auto& s : spheres) s.radius_m = std::max(0.0, s.radius_m - shrink);
+      if (h.replica.map().spheres(spheres) != map::VolumeStatus::kFree) return false;
       if (h.robot.self_collision(q)) return false;
     }
   }

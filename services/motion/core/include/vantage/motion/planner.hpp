@@ -55,7 +55,7 @@ struct PlannerSettings {
   bool simplify = true;              ///< OMPL shortcutting, every motion checked in known free space
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
-  double rrt_fallback_s = 0.5;       ///< when the roadmap has no path: RRTConnect per goal (2 nearest), s; 0: off
+  double rrt_fallback_s = 1.0;       ///< when the roadmap has no path: RRTConnect per goal (2 nearest), s; 0: off
   // Exploration gain (see README): sum of weights of unknown items the scan would see.
   std::size_t explore_candidates = 96;  ///< reachable nodes scored (seeded subset when more)
   double goal_weight = 10.0;            ///< an unknown IK goal of a requested view
