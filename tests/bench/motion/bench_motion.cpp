@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--scene") == 0 && i + 1 < argc) scene = argv[++i];
   }
   RoadmapSettings rs;
-  rs.sample_count = short_run ? 2500 : 3500;
+  rs.sample_count = short_run ? 1500 : 3500;
   test::SimHarness h(scene, rs);
   std::vector<std::string> names{h.scene.world.object.name};
   std::vector<geometry::TriangleMesh> meshes{h.scene.world.object.mesh_world};
@@ -56,10 +56,10 @@ int main(int argc, char** argv) {
 
   // Map knowledge: robot volumes at visited configurations (they join the roadmap), scans.
   std::vector<Joints> visited;
-  for (int i = 0; i < (short_run ? 400 : 800); ++i) visited.push_back(random_free());
+  for (int i = 0; i < (short_run ? 300 : 800); ++i) visited.push_back(random_free());
   h.seed_robot_volumes(visited);
   h.roadmap.add_samples(visited);
-  for (int s = 0; s < 12; ++s) h.scan_at(visited[rng() % visited.size()]);
+  for (int s = 0; s < (short_run ? 4 : 12); ++s) h.scan_at(visited[rng() % visited.size()]);
   auto st = h.roadmap.stats();
   std::printf("scene %s: %zu samples, %zu nodes, %zu waiting, %zu free edges, %zu waiting edges, %zu watches\n",
               scene.c_str(), st.samples, st.nodes, st.waiting, st.free_edges, st.waiting_edges, st.watches);
@@ -82,14 +82,16 @@ int main(int argc, char** argv) {
     h.roadmap.rebuild();
     rebuild_ms = since(t_rebuild) * 1e3;
   }
-  std::printf("incremental update: median %.2f ms, max %.2f ms; full re-check of the same roadmap (%zu nodes): %.1f ms; ratio %.1fx\n",
-              pct(upd_ms, 0.5), pct(upd_ms, 1.0), st.nodes, rebuild_ms, rebuild_ms / std::max(1e-9, pct(upd_ms, 0.5)));
+  std::printf("incremental update (%zu nodes): median %.2f ms, max %.2f ms\n", st.nodes, pct(upd_ms, 0.5), pct(upd_ms, 1.0));
+  if (!short_run)
+    std::printf("full re-check of the same roadmap: %.1f ms; ratio full / incremental median %.1fx\n", rebuild_ms,
+                rebuild_ms / std::max(1e-9, pct(upd_ms, 0.5)));
 
   // 2. Path queries between known-free configurations, roadmap vs RRTConnect (same checker).
   std::vector<std::size_t> nodes;
   for (std::size_t i = 0; i < h.roadmap.sample_count(); ++i)
     if (h.roadmap.sample_state(i) == SampleState::kNode) nodes.push_back(i);
-  const int queries = short_run ? 20 : 100;
+  const int queries = short_run ? 10 : 100;
   std::vector<double> prm_ms, rrt_ms, prm_len, rrt_len;
   int prm_ok = 0, rrt_ok = 0, both = 0;
   for (int k = 0; k < queries; ++k) {
@@ -124,7 +126,10 @@ int main(int argc, char** argv) {
               both ? pl / both : 0.0);
   std::printf("%-22s %8d %12.3f %12.3f %16.3f\n", "OMPL RRTConnect", rrt_ok, pct(rrt_ms, 0.5), pct(rrt_ms, 0.9),
               both ? rl / both : 0.0);
-  std::printf("ratios RRTConnect / SBIC-PRM: time %.1fx (median), path length %.2fx   (*) over the %d queries both solved\n",
-              pct(rrt_ms, 0.5) / std::max(1e-9, pct(prm_ms, 0.5)), both ? rl / std::max(1e-9, pl) : 0.0, both);
+  if (prm_ok > 0 && both > 0)
+    std::printf("ratios RRTConnect / SBIC-PRM: time %.1fx (median), path length %.2fx   (*) over the %d queries both solved\n",
+                pct(rrt_ms, 0.5) / pct(prm_ms, 0.5), rl / pl, both);
+  else
+    std::printf("ratios: n/a (the roadmap solved %d of %d queries)\n", prm_ok, queries);
   return 0;
 }
