@@ -25,7 +25,7 @@ void StageTiming::add(double s) {
 
 MappingSettings MappingSettings::from_yaml(const config::Node& node) {
   node.expect_keys({"max_range_m", "clear_no_return", "bundle_width_voxels", "dedup_endpoints", "max_origin_outside_m", "threads",
-                    "prob_hit", "prob_miss", "clamp_min_prob", "clamp_max_prob", "occupied_prob", "self_filter_padding_m",
+                    "prob_hit", "prob_miss", "clamp_min_prob", "clamp_max_prob", "occupied_prob", "self_filter_padding_m", "seed_padding_m",
                     "use_registered_pose", "registered_pose_timeout_s", "snapshot_every_scans", "snapshot_period_s", "delta_zstd",
                     "seed_start_free", "final_map"});
   MappingSettings s;
@@ -44,6 +44,7 @@ MappingSettings MappingSettings::from_yaml(const config::Node& node) {
   lo.occupied_prob = node.get_or("occupied_prob", lo.occupied_prob, 0.01, 0.99);
   if (auto ok = lo.validate(); !ok) node.fail(ok.error().message);
   s.self_filter_padding_m = node.get_or("self_filter_padding_m", s.self_filter_padding_m, 0.0, 0.5);
+  s.seed_padding_m = node.get_or("seed_padding_m", s.seed_padding_m, 0.0, 0.5);
   s.use_registered_pose = node.get_or("use_registered_pose", s.use_registered_pose);
   s.registered_pose_timeout_s = node.get_or("registered_pose_timeout_s", s.registered_pose_timeout_s, 0.0, 600.0);
   if (node.has("snapshot_every_scans")) s.snapshot_every_scans = node["snapshot_every_scans"].as_int(0, 1000000);
@@ -75,6 +76,7 @@ Expected<UpdateOutcome> MappingCore::seed_free(const std::array<double, 6>& join
     if (!std::isfinite(q)) return fail(ErrorCode::kInvalidArgument, "seed_free: non-finite joint value");
   spheres_.clear();
   robot_spheres_(joints_rad, spheres_);
+  for (auto& sphere : spheres_) sphere.radius_m += settings_.seed_padding_m;
   const auto t0 = Clock::now();
   auto r = integrator_.seed_free(map_, spheres_);
   if (!r) return std::unexpected(r.error());

@@ -35,6 +35,10 @@ struct MappingSettings {
   double snapshot_period_s = 10.0;         ///< and at least this often after a change (0: never by time), s
   bool delta_zstd = true;                  ///< zstd inside the delta encoding
   bool seed_start_free = true;             ///< mark the robot's volume at its first joint state free
+  /// Added to the robot's spheres when seeding: seeding frees voxels whose centre is inside a
+  /// sphere, while planners count every voxel a sphere touches, so the seed must reach further
+  /// (at least one voxel) for the start configuration to be known free, plus room to move, m.
+  double seed_padding_m = 0.05;
   std::filesystem::path final_map;         ///< .bt/.ot written on shutdown and on request ("" = none)
 
   /// Reads the `mapping:` section (every key optional; unknown keys are errors). Throws ConfigError.
