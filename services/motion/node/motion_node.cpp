@@ -1,0 +1,256 @@
+#include "motion_node.hpp"
+
+#include <fmt/format.h>
+
+#include "vantage/dds/convert.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/robot/robot.hpp"
+
+namespace vantage::motion_node {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+map::GridSpec grid_of(const scene::Workspace& w) {
+  map::GridSpec g;
+  g.origin_m = w.origin_m;
+  g.voxel_m = w.voxel_m;
+  g.dims = w.dims();
+  return g;
+}
+
+msg::PlanStatus to_msg(motion::PlanStatus s) {
+  switch (s) {
+    case motion::PlanStatus::kOk: return msg::kPlanOk;
+    case motion::PlanStatus::kNoIk: return msg::kPlanNoIk;
+    case motion::PlanStatus::kGoalsInCollision:
+    case motion::PlanStatus::kGoalsUnknown: return msg::kPlanAllGoalsInCollision;
+    case motion::PlanStatus::kUnreachable: return msg::kPlanUnreachable;
+    case motion::PlanStatus::kTimeout: return msg::kPlanTimeout;
+    case motion::PlanStatus::kStartInvalid: return msg::kPlanStartInCollision;
+    case motion::PlanStatus::kInvalidRequest: return msg::kPlanBadRequest;
+    case motion::PlanStatus::kNothingToExplore: return msg::kPlanUnreachable;
+  }
+  return msg::kPlanFailed;
+}
+
+msg::GoalFailure goal_failure(motion::PlanStatus s) {
+  switch (s) {
+    case motion::PlanStatus::kOk: return msg::kGoalChosen;
+    case motion::PlanStatus::kNoIk: return msg::kGoalNoIk;
+    case motion::PlanStatus::kGoalsInCollision: return msg::kGoalInCollision;
+    case motion::PlanStatus::kGoalsUnknown: return msg::kGoalInUnknown;
+    case motion::PlanStatus::kUnreachable: return msg::kGoalUnreachable;
+    default: return msg::kGoalNotTried;
+  }
+}
+
+}  // namespace
+
+MotionNode::MotionNode(dds::Participant& participant, const scene::SceneSetup& setup, const NodeSettings& settings)
+    : settings_(settings),
+      setup_(setup),
+      arm_(robot::make_arm(setup.robot, setup.file)),
+      robot_(arm_),
+      replica_(grid_of(setup.workspace)),
+      checker_(replica_.map(), robot_),
+      roadmap_(checker_, arm_.limits().lower_rad, arm_.limits().upper_rad, settings.roadmap),
+      planner_(arm_, checker_, roadmap_, setup.sensor.spec, settings.planner),
+      deltas_(participant.reader(dds::topics::kMapDelta)),
+      snapshots_(participant.reader(dds::topics::kMapSnapshot)),
+      requests_(participant.reader(dds::topics::kPlanRequest)),
+      results_(participant.writer(dds::topics::kPlanResult)),
+      loop_(participant),
+      status_(participant, "motion") {
+  status_.set_run_id(settings.run_id);
+  status_.watch(deltas_);
+  status_.watch(snapshots_);
+  status_.watch(requests_);
+  {
+    auto timer = status_.time("roadmap_init");
+    const auto stats = roadmap_.initialize();
+    logging::get("motion")->info("roadmap: {} samples placed in {:.3f} s (all wait: the map is unknown)",
+                                 roadmap_.sample_count(), stats.seconds);
+  }
+  loop_.on(deltas_, [this](msg::MapDelta&& m) { on_delta(std::move(m)); });
+  loop_.on(snapshots_, [this](msg::MapSnapshot&& m) { on_snapshot(std::move(m)); });
+  loop_.on(requests_, [this](msg::PlanRequest&& m) { on_request(std::move(m)); });
+  loop_.every(std::chrono::milliseconds(50), [this] { serve_pending(); }, "pending");
+  status_.attach(loop_);
+}
+
+void MotionNode::run() {
+  status_.set_state(msg::kStateReady);
+  logging::get("motion")->info("ready");
+  loop_.run();
+  status_.set_state(msg::kStateStopping);
+}
+
+void MotionNode::on_delta(msg::MapDelta&& message) {
+  auto log = logging::get("motion");
+  auto delta = map::decode(std::span<const std::uint8_t>(message.payload().data(), message.payload().size()));
+  if (!delta) {
+    log->warn("map delta rejected: {}", delta.error().describe());
+    return;
+  }
+  // The checker summarises the change against the old states, so: summarise, apply, refresh, update.
+  const bool in_order = delta->base_version == replica_.version();
+  motion::BrickChange change;
+  if (in_order) change = checker_.summarize(*delta);
+  auto outcome = replica_.on_delta(std::move(*delta));
+  if (!outcome) {
+    log->warn("map delta not applied: {}", outcome.error().describe());
+    return;
+  }
+  if (*outcome == map::MapReplica::Outcome::kApplied && in_order) {
+    const auto start = Clock::now();
+    checker_.refresh(change);
+    const auto stats = roadmap_.update(change);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    status_.record("roadmap_update", seconds);
+    const auto rs = roadmap_.stats();
+    log->info("map {}: roadmap updated in {:.1f} ms ({} nodes added, {} lost, {} samples dropped; {} checked)",
+              replica_.version(), 1e3 * seconds, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
+              stats.samples_checked);
+    (void)rs;
+  } else if (*outcome == map::MapReplica::Outcome::kHeld) {
+    log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
+              message.base_version());
+  }
+  status_.set_versions(replica_.version(), 0);
+  serve_pending();
+}
+
+void MotionNode::on_snapshot(msg::MapSnapshot&& message) {
+  auto outcome = replica_.on_snapshot(std::span<const std::uint8_t>(message.payload().data(), message.payload().size()));
+  if (!outcome) {
+    logging::get("motion")->warn("map snapshot rejected: {}", outcome.error().describe());
+    return;
+  }
+  if (*outcome == map::MapReplica::Outcome::kLoaded) {
+    const auto start = Clock::now();
+    checker_.refresh_all();
+    roadmap_.rebuild();
+    status_.record("roadmap_update", std::chrono::duration<double>(Clock::now() - start).count());
+    logging::get("motion")->info("map snapshot {} loaded; roadmap rebuilt", replica_.version());
+    status_.set_versions(replica_.version(), 0);
+  }
+  serve_pending();
+}
+
+void MotionNode::on_request(msg::PlanRequest&& request) {
+  if (request.mode() == msg::kPlanToViews && request.goals().empty()) {
+    reply_status(request, msg::kPlanBadRequest, "mode to_views with no goals");
+    return;
+  }
+  const double wait = std::min(settings_.max_version_wait_s, request.time_budget_s());
+  pending_.push_back({std::move(request), Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                              std::chrono::duration<double>(wait))});
+  serve_pending();
+}
+
+void MotionNode::serve_pending() {
+  while (!pending_.empty()) {
+    const Pending& p = pending_.front();
+    // Plan on the requested map version or a newer one (more known free space is never less safe).
+    if (replica_.version() >= p.request.map_version() && !replica_.needs_snapshot()) {
+      const msg::PlanRequest request = p.request;
+      pending_.pop_front();
+      answer(request);
+    } else if (Clock::now() >= p.deadline) {
+      const msg::PlanRequest request = p.request;
+      pending_.pop_front();
+      reply_status(request, msg::kPlanVersionUnavailable,
+                   fmt::format("map version {} not received in time (have {})", request.map_version(),
+                               replica_.version()));
+    } else {
+      return;  // requests are served in order
+    }
+  }
+}
+
+void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason) {
+  msg::PlanResult result;
+  result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));
+  result.request_id(request.request_id());
+  result.status(status);
+  result.reason(reason.substr(0, 255));
+  result.chosen_goal_index(-1);
+  result.map_version(replica_.version());
+  for (std::size_t i = 0; i < request.goals().size(); ++i) {
+    msg::GoalResult g;
+    g.failure(msg::kGoalNotTried);
+    result.goal_results().push_back(g);
+  }
+  logging::get("motion")->warn("request {}: {}", request.request_id(), reason);
+  (void)results_.write(result);
+}
+
+void MotionNode::answer(const msg::PlanRequest& request) {
+  auto log = logging::get("motion");
+  status_.set_state(msg::kStateBusy);
+  const motion::Joints start = dds::to_joints(request.start_rad());
+  std::vector<motion::ViewGoal> goals;
+  for (const auto& g : request.goals()) {
+    auto pose = dds::to_pose(g.T_world_sensor());
+    if (!pose) {
+      reply_status(request, msg::kPlanBadRequest, "goal pose: " + pose.error().describe());
+      return;
+    }
+    goals.push_back({*pose, g.roll_free()});
+  }
+  motion::PlannerSettings planner_settings = planner_.settings();
+  motion::Plan plan;
+  {
+    auto timer = status_.time("plan");
+    plan = request.mode() == msg::kPlanExplore ? planner_.plan_exploration(start, goals)
+                                                : planner_.plan_to_views(start, goals);
+  }
+  (void)planner_settings;
+  msg::PlanResult result;
+  result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));
+  result.request_id(request.request_id());
+  result.status(to_msg(plan.status));
+  result.reason(plan.reason.substr(0, 255));
+  result.map_version(plan.map_version != 0 ? plan.map_version : replica_.version());
+  result.planning_time_s(plan.seconds);
+  result.chosen_goal_index(plan.status == motion::PlanStatus::kOk && !plan.exploration
+                               ? static_cast<std::int32_t>(plan.view_index)
+                               : -1);
+  for (std::size_t i = 0; i < request.goals().size() && i < msg::kMaxPlanGoals; ++i) {
+    msg::GoalResult g;
+    g.failure(msg::kGoalNotTried);
+    for (const auto& c : plan.candidates) {
+      if (c.view_index == i) {
+        g.failure(goal_failure(c.status));
+        g.reason(c.reason.substr(0, 127));
+      }
+    }
+    result.goal_results().push_back(g);
+  }
+  if (plan.status == motion::PlanStatus::kOk) {
+    const auto trajectory = motion::time_parametrize(plan.path, arm_.limits(), settings_.speed_scale);
+    if (trajectory.positions_rad.size() > msg::kMaxTrajectoryPoints) {
+      reply_status(request, msg::kPlanFailed, "path has more points than a trajectory message holds");
+      return;
+    }
+    for (std::size_t k = 0; k < trajectory.positions_rad.size(); ++k) {
+      msg::TrajectoryPoint p;
+      p.positions_rad(dds::to_array(trajectory.positions_rad[k]));
+      p.time_from_start_s(trajectory.time_from_start_s[k]);
+      result.trajectory().push_back(p);
+    }
+    result.goal_T_world_sensor(dds::to_msg(arm_.forward(plan.path.back())));
+    log->info("request {}: {} in {:.3f} s, {} waypoints, {:.2f} rad{}", request.request_id(),
+              plan.exploration ? "exploration view" : fmt::format("view {}", plan.view_index), plan.seconds,
+              plan.path.size(), plan.length_rad,
+              plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items)", plan.gain, plan.gain_items) : "");
+  } else {
+    log->info("request {}: {}: {}", request.request_id(), motion::to_string(plan.status), plan.reason);
+  }
+  (void)results_.write(result);
+  status_.count_processed();
+  status_.set_state(msg::kStateReady);
+}
+
+}  // namespace vantage::motion_node

@@ -1,0 +1,68 @@
+#pragma once
+// The motion process: keeps a map replica from MapDelta/MapSnapshot, updates the SBIC-PRM roadmap
+// after every delta (only what the delta can affect), and answers PlanRequest (views or explore)
+// with PlanResult: a time-parametrised trajectory, or a status, a reason and one reason per goal.
+// All work runs on the node's wait loop thread.
+
+#include <chrono>
+#include <deque>
+#include <string>
+
+#include <vantage/msg/map.h>
+#include <vantage/msg/motion.h>
+
+#include "vantage/dds/participant.hpp"
+#include "vantage/dds/status_publisher.hpp"
+#include "vantage/dds/wait_loop.hpp"
+#include "vantage/kinematics/collision_model.hpp"
+#include "vantage/map/map_replica.hpp"
+#include "vantage/motion/map_checker.hpp"
+#include "vantage/motion/planner.hpp"
+#include "vantage/motion/roadmap.hpp"
+#include "vantage/scene/scene.hpp"
+
+namespace vantage::motion_node {
+
+struct NodeSettings {
+  motion::RoadmapSettings roadmap;
+  motion::PlannerSettings planner;
+  double speed_scale = 0.5;           ///< fraction of each joint's velocity limit used by trajectories
+  double max_version_wait_s = 10.0;   ///< a request for a map version not yet held waits at most this
+  std::string run_id;
+};
+
+class MotionNode {
+ public:
+  MotionNode(dds::Participant& participant, const scene::SceneSetup& setup, const NodeSettings& settings);
+  void run();
+
+ private:
+  struct Pending {
+    msg::PlanRequest request;
+    std::chrono::steady_clock::time_point deadline;
+  };
+  void on_delta(msg::MapDelta&& message);
+  void on_snapshot(msg::MapSnapshot&& message);
+  void on_request(msg::PlanRequest&& request);
+  void serve_pending();
+  void answer(const msg::PlanRequest& request);
+  void reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason);
+
+  NodeSettings settings_;
+  scene::SceneSetup setup_;
+  kinematics::ArmModel arm_;
+  kinematics::RobotCollisionModel robot_;
+  map::MapReplica replica_;
+  motion::MapChecker checker_;
+  motion::Roadmap roadmap_;
+  motion::MotionPlanner planner_;
+  dds::Reader<msg::MapDelta> deltas_;
+  dds::Reader<msg::MapSnapshot> snapshots_;
+  dds::Reader<msg::PlanRequest> requests_;
+  dds::Writer<msg::PlanResult> results_;
+  dds::WaitLoop loop_;
+  dds::StatusPublisher status_;
+  std::deque<Pending> pending_;
+};
+
+}  // namespace vantage::motion_node
