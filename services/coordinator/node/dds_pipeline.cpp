@@ -192,7 +192,8 @@ Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout)
   ScanOutcome out;
   out.sequence = sequence;
   out.map_version = map_version;
-  out.model_version = registered.model_version();
+  // A scan held back earlier may be fused after this one: plan on the newest model there is.
+  out.model_version = std::max<std::uint64_t>(registered.model_version(), s.model_version);
   out.registered = registered.status() == msg::kRegistrationOk || registered.status() == msg::kRegistrationFirstScan;
   if (!out.registered) out.registration_note = registered.reason().to_string();
   out.scan_s = std::chrono::duration<double>(image_at - start).count();
@@ -253,14 +254,15 @@ Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, S
 
 Expected<MotionPlan> DdsPipeline::plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                                 std::uint64_t map_version, Seconds timeout) {
-  return plan(start, &candidates, map_version, timeout);
+  return plan(start, candidates, false, map_version, timeout);
 }
 
-Expected<MotionPlan> DdsPipeline::plan_exploration(const Joints& start, std::uint64_t map_version, Seconds timeout) {
-  return plan(start, nullptr, map_version, timeout);
+Expected<MotionPlan> DdsPipeline::plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                                                   std::uint64_t map_version, Seconds timeout) {
+  return plan(start, candidates, true, map_version, timeout);
 }
 
-Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<ViewCandidate>* candidates,
+Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<ViewCandidate>& candidates, bool explore,
                                        std::uint64_t map_version, Seconds timeout) {
   auto& s = *state_;
   msg::PlanRequest request;
@@ -268,14 +270,12 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   request.header(dds::make_header(options_.run_id, 0, "world"));
   request.request_id(id);
   request.start_rad(start);
-  request.mode(candidates != nullptr ? msg::kPlanToViews : msg::kPlanExplore);
-  if (candidates != nullptr) {
-    for (std::size_t i = 0; i < candidates->size() && i < msg::kMaxPlanGoals; ++i) {
-      msg::PlanGoal goal;
-      goal.T_world_sensor(dds::to_msg((*candidates)[i].T_world_sensor));
-      goal.roll_free(true);
-      request.goals().push_back(goal);
-    }
+  request.mode(explore ? msg::kPlanExplore : msg::kPlanToViews);
+  for (std::size_t i = 0; i < candidates.size() && i < msg::kMaxPlanGoals; ++i) {
+    msg::PlanGoal goal;
+    goal.T_world_sensor(dds::to_msg(candidates[i].T_world_sensor));
+    goal.roll_free(true);
+    request.goals().push_back(goal);
   }
   request.map_version(map_version);
   request.time_budget_s(timeout.count());

@@ -35,7 +35,8 @@ class DdsPipeline : public Pipeline {
   Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, Seconds timeout) override;
   Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                      std::uint64_t map_version, Seconds timeout) override;
-  Expected<MotionPlan> plan_exploration(const Joints& start, std::uint64_t map_version, Seconds timeout) override;
+  Expected<MotionPlan> plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                                        std::uint64_t map_version, Seconds timeout) override;
   Expected<MotionOutcome> execute(const Trajectory& trajectory, Seconds timeout) override;
   bool stop_requested() const override;
 
@@ -45,8 +46,8 @@ class DdsPipeline : public Pipeline {
 
  private:
   struct State;
-  Expected<MotionPlan> plan(const Joints& start, const std::vector<ViewCandidate>* candidates, std::uint64_t map_version,
-                            Seconds timeout);
+  Expected<MotionPlan> plan(const Joints& start, const std::vector<ViewCandidate>& candidates, bool explore,
+                            std::uint64_t map_version, Seconds timeout);
   /// Takes every pending sample of every reader into the state.
   void pump();
   /// Pumps until `done()` or the timeout or a stop request; false on timeout/stop.

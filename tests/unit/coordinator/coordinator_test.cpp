@@ -44,7 +44,8 @@ class ScriptedPipeline : public Pipeline {
     model_plans.pop_front();
     return p;
   }
-  Expected<MotionPlan> plan_exploration(const Joints&, std::uint64_t, Seconds) override {
+  Expected<MotionPlan> plan_exploration(const Joints&, const std::vector<ViewCandidate>&, std::uint64_t,
+                                        Seconds) override {
     ++explore_calls;
     auto p = explore_plans.front();
     explore_plans.pop_front();

@@ -46,10 +46,15 @@ Expected<T> Coordinator::with_retries(F&& step) {
 }
 
 bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
+  // Over the last plateau_views scans taken from modelling views: exploration views are meant to
+  // open up the C-space, not to grow the model, so they do not count towards a plateau.
   const auto n = static_cast<std::size_t>(settings_.plateau_views);
-  if (done.size() <= n) return false;
-  const double gain = done.back().coverage_estimate - done[done.size() - 1 - n].coverage_estimate;
-  return gain < settings_.plateau_gain;
+  std::vector<double> estimates;  // the estimate after each scan that followed a modelling move
+  for (std::size_t i = 0; i < done.size(); ++i) {
+    if (i == 0 || (done[i - 1].moved && done[i - 1].phase == Phase::kModelling)) estimates.push_back(done[i].coverage_estimate);
+  }
+  if (estimates.size() <= n) return false;
+  return estimates.back() - estimates[estimates.size() - 1 - n] < settings_.plateau_gain;
 }
 
 RunRecord Coordinator::run() {
@@ -154,7 +159,10 @@ RunRecord Coordinator::run() {
       rec.phase = Phase::kExploration;
       ++run.exploration_views;
       plan = with_retries<MotionPlan>(
-          [&] { return pipeline_.plan_exploration(current, scan->map_version, Seconds(settings_.plan_timeout_s)); });
+          [&] {
+            return pipeline_.plan_exploration(current, views->candidates, scan->map_version,
+                                              Seconds(settings_.plan_timeout_s));
+          });
     }
     if (plan) {
       rec.path_search_s = plan->path_search_s;

@@ -93,8 +93,10 @@ class Pipeline {
   /// Plan to the first reachable of `candidates` (modelling phase).
   virtual Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                              std::uint64_t map_version, Seconds timeout) = 0;
-  /// Plan an exploration view (C-space entropy) when no modelling view is reachable.
-  virtual Expected<MotionPlan> plan_exploration(const Joints& start, std::uint64_t map_version, Seconds timeout) = 0;
+  /// Plan an exploration view (C-space entropy) when no modelling view is reachable; the
+  /// unreachable `candidates` tell the planner which unknown C-space matters most.
+  virtual Expected<MotionPlan> plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                                                std::uint64_t map_version, Seconds timeout) = 0;
   virtual Expected<MotionOutcome> execute(const Trajectory& trajectory, Seconds timeout) = 0;
   /// True when the run should stop now (e.g. SIGINT).
   virtual bool stop_requested() const = 0;
