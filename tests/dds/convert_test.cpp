@@ -248,7 +248,10 @@ TEST(ViewMessages, RequestAndCandidateChecks) {
   msg::ViewTarget t;
   t.normal().z(0.5);
   r.targets({t});
-  EXPECT_NE(validate(r).error().message.find("targets[0].normal has norm 0.5"), std::string::npos);
+  EXPECT_TRUE(validate(r));  // passed on: the nbv node answers a bad target with a status and reason
+  r.targets(std::vector<msg::ViewTarget>(msg::kMaxViewTargets + 1));
+  EXPECT_NE(validate(r).error().message.find("targets"), std::string::npos);
+  r.targets({});
 
   msg::ViewCandidates c;
   c.header(make_header("r", 1, "world"));

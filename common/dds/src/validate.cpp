@@ -358,10 +358,8 @@ Expected<void> validate(const msg::ViewPlanRequest& m) {
     return invalid(fmt::format("top_k = {} outside 1..{}", m.top_k(), msg::kMaxViewCandidates));
   }
   if (auto ok = max_size("targets", m.targets(), msg::kMaxViewTargets); !ok) return ok;
-  for (std::size_t i = 0; i < m.targets().size(); ++i) {
-    if (auto ok = vector3(fmt::format("targets[{}].position_m", i), m.targets()[i].position_m()); !ok) return ok;
-    if (auto ok = unit_vector(fmt::format("targets[{}].normal", i), m.targets()[i].normal()); !ok) return ok;
-  }
+  // The targets' values are the nbv service's to check: it answers bad ones with
+  // kViewPlanBadRequest and the reason, which a drop here would turn into a silent timeout.
   if (!(std::isfinite(m.time_budget_s()) && m.time_budget_s() > 0.0)) {
     return invalid(fmt::format("time_budget_s = {} must be > 0", m.time_budget_s()));
   }

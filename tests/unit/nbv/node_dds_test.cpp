@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <thread>
 #include <unistd.h>
 
@@ -152,6 +153,30 @@ TEST_F(NodeTest, AnswersOnlyForTheVersionsItHolds) {
 
 namespace vantage::nbv_node {
 namespace {
+
+TEST_F(NodeTest, ABadTargetGetsAStatusAndAReason) {
+  msg::ViewPlanRequest r;
+  r.header(dds::make_header("test", 1, "world"));
+  r.request_id(77);
+  r.method(msg::kMethodPaper);
+  r.top_k(5);
+  r.time_budget_s(1.0);
+  msg::ViewTarget t;
+  t.position_m().x(std::numeric_limits<double>::quiet_NaN());
+  t.normal().z(1.0);
+  r.targets({t});
+  ASSERT_TRUE(requests.write(r).has_value());
+  for (auto deadline = std::chrono::steady_clock::now() + 20s; std::chrono::steady_clock::now() < deadline;) {
+    auto a = answers.wait_take(1s);
+    if (a && a->request_id() == 77) {
+      EXPECT_EQ(a->status(), msg::kViewPlanBadRequest);
+      EXPECT_NE(a->reason().to_string().find("target 0: non-finite position"), std::string::npos) << a->reason().to_string();
+      EXPECT_TRUE(a->candidates().empty());
+      return;
+    }
+  }
+  ADD_FAILURE() << "no answer to a request with a non-finite target";
+}
 
 TEST(NbvSettings, ShippedFileLoadsAndTyposAreErrors) {
   const auto s = load_settings(std::string(VANTAGE_SOURCE_DIR) + "/services/nbv/nbv.yaml");
