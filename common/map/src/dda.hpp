@@ -147,3 +147,72 @@ inline std::size_t traverse_index(const Eigen::Vector3d& g0, const Eigen::Vector
 }
 
 }  // namespace vantage::map::detail
+
+namespace vantage::map::detail {
+
+/// As traverse_index() (the same voxels in the same order, the same round-off choices), but hands
+/// the visitor a position built from per-axis offset tables, pos = ox[x] + oy[y] + oz[z]: the
+/// brick-ordered bit position of BrickBits. The keys live in registers; a step adds one table
+/// read per axis.
+template <typename Visit>
+inline std::size_t traverse_pos(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
+                                const std::uint32_t* ox, const std::uint32_t* oy, const std::uint32_t* oz, Visit&& visit) {
+  constexpr double kOne = 1125899906842624.0;          // 2^50: t = 1 at the segment's end
+  constexpr std::int64_t kFar = std::int64_t{1} << 61;  // "never" (no motion along the axis)
+  std::int64_t t[3], dt[3];
+  int key[3], step[3], left[3];
+  int n = 0;
+  for (int a = 0; a < 3; ++a) {
+    key[a] = std::clamp(static_cast<int>(g0[a]), 0, dims[a] - 1);
+    const int end = std::clamp(static_cast<int>(g1[a]), 0, dims[a] - 1);
+    left[a] = std::abs(end - key[a]);
+    n += left[a];
+    const double d = g1[a] - g0[a];
+    if (d != 0.0) {
+      const double inv = 1.0 / std::abs(d);
+      const double first = (d > 0 ? (key[a] + 1 - g0[a]) : (g0[a] - key[a])) * inv;
+      dt[a] = static_cast<std::int64_t>(std::min(inv * kOne, 0.25 * static_cast<double>(kFar)));
+      t[a] = static_cast<std::int64_t>(std::min(first * kOne, 0.25 * static_cast<double>(kFar)));
+      step[a] = d > 0 ? 1 : -1;
+    } else {
+      dt[a] = 0;
+      t[a] = kFar;
+      step[a] = 0;
+    }
+  }
+  std::int64_t tx = t[0], ty = t[1], tz = t[2];
+  const std::int64_t dx = dt[0], dy = dt[1], dz = dt[2];
+  const int sx = step[0], sy = step[1], sz = step[2];
+  int kx = key[0], ky = key[1], kz = key[2];
+  int lx = left[0], ly = left[1], lz = left[2];
+  std::uint32_t px = ox[kx], py = oy[ky], pz = oz[kz];
+  if (!visit(px + py + pz)) return 1;
+  for (int i = 0; i < n; ++i) {
+    int bx = (tx <= ty) & (tx <= tz);
+    int by = (1 - bx) & (ty <= tz);
+    int bz = 1 - bx - by;
+    // Round-off may pick an axis that is already at its end voxel: take one with steps left.
+    if ((bx & (lx == 0)) | (by & (ly == 0)) | (bz & (lz == 0))) [[unlikely]] {
+      bx = lx > 0;
+      by = !bx && ly > 0;
+      bz = 1 - bx - by;
+    }
+    lx -= bx;
+    ly -= by;
+    lz -= bz;
+    tx += (-static_cast<std::int64_t>(bx)) & dx;
+    ty += (-static_cast<std::int64_t>(by)) & dy;
+    tz += (-static_cast<std::int64_t>(bz)) & dz;
+    // Branch-free: the axis pattern of a ray is irregular, a branch on it mispredicts.
+    kx += (-bx) & sx;
+    ky += (-by) & sy;
+    kz += (-bz) & sz;
+    px = ox[kx];
+    py = oy[ky];
+    pz = oz[kz];
+    if (!visit(px + py + pz)) return static_cast<std::size_t>(i) + 2;
+  }
+  return static_cast<std::size_t>(n) + 1;
+}
+
+}  // namespace vantage::map::detail

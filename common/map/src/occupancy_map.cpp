@@ -210,9 +210,12 @@ std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_se
   return count_unknown_visible(T_world_sensor, rays, VisibilityOptions{ray_stride, -1.0});
 }
 
-std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::RayTable& rays,
-                                                const VisibilityOptions& options) const {
-  if (!geometry::is_finite(T_world_sensor)) return 0;
+// Calls on_unknown(index) once per distinct unknown voxel seen from T_world_sensor: rays (every
+// stride-th pixel) through free and unknown space, stopped by the first occupied voxel.
+template <typename OnUnknown>
+void OccupancyMap::visit_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::RayTable& rays,
+                                         const VisibilityOptions& options, OnUnknown&& on_unknown) const {
+  if (!geometry::is_finite(T_world_sensor)) return;
   const auto& sspec = rays.spec();
   const double range = options.max_range_m > 0 ? options.max_range_m : sspec.max_range_m;
   const int stride = std::max(1, options.ray_stride);
@@ -226,7 +229,6 @@ std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_se
   const Eigen::Vector3d g0 = (T_world_sensor.translation() - spec_.origin_m) / spec_.voxel_m;
   const double range_g = range / spec_.voxel_m;
   const std::uint8_t* st = state_.data();
-  std::size_t count = 0;
   for (int v = stride / 2; v < sspec.height; v += stride)
     for (int u = stride / 2; u < sspec.width; u += stride) {
       const int idx = v * sspec.width + u;
@@ -245,14 +247,38 @@ std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_se
           if (!(w & bit)) {
             if (w == 0) touched_words.push_back(i >> 6);
             w |= bit;
-            ++count;
+            on_unknown(i);
           }
         }
         return true;
       });
     }
   for (const std::uint32_t w : touched_words) seen[w] = 0;
+}
+
+std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::RayTable& rays,
+                                                const VisibilityOptions& options) const {
+  std::size_t count = 0;
+  visit_unknown_visible(T_world_sensor, rays, options, [&](std::uint32_t) { ++count; });
   return count;
+}
+
+WeightedVisibility OccupancyMap::weighted_unknown_visible(const geometry::Pose& T_world_sensor,
+                                                          const sensor_model::RayTable& rays,
+                                                          const VisibilityOptions& options,
+                                                          const VoxelWeights& weights) const {
+  WeightedVisibility out;
+  const auto nx = static_cast<std::uint32_t>(spec_.dims.x()), ny = static_cast<std::uint32_t>(spec_.dims.y());
+  visit_unknown_visible(T_world_sensor, rays, options, [&](std::uint32_t i) {
+    ++out.unknown_seen;
+    const Eigen::Vector3i key(static_cast<int>(i % nx), static_cast<int>((i / nx) % ny), static_cast<int>(i / (nx * ny)));
+    const float w = weights.at(key);
+    if (w > 0.0f) {
+      out.gain += w;
+      ++out.weighted_seen;
+    }
+  });
+  return out;
 }
 
 Expected<void> OccupancyMap::apply(const MapDelta& delta) {

@@ -20,14 +20,6 @@ bool same_geometry(const sensor_model::SensorSpec& a, const sensor_model::Sensor
   return a.width == b.width && a.height == b.height && a.fov_rad == b.fov_rad;
 }
 
-inline bool test_and_set(std::uint64_t* bits, std::uint32_t i) {
-  std::uint64_t& w = bits[i >> 6];
-  const std::uint64_t bit = 1ull << (i & 63);
-  const bool was = (w & bit) != 0;
-  w |= bit;
-  return was;
-}
-
 /// Robot spheres with a bounding box for a cheap reject before the per-sphere tests.
 struct SelfFilter {
   std::span<const Sphere> spheres;
@@ -90,7 +82,8 @@ Expected<void> validate_inputs(const ProbabilisticMap& map, const sensor_model::
 
 struct ScanIntegrator::Impl {
   std::optional<sensor_model::RayTable> rays;
-  std::vector<std::uint64_t> hit_bits, miss_bits, miss_bits2, claim_bits, claim_bits2;
+  // Brick-ordered voxel sets: endpoints, misses of the two halves, endpoint claims of the halves.
+  BrickBits hits, misses, misses2, claims, claims2;
   // Per pixel: usable range (0 = no ray), and whether that ray ends in an occupied voxel.
   std::vector<float> range;
   // Pixel quadtree over a power-of-two square: per level, shortest range of the valid pixels in
@@ -99,11 +92,10 @@ struct ScanIntegrator::Impl {
   std::vector<std::vector<float>> min_range;
   std::vector<std::vector<int>> rep;
 
-  void size_for(const GridSpec& g) {
-    const std::size_t words = (g.voxel_count() + 63) / 64;
-    if (hit_bits.size() != words) {
-      for (auto* v : {&hit_bits, &miss_bits, &miss_bits2, &claim_bits, &claim_bits2}) v->assign(words, 0);
-    }
+  Expected<void> size_for(const GridSpec& g) {
+    for (BrickBits* b : {&hits, &misses, &misses2, &claims, &claims2})
+      if (auto ok = b->reset(g); !ok) return ok;
+    return {};
   }
 
   void build_pyramid(const sensor_model::SensorSpec& spec) {
@@ -164,8 +156,8 @@ struct ScanIntegrator::Impl {
     const sensor_model::RayTable& rays;
     const Eigen::Matrix3d& R;
     Eigen::Vector3d origin_g;
-    std::uint64_t* bits;
-    std::uint64_t* claims;
+    BrickBits& bits;
+    BrickBits& claims;
     const std::vector<float>& range;
     const std::vector<double>& reach_m;  // per level: distance below which a tile is one bundle
     const Impl& im;
@@ -181,9 +173,10 @@ struct ScanIntegrator::Impl {
       if (!detail::clip_to_grid(a0, b0, g.dims, t0, t1)) return;
       const Eigen::Vector3d a = a0 + t0 * (b0 - a0), b = a0 + t1 * (b0 - a0);
       ++segments;
-      std::uint64_t* const out = bits;
+      std::uint64_t* const out = bits.words();
+      const std::uint32_t *ox = bits.offsets(0), *oy = bits.offsets(1), *oz = bits.offsets(2);
       if (stop_run <= 0) {
-        steps += detail::traverse_index(a, b, g.dims, [out](std::uint32_t i) {
+        steps += detail::traverse_pos(a, b, g.dims, ox, oy, oz, [out](std::uint32_t i) {
           out[i >> 6] |= 1ull << (i & 63);
           return true;
         });
@@ -193,7 +186,7 @@ struct ScanIntegrator::Impl {
       // neighbouring rays, the rest of the way back is theirs too.
       int run = 0;
       const int limit = stop_run;
-      steps += detail::traverse_index(b, a, g.dims, [out, &run, limit](std::uint32_t i) {
+      steps += detail::traverse_pos(b, a, g.dims, ox, oy, oz, [out, &run, limit](std::uint32_t i) {
         std::uint64_t& w = out[i >> 6];
         const std::uint64_t bit = 1ull << (i & 63);
         if (w & bit) return ++run < limit;
@@ -209,7 +202,10 @@ struct ScanIntegrator::Impl {
       if (dedup) {
         // Rays ending in one voxel share their far part: trace only the first.
         const Eigen::Vector3d e = origin_g + R * rays.dir(p).cast<double>() * (d1 * inv_voxel);
-        if (detail::inside_grid(e, g.dims) && test_and_set(claims, g.index(e.cast<int>()))) return;
+        if (detail::inside_grid(e, g.dims)) {
+          const Eigen::Vector3i k = e.cast<int>();
+          if (claims.test_and_set(claims.pos(k.x(), k.y(), k.z()))) return;
+        }
       }
       segment(p, d0, d1);
     }
@@ -254,7 +250,7 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   const auto t_start = Clock::now();
   Impl& im = *impl_;
   const GridSpec& g = map.spec();
-  im.size_for(g);
+  if (auto ok = im.size_for(g); !ok) return std::unexpected(ok.error());
   if (!im.rays || !same_geometry(im.rays->spec(), image.spec)) im.rays.emplace(image.spec);
   const auto& rays = *im.rays;
 
@@ -268,7 +264,6 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
 
   // Classify the pixels; mark the endpoint voxels (occupied) once each.
   im.range.assign(static_cast<std::size_t>(rays.size()), 0.f);
-  std::uint64_t* hits = im.hit_bits.data();
   for (const int idx : rays.cone_pixels()) {
     const Classified c = classify(image.ranges_m[static_cast<std::size_t>(idx)], image.spec, settings_);
     if (c.kind == RayKind::kSkip) continue;
@@ -281,7 +276,10 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
       continue;
     }
     const Eigen::Vector3d pg = (p - g.origin_m) * inv;
-    if (detail::inside_grid(pg, g.dims) && !test_and_set(hits, g.index(pg.cast<int>()))) ++st.endpoints_distinct;
+    if (detail::inside_grid(pg, g.dims)) {
+      const Eigen::Vector3i k = pg.cast<int>();
+      if (!im.hits.test_and_set(im.hits.pos(k.x(), k.y(), k.z()))) ++st.endpoints_distinct;
+    }
   }
   im.build_pyramid(image.spec);
 
@@ -292,9 +290,10 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
     reach[static_cast<std::size_t>(l)] = settings_.bundle_width_voxels * g.voxel_m / (static_cast<double>(1 << l) * pixel_rad);
   const bool dedup = settings_.dedup_endpoints && settings_.bundle_width_voxels > 0;
 
-  // Free space: the root's four quadrants in two fixed halves, each with its own sets, so the
-  // result is the same with one thread or two.
-  auto make_tracer = [&](std::uint64_t* bits, std::uint64_t* claims) {
+  // Free space: the root's four quadrants in two fixed halves, each with its own claims, so the
+  // result is the same with one thread or two. One thread writes both halves' misses into one set
+  // (marking only ORs bits) unless the stop-after-cleared rule reads them.
+  auto make_tracer = [&](BrickBits& bits, BrickBits& claims) {
     return Impl::Tracer{g, rays, R, origin_g, bits, claims, im.range, reach, im, dedup, inv, settings_.stop_after_cleared};
   };
   auto run_half = [&](Impl::Tracer& tr, int half) {
@@ -306,8 +305,9 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
     // The root bundle's own segment (a few mm) is covered by its quadrants: start them at 0.
     for (int k = 2 * half; k < 2 * half + 2; ++k) tr.tile(l, k & 1, k >> 1, 0.0);
   };
-  Impl::Tracer tr1 = make_tracer(im.miss_bits.data(), im.claim_bits.data());
-  Impl::Tracer tr2 = make_tracer(im.miss_bits2.data(), im.claim_bits2.data());
+  const bool shared_misses = settings_.threads < 2 && settings_.stop_after_cleared <= 0;
+  Impl::Tracer tr1 = make_tracer(im.misses, im.claims);
+  Impl::Tracer tr2 = make_tracer(shared_misses ? im.misses : im.misses2, im.claims2);
   if (settings_.threads >= 2) {
     std::thread t([&] { run_half(tr2, 1); });
     run_half(tr1, 0);
@@ -318,26 +318,15 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   }
   st.ray_steps = tr1.steps + tr2.steps;
   st.rays_traced = tr1.segments + tr2.segments;
-  {
-    auto& m1 = im.miss_bits;
-    auto& m2 = im.miss_bits2;
-    auto& c1 = im.claim_bits;
-    auto& c2 = im.claim_bits2;
-    for (std::size_t w = 0; w < m1.size(); ++w) {
-      if (m2[w]) {
-        m1[w] |= m2[w];
-        m2[w] = 0;
-      }
-      if (m1[w]) st.free_distinct += static_cast<std::size_t>(std::popcount(m1[w] & ~im.hit_bits[w]));
-      c1[w] = 0;
-      c2[w] = 0;
-    }
-  }
+  if (shared_misses) im.misses.rebuild_mask();
+  else im.misses.absorb(im.misses2);
+  im.claims.clear();
+  im.claims2.clear();
   st.trace_ms = ms_since(t_start);
 
   const auto t_update = Clock::now();
   IntegrationResult out;
-  out.delta = map.update_bits(im.hit_bits, im.miss_bits, settings_.threads);
+  out.delta = map.update_bricks(im.hits, im.misses, settings_.threads, &st.free_distinct);
   st.update_ms = ms_since(t_update);
   st.new_version = out.delta.new_version;
   st.changed = out.delta.changes.size();
@@ -353,7 +342,7 @@ Expected<IntegrationResult> ScanIntegrator::seed_free(ProbabilisticMap& map, std
   const auto t_start = Clock::now();
   Impl& im = *impl_;
   const GridSpec& g = map.spec();
-  im.size_for(g);
+  if (auto ok = im.size_for(g); !ok) return std::unexpected(ok.error());
   ScanStats st;
   st.base_version = map.version();
   for (const Sphere& s : spheres) {
@@ -364,11 +353,11 @@ Expected<IntegrationResult> ScanIntegrator::seed_free(ProbabilisticMap& map, std
       for (int y = lo.y(); y <= hi.y(); ++y)
         for (int x = lo.x(); x <= hi.x(); ++x)
           if ((g.center({x, y, z}) - s.center_m).squaredNorm() <= r2) {
-            if (!test_and_set(im.miss_bits.data(), g.index({x, y, z}))) ++st.free_distinct;
+            if (!im.misses.test_and_set(im.misses.pos(x, y, z))) ++st.free_distinct;
           }
   }
   IntegrationResult out;
-  out.delta = map.update_bits(im.hit_bits, im.miss_bits, 1);
+  out.delta = map.update_bricks(im.hits, im.misses, 1);
   st.new_version = out.delta.new_version;
   st.changed = out.delta.changes.size();
   st.total_ms = st.update_ms = ms_since(t_start);

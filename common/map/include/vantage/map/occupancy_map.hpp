@@ -31,6 +31,25 @@ struct VisibilityOptions {
   double max_range_m = -1.0;   ///< cast up to this range; <= 0 uses the sensor's max_range_m
 };
 
+/// Weights of the voxels a planner wants to see, over a box of the grid (keys lo .. lo+dims-1,
+/// x fastest); voxels outside the box weigh nothing.
+struct VoxelWeights {
+  Eigen::Vector3i lo{0, 0, 0};
+  Eigen::Vector3i dims{0, 0, 0};
+  std::vector<float> weight;
+  float at(const Eigen::Vector3i& key) const {
+    const Eigen::Vector3i k = key - lo;
+    if ((k.array() < 0).any() || (k.array() >= dims.array()).any()) return 0.0f;
+    return weight[static_cast<std::size_t>(k.x() + dims.x() * (k.y() + static_cast<std::size_t>(dims.y()) * k.z()))];
+  }
+};
+
+struct WeightedVisibility {
+  double gain = 0.0;               ///< sum of the weights of the distinct unknown voxels seen
+  std::size_t unknown_seen = 0;    ///< distinct unknown voxels seen
+  std::size_t weighted_seen = 0;   ///< of them, those with a weight > 0
+};
+
 class OccupancyMap {
  public:
   static constexpr int kBrick = 8;  ///< brick edge in voxels for the summary counts
@@ -68,6 +87,10 @@ class OccupancyMap {
                                     const VisibilityOptions& options = {}) const;
   std::size_t count_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::SensorSpec& spec,
                                     int ray_stride) const;
+  /// The same rays, each distinct unknown voxel seen adding its weight: the gain of a view that
+  /// should resolve particular voxels (those holding back the planner's goals).
+  WeightedVisibility weighted_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::RayTable& rays,
+                                              const VisibilityOptions& options, const VoxelWeights& weights) const;
 
   // --- versioned updates ------------------------------------------------------------------
   /// Applies a delta. Refuses (map unchanged) a delta whose base_version != version(), or whose
@@ -93,6 +116,9 @@ class OccupancyMap {
   void rebuild_summary();
 
  private:
+  template <typename OnUnknown>
+  void visit_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::RayTable& rays,
+                             const VisibilityOptions& options, OnUnknown&& on_unknown) const;
   struct BrickCounts {
     std::uint16_t occupied = 0;
     std::uint16_t unknown = 0;
