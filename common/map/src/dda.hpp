@@ -216,3 +216,74 @@ inline std::size_t traverse_pos(const Eigen::Vector3d& g0, const Eigen::Vector3d
 }
 
 }  // namespace vantage::map::detail
+
+namespace vantage::map::detail {
+
+/// Brick-ordered bit positions whose three keys sit in fixed bit fields (BrickBits with
+/// power-of-two brick dims): a step increments or decrements one field in place,
+/// ((pos | ~field) + 1) & field or (pos - 1) & field, with no table read and no key registers.
+struct BitFields {
+  const std::uint32_t* offset[3];  ///< field value of each key, per axis
+  std::uint32_t mask[3];           ///< the bits of each axis' field
+};
+
+/// The voxels from the one containing g0 to the one containing g1 (both inside the grid), in
+/// order, as brick-ordered bit positions; visit(pos) -> bool (false stops). The integrator's inner
+/// loop: crossing parameters are 2^-50 fixed-point integers, the axis choice is branch-free with a
+/// short dependency chain from one step to the next (two compares per axis, not a minimum and
+/// then equalities), and the key fields are stepped in place in one position word. An axis walked
+/// in the negative direction holds its field complemented (every step is an increment); `flip`
+/// undoes it. The step count is the end voxel's key distance, as in traverse_index; the voxels are
+/// the same except at a crossing within float round-off of the segment's end (the integrator clips
+/// segments 1e-7 voxel inside the grid, far beyond that round-off, so a walk never leaves it).
+template <typename Visit>
+inline std::size_t traverse_fields(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
+                                   const BitFields& f, Visit&& visit) {
+  constexpr double kOne = 1125899906842624.0;                // 2^50: t = 1 at the segment's end
+  constexpr std::int64_t kFar = std::int64_t{1} << 61;       // "never" (no motion along the axis)
+  std::int64_t t[3], dt[3];
+  std::uint32_t pos = 0, flip = 0;
+  int n = 0;
+  for (int a = 0; a < 3; ++a) {
+    const int key = std::clamp(static_cast<int>(g0[a]), 0, dims[a] - 1);
+    const int end = std::clamp(static_cast<int>(g1[a]), 0, dims[a] - 1);
+    n += std::abs(end - key);
+    const std::uint32_t field = f.offset[a][key];
+    const double d = g1[a] - g0[a];
+    if (d != 0.0) {
+      const double inv = 1.0 / std::abs(d);
+      const double first = (d > 0 ? (key + 1 - g0[a]) : (g0[a] - key)) * inv;
+      dt[a] = static_cast<std::int64_t>(std::min(inv * kOne, 0.25 * static_cast<double>(kFar)));
+      t[a] = static_cast<std::int64_t>(std::min(first * kOne, 0.25 * static_cast<double>(kFar)));
+    } else {
+      dt[a] = 0;
+      t[a] = kFar;
+    }
+    if (d < 0) {
+      pos |= ~field & f.mask[a];
+      flip |= f.mask[a];
+    } else {
+      pos |= field;
+    }
+  }
+  std::int64_t tx = t[0], ty = t[1], tz = t[2];
+  const std::int64_t dx = dt[0], dy = dt[1], dz = dt[2];
+  const std::uint32_t mx = f.mask[0], my = f.mask[1], mz = f.mask[2];
+  if (!visit(pos ^ flip)) return 1;
+  for (int i = 0; i < n; ++i) {
+    // All-ones for the stepping axis (ties: x, then y, then z), as mask arithmetic so that the
+    // compiler keeps it free of branches.
+    const std::int64_t kx = -static_cast<std::int64_t>((tx <= ty) & (tx <= tz));
+    const std::int64_t ky = -static_cast<std::int64_t>((ty < tx) & (ty <= tz));
+    const std::int64_t kz = ~(kx | ky);
+    tx += kx & dx;
+    ty += ky & dy;
+    tz += kz & dz;
+    const std::uint32_t m = (mx & static_cast<std::uint32_t>(kx)) | (my & static_cast<std::uint32_t>(ky)) | (mz & static_cast<std::uint32_t>(kz));
+    pos = (((pos | ~m) + 1) & m) | (pos & ~m);
+    if (!visit(pos ^ flip)) return static_cast<std::size_t>(i) + 2;
+  }
+  return static_cast<std::size_t>(n) + 1;
+}
+
+}  // namespace vantage::map::detail

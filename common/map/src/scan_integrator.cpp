@@ -174,9 +174,9 @@ struct ScanIntegrator::Impl {
       const Eigen::Vector3d a = a0 + t0 * (b0 - a0), b = a0 + t1 * (b0 - a0);
       ++segments;
       std::uint64_t* const out = bits.words();
-      const std::uint32_t *ox = bits.offsets(0), *oy = bits.offsets(1), *oz = bits.offsets(2);
+      const detail::BitFields f{{bits.offsets(0), bits.offsets(1), bits.offsets(2)}, {bits.axis_bits(0), bits.axis_bits(1), bits.axis_bits(2)}};
       if (stop_run <= 0) {
-        steps += detail::traverse_pos(a, b, g.dims, ox, oy, oz, [out](std::uint32_t i) {
+        steps += detail::traverse_fields(a, b, g.dims, f, [out](std::uint32_t i) {
           out[i >> 6] |= 1ull << (i & 63);
           return true;
         });
@@ -186,7 +186,7 @@ struct ScanIntegrator::Impl {
       // neighbouring rays, the rest of the way back is theirs too.
       int run = 0;
       const int limit = stop_run;
-      steps += detail::traverse_pos(b, a, g.dims, ox, oy, oz, [out, &run, limit](std::uint32_t i) {
+      steps += detail::traverse_fields(b, a, g.dims, f, [out, &run, limit](std::uint32_t i) {
         std::uint64_t& w = out[i >> 6];
         const std::uint64_t bit = 1ull << (i & 63);
         if (w & bit) return ++run < limit;

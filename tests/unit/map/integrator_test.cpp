@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <iterator>
+#include <random>
 
 #include "synthetic_scan.hpp"
 #include "vantage/map/probabilistic_map.hpp"
@@ -243,4 +246,90 @@ TEST(ProbabilisticMap, LogOddsFollowOctomapDefaultsWithClamping) {
   m.update(six, six);
   EXPECT_EQ(m.log_odds_at(6), 27);
   EXPECT_EQ(m.version(), 60u);
+}
+
+// The integrator's brick-ordered update (vector rows on grids whose x size is a multiple of 8,
+// scalar otherwise; 1 or 2 threads) equals the sorted-list update voxel for voxel and delta for
+// delta, over many random rounds that drive voxels through unknown, both clamps and both states.
+TEST(ProbabilisticMap, BrickUpdateEqualsListUpdate) {
+  const std::vector<Eigen::Vector3i> grids{{32, 24, 40}, {37, 21, 19}, {16, 16, 16}, {64, 64, 64}};
+  for (const auto& dims : grids)
+    for (int threads = 1; threads <= 2; ++threads) {
+      GridSpec g;
+      g.dims = dims;
+      ProbabilisticMap ref(g), ours(g);
+      BrickBits hits, misses;
+      ASSERT_TRUE(hits.reset(g));
+      ASSERT_TRUE(misses.reset(g));
+      std::mt19937 rng(static_cast<unsigned>(dims.x() * 7 + threads));
+      for (int round = 0; round < 40; ++round) {
+        // Mostly misses in a moving slab (runs of clamped free space), some hits, some both.
+        std::vector<std::uint32_t> h, m;
+        const int z0 = static_cast<int>(rng() % static_cast<unsigned>(dims.z()));
+        for (int z = 0; z < dims.z(); ++z)
+          for (int y = 0; y < dims.y(); ++y)
+            for (int x = 0; x < dims.x(); ++x) {
+              const unsigned r = rng() % 100;
+              const bool near = std::abs(z - z0) < dims.z() / 3;
+              const std::uint32_t i = g.index({x, y, z});
+              const bool is_miss = near ? r < 70 : r < 3;
+              const bool is_hit = r >= 96 || (near && r == 50);
+              if (is_miss) {
+                m.push_back(i);
+                (void)misses.test_and_set(misses.pos(x, y, z));
+              }
+              if (is_hit) {
+                h.push_back(i);
+                (void)hits.test_and_set(hits.pos(x, y, z));
+              }
+            }
+        std::size_t missed = 0;
+        const MapDelta dr = ref.update(h, m);
+        const MapDelta db = ours.update_bricks(hits, misses, threads, &missed);
+        ASSERT_EQ(db.base_version, dr.base_version);
+        ASSERT_EQ(db.new_version, dr.new_version);
+        ASSERT_EQ(db.changes, dr.changes) << "grid " << dims.transpose() << " round " << round;
+        std::vector<std::uint32_t> miss_only;
+        std::set_difference(m.begin(), m.end(), h.begin(), h.end(), std::back_inserter(miss_only));
+        EXPECT_EQ(missed, miss_only.size());
+        ASSERT_TRUE(std::equal(ref.log_odds().begin(), ref.log_odds().end(), ours.log_odds().begin()));
+        ASSERT_TRUE(ours.occupancy().same_states(ref.occupancy()));
+        EXPECT_EQ(hits.count(), 0u);
+        EXPECT_EQ(misses.count(), 0u);
+      }
+      for (const auto s : {Occupancy::kFree, Occupancy::kOccupied, Occupancy::kUnknown})
+        EXPECT_EQ(ours.occupancy().count(s), ref.occupancy().count(s));
+      // Summary counts stay exact: a snapshot round trip rebuilds them from the states.
+      auto back = OccupancyMap::from_snapshot(ours.occupancy().encode_snapshot());
+      ASSERT_TRUE(back);
+      EXPECT_EQ(back->spheres(std::vector<Sphere>{{Eigen::Vector3d(0.1, 0.1, 0.1), 0.05}}),
+                ours.occupancy().spheres(std::vector<Sphere>{{Eigen::Vector3d(0.1, 0.1, 0.1), 0.05}}));
+    }
+}
+
+// Brick-ordered positions: every voxel of a non-power-of-two grid has its own bit.
+TEST(BrickBits, PositionsAreDistinctAndMarkTheirBrick) {
+  GridSpec g;
+  g.dims = {13, 9, 17};
+  BrickBits b;
+  ASSERT_TRUE(b.reset(g));
+  std::vector<std::uint32_t> seen;
+  for (int z = 0; z < 17; ++z)
+    for (int y = 0; y < 9; ++y)
+      for (int x = 0; x < 13; ++x) {
+        const std::uint32_t p = b.pos(x, y, z);
+        EXPECT_FALSE(b.test_and_set(p));
+        EXPECT_TRUE(b.test(p));
+        EXPECT_TRUE(b.brick_marked(p >> 9));
+        EXPECT_EQ(p >> 9, static_cast<std::uint32_t>(x / 8 + b.brick_dims().x() * (y / 8 + b.brick_dims().y() * (z / 8))));
+        seen.push_back(p);
+      }
+  std::sort(seen.begin(), seen.end());
+  EXPECT_TRUE(std::adjacent_find(seen.begin(), seen.end()) == seen.end());
+  EXPECT_EQ(b.count(), seen.size());
+  b.clear();
+  EXPECT_EQ(b.count(), 0u);
+  GridSpec huge;
+  huge.dims = {4096, 4096, 512};
+  EXPECT_FALSE(b.reset(huge));
 }

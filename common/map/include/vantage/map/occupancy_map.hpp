@@ -110,6 +110,22 @@ class OccupancyMap {
   // --- writer side (ProbabilisticMap, loaders) ---------------------------------------------
   /// Sets one voxel's state, keeping the brick counts exact. No version change.
   void set_state(std::uint32_t index, Occupancy state);
+  /// As set_state(index, state) for a caller that knows the voxel's brick, brick_index(x / kBrick,
+  /// y / kBrick, z / kBrick) (bulk updates walk brick by brick).
+  void set_state(std::uint32_t index, std::uint32_t brick, Occupancy state) {
+    const auto s = static_cast<std::uint8_t>(state);
+    const std::uint8_t old = state_[index];
+    if (old == s) return;
+    state_[index] = s;
+    BrickCounts& b = bricks_[brick];
+    constexpr auto kOcc = static_cast<std::uint8_t>(Occupancy::kOccupied), kUnk = static_cast<std::uint8_t>(Occupancy::kUnknown);
+    b.occupied = static_cast<std::uint16_t>(b.occupied + (s == kOcc) - (old == kOcc));
+    b.unknown = static_cast<std::uint16_t>(b.unknown + (s == kUnk) - (old == kUnk));
+  }
+  /// Index of the summary brick (bx, by, bz) (brick keys, kBrick voxels per edge).
+  std::uint32_t brick_index(int bx, int by, int bz) const {
+    return static_cast<std::uint32_t>(bx + brick_dims_.x() * (by + brick_dims_.y() * bz));
+  }
   void set_version(std::uint64_t version) { version_ = version; }
   /// Rebuilds the brick counts from the states (after bulk writes through set_state they are
   /// already exact; this is for loaders).

@@ -16,7 +16,9 @@ namespace vantage::map {
 
 /// A voxel bit set laid out brick by brick: the 8^3 voxels of brick b = bx + bdx * (by + bdy * bz)
 /// are the 512 bits (one 64-byte cache line) from 512 * b, voxel (x, y, z) at bit
-/// (x & 7) + 8 * (y & 7) + 64 * (z & 7) of its brick. A ray's consecutive voxels mostly share a
+/// (x & 7) + 8 * (y & 7) + 64 * (z & 7) of its brick. The brick dims are padded to powers of two,
+/// so a position is the three keys' bits interleaved (x, y, z each in a fixed bit field, `axis_bits`)
+/// and a ray steps by incrementing one field in place. A ray's consecutive voxels mostly share a
 /// line, where the linear layout puts every z step 8 KB away. Tracks which bricks may be non-empty
 /// (`mask`), so that clearing and reading cost only what was written. Move-only; storage is kept
 /// across reset() with an unchanged grid.
@@ -35,6 +37,8 @@ class BrickBits {
   }
   /// Per-axis position offsets (dims()[axis] entries).
   const std::uint32_t* offsets(int axis) const { return off_[axis].data(); }
+  /// The bits of a position that hold key[axis]; pos = field(x) | field(y) | field(z).
+  std::uint32_t axis_bits(int axis) const { return axis_mask_[axis]; }
   bool test(std::uint32_t p) const { return (words_[p >> 6] >> (p & 63)) & 1u; }
   /// Sets the bit and marks its brick; returns whether it was set before.
   bool test_and_set(std::uint32_t p) {
@@ -69,6 +73,7 @@ class BrickBits {
   Eigen::Vector3i dims_{0, 0, 0}, bdims_{0, 0, 0};
   std::size_t bricks_ = 0;
   std::vector<std::uint32_t> off_[3];
+  std::uint32_t axis_mask_[3] = {0, 0, 0};
   std::unique_ptr<std::uint64_t[], Free> storage_;
   std::uint64_t* words_ = nullptr;
   std::vector<std::uint64_t> mask_;
