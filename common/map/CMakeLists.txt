@@ -5,6 +5,7 @@ add_library(vantage_map
   src/occupancy_map.cpp
   src/probabilistic_map.cpp
   src/scan_integrator.cpp
+  src/ray_batch.cpp
   src/map_replica.cpp
   src/octomap_io.cpp)
 add_library(vantage::map ALIAS vantage_map)

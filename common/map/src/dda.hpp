@@ -236,39 +236,55 @@ struct BitFields {
 /// undoes it. The step count is the end voxel's key distance, as in traverse_index; the voxels are
 /// the same except at a crossing within float round-off of the segment's end (the integrator clips
 /// segments 1e-7 voxel inside the grid, far beyond that round-off, so a walk never leaves it).
-template <typename Visit>
-inline std::size_t traverse_fields(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
-                                   const BitFields& f, Visit&& visit) {
-  constexpr double kOne = 1125899906842624.0;                // 2^50: t = 1 at the segment's end
-  constexpr std::int64_t kFar = std::int64_t{1} << 61;       // "never" (no motion along the axis)
-  std::int64_t t[3], dt[3];
-  std::uint32_t pos = 0, flip = 0;
-  int n = 0;
+/// The start of a traverse_fields walk: crossing parameters and steps, position and flip.
+struct FieldWalk {
+  std::int64_t t[3];   ///< next crossing per axis, 2^-50 fixed point (kFar: none)
+  std::int64_t dt[3];  ///< crossing spacing per axis
+  std::uint32_t pos;   ///< position with negative-direction fields complemented
+  std::uint32_t flip;  ///< fields complemented in pos
+  int n;               ///< steps after the first voxel
+};
+
+inline constexpr std::int64_t kFieldWalkFar = std::int64_t{1} << 61;  ///< "never" (no motion along the axis)
+
+inline FieldWalk field_walk(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims, const BitFields& f) {
+  constexpr double kOne = 1125899906842624.0;  // 2^50: t = 1 at the segment's end
+  constexpr std::int64_t kFar = kFieldWalkFar;
+  FieldWalk w{};
   for (int a = 0; a < 3; ++a) {
     const int key = std::clamp(static_cast<int>(g0[a]), 0, dims[a] - 1);
     const int end = std::clamp(static_cast<int>(g1[a]), 0, dims[a] - 1);
-    n += std::abs(end - key);
+    w.n += std::abs(end - key);
     const std::uint32_t field = f.offset[a][key];
     const double d = g1[a] - g0[a];
     if (d != 0.0) {
       const double inv = 1.0 / std::abs(d);
       const double first = (d > 0 ? (key + 1 - g0[a]) : (g0[a] - key)) * inv;
-      dt[a] = static_cast<std::int64_t>(std::min(inv * kOne, 0.25 * static_cast<double>(kFar)));
-      t[a] = static_cast<std::int64_t>(std::min(first * kOne, 0.25 * static_cast<double>(kFar)));
+      w.dt[a] = static_cast<std::int64_t>(std::min(inv * kOne, 0.25 * static_cast<double>(kFar)));
+      w.t[a] = static_cast<std::int64_t>(std::min(first * kOne, 0.25 * static_cast<double>(kFar)));
     } else {
-      dt[a] = 0;
-      t[a] = kFar;
+      w.dt[a] = 0;
+      w.t[a] = kFar;
     }
     if (d < 0) {
-      pos |= ~field & f.mask[a];
-      flip |= f.mask[a];
+      w.pos |= ~field & f.mask[a];
+      w.flip |= f.mask[a];
     } else {
-      pos |= field;
+      w.pos |= field;
     }
   }
-  std::int64_t tx = t[0], ty = t[1], tz = t[2];
-  const std::int64_t dx = dt[0], dy = dt[1], dz = dt[2];
-  const std::uint32_t mx = f.mask[0], my = f.mask[1], mz = f.mask[2];
+  return w;
+}
+
+template <typename Visit>
+inline std::size_t traverse_fields(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Eigen::Vector3i& dims,
+                                   const BitFields& f, Visit&& visit) {
+  const FieldWalk w = field_walk(g0, g1, dims, f);
+  std::int64_t tx = w.t[0], ty = w.t[1], tz = w.t[2];
+  const std::int64_t dx = w.dt[0], dy = w.dt[1], dz = w.dt[2];
+  const std::uint32_t mx = f.mask[0], my = f.mask[1], mz = f.mask[2], flip = w.flip;
+  std::uint32_t pos = w.pos;
+  const int n = w.n;
   if (!visit(pos ^ flip)) return 1;
   for (int i = 0; i < n; ++i) {
     // All-ones for the stepping axis (ties: x, then y, then z), as mask arithmetic so that the

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dda.hpp"
+#include "ray_batch.hpp"
 
 namespace vantage::map {
 namespace {
@@ -84,6 +85,8 @@ struct ScanIntegrator::Impl {
   std::optional<sensor_model::RayTable> rays;
   // Brick-ordered voxel sets: endpoints, misses of the two halves, endpoint claims of the halves.
   BrickBits hits, misses, misses2, claims, claims2;
+  // Free-space segments of the two halves, collected and then marked in one batch each.
+  std::vector<detail::Segment> segs1, segs2;
   // Per pixel: usable range (0 = no ray), and whether that ray ends in an occupied voxel.
   std::vector<float> range;
   // Pixel quadtree over a power-of-two square: per level, shortest range of the valid pixels in
@@ -93,6 +96,8 @@ struct ScanIntegrator::Impl {
   std::vector<std::vector<int>> rep;
 
   Expected<void> size_for(const GridSpec& g) {
+    segs1.reserve(Tracer::kBatch);
+    segs2.reserve(Tracer::kBatch);
     for (BrickBits* b : {&hits, &misses, &misses2, &claims, &claims2})
       if (auto ok = b->reset(g); !ok) return ok;
     return {};
@@ -158,10 +163,12 @@ struct ScanIntegrator::Impl {
     Eigen::Vector3d origin_g;
     BrickBits& bits;
     BrickBits& claims;
+    std::vector<detail::Segment>& batch;
     const std::vector<float>& range;
     const std::vector<double>& reach_m;  // per level: distance below which a tile is one bundle
     const Impl& im;
     bool dedup;
+    bool simd;
     double inv_voxel;
     int stop_run;
     std::size_t steps = 0, segments = 0;
@@ -173,15 +180,14 @@ struct ScanIntegrator::Impl {
       if (!detail::clip_to_grid(a0, b0, g.dims, t0, t1)) return;
       const Eigen::Vector3d a = a0 + t0 * (b0 - a0), b = a0 + t1 * (b0 - a0);
       ++segments;
-      std::uint64_t* const out = bits.words();
-      const detail::BitFields f{{bits.offsets(0), bits.offsets(1), bits.offsets(2)}, {bits.axis_bits(0), bits.axis_bits(1), bits.axis_bits(2)}};
       if (stop_run <= 0) {
-        steps += detail::traverse_fields(a, b, g.dims, f, [out](std::uint32_t i) {
-          out[i >> 6] |= 1ull << (i & 63);
-          return true;
-        });
+        // Small batches stay in cache (and a first scan faults in no large buffer).
+        batch.push_back({{a.x(), a.y(), a.z()}, {b.x(), b.y(), b.z()}});
+        if (batch.size() >= kBatch) flush();
         return;
       }
+      std::uint64_t* const out = bits.words();
+      const detail::BitFields f = fields();
       // From the far end back: once `stop_run` voxels in a row were already cleared by
       // neighbouring rays, the rest of the way back is theirs too.
       int run = 0;
@@ -194,6 +200,18 @@ struct ScanIntegrator::Impl {
         run = 0;
         return true;
       });
+    }
+
+    static constexpr std::size_t kBatch = 256;
+
+    detail::BitFields fields() const {
+      return {{bits.offsets(0), bits.offsets(1), bits.offsets(2)}, {bits.axis_bits(0), bits.axis_bits(1), bits.axis_bits(2)}};
+    }
+
+    /// Marks the collected segments (every one lies on a real ray within its range).
+    void flush() {
+      steps += detail::mark_segments(batch, g.dims, fields(), bits.words(), simd);
+      batch.clear();
     }
 
     void single(int p, double d0) {
@@ -293,21 +311,23 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   // Free space: the root's four quadrants in two fixed halves, each with its own claims, so the
   // result is the same with one thread or two. One thread writes both halves' misses into one set
   // (marking only ORs bits) unless the stop-after-cleared rule reads them.
-  auto make_tracer = [&](BrickBits& bits, BrickBits& claims) {
-    return Impl::Tracer{g, rays, R, origin_g, bits, claims, im.range, reach, im, dedup, inv, settings_.stop_after_cleared};
+  auto make_tracer = [&](BrickBits& bits, BrickBits& claims, std::vector<detail::Segment>& batch) {
+    return Impl::Tracer{g, rays, R, origin_g, bits, claims, batch, im.range, reach, im, dedup, settings_.simd, inv, settings_.stop_after_cleared};
   };
   auto run_half = [&](Impl::Tracer& tr, int half) {
     if (im.levels == 0) {
       if (half == 0) tr.tile(0, 0, 0, 0.0);
+      tr.flush();
       return;
     }
     const int l = im.levels - 1;
     // The root bundle's own segment (a few mm) is covered by its quadrants: start them at 0.
     for (int k = 2 * half; k < 2 * half + 2; ++k) tr.tile(l, k & 1, k >> 1, 0.0);
+    tr.flush();
   };
   const bool shared_misses = settings_.threads < 2 && settings_.stop_after_cleared <= 0;
-  Impl::Tracer tr1 = make_tracer(im.misses, im.claims);
-  Impl::Tracer tr2 = make_tracer(shared_misses ? im.misses : im.misses2, im.claims2);
+  Impl::Tracer tr1 = make_tracer(im.misses, im.claims, im.segs1);
+  Impl::Tracer tr2 = make_tracer(shared_misses ? im.misses : im.misses2, im.claims2, im.segs2);
   if (settings_.threads >= 2) {
     std::thread t([&] { run_half(tr2, 1); });
     run_half(tr1, 0);

@@ -105,6 +105,26 @@ TEST_F(Fixture, OneAndTwoThreadsGiveTheSameMap) {
   EXPECT_TRUE(std::equal(a.log_odds().begin(), a.log_odds().end(), b.log_odds().begin()));
 }
 
+// The AVX2 lanes (where the CPU has them) and the scalar walk mark the same voxels: same deltas,
+// same log-odds, same ray-step counts.
+TEST_F(Fixture, VectorisedAndScalarRayWalksGiveTheSameMap) {
+  IntegratorSettings sv, ss;
+  sv.threads = ss.threads = 1;
+  ss.simd = false;
+  ProbabilisticMap a(grid), b(grid);
+  ScanIntegrator iv(sv), is(ss);
+  for (int k = 0; k < 3; ++k) {
+    const auto img = test::render(scene, rays, test::orbit_pose(k, 3), static_cast<std::uint64_t>(k), 40u + static_cast<unsigned>(k));
+    auto ra = iv.integrate(a, img);
+    auto rb = is.integrate(b, img);
+    ASSERT_TRUE(ra && rb);
+    EXPECT_EQ(ra->delta.changes, rb->delta.changes);
+    EXPECT_EQ(ra->stats.ray_steps, rb->stats.ray_steps);
+    EXPECT_EQ(ra->stats.free_distinct, rb->stats.free_distinct);
+  }
+  EXPECT_TRUE(std::equal(a.log_odds().begin(), a.log_odds().end(), b.log_odds().begin()));
+}
+
 TEST_F(Fixture, NoReturnClearsUpToMaxRangeAndNanOrTooCloseAreSkipped) {
   sensor_model::RangeImage img;
   img.spec = spec;

@@ -36,6 +36,7 @@ struct IntegratorSettings {
   /// A sensor origin farther than this outside the grid's box is rejected as a bad pose, m.
   double max_origin_outside_m = 1.0;
   int threads = 2;                   ///< worker threads for tracing and updating (1 or 2); same result either way
+  bool simd = true;                  ///< walk rays four at a time in AVX2 lanes where the CPU has them; same result either way
 };
 
 /// What one integration did, for the status topic and the benchmarks.

@@ -1,0 +1,137 @@
+#include "ray_batch.hpp"
+
+#include <cstring>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define VANTAGE_MAP_AVX2 1
+#endif
+
+namespace vantage::map::detail {
+namespace {
+
+std::size_t mark_scalar(std::span<const Segment> segments, const Eigen::Vector3i& dims, const BitFields& f, std::uint64_t* words) {
+  std::size_t visited = 0;
+  for (const Segment& s : segments)
+    visited += traverse_fields(Eigen::Vector3d(s.a[0], s.a[1], s.a[2]), Eigen::Vector3d(s.b[0], s.b[1], s.b[2]), dims, f,
+                               [words](std::uint32_t i) {
+                                 words[i >> 6] |= std::uint64_t{1} << (i & 63);
+                                 return true;
+                               });
+  return visited;
+}
+
+#ifdef VANTAGE_MAP_AVX2
+
+using V4 = long long __attribute__((vector_size(32)));
+
+/// Four walks side by side, one segment per lane; a lane that has marked its last voxel takes the
+/// next segment. A lane left without segments stops stepping and keeps re-marking its last voxel
+/// (a no-op). Needs at least 4 segments.
+/// Each lane runs exactly traverse_fields' integer steps.
+__attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> segments, const Eigen::Vector3i& dims,
+                                                      const BitFields& f, std::uint64_t* words) {
+  // Lane state in memory, used to (re)load lanes; the loop keeps it in registers.
+  alignas(32) long long tx[4], ty[4], tz[4], dx[4], dy[4], dz[4], pos[4], flip[4], live[4], left[4];
+  std::size_t next = 0, visited = 0;
+  int active = 0;
+  auto load = [&](int k) {
+    if (next < segments.size()) {
+      const Segment& s = segments[next++];
+      const FieldWalk w = field_walk(Eigen::Vector3d(s.a[0], s.a[1], s.a[2]), Eigen::Vector3d(s.b[0], s.b[1], s.b[2]), dims, f);
+      tx[k] = w.t[0];
+      ty[k] = w.t[1];
+      tz[k] = w.t[2];
+      dx[k] = w.dt[0];
+      dy[k] = w.dt[1];
+      dz[k] = w.dt[2];
+      pos[k] = w.pos;
+      flip[k] = w.flip;
+      live[k] = -1;
+      left[k] = w.n;
+      visited += static_cast<std::size_t>(w.n) + 1;
+      return true;
+    }
+    tx[k] = ty[k] = tz[k] = kFieldWalkFar;
+    dx[k] = dy[k] = dz[k] = 0;
+    live[k] = 0;  // pos and flip stay: the last voxel, marked again
+    left[k] = -1;  // never reaches 0 again
+    return false;
+  };
+  for (int k = 0; k < 4; ++k) active += load(k) ? 1 : 0;
+  // Vector <-> lane arrays, as intrinsics on values: a helper function taking V4 would cross the
+  // non-AVX ABI, and memcpy into a vector takes its address (GCC then keeps it in memory).
+#define VANTAGE_GET(v, a) (v) = reinterpret_cast<V4>(_mm256_load_si256(reinterpret_cast<const __m256i*>(a)))
+#define VANTAGE_PUT(a, v) _mm256_store_si256(reinterpret_cast<__m256i*>(a), reinterpret_cast<__m256i>(v))
+  V4 TX, TY, TZ, DX, DY, DZ, P, F, LIVE, L;
+  const auto mxs = static_cast<long long>(f.mask[0]), mys = static_cast<long long>(f.mask[1]), mzs = static_cast<long long>(f.mask[2]);
+  const V4 MX = {mxs, mxs, mxs, mxs}, MY = {mys, mys, mys, mys}, MZ = {mzs, mzs, mzs, mzs};
+#define VANTAGE_GET_ALL()                                                                                              \
+  VANTAGE_GET(TX, tx), VANTAGE_GET(TY, ty), VANTAGE_GET(TZ, tz), VANTAGE_GET(DX, dx), VANTAGE_GET(DY, dy), VANTAGE_GET(DZ, dz); \
+  VANTAGE_GET(P, pos), VANTAGE_GET(F, flip), VANTAGE_GET(LIVE, live), VANTAGE_GET(L, left)
+  VANTAGE_GET_ALL();
+  const V4 zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
+  while (active > 0) {
+    alignas(32) long long out[4];
+    const V4 o = P ^ F;
+    VANTAGE_PUT(out, o);
+    for (int k = 0; k < 4; ++k) {
+      const auto i = static_cast<std::uint64_t>(out[k]);
+      words[i >> 6] |= std::uint64_t{1} << (i & 63);
+    }
+    const V4 done = L == zero;
+    const V4 kx = (TX <= TY) & (TX <= TZ);
+    const V4 ky = (TY < TX) & (TY <= TZ);
+    const V4 kz = ~(kx | ky);
+    TX += kx & DX;
+    TY += ky & DY;
+    TZ += kz & DZ;
+    const V4 m = ((MX & kx) | (MY & ky) | (MZ & kz)) & LIVE;
+    P = (((P | ~m) + one) & m) | (P & ~m);
+    L -= one;
+    const int dm = _mm256_movemask_pd(reinterpret_cast<__m256d>(done));
+    if (dm != 0) [[unlikely]] {
+      VANTAGE_PUT(tx, TX), VANTAGE_PUT(ty, TY), VANTAGE_PUT(tz, TZ), VANTAGE_PUT(dx, DX), VANTAGE_PUT(dy, DY), VANTAGE_PUT(dz, DZ);
+      VANTAGE_PUT(pos, P), VANTAGE_PUT(flip, F), VANTAGE_PUT(live, LIVE), VANTAGE_PUT(left, L);
+      for (int k = 0; k < 4; ++k)
+        if ((dm >> k) & 1 && !load(k)) {
+          --active;
+          pos[k] = out[k] ^ flip[k];  // back from the step past its end: the voxel just marked
+        }
+      VANTAGE_GET_ALL();
+    }
+  }
+#undef VANTAGE_GET_ALL
+#undef VANTAGE_GET
+#undef VANTAGE_PUT
+  return visited;
+}
+
+bool have_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+
+#endif
+
+}  // namespace
+
+bool mark_segments_vectorised() {
+#ifdef VANTAGE_MAP_AVX2
+  return have_avx2();
+#else
+  return false;
+#endif
+}
+
+std::size_t mark_segments(std::span<const Segment> segments, const Eigen::Vector3i& dims, const BitFields& f,
+                          std::uint64_t* words, bool allow_simd) {
+#ifdef VANTAGE_MAP_AVX2
+  if (allow_simd && segments.size() >= 4 && have_avx2()) return mark_avx2(segments, dims, f, words);
+#else
+  (void)allow_simd;
+#endif
+  return mark_scalar(segments, dims, f, words);
+}
+
+}  // namespace vantage::map::detail
