@@ -2,12 +2,15 @@
 // >= 2,000 nodes), roadmap path queries, and OMPL's RRTConnect with the same validity checker on
 // the same queries, side by side with ratios. Map knowledge as in the planner tests: the robot's
 // volumes at ground-truth-free configurations plus simulated scans.
-//   bench_motion [--short] [--scene bunny|chair]
+//   bench_motion [--short] [--scene bunny|chair] [--updates-only] [--no-background] [--one-thread]
+// (--no-background: edges' self-collision only on demand, inside the updates that need it;
+// --one-thread: the re-check loop on the calling thread only).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "../../unit/motion/sim_harness.hpp"
@@ -27,14 +30,19 @@ double pct(std::vector<double> v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool short_run = false;
+  bool short_run = false, updates_only = false, background = true, one_thread = false;
   std::string scene = "bunny";
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--short") == 0) short_run = true;
+    else if (std::strcmp(argv[i], "--updates-only") == 0) updates_only = true;
+    else if (std::strcmp(argv[i], "--no-background") == 0) background = false;
+    else if (std::strcmp(argv[i], "--one-thread") == 0) one_thread = true;
     else if (std::strcmp(argv[i], "--scene") == 0 && i + 1 < argc) scene = argv[++i];
   }
   RoadmapSettings rs;
   rs.sample_count = short_run ? 1500 : 3500;
+  rs.background_self_checks = background;
+  rs.threads = one_thread ? 1 : 2;
   test::SimHarness h(scene, rs);
   std::vector<std::string> names{h.scene.world.object.name};
   std::vector<geometry::TriangleMesh> meshes{h.scene.world.object.mesh_world};
@@ -61,21 +69,38 @@ int main(int argc, char** argv) {
   h.roadmap.add_samples(visited);
   for (int s = 0; s < (short_run ? 4 : 12); ++s) h.scan_at(visited[rng() % visited.size()]);
   auto st = h.roadmap.stats();
-  std::printf("scene %s: %zu samples, %zu nodes, %zu waiting, %zu free edges, %zu waiting edges, %zu watches\n",
-              scene.c_str(), st.samples, st.nodes, st.waiting, st.free_edges, st.waiting_edges, st.watches);
+  // The edges' self-collision (map-independent) is the roadmap's offline part: let the background
+  // thread finish it, as it does while a robot waits for its first scans (--no-background: never).
+  const auto t_wait = Clock::now();
+  const std::size_t pending = st.self_pending;
+  while (background && st.self_pending > 0 && since(t_wait) < 120.0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    st = h.roadmap.stats();
+  }
+  if (background)
+    std::printf("self-collision precompute: %zu edges pending after setup, done %.1f s later (%zu left)\n", pending,
+                since(t_wait), st.self_pending);
+  std::printf("re-check threads: %zu\n", rs.threads);
+  std::printf("scene %s: %zu samples, %zu nodes, %zu waiting, %zu edges, %zu free edges, %zu waiting edges, %zu watches\n",
+              scene.c_str(), st.samples, st.nodes, st.waiting, st.edges, st.free_edges, st.waiting_edges, st.watches);
 
   // 1. Incremental update after one scan's delta, vs re-checking everything.
-  std::printf("\n%-6s %10s %11s %9s %9s %9s %9s\n", "scan", "changed", "update_ms", "s_check", "e_check", "suspects", "nodes");
+  std::printf("\n%-6s %10s %11s %9s %9s %9s %9s %9s\n", "scan", "changed", "update_ms", "s_check", "e_check", "self",
+              "suspects", "nodes");
   std::vector<double> upd_ms;
   const int scans = short_run ? 3 : 10;
   for (int s = 0; s < scans; ++s) {
     const auto stats = h.scan_at(visited[rng() % visited.size()]);
     upd_ms.push_back(h.last_update_s * 1e3);
-    std::printf("%-6d %10zu %11.2f %9zu %9zu %9zu %9zu\n", s, stats.changed, h.last_update_s * 1e3,
-                h.last_update.samples_checked, h.last_update.edges_checked, h.last_update.free_items_tested,
-                h.roadmap.stats().nodes);
+    std::printf("%-6d %10zu %11.2f %9zu %9zu %9zu %9zu %9zu\n", s, stats.changed, h.last_update_s * 1e3,
+                h.last_update.samples_checked, h.last_update.edges_checked, h.last_update.self_checked,
+                h.last_update.free_items_tested, h.roadmap.stats().nodes);
   }
   st = h.roadmap.stats();
+  if (updates_only) {
+    std::printf("incremental update (%zu nodes): median %.2f ms, max %.2f ms\n", st.nodes, pct(upd_ms, 0.5), pct(upd_ms, 1.0));
+    return 0;
+  }
   double rebuild_ms = 0.0;
   if (!short_run) {  // the reference: re-checking every sample and edge of the same roadmap
     const auto t_rebuild = Clock::now();

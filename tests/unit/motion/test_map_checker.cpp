@@ -1,8 +1,12 @@
 // MapChecker's brick-mask sphere test agrees with OccupancyMap::spheres (free iff free, and an
 // occupied answer only when the map sees an occupied voxel), and summarize() + refresh() keep
-// it in step with deltas.
+// it in step with deltas. Its hierarchical motion check (inflated spheres over blocks of samples)
+// answers exactly as testing every sample with the map's own query, its touched bricks cover
+// every brick any sample's spheres overlap, and motion_touches equals the per-sample test.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <random>
 
 #include "vantage/kinematics/collision_model.hpp"
@@ -61,6 +65,114 @@ TEST(MapChecker, AgreesWithTheMapOnRandomMapsAndConfigurations) {
   }
   EXPECT_GT(free_count, 50);
   EXPECT_GT(nonfree, 50);
+}
+
+// Random boxes of free / occupied / unknown over a free map, as one delta.
+void random_boxes(map::OccupancyMap& m, MapChecker& checker, std::mt19937& rng, int boxes, bool all_free_first) {
+  const auto& spec = m.spec();
+  map::MapDelta d;
+  d.base_version = m.version();
+  d.new_version = m.version() + 1;
+  std::vector<std::uint8_t> next(m.states().begin(), m.states().end());
+  if (all_free_first) std::fill(next.begin(), next.end(), static_cast<std::uint8_t>(map::Occupancy::kFree));
+  for (int b = 0; b < boxes; ++b) {
+    std::uniform_int_distribution<int> px(0, spec.dims.x() - 10), pz(0, spec.dims.z() - 10), sz(1, 10), st(0, 9);
+    const int x0 = px(rng), y0 = px(rng), z0 = pz(rng), s = sz(rng);
+    const int v = st(rng);
+    const auto state = v < 2 ? map::Occupancy::kFree : v < 7 ? map::Occupancy::kUnknown : map::Occupancy::kOccupied;
+    for (int z = z0; z < std::min(spec.dims.z(), z0 + s); ++z)
+      for (int y = y0; y < std::min(spec.dims.y(), y0 + s); ++y)
+        for (int x = x0; x < std::min(spec.dims.x(), x0 + s); ++x) next[spec.index({x, y, z})] = static_cast<std::uint8_t>(state);
+  }
+  for (std::uint32_t i = 0; i < next.size(); ++i)
+    if (next[i] != m.states()[i]) d.changes.emplace_back(i, static_cast<map::Occupancy>(next[i]));
+  const BrickChange change = checker.summarize(d);
+  ASSERT_TRUE(m.apply(d).has_value());
+  checker.refresh(change);
+}
+
+TEST(MapChecker, MotionCheckEqualsEverySampleCheckedAndWatchesCoverTheSweep) {
+  const auto arm = kinematics::ArmModel::builtin("kuka_kr5_sixx_r650", geometry::Pose::Identity());
+  const kinematics::RobotCollisionModel robot(arm);
+  map::GridSpec spec;
+  spec.origin_m = {-1.0, -1.0, -0.2};
+  spec.dims = {200, 200, 150};
+  map::OccupancyMap m(spec);
+  MapChecker checker(m, robot);
+  std::mt19937 rng(11);
+  const auto& lim = arm.limits();
+  const Eigen::Vector3i bricks = (spec.dims.array() + 7) / 8;
+  int free_motions = 0, unknown_motions = 0, occupied_motions = 0, touches = 0, misses = 0;
+  for (int round = 0; round < 4; ++round) {
+    random_boxes(m, checker, rng, round == 0 ? 30 : 15, round == 0);
+    for (int k = 0; k < 60; ++k) {
+      Joints a, b;
+      for (int j = 0; j < 6; ++j) {
+        a[j] = std::uniform_real_distribution<double>(lim.lower_rad[j], lim.upper_rad[j])(rng);
+        b[j] = std::clamp(a[j] + std::uniform_real_distribution<double>(-0.6, 0.6)(rng), lim.lower_rad[j], lim.upper_rad[j]);
+      }
+      const int n = checker.motion_samples(a, b) - 1;
+      // Reference: every sample with the map's own query, and the bricks each sphere overlaps.
+      bool all_free = true, any_occupied = false;
+      std::vector<BrickId> need;
+      std::vector<kinematics::Sphere> ks;
+      for (int i = 0; i <= n; ++i) {
+        const Joints q = i == 0 ? a : i == n ? b : Joints(a + (b - a) * (static_cast<double>(i) / n));
+        robot.spheres(q, ks);
+        std::vector<map::Sphere> ms;
+        for (const auto& s : ks) {
+          ms.push_back({s.center_m, s.radius_m});
+          const Eigen::Vector3d r = Eigen::Vector3d::Constant(s.radius_m);
+          const Eigen::Vector3i lo = spec.key_at(s.center_m - r).cwiseMax(0) / 8;
+          const Eigen::Vector3i hi = spec.key_at(s.center_m + r).cwiseMin(spec.dims - Eigen::Vector3i::Ones()) / 8;
+          for (int z = lo.z(); z <= hi.z(); ++z)
+            for (int y = lo.y(); y <= hi.y(); ++y)
+              for (int x = lo.x(); x <= hi.x(); ++x)
+                need.push_back(static_cast<BrickId>(x + bricks.x() * (y + bricks.y() * z)));
+        }
+        const map::VolumeStatus st = m.spheres(ms);
+        all_free = all_free && st == map::VolumeStatus::kFree;
+        any_occupied = any_occupied || st == map::VolumeStatus::kOccupied;
+      }
+      std::vector<BrickId> touched;
+      const CheckResult r = checker.check_motion(a, b, &touched);
+      ASSERT_EQ(r.status == Status::kFree, all_free) << "round " << round << " k " << k;
+      if (r.status == Status::kOccupied) {
+        ASSERT_TRUE(any_occupied);
+        ++occupied_motions;
+      } else if (r.status == Status::kUnknown) {
+        ASSERT_LE(touched.size(), 1u);  // only the blocker's brick: the item waits for it
+        ++unknown_motions;
+      } else {
+        ++free_motions;
+        std::sort(touched.begin(), touched.end());
+        std::sort(need.begin(), need.end());
+        need.erase(std::unique(need.begin(), need.end()), need.end());
+        ASSERT_TRUE(std::includes(touched.begin(), touched.end(), need.begin(), need.end()))
+            << "a free motion must watch every brick its spheres overlap";
+      }
+      // motion_touches against a few voxels near the motion's middle equals the per-sample test.
+      robot.spheres(a + 0.5 * (b - a), ks);
+      std::vector<Eigen::Vector3f> voxels;
+      for (int v = 0; v < 4; ++v) {
+        const auto& s = ks[std::uniform_int_distribution<std::size_t>(0, ks.size() - 1)(rng)];
+        const Eigen::Vector3d p = s.center_m + Eigen::Vector3d::Random() * (s.radius_m + 0.2);
+        voxels.push_back(spec.center(spec.key_at(p)).cast<float>());
+      }
+      bool expect_touch = false;
+      for (int i = 0; i <= n && !expect_touch; ++i)
+        expect_touch = checker.config_touches(i == 0 ? a : i == n ? b : Joints(a + (b - a) * (static_cast<double>(i) / n)), voxels);
+      ASSERT_EQ(checker.motion_touches(a, b, voxels), expect_touch) << "round " << round << " k " << k;
+      ++(expect_touch ? touches : misses);
+    }
+  }
+  std::printf("motions: %d free, %d unknown, %d occupied; voxel sets %d touched, %d missed\n", free_motions,
+              unknown_motions, occupied_motions, touches, misses);
+  EXPECT_GT(free_motions, 20);
+  EXPECT_GT(unknown_motions, 10);
+  EXPECT_GT(occupied_motions, 5);
+  EXPECT_GT(touches, 10);
+  EXPECT_GT(misses, 10);
 }
 
 }  // namespace

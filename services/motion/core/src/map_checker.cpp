@@ -9,17 +9,110 @@ namespace vantage::motion {
 
 namespace {
 constexpr int kBrick = map::OccupancyMap::kBrick;
+std::atomic<std::uint64_t> g_next_checker_id{1};
+
+// Interior samples of a motion are tested in blocks of this many consecutive samples: first each
+// sphere inflated by the block's half-length times the per-sample travel bound (it then contains
+// the sphere at every sample of the block), and only the spheres whose inflated test fails again at
+// halves of the block, down to single samples. Exact: a superset that is free proves every sample.
+constexpr int kBlock = 4;
+
+
+void for_bits(std::uint64_t bits, auto&& f) {
+  while (bits) {
+    const int i = std::countr_zero(bits);
+    bits &= bits - 1;
+    f(i);
+  }
+}
+
+// The spheres of the straight motion a -> b at sample j of n (j = 0: a).
+struct Sweep {
+  const kinematics::RobotCollisionModel& robot;
+  const Joints& a;
+  const Joints& b;
+  Joints d;  // b - a
+  int n;
+  double delta;  // travel bound of any sphere between consecutive samples
+  std::vector<kinematics::Sphere>& buf;
+  std::atomic<std::size_t>& counter;
+  void at(int j) {
+    robot.spheres(j == 0 ? a : j == n ? b : Joints(a + d * (static_cast<double>(j) / n)), buf);
+    counter.fetch_add(1, std::memory_order_relaxed);
+  }
+};
+
+// Tests the spheres first .. first + 63 selected by `mask` over samples lo..hi (inclusive).
+// `hit(sphere, inflation_m, exact)` says whether the (inflated) sphere touches what is looked for;
+// an exact hit stops the sweep (returns false).
+template <class Hit>
+bool sweep_range(Sweep& sw, int lo, int hi, std::uint64_t mask, std::size_t first, Hit& hit) {
+  if (lo > hi || !mask) return true;
+  const int m = lo + (hi - lo) / 2;
+  sw.at(m);
+  const int half = std::max(m - lo, hi - m);
+  std::uint64_t rest = mask;
+  if (half > 0) {
+    rest = 0;
+    const double inflation = half * sw.delta;
+    for_bits(mask, [&](int i) {
+      if (hit(sw.buf[first + static_cast<std::size_t>(i)], inflation, false)) rest |= std::uint64_t{1} << i;
+    });
+    if (!rest) return true;
+  }
+  bool stop = false;
+  for_bits(rest, [&](int i) {
+    if (!stop && hit(sw.buf[first + static_cast<std::size_t>(i)], 0.0, true)) stop = true;
+  });
+  if (stop) return false;
+  if (half == 0) return true;
+  return sweep_range(sw, lo, m - 1, rest, first, hit) && sweep_range(sw, m + 1, hi, rest, first, hit);
+}
+
+// Samples lo..hi in blocks of kBlock, blocks in bisection order (non-free motions end early on
+// average), every sphere. False when `hit` stopped the sweep.
+template <class Hit>
+bool sweep_motion(Sweep& sw, int lo, int hi, Hit& hit) {
+  if (lo > hi) return true;
+  const std::size_t count = sw.robot.link_spheres().size();
+  const int blocks = (hi - lo) / kBlock + 1;
+  std::deque<std::pair<int, int>> order;  // block index ranges
+  order.emplace_back(0, blocks - 1);
+  while (!order.empty()) {
+    const auto [b0, b1] = order.front();
+    order.pop_front();
+    const int b = b0 + (b1 - b0) / 2;
+    const int s0 = lo + b * kBlock, s1 = std::min(hi, s0 + kBlock - 1);
+    for (std::size_t first = 0; first < count; first += 64) {
+      const std::size_t k = std::min<std::size_t>(64, count - first);
+      const std::uint64_t mask = k == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << k) - 1;
+      if (!sweep_range(sw, s0, s1, mask, first, hit)) return false;
+    }
+    if (b > b0) order.emplace_back(b0, b - 1);
+    if (b < b1) order.emplace_back(b + 1, b1);
+  }
+  return true;
+}
+}  // namespace
+
+MapChecker::Scratch& MapChecker::scratch() const {
+  thread_local Scratch sc;
+  if (sc.owner != id_) {
+    sc.owner = id_;
+    sc.mark.assign(brick_count_, 0);
+    sc.stamp = 0;
+  }
+  return sc;
 }
 
 MapChecker::MapChecker(const map::OccupancyMap& map, const kinematics::RobotCollisionModel& robot,
                        MapCheckerSettings settings)
-    : map_(map), robot_(robot) {
+    : map_(map), robot_(robot), id_(g_next_checker_id.fetch_add(1)) {
   const auto& spec = map_.spec();
   step_m_ = settings.step_m > 0.0 ? settings.step_m : spec.voxel_m;
   brick_dims_ = (spec.dims.array() + kBrick - 1) / kBrick;
   brick_count_ = static_cast<std::size_t>(brick_dims_.x()) * static_cast<std::size_t>(brick_dims_.y()) *
                  static_cast<std::size_t>(brick_dims_.z());
-  mark_.assign(brick_count_, 0);
   refresh_all();
 }
 
@@ -53,11 +146,39 @@ void MapChecker::refresh_all() {
   masks_.assign(brick_count_, BrickMask{});
   any_nonfree_.assign(brick_count_, 1);
   for (BrickId b = 0; b < brick_count_; ++b) refresh_brick(b);
+  refresh_sums();
 }
 
 void MapChecker::refresh(const BrickChange& change) {
   for (BrickId b : change.changed)
     if (b < brick_count_) refresh_brick(b);
+  refresh_sums();
+}
+
+void MapChecker::refresh_sums() {
+  const int X = brick_dims_.x(), Y = brick_dims_.y(), Z = brick_dims_.z();
+  const auto at = [&](int x, int y, int z) {
+    return static_cast<std::size_t>(x) + static_cast<std::size_t>(X + 1) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(Y + 1) * static_cast<std::size_t>(z));
+  };
+  brick_sum_.assign(static_cast<std::size_t>(X + 1) * static_cast<std::size_t>(Y + 1) * static_cast<std::size_t>(Z + 1), 0);
+  for (int z = 1; z <= Z; ++z)
+    for (int y = 1; y <= Y; ++y)
+      for (int x = 1; x <= X; ++x) {
+        const std::uint32_t v = any_nonfree_[static_cast<std::size_t>((x - 1) + X * ((y - 1) + Y * (z - 1)))];
+        brick_sum_[at(x, y, z)] = v + brick_sum_[at(x - 1, y, z)] + brick_sum_[at(x, y - 1, z)] + brick_sum_[at(x, y, z - 1)] -
+                                  brick_sum_[at(x - 1, y - 1, z)] - brick_sum_[at(x - 1, y, z - 1)] -
+                                  brick_sum_[at(x, y - 1, z - 1)] + brick_sum_[at(x - 1, y - 1, z - 1)];
+      }
+}
+
+std::uint32_t MapChecker::nonfree_bricks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+  const std::size_t X = static_cast<std::size_t>(brick_dims_.x()) + 1, Y = static_cast<std::size_t>(brick_dims_.y()) + 1;
+  const auto at = [&](int x, int y, int z) {
+    return brick_sum_[static_cast<std::size_t>(x) + X * (static_cast<std::size_t>(y) + Y * static_cast<std::size_t>(z))];
+  };
+  const int x0 = lo.x(), y0 = lo.y(), z0 = lo.z(), x1 = hi.x() + 1, y1 = hi.y() + 1, z1 = hi.z() + 1;
+  return at(x1, y1, z1) - at(x0, y1, z1) - at(x1, y0, z1) - at(x1, y1, z0) + at(x0, y0, z1) + at(x0, y1, z0) +
+         at(x1, y0, z0) - at(x0, y0, z0);
 }
 
 Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point) const {
@@ -73,6 +194,7 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
     return Status::kUnknown;  // leaves the workspace: unknown for good
   }
   const Eigen::Vector3i blo = lo / kBrick, bhi = hi / kBrick;
+  if (nonfree_bricks(blo, bhi) == 0) return Status::kFree;
   // Distance from c along one axis to the slab of voxel k (0 inside).
   auto slab = [&](int axis, int k) {
     const double a = spec.origin_m[axis] + k * v, b = a + v;
@@ -125,7 +247,7 @@ BrickId MapChecker::brick_of(const Eigen::Vector3i& key) const {
   return static_cast<BrickId>(b.x() + brick_dims_.x() * (b.y() + brick_dims_.y() * b.z()));
 }
 
-void MapChecker::add_overlapped(const map::Sphere& s, std::vector<BrickId>& out) const {
+void MapChecker::add_overlapped(Scratch& sc, const map::Sphere& s, std::vector<BrickId>& out) const {
   const auto& spec = map_.spec();
   const Eigen::Vector3d r = Eigen::Vector3d::Constant(s.radius_m);
   Eigen::Vector3i lo = spec.key_at(s.center_m - r), hi = spec.key_at(s.center_m + r);
@@ -137,26 +259,22 @@ void MapChecker::add_overlapped(const map::Sphere& s, std::vector<BrickId>& out)
     for (int y = lo.y(); y <= hi.y(); ++y)
       for (int x = lo.x(); x <= hi.x(); ++x) {
         const auto b = static_cast<BrickId>(x + brick_dims_.x() * (y + brick_dims_.y() * z));
-        if (mark_[b] != stamp_) {
-          mark_[b] = stamp_;
+        if (sc.mark[b] != sc.stamp) {
+          sc.mark[b] = sc.stamp;
           out.push_back(b);
         }
       }
 }
 
-CheckResult MapChecker::check_spheres(const Joints& q, std::vector<BrickId>* touched) const {
-  ++configs_checked_;
-  robot_.spheres(q, robot_spheres_);
-  spheres_.resize(robot_spheres_.size());
-  for (std::size_t i = 0; i < robot_spheres_.size(); ++i)
-    spheres_[i] = map::Sphere{robot_spheres_[i].center_m, robot_spheres_[i].radius_m};
-
+CheckResult MapChecker::check_spheres(Scratch& sc, const Joints& q, std::vector<BrickId>* touched) const {
+  configs_checked_.fetch_add(1, std::memory_order_relaxed);
+  robot_.spheres(q, sc.spheres);
   CheckResult r;
   r.status = Status::kFree;
-  for (const auto& s : spheres_) {
+  for (const auto& s : sc.spheres) {
     BrickId blocker = kNoBrick;
     Eigen::Vector3f point;
-    const Status st = sphere_status(s, blocker, point);
+    const Status st = sphere_status(map::Sphere{s.center_m, s.radius_m}, blocker, point);
     if (st == Status::kFree) continue;
     r.status = st;
     r.blocker_point_m = point;
@@ -164,13 +282,14 @@ CheckResult MapChecker::check_spheres(const Joints& q, std::vector<BrickId>* tou
     return r;
   }
   if (touched)
-    for (const auto& s : spheres_) add_overlapped(s, *touched);
+    for (const auto& s : sc.spheres) add_overlapped(sc, map::Sphere{s.center_m, s.radius_m}, *touched);
   return r;
 }
 
 CheckResult MapChecker::check_config(const Joints& q, std::vector<BrickId>* touched) const {
-  ++stamp_;
-  return check_spheres(q, touched);
+  Scratch& sc = scratch();
+  ++sc.stamp;
+  return check_spheres(sc, q, touched);
 }
 
 int MapChecker::motion_samples(const Joints& a, const Joints& b) const {
@@ -179,39 +298,54 @@ int MapChecker::motion_samples(const Joints& a, const Joints& b) const {
 }
 
 CheckResult MapChecker::check_motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched) const {
-  ++stamp_;
+  Scratch& sc = scratch();
+  ++sc.stamp;
   const int n = motion_samples(a, b) - 1;  // intervals
-  // Ends first, then bisection: obstacles and unknown space are found early on average.
-  auto at = [&](int i) -> Joints { return a + (b - a) * (static_cast<double>(i) / n); };
-  // On a non-free sample only the blocker's bricks stay in `touched`.
-  auto check = [&](const Joints& q) {
-    const std::size_t before = touched ? touched->size() : 0;
-    CheckResult res = check_spheres(q, touched);
-    if (res.status != Status::kFree && touched)
-      touched->erase(touched->begin(), touched->begin() + static_cast<std::ptrdiff_t>(before));
+  // On a non-free result only the blocker's brick stays in `touched`.
+  auto fail = [&](const CheckResult& res, BrickId blocker) {
+    if (touched) {
+      touched->clear();
+      if (res.status == Status::kUnknown && blocker != kNoBrick) touched->push_back(blocker);
+    }
     return res;
   };
-  CheckResult r = check(a);
-  if (r.status != Status::kFree) return r;
-  r = check(b);
-  if (r.status != Status::kFree) return r;
-  std::deque<std::pair<int, int>> intervals;
-  if (n > 1) intervals.emplace_back(0, n);
-  while (!intervals.empty()) {
-    const auto [lo, hi] = intervals.front();
-    intervals.pop_front();
-    const int mid = (lo + hi) / 2;
-    r = check(at(mid));
-    if (r.status != Status::kFree) return r;
-    if (mid - lo > 1) intervals.emplace_back(lo, mid);
-    if (hi - mid > 1) intervals.emplace_back(mid, hi);
+  // Ends first (often where unknown space starts), then the interior.
+  for (const Joints* q : {&a, &b}) {
+    const std::size_t before = touched ? touched->size() : 0;
+    const CheckResult res = check_spheres(sc, *q, touched);
+    if (res.status != Status::kFree) {
+      const BrickId blocker = touched && touched->size() > before ? touched->back() : kNoBrick;
+      return fail(res, blocker);
+    }
   }
+  CheckResult r;
+  r.status = Status::kFree;
+  if (n <= 1) return r;
+  Sweep sw{robot_, a, b, b - a, n, robot_.max_displacement_m(a, b) / n, sc.spheres, configs_checked_};
+  BrickId blocker = kNoBrick;
+  auto hit = [&](const kinematics::Sphere& s, double inflation, bool exact) {
+    const map::Sphere ms{s.center_m, s.radius_m + inflation};
+    BrickId blk = kNoBrick;
+    Eigen::Vector3f point;
+    const Status st = sphere_status(ms, blk, point);
+    if (st == Status::kFree) {
+      if (touched) add_overlapped(sc, ms, *touched);  // a superset when inflated: still sound
+      return false;
+    }
+    if (exact) {
+      r.status = st;
+      r.blocker_point_m = point;
+      blocker = blk;
+    }
+    return true;
+  };
+  if (!sweep_motion(sw, 1, n - 1, hit)) return fail(r, blocker);
   return r;
 }
 
 namespace {
 // Sphere-cube distance test, as the map query counts a touch; `lo`/`hi` bound the voxel centres.
-bool spheres_touch(const std::vector<kinematics::Sphere>& spheres, std::span<const Eigen::Vector3f> voxels,
+bool spheres_touch(std::span<const kinematics::Sphere> spheres, std::span<const Eigen::Vector3f> voxels,
                    const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double h) {
   for (const auto& s : spheres) {
     const double r2 = s.radius_m * s.radius_m;
@@ -234,8 +368,9 @@ bool MapChecker::config_touches(const Joints& q, std::span<const Eigen::Vector3f
     lo = lo.cwiseMin(v.cast<double>());
     hi = hi.cwiseMax(v.cast<double>());
   }
-  robot_.spheres(q, robot_spheres_);
-  return spheres_touch(robot_spheres_, voxels, lo, hi, 0.5 * map_.spec().voxel_m);
+  Scratch& sc = scratch();
+  robot_.spheres(q, sc.spheres);
+  return spheres_touch(sc.spheres, voxels, lo, hi, 0.5 * map_.spec().voxel_m);
 }
 
 bool MapChecker::motion_touches(const Joints& a, const Joints& b, std::span<const Eigen::Vector3f> voxels) const {
@@ -247,11 +382,14 @@ bool MapChecker::motion_touches(const Joints& a, const Joints& b, std::span<cons
   }
   const double h = 0.5 * map_.spec().voxel_m;
   const int n = motion_samples(a, b) - 1;
-  for (int i = 0; i <= n; ++i) {
-    robot_.spheres(a + (b - a) * (static_cast<double>(i) / n), robot_spheres_);
-    if (spheres_touch(robot_spheres_, voxels, lo, hi, h)) return true;
-  }
-  return false;
+  Scratch& sc = scratch();
+  std::atomic<std::size_t> unused{0};
+  Sweep sw{robot_, a, b, b - a, n, robot_.max_displacement_m(a, b) / n, sc.spheres, unused};
+  auto hit = [&](const kinematics::Sphere& s, double inflation, bool) {
+    const kinematics::Sphere big{s.center_m, s.radius_m + inflation};
+    return spheres_touch(std::span<const kinematics::Sphere>(&big, 1), voxels, lo, hi, h);
+  };
+  return !sweep_motion(sw, 0, n, hit);
 }
 
 bool MapChecker::self_collision(const Joints& q) const { return robot_.self_collision(q); }
@@ -267,10 +405,10 @@ bool MapChecker::motion_self_collision(const Joints& a, const Joints& b) const {
 BrickChange MapChecker::summarize(const map::MapDelta& delta) const {
   BrickChange out;
   const auto& spec = map_.spec();
-  ++stamp_;
-  const std::uint32_t changed_stamp = stamp_;
-  ++stamp_;
-  const std::uint32_t lost_stamp = stamp_;
+  Scratch& sc = scratch();
+  auto& mark = sc.mark;
+  const std::uint32_t changed_stamp = ++sc.stamp;
+  const std::uint32_t lost_stamp = ++sc.stamp;
   const std::size_t voxels = spec.voxel_count();
   for (const auto& [index, state] : delta.changes) {
     if (index >= voxels) continue;
@@ -279,13 +417,13 @@ BrickChange MapChecker::summarize(const map::MapDelta& delta) const {
     const BrickId b = brick_of(spec.key(index));
     if (old == map::Occupancy::kFree) {
       out.lost_voxels.emplace_back(b, spec.center(spec.key(index)).cast<float>());
-      if (mark_[b] != lost_stamp) {
-        if (mark_[b] != changed_stamp) out.changed.push_back(b);
-        mark_[b] = lost_stamp;
+      if (mark[b] != lost_stamp) {
+        if (mark[b] != changed_stamp) out.changed.push_back(b);
+        mark[b] = lost_stamp;
         out.lost_free.push_back(b);
       }
-    } else if (mark_[b] != changed_stamp && mark_[b] != lost_stamp) {
-      mark_[b] = changed_stamp;
+    } else if (mark[b] != changed_stamp && mark[b] != lost_stamp) {
+      mark[b] = changed_stamp;
       out.changed.push_back(b);
     }
   }

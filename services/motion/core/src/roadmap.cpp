@@ -4,8 +4,12 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
+#include <atomic>
+#include <condition_variable>
 #include <limits>
+#include <mutex>
 #include <queue>
+#include <thread>
 
 namespace vantage::motion {
 
@@ -38,6 +42,11 @@ struct SampleData {
   std::vector<std::uint32_t> edges;
 };
 
+struct Job {
+  std::uint32_t edge = 0;
+  Joints a, b;
+};
+
 struct EdgeData {
   std::uint32_t a = 0, b = 0;
   EdgeState state = EdgeState::kInactive;
@@ -45,6 +54,91 @@ struct EdgeData {
   std::uint32_t epoch = 0;
   double length = 0.0;
   Eigen::Vector3f blocker{0, 0, 0};
+};
+
+// Self-collision of candidate edges on a background thread: it never depends on the map, so the
+// whole candidate graph can be done ahead of the updates that need it. The main thread takes the
+// results when it needs them and computes an edge itself when it is not done yet (then tells the
+// worker to skip it).
+class SelfWorker {
+ public:
+  explicit SelfWorker(const WorkspaceChecker& checker) : checker_(checker) {}
+  ~SelfWorker() { stop(); }
+  SelfWorker(const SelfWorker&) = delete;
+  SelfWorker& operator=(const SelfWorker&) = delete;
+
+  void push(std::vector<Job>&& jobs) {
+    if (jobs.empty()) return;
+    {
+      std::lock_guard lk(mu_);
+      if (next_ == jobs_.size()) {
+        jobs_.clear();
+        next_ = 0;
+      }
+      jobs_.insert(jobs_.end(), std::make_move_iterator(jobs.begin()), std::make_move_iterator(jobs.end()));
+      if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
+    }
+    cv_.notify_one();
+  }
+  // While paused (an update runs on both cores) the worker takes no new job.
+  void pause(bool on) {
+    {
+      std::lock_guard lk(mu_);
+      paused_ += on ? 1 : -1;
+    }
+    if (!on) cv_.notify_one();
+  }
+  void skip(std::uint32_t edge) {
+    std::lock_guard lk(mu_);
+    if (skip_.size() <= edge) skip_.resize(edge + 1, 0);
+    skip_[edge] = 1;
+  }
+  // Moves the finished results into `out` (cleared first).
+  void take(std::vector<std::pair<std::uint32_t, std::int8_t>>& out) {
+    out.clear();
+    std::lock_guard lk(mu_);
+    out.swap(done_);
+  }
+  // Stops the thread and forgets every job and result (the candidate graph is rebuilt).
+  void stop() {
+    {
+      std::lock_guard lk(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (thread_.joinable()) thread_.join();
+    stop_ = false;
+    jobs_.clear();
+    next_ = 0;
+    done_.clear();
+    skip_.clear();
+  }
+
+ private:
+  void run() {
+    std::unique_lock lk(mu_);
+    for (;;) {
+      cv_.wait(lk, [&] { return stop_ || (paused_ == 0 && next_ < jobs_.size()); });
+      if (stop_) return;
+      const Job job = jobs_[next_++];
+      if (job.edge < skip_.size() && skip_[job.edge]) continue;
+      lk.unlock();
+      const bool self = checker_.motion_self_collision(job.a, job.b);
+      lk.lock();
+      done_.emplace_back(job.edge, self ? 1 : 0);
+    }
+  }
+
+  const WorkspaceChecker& checker_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<Job> jobs_;
+  std::size_t next_ = 0;
+  std::vector<std::pair<std::uint32_t, std::int8_t>> done_;
+  std::vector<std::uint8_t> skip_;
+  bool stop_ = false;
+  int paused_ = 0;
+  std::thread thread_;
 };
 
 }  // namespace
@@ -67,11 +161,39 @@ struct Roadmap::Impl {
   std::uint32_t stamp = 0;
   std::vector<BrickId> touched;
 
+  std::unique_ptr<SelfWorker> worker;  // null: self-collision on demand only
+  std::vector<std::pair<std::uint32_t, std::int8_t>> self_results;
+
   Impl(const WorkspaceChecker& c, const Joints& lo, const Joints& hi, RoadmapSettings s)
       : checker(c), lower(lo), upper(hi), settings(s), watchers(c.brick_count()) {
+    if (settings.background_self_checks && checker.concurrent()) worker = std::make_unique<SelfWorker>(checker);
     nn.setDistanceFunction([this](const std::uint32_t& x, const std::uint32_t& y) {
       return (point(x) - point(y)).norm();
     });
+  }
+
+  // Takes the background self-collision results that are ready.
+  void absorb_self() {
+    if (!worker) return;
+    worker->take(self_results);
+    for (const auto& [e, self] : self_results)
+      if (e < edges.size() && edges[e].self < 0) edges[e].self = self;
+  }
+
+  // Queues edges [first, edges.size()) whose self-collision is unknown and that can still
+  // become free (no dropped end), those between nodes first.
+  void queue_self(std::size_t first) {
+    if (!worker) return;
+    std::vector<Job> jobs[3];
+    for (std::size_t e = first; e < edges.size(); ++e) {
+      const auto& ed = edges[e];
+      if (ed.self >= 0) continue;
+      const SampleState sa = samples[ed.a].state, sb = samples[ed.b].state;
+      if (sa == SampleState::kDropped || sb == SampleState::kDropped) continue;
+      const int k = (sa == SampleState::kNode) + (sb == SampleState::kNode);
+      jobs[2 - k].push_back({static_cast<std::uint32_t>(e), samples[ed.a].q, samples[ed.b].q});
+    }
+    for (auto& j : jobs) worker->push(std::move(j));
   }
 
   const Joints& point(std::uint32_t id) const { return id == kQueryId ? scratch : samples[id].q; }
@@ -117,71 +239,127 @@ struct Roadmap::Impl {
     }
   }
 
-  // Re-classifies one sample; returns its previous state.
-  SampleState check_sample(std::uint32_t i, UpdateStats& st) {
+  // What a check found, computed (possibly on another thread) before it is applied in queue order.
+  struct Checked {
+    CheckResult r;
+    std::int8_t self = -1;  // edges: self-collision, when it had to be computed
+    std::vector<BrickId> touched;
+  };
+  std::vector<Checked> checked;  // per queue slot; capacity reused across rounds
+
+  // Runs fn(slot) for slot in [0, n), on two threads when allowed and the work is worth a thread
+  // (the checks cost 0.05-1 ms each; a thread start ~0.05 ms). fn must only touch its own slot.
+  template <class Fn>
+  void run_parallel(std::size_t n, Fn&& fn) {
+    if (checked.size() < n) checked.resize(n);
+    const bool two = settings.threads > 1 && checker.concurrent() && n >= 4 && std::thread::hardware_concurrency() > 1;
+    if (!two) {
+      for (std::size_t k = 0; k < n; ++k) fn(k);
+      return;
+    }
+    std::atomic<std::size_t> next{0};
+    auto loop = [&] {
+      for (std::size_t k; (k = next.fetch_add(1, std::memory_order_relaxed)) < n;) fn(k);
+    };
+    std::thread helper(loop);
+    loop();
+    helper.join();
+  }
+
+  void compute_sample(std::uint32_t i, Checked& c) const {
+    c.touched.clear();
+    c.r = checker.check_config(samples[i].q, &c.touched);
+  }
+
+  // Re-classifies one sample from its check; returns its previous state.
+  SampleState apply_sample(std::uint32_t i, Checked& c, UpdateStats& st) {
     auto& s = samples[i];
     const SampleState before = s.state;
     if (before == SampleState::kDropped) return before;
     ++s.epoch;
     ++st.samples_checked;
-    touched.clear();
-    const CheckResult r = checker.check_config(s.q, &touched);
-    switch (r.status) {
+    switch (c.r.status) {
       case Status::kFree:
         s.state = SampleState::kNode;
         break;
       case Status::kUnknown:
         s.state = SampleState::kWaiting;
-        s.blocker = r.blocker_point_m;
+        s.blocker = c.r.blocker_point_m;
         break;
       case Status::kOccupied:
         s.state = SampleState::kDropped;
         ++st.samples_dropped;
         break;
     }
-    if (s.state != SampleState::kDropped) watch(i, s.epoch, touched);
+    if (s.state != SampleState::kDropped) watch(i, s.epoch, c.touched);
     if (before == SampleState::kNode && s.state != SampleState::kNode) ++st.nodes_lost;
     if (before != SampleState::kNode && s.state == SampleState::kNode) ++st.nodes_added;
     return before;
   }
 
-  void check_edge(std::uint32_t e, UpdateStats& st) {
+  // Whether an edge needs the map check (both ends nodes, not blocked for good).
+  bool edge_checkable(std::uint32_t e) const {
+    const auto& ed = edges[e];
+    return ed.state != EdgeState::kBlocked && samples[ed.a].state == SampleState::kNode &&
+           samples[ed.b].state == SampleState::kNode;
+  }
+
+  void compute_edge(std::uint32_t e, Checked& c) const {
+    const auto& ed = edges[e];
+    c.touched.clear();
+    c.self = -1;
+    c.r = checker.check_motion(samples[ed.a].q, samples[ed.b].q, &c.touched);
+    // Self-collision never changes: checked once, and only for edges free in the map (the costly
+    // mesh test is skipped for the many edges that wait in unknown space).
+    if (c.r.status == Status::kFree && ed.self < 0)
+      c.self = checker.motion_self_collision(samples[ed.a].q, samples[ed.b].q) ? 1 : 0;
+  }
+
+  void apply_edge(std::uint32_t e, Checked* c, UpdateStats& st) {
     auto& ed = edges[e];
     if (ed.state == EdgeState::kBlocked) return;
     const EdgeState before = ed.state;
     ++ed.epoch;
-    if (samples[ed.a].state != SampleState::kNode || samples[ed.b].state != SampleState::kNode) {
+    if (!c) {  // an end is not a node
       ed.state = EdgeState::kInactive;
       if (before == EdgeState::kFree) ++st.edges_lost;
       return;
     }
     ++st.edges_checked;
-    touched.clear();
-    const CheckResult r = checker.check_motion(samples[ed.a].q, samples[ed.b].q, &touched);
-    switch (r.status) {
+    switch (c->r.status) {
       case Status::kFree: ed.state = EdgeState::kFree; break;
       case Status::kUnknown:
         ed.state = EdgeState::kWaiting;
-        ed.blocker = r.blocker_point_m;
+        ed.blocker = c->r.blocker_point_m;
         break;
       case Status::kOccupied: ed.state = EdgeState::kBlocked; break;
     }
-    // Self-collision never changes: checked once, and only for edges free in the map (the costly
-    // mesh test is skipped for the many edges that wait in unknown space).
     if (ed.state == EdgeState::kFree) {
-      if (ed.self < 0) ed.self = checker.motion_self_collision(samples[ed.a].q, samples[ed.b].q) ? 1 : 0;
+      if (ed.self < 0 && c->self >= 0) {
+        ed.self = c->self;
+        ++st.self_checked;
+        if (worker) worker->skip(e);
+      }
       if (ed.self == 1) ed.state = EdgeState::kBlocked;
     }
-    if (ed.state != EdgeState::kBlocked) watch(e | kEdgeBit, ed.epoch, touched);
+    if (ed.state != EdgeState::kBlocked) watch(e | kEdgeBit, ed.epoch, c->touched);
     if (before == EdgeState::kFree && ed.state != EdgeState::kFree) ++st.edges_lost;
     if (before != EdgeState::kFree && ed.state == EdgeState::kFree) ++st.edges_freed;
   }
 
-  // Checks the queued samples, then every edge the queue or a node change can affect.
+  // Checks the queued samples, then every edge the queue or a node change can affect. The checks
+  // run in parallel; their results are applied in queue order (the outcome does not depend on
+  // the threads).
   void process(std::vector<std::uint32_t>& sample_queue, std::vector<std::uint32_t>& edge_queue,
                UpdateStats& st) {
-    for (std::uint32_t i : sample_queue) {
-      const SampleState before = check_sample(i, st);
+    absorb_self();
+    std::vector<std::uint32_t> live;
+    for (std::uint32_t i : sample_queue)
+      if (samples[i].state != SampleState::kDropped) live.push_back(i);
+    run_parallel(live.size(), [&](std::size_t k) { compute_sample(live[k], checked[k]); });
+    for (std::size_t k = 0; k < live.size(); ++k) {
+      const std::uint32_t i = live[k];
+      const SampleState before = apply_sample(i, checked[k], st);
       const SampleState after = samples[i].state;
       if ((before == SampleState::kNode) != (after == SampleState::kNode)) {
         for (std::uint32_t e : samples[i].edges) {
@@ -192,7 +370,16 @@ struct Roadmap::Impl {
         }
       }
     }
-    for (std::uint32_t e : edge_queue) check_edge(e, st);
+    live.clear();
+    std::vector<std::int32_t> slot(edge_queue.size(), -1);
+    for (std::size_t q = 0; q < edge_queue.size(); ++q)
+      if (edge_checkable(edge_queue[q])) {
+        slot[q] = static_cast<std::int32_t>(live.size());
+        live.push_back(edge_queue[q]);
+      }
+    run_parallel(live.size(), [&](std::size_t k) { compute_edge(live[k], checked[k]); });
+    for (std::size_t q = 0; q < edge_queue.size(); ++q)
+      apply_edge(edge_queue[q], slot[q] >= 0 ? &checked[static_cast<std::size_t>(slot[q])] : nullptr, st);
   }
 
   void begin_round() {
@@ -267,6 +454,7 @@ UpdateStats Roadmap::initialize() {
   const auto t0 = Clock::now();
   UpdateStats st;
   ompl::RNG rng(m.settings.seed);
+  if (m.worker) m.worker->stop();
   m.samples.clear();
   m.edges.clear();
   m.nn.clear();
@@ -285,6 +473,7 @@ UpdateStats Roadmap::initialize() {
   m.nn.add(ids);
   for (std::uint32_t i : ids) m.link_neighbours(i);
   st = rebuild();
+  m.queue_self(0);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
 }
@@ -317,6 +506,8 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   auto& m = *impl_;
   const auto t0 = Clock::now();
   UpdateStats st;
+  if (m.worker) m.worker->pause(true);  // the update may use both cores
+  m.absorb_self();
   m.begin_round();
   std::vector<std::uint32_t> sq, eq;
   std::vector<std::pair<std::uint32_t, BrickId>> suspects;  // free items in lost-free bricks
@@ -397,6 +588,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
     }
   }
   m.process(sq, eq, st);
+  if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
 }
@@ -429,7 +621,9 @@ std::pair<std::size_t, std::size_t> Roadmap::add_samples(std::span<const Joints>
     m.edge_stamp[e] = m.stamp;
     eq.push_back(static_cast<std::uint32_t>(e));
   }
+  m.absorb_self();
   m.process(sq, eq, st);
+  m.queue_self(first_edge);
   return {first, last};
 }
 
@@ -562,7 +756,10 @@ RoadmapStats Roadmap::stats() const {
     else ++s.dropped;
   }
   s.edges = m.edges.size();
+  const_cast<Impl&>(m).absorb_self();
   for (const auto& e : m.edges) {
+    if (e.self < 0 && m.samples[e.a].state != SampleState::kDropped && m.samples[e.b].state != SampleState::kDropped)
+      ++s.self_pending;
     switch (e.state) {
       case EdgeState::kFree: ++s.free_edges; break;
       case EdgeState::kWaiting: ++s.waiting_edges; break;

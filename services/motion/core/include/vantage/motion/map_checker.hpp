@@ -4,6 +4,8 @@
 // point travels more than step_m between checked configurations (max_displacement_m bound).
 // Also turns a map delta into the bricks it changes, for Roadmap::update.
 
+#include <atomic>
+#include <cstdint>
 #include <vector>
 
 #include "vantage/kinematics/collision_model.hpp"
@@ -18,7 +20,7 @@ struct MapCheckerSettings {
   double step_m = 0.0;  ///< max link travel between checked configurations of a motion, m; <= 0: the voxel size
 };
 
-/// Not thread-safe (scratch buffers): one planner thread uses it.
+/// Const calls may run concurrently (per-thread scratch); summarize/refresh must not overlap them.
 class MapChecker final : public WorkspaceChecker {
  public:
   /// `map` and `robot` must outlive the checker.
@@ -32,6 +34,7 @@ class MapChecker final : public WorkspaceChecker {
   bool self_collision(const Joints& q) const override;
   bool motion_self_collision(const Joints& a, const Joints& b) const override;
   std::size_t brick_count() const override { return brick_count_; }
+  bool concurrent() const override { return true; }
 
   /// The bricks `delta` changes, and those where a free voxel stops being free. Call it BEFORE
   /// applying the delta to the map (it reads the old states).
@@ -50,10 +53,19 @@ class MapChecker final : public WorkspaceChecker {
   std::size_t configs_checked() const { return configs_checked_; }
 
  private:
+  // Per-thread scratch (the checker's const calls may run on several threads at once).
+  struct Scratch {
+    std::uint64_t owner = 0;                     // id_ of the checker it was sized for
+    std::vector<kinematics::Sphere> spheres;     // robot spheres at one configuration
+    std::vector<std::uint32_t> mark;             // per brick: stamp of the last touched-set it joined
+    std::uint32_t stamp = 0;
+  };
+  Scratch& scratch() const;
+
   BrickId brick_of(const Eigen::Vector3i& key) const;
   // Map status of the robot at q; adds bricks to `touched` per the WorkspaceChecker contract.
-  CheckResult check_spheres(const Joints& q, std::vector<BrickId>* touched) const;
-  void add_overlapped(const map::Sphere& s, std::vector<BrickId>& out) const;
+  CheckResult check_spheres(Scratch& sc, const Joints& q, std::vector<BrickId>* touched) const;
+  void add_overlapped(Scratch& sc, const map::Sphere& s, std::vector<BrickId>& out) const;
 
   // Per brick, bit (x + 8 y) of word z: non-free voxels, occupied voxels (outside the grid counts
   // as unknown). The robot's spheres are tested row by row against them: a wholly free brick
@@ -63,21 +75,22 @@ class MapChecker final : public WorkspaceChecker {
     std::uint64_t occupied[8];
   };
   void refresh_brick(BrickId b);
+  void refresh_sums();
+  // Number of bricks holding a non-free voxel in the inclusive brick box [lo, hi] (O(1)).
+  std::uint32_t nonfree_bricks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
   // Map status of one sphere; on unknown, the blocker voxel's brick and centre.
   Status sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point) const;
 
   const map::OccupancyMap& map_;
   std::vector<BrickMask> masks_;
   std::vector<std::uint8_t> any_nonfree_;
+  std::vector<std::uint32_t> brick_sum_;  // 3D prefix sums of any_nonfree_, (dims + 1)^3
   const kinematics::RobotCollisionModel& robot_;
   double step_m_;
   Eigen::Vector3i brick_dims_;
   std::size_t brick_count_;
-  mutable std::vector<kinematics::Sphere> robot_spheres_;
-  mutable std::vector<map::Sphere> spheres_;
-  mutable std::vector<std::uint32_t> mark_;  // per brick: stamp of the last touched-set it joined
-  mutable std::uint32_t stamp_ = 0;
-  mutable std::size_t configs_checked_ = 0;
+  std::uint64_t id_;
+  mutable std::atomic<std::size_t> configs_checked_{0};
 };
 
 }  // namespace vantage::motion

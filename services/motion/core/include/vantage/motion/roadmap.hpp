@@ -24,6 +24,14 @@ struct RoadmapSettings {
   std::size_t connect_tries = 20;    ///< nearest samples tried when connecting a start or goal
   std::size_t connect_max = 4;       ///< connections kept per start/goal (distinct components first)
   std::uint32_t seed = 1;            ///< sampler seed (runs are reproducible)
+  /// Self-collision of candidate edges never depends on the map: when the checker allows it
+  /// (WorkspaceChecker::concurrent), a background thread precomputes it for every candidate edge
+  /// after initialize() (the roadmap's offline part, as in Leven and Hutchinson's framework);
+  /// an update needing an edge not yet done computes it itself. Results are identical.
+  bool background_self_checks = true;
+  /// Threads for the re-check loop of update/rebuild/add_samples (1 or 2): with 2 and a concurrent
+  /// checker the checks of one round run on two threads and are applied in queue order.
+  std::size_t threads = 2;
 };
 
 enum class SampleState : std::uint8_t { kNode, kWaiting, kDropped };
@@ -39,6 +47,7 @@ struct RoadmapStats {
   std::size_t edges = 0, free_edges = 0, waiting_edges = 0, blocked_edges = 0, inactive_edges = 0;
   std::size_t components = 0;        ///< connected components among nodes (free edges)
   std::size_t watches = 0;           ///< entries in the brick index
+  std::size_t self_pending = 0;      ///< candidate edges whose self-collision is not known yet
 };
 
 /// What one map change touched, in bricks (see MapChecker::summarize).
@@ -53,6 +62,7 @@ struct BrickChange {
 struct UpdateStats {
   std::size_t samples_checked = 0, edges_checked = 0;
   std::size_t free_items_tested = 0;  ///< free nodes/edges tested against lost-free voxels only
+  std::size_t self_checked = 0;       ///< edge self-collision checks done in this call (not precomputed)
   std::size_t nodes_added = 0, nodes_lost = 0, samples_dropped = 0;
   std::size_t edges_freed = 0, edges_lost = 0;
   double seconds = 0.0;

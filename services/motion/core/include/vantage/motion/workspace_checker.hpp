@@ -28,8 +28,9 @@ struct CheckResult {
   Eigen::Vector3f blocker_point_m{0, 0, 0};    ///< world centre of that voxel (exploration gain)
 };
 
-/// Must be thread-compatible (const calls from one thread at a time). Implementations: the map
-/// checker (OccupancyMap + RobotCollisionModel) and simple fakes in tests.
+/// Must be thread-compatible (const calls from one thread at a time) unless concurrent() says
+/// more. Implementations: the map checker (OccupancyMap + RobotCollisionModel) and simple fakes
+/// in tests.
 class WorkspaceChecker {
  public:
   virtual ~WorkspaceChecker() = default;
@@ -57,6 +58,11 @@ class WorkspaceChecker {
   virtual bool motion_touches(const Joints& /*a*/, const Joints& /*b*/, std::span<const Eigen::Vector3f> /*voxels*/) const {
     return true;
   }
+
+  /// True when const calls may run on several threads at once, and self_collision /
+  /// motion_self_collision also while the map changes (they never read it). The roadmap then
+  /// checks edges' self-collision in the background and re-checks on both cores.
+  virtual bool concurrent() const { return false; }
 
   /// Number of bricks (ids are 0 .. brick_count()-1).
   virtual std::size_t brick_count() const = 0;
