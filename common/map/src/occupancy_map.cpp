@@ -74,6 +74,32 @@ void OccupancyMap::set_state(std::uint32_t index, Occupancy state) {
   if (s == kUnknownByte) ++b.unknown;
 }
 
+bool OccupancyMap::summary_consistent() const {
+  OccupancyMap copy(*this);
+  copy.rebuild_summary();
+  for (std::size_t b = 0; b < bricks_.size(); ++b)
+    if (copy.bricks_[b].occupied != bricks_[b].occupied || copy.bricks_[b].unknown != bricks_[b].unknown) return false;
+  return true;
+}
+
+void OccupancyMap::set_row_states(std::uint32_t index, std::uint32_t brick, std::uint64_t states, std::uint32_t select) {
+  std::uint64_t old;
+  std::memcpy(&old, state_.data() + index, 8);
+  int d_occ = 0, d_unk = 0;
+  std::uint64_t now = old;
+  for (int k = 0; k < 8; ++k) {
+    if (!((select >> k) & 1u)) continue;
+    const auto o = static_cast<std::uint8_t>(old >> (8 * k)), n = static_cast<std::uint8_t>(states >> (8 * k));
+    d_occ += (n == kOccupiedByte) - (o == kOccupiedByte);
+    d_unk += (n == kUnknownByte) - (o == kUnknownByte);
+    now = (now & ~(std::uint64_t{0xFF} << (8 * k))) | (static_cast<std::uint64_t>(n) << (8 * k));
+  }
+  std::memcpy(state_.data() + index, &now, 8);
+  BrickCounts& b = bricks_[brick];
+  b.occupied = static_cast<std::uint16_t>(b.occupied + d_occ);
+  b.unknown = static_cast<std::uint16_t>(b.unknown + d_unk);
+}
+
 Occupancy OccupancyMap::at_key(const Eigen::Vector3i& key) const {
   if (!spec_.contains(key)) return Occupancy::kUnknown;
   return static_cast<Occupancy>(state_[spec_.index(key)]);

@@ -294,7 +294,7 @@ constexpr auto kByteMask = [] {
 /// Splatted constants of the log-odds update. Clamped steps are written without overflow: a hit
 /// on base > max - hit gives max, a miss on base < min - miss gives min (all within int8).
 struct RowLanes {
-  I8x16 unknown, hit_q, miss_q, min_q, max_q, hit_limit, miss_limit, occ_q;
+  I8x16 unknown, hit_q, miss_q, min_q, max_q, hit_limit, miss_limit, occ_q, occupied, free;
   explicit RowLanes(const ApplyJob& j) {
     auto splat = [](int v) {
       I8x16 x;
@@ -309,12 +309,14 @@ struct RowLanes {
     hit_limit = splat(j.max_q - j.hit_q);
     miss_limit = splat(j.min_q - j.miss_q);
     occ_q = splat(j.occ_q);
+    occupied = splat(static_cast<int>(Occupancy::kOccupied));
+    free = splat(static_cast<int>(Occupancy::kFree));
   }
 };
 
 /// Updates the 8 log-odds at p: bit k of `sel` selects voxel k, of `hit` makes it a hit.
-/// Returns the voxels whose three-state value changed.
-inline std::uint32_t update_row(std::int8_t* p, std::uint32_t sel, std::uint32_t hit, const RowLanes& c) {
+/// Returns the voxels whose three-state value changed; `states` gets the new states (bytes).
+inline std::uint32_t update_row(std::int8_t* p, std::uint32_t sel, std::uint32_t hit, const RowLanes& c, std::uint64_t& states) {
   std::uint64_t w;
   std::memcpy(&w, p, 8);
   const I8x16 old = reinterpret_cast<I8x16>(U64x2{w, 0});
@@ -329,6 +331,8 @@ inline std::uint32_t update_row(std::int8_t* p, std::uint32_t sel, std::uint32_t
   const I8x16 changed = selm & (unk | ((old >= c.occ_q) ^ (now >= c.occ_q)));
   const std::uint64_t out = reinterpret_cast<U64x2>(res)[0];
   std::memcpy(p, &out, 8);
+  const I8x16 st = (now >= c.occ_q) ? c.occupied : c.free;
+  states = reinterpret_cast<U64x2>(st)[0];
   const std::uint64_t cm = reinterpret_cast<U64x2>(changed)[0];
   return static_cast<std::uint32_t>((((cm >> 7) & 0x0101010101010101ull) * 0x0102040810204080ull) >> 56);
 }
@@ -371,14 +375,12 @@ ApplyCounts apply_bricks(const ApplyJob& job_in, std::size_t b0, std::size_t b1)
           const std::size_t r = base + j.plane * zz + j.nx * yy;  // voxel (8 bx, 8 by + yy, 8 bz + zz)
           if (vector_rows) {
             // The row's 8 log-odds at once; only voxels whose state changes go one by one.
-            std::uint32_t c = update_row(j.lo + r, sel, hb, lanes);
-            while (c) {
-              const int bit = std::countr_zero(c);
-              c &= c - 1;
-              const auto i = static_cast<std::uint32_t>(r + static_cast<std::size_t>(bit));
-              j.om->set_state(i, brick, j.lo[i] >= j.occ_q ? Occupancy::kOccupied : Occupancy::kFree);
-              changed |= std::uint64_t{1} << (8 * yy + static_cast<std::uint32_t>(bit));
-              ++n.changed;
+            std::uint64_t states = 0;
+            const std::uint32_t c = update_row(j.lo + r, sel, hb, lanes, states);
+            if (c != 0) {
+              j.om->set_row_states(static_cast<std::uint32_t>(r), brick, states, c);
+              changed |= static_cast<std::uint64_t>(c) << (8 * yy);
+              n.changed += kBitCount[c];
             }
             continue;
           }

@@ -314,16 +314,23 @@ TEST(ProbabilisticMap, BrickUpdateEqualsListUpdate) {
         EXPECT_EQ(missed, miss_only.size());
         ASSERT_TRUE(std::equal(ref.log_odds().begin(), ref.log_odds().end(), ours.log_odds().begin()));
         ASSERT_TRUE(ours.occupancy().same_states(ref.occupancy()));
+        ASSERT_TRUE(ours.occupancy().summary_consistent()) << "grid " << dims.transpose() << " round " << round;
         EXPECT_EQ(hits.count(), 0u);
         EXPECT_EQ(misses.count(), 0u);
       }
       for (const auto s : {Occupancy::kFree, Occupancy::kOccupied, Occupancy::kUnknown})
         EXPECT_EQ(ours.occupancy().count(s), ref.occupancy().count(s));
-      // Summary counts stay exact: a snapshot round trip rebuilds them from the states.
+      // Summary counts stay exact: volume queries (which skip bricks by their counts) equal those
+      // on a snapshot copy, whose counts are rebuilt from the states.
       auto back = OccupancyMap::from_snapshot(ours.occupancy().encode_snapshot());
       ASSERT_TRUE(back);
-      EXPECT_EQ(back->spheres(std::vector<Sphere>{{Eigen::Vector3d(0.1, 0.1, 0.1), 0.05}}),
-                ours.occupancy().spheres(std::vector<Sphere>{{Eigen::Vector3d(0.1, 0.1, 0.1), 0.05}}));
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      for (int q = 0; q < 300; ++q) {
+        const Eigen::Vector3d c = g.origin_m + Eigen::Vector3d(u(rng) * dims.x(), u(rng) * dims.y(), u(rng) * dims.z()) * g.voxel_m;
+        const Sphere sp{c, u(rng) * 0.06};
+        ASSERT_EQ(back->sphere(sp), ours.occupancy().sphere(sp));
+        ASSERT_EQ(back->sphere(sp, QueryOptions{true}), ours.occupancy().sphere(sp, QueryOptions{true}));
+      }
     }
 }
 

@@ -122,6 +122,10 @@ class OccupancyMap {
     b.occupied = static_cast<std::uint16_t>(b.occupied + (s == kOcc) - (old == kOcc));
     b.unknown = static_cast<std::uint16_t>(b.unknown + (s == kUnk) - (old == kUnk));
   }
+  /// Sets the states of the 8 voxels from `index` (a multiple of 8, all in summary brick `brick`,
+  /// index + 8 <= voxel_count()) whose bit k in `select` is set to byte k of `states` (memory
+  /// order: byte k = voxel index + k on little-endian hosts), keeping the brick counts exact.
+  void set_row_states(std::uint32_t index, std::uint32_t brick, std::uint64_t states, std::uint32_t select);
   /// Index of the summary brick (bx, by, bz) (brick keys, kBrick voxels per edge).
   std::uint32_t brick_index(int bx, int by, int bz) const {
     return static_cast<std::uint32_t>(bx + brick_dims_.x() * (by + brick_dims_.y() * bz));
@@ -130,6 +134,8 @@ class OccupancyMap {
   /// Rebuilds the brick counts from the states (after bulk writes through set_state they are
   /// already exact; this is for loaders).
   void rebuild_summary();
+  /// Whether the brick counts equal counts recomputed from the states (tests of bulk writers).
+  bool summary_consistent() const;
 
  private:
   template <typename OnUnknown>
