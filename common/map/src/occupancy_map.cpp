@@ -82,19 +82,39 @@ bool OccupancyMap::summary_consistent() const {
   return true;
 }
 
+namespace {
+
+/// Bit k of the result: byte k of v (memory order on little-endian hosts) equals b.
+std::uint32_t bytes_equal(std::uint64_t v, std::uint8_t b) {
+  constexpr std::uint64_t k7f = 0x7F7F7F7F7F7F7F7Full;
+  const std::uint64_t x = v ^ (0x0101010101010101ull * b);      // zero bytes where equal
+  const std::uint64_t zero = ~(((x & k7f) + k7f) | x | k7f);   // 0x80 in the zero bytes, exact
+  return static_cast<std::uint32_t>(((zero >> 7) * 0x0102040810204080ull) >> 56);
+}
+
+/// 0xFF in byte k where bit k is set.
+std::uint64_t byte_mask(std::uint32_t bits) {
+  const std::uint64_t spread = ((bits & 0xFFu) * 0x0101010101010101ull) & 0x8040201008040201ull;  // bit k of byte k
+  const std::uint64_t set = ((spread + 0x7F7F7F7F7F7F7F7Full) | spread) & 0x8080808080808080ull;  // 0x80 where nonzero
+  return (set >> 7) * 0xFF;
+}
+
+int bit_count8(std::uint32_t v) {
+  v = v - ((v >> 1) & 0x55u);
+  v = (v & 0x33u) + ((v >> 2) & 0x33u);
+  return static_cast<int>((v + (v >> 4)) & 0x0Fu);
+}
+
+}  // namespace
+
 void OccupancyMap::set_row_states(std::uint32_t index, std::uint32_t brick, std::uint64_t states, std::uint32_t select) {
   std::uint64_t old;
   std::memcpy(&old, state_.data() + index, 8);
-  int d_occ = 0, d_unk = 0;
-  std::uint64_t now = old;
-  for (int k = 0; k < 8; ++k) {
-    if (!((select >> k) & 1u)) continue;
-    const auto o = static_cast<std::uint8_t>(old >> (8 * k)), n = static_cast<std::uint8_t>(states >> (8 * k));
-    d_occ += (n == kOccupiedByte) - (o == kOccupiedByte);
-    d_unk += (n == kUnknownByte) - (o == kUnknownByte);
-    now = (now & ~(std::uint64_t{0xFF} << (8 * k))) | (static_cast<std::uint64_t>(n) << (8 * k));
-  }
+  const std::uint64_t m = byte_mask(select);
+  const std::uint64_t now = (old & ~m) | (states & m);
   std::memcpy(state_.data() + index, &now, 8);
+  const int d_occ = bit_count8(bytes_equal(now, kOccupiedByte)) - bit_count8(bytes_equal(old, kOccupiedByte));
+  const int d_unk = bit_count8(bytes_equal(now, kUnknownByte)) - bit_count8(bytes_equal(old, kUnknownByte));
   BrickCounts& b = bricks_[brick];
   b.occupied = static_cast<std::uint16_t>(b.occupied + d_occ);
   b.unknown = static_cast<std::uint16_t>(b.unknown + d_unk);

@@ -281,6 +281,7 @@ inline std::uint32_t bytes_equal(std::uint64_t v, std::uint8_t b) {
 /// 16 int8 lanes (GCC/Clang vector extension; SSE2 on x86-64), the low 8 used: a voxel row.
 using I8x16 = std::int8_t __attribute__((vector_size(16)));
 using U64x2 = std::uint64_t __attribute__((vector_size(16)));
+using U8x16 = std::uint8_t __attribute__((vector_size(16)));
 
 /// Byte k of the result is 0xFF where bit k of `bits` is set.
 constexpr auto kByteMask = [] {
@@ -324,8 +325,10 @@ inline std::uint32_t update_row(std::int8_t* p, std::uint32_t sel, std::uint32_t
   const I8x16 hitm = reinterpret_cast<I8x16>(U64x2{kByteMask[hit & sel], 0});
   const I8x16 unk = old == c.unknown;  // all-ones lanes
   const I8x16 base = old & ~unk;        // unknown counts as 0
-  const I8x16 up = base > c.hit_limit ? c.max_q : base + c.hit_q;
-  const I8x16 down = base < c.miss_limit ? c.min_q : base + c.miss_q;
+  // Sums in unsigned lanes (wrapping, defined); the lanes where they would overflow are replaced
+  // by the clamp.
+  const I8x16 up = base > c.hit_limit ? c.max_q : reinterpret_cast<I8x16>(reinterpret_cast<U8x16>(base) + reinterpret_cast<U8x16>(c.hit_q));
+  const I8x16 down = base < c.miss_limit ? c.min_q : reinterpret_cast<I8x16>(reinterpret_cast<U8x16>(base) + reinterpret_cast<U8x16>(c.miss_q));
   const I8x16 now = (hitm & up) | (~hitm & down);
   const I8x16 res = (selm & now) | (~selm & old);
   const I8x16 changed = selm & (unk | ((old >= c.occ_q) ^ (now >= c.occ_q)));
