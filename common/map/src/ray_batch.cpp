@@ -107,6 +107,88 @@ __attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> s
   return visited;
 }
 
+/// As mark_avx2 with eight lanes (AVX-512F: 32 vector registers, no spills). Needs 8 segments.
+__attribute__((target("avx512f"))) std::size_t mark_avx512(std::span<const Segment> segments, const Eigen::Vector3i& dims,
+                                                          const BitFields& f, std::uint64_t* words) {
+  using V8 = long long __attribute__((vector_size(64)));
+  alignas(64) long long tx[8], ty[8], tz[8], dx[8], dy[8], dz[8], pos[8], flip[8], live[8], left[8];
+  std::size_t next = 0, visited = 0;
+  int active = 0;
+  auto load = [&](int k) {
+    if (next < segments.size()) {
+      const Segment& s = segments[next++];
+      const FieldWalk w = field_walk(Eigen::Vector3d(s.a[0], s.a[1], s.a[2]), Eigen::Vector3d(s.b[0], s.b[1], s.b[2]), dims, f);
+      tx[k] = w.t[0];
+      ty[k] = w.t[1];
+      tz[k] = w.t[2];
+      dx[k] = w.dt[0];
+      dy[k] = w.dt[1];
+      dz[k] = w.dt[2];
+      pos[k] = w.pos;
+      flip[k] = w.flip;
+      live[k] = -1;
+      left[k] = w.n;
+      visited += static_cast<std::size_t>(w.n) + 1;
+      return true;
+    }
+    tx[k] = ty[k] = tz[k] = kFieldWalkFar;
+    dx[k] = dy[k] = dz[k] = 0;
+    live[k] = 0;
+    left[k] = -1;
+    return false;
+  };
+  for (int k = 0; k < 8; ++k) active += load(k) ? 1 : 0;
+#define VANTAGE_GET(v, a) (v) = reinterpret_cast<V8>(_mm512_load_si512(static_cast<const void*>(a)))
+#define VANTAGE_PUT(a, v) _mm512_store_si512(static_cast<void*>(a), reinterpret_cast<__m512i>(v))
+  V8 TX, TY, TZ, DX, DY, DZ, P, F, LIVE, L;
+  const auto mxs = static_cast<long long>(f.mask[0]), mys = static_cast<long long>(f.mask[1]), mzs = static_cast<long long>(f.mask[2]);
+  const V8 MX = {mxs, mxs, mxs, mxs, mxs, mxs, mxs, mxs}, MY = {mys, mys, mys, mys, mys, mys, mys, mys},
+           MZ = {mzs, mzs, mzs, mzs, mzs, mzs, mzs, mzs};
+#define VANTAGE_GET_ALL()                                                                                              \
+  VANTAGE_GET(TX, tx), VANTAGE_GET(TY, ty), VANTAGE_GET(TZ, tz), VANTAGE_GET(DX, dx), VANTAGE_GET(DY, dy), VANTAGE_GET(DZ, dz); \
+  VANTAGE_GET(P, pos), VANTAGE_GET(F, flip), VANTAGE_GET(LIVE, live), VANTAGE_GET(L, left)
+  VANTAGE_GET_ALL();
+  const V8 one = {1, 1, 1, 1, 1, 1, 1, 1};
+  while (active > 0) {
+    alignas(64) long long out[8];
+    const V8 o = P ^ F;
+    VANTAGE_PUT(out, o);
+    for (int k = 0; k < 8; ++k) {
+      const auto i = static_cast<std::uint64_t>(out[k]);
+      words[i >> 6] |= std::uint64_t{1} << (i & 63);
+    }
+    const unsigned dm = _mm512_cmpeq_epi64_mask(reinterpret_cast<__m512i>(L), _mm512_setzero_si512());
+    const V8 kx = (TX <= TY) & (TX <= TZ);
+    const V8 ky = (TY < TX) & (TY <= TZ);
+    const V8 kz = ~(kx | ky);
+    TX += kx & DX;
+    TY += ky & DY;
+    TZ += kz & DZ;
+    const V8 m = ((MX & kx) | (MY & ky) | (MZ & kz)) & LIVE;
+    P = (((P | ~m) + one) & m) | (P & ~m);
+    L -= one;
+    if (dm != 0) [[unlikely]] {
+      VANTAGE_PUT(tx, TX), VANTAGE_PUT(ty, TY), VANTAGE_PUT(tz, TZ), VANTAGE_PUT(dx, DX), VANTAGE_PUT(dy, DY), VANTAGE_PUT(dz, DZ);
+      VANTAGE_PUT(pos, P), VANTAGE_PUT(flip, F), VANTAGE_PUT(live, LIVE), VANTAGE_PUT(left, L);
+      for (int k = 0; k < 8; ++k)
+        if ((dm >> k) & 1u && !load(k)) {
+          --active;
+          pos[k] = out[k] ^ flip[k];
+        }
+      VANTAGE_GET_ALL();
+    }
+  }
+#undef VANTAGE_GET_ALL
+#undef VANTAGE_GET
+#undef VANTAGE_PUT
+  return visited;
+}
+
+bool have_avx512() {
+  static const bool yes = __builtin_cpu_supports("avx512f");
+  return yes;
+}
+
 bool have_avx2() {
   static const bool yes = __builtin_cpu_supports("avx2");
   return yes;
@@ -116,20 +198,24 @@ bool have_avx2() {
 
 }  // namespace
 
-bool mark_segments_vectorised() {
+int mark_segments_lanes(int max_lanes) {
 #ifdef VANTAGE_MAP_AVX2
-  return have_avx2();
+  if (max_lanes >= 8 && have_avx512()) return 8;
+  if (max_lanes >= 4 && have_avx2()) return 4;
 #else
-  return false;
+  (void)max_lanes;
 #endif
+  return 1;
 }
 
 std::size_t mark_segments(std::span<const Segment> segments, const Eigen::Vector3i& dims, const BitFields& f,
-                          std::uint64_t* words, bool allow_simd) {
+                          std::uint64_t* words, int max_lanes) {
 #ifdef VANTAGE_MAP_AVX2
-  if (allow_simd && segments.size() >= 4 && have_avx2()) return mark_avx2(segments, dims, f, words);
+  const int lanes = mark_segments_lanes(max_lanes);
+  if (lanes == 8 && segments.size() >= 8) return mark_avx512(segments, dims, f, words);
+  if (lanes >= 4 && segments.size() >= 4) return mark_avx2(segments, dims, f, words);
 #else
-  (void)allow_simd;
+  (void)max_lanes;
 #endif
   return mark_scalar(segments, dims, f, words);
 }

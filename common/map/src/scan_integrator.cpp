@@ -168,7 +168,7 @@ struct ScanIntegrator::Impl {
     const std::vector<double>& reach_m;  // per level: distance below which a tile is one bundle
     const Impl& im;
     bool dedup;
-    bool simd;
+    int simd_lanes;
     double inv_voxel;
     int stop_run;
     std::size_t steps = 0, segments = 0;
@@ -210,7 +210,7 @@ struct ScanIntegrator::Impl {
 
     /// Marks the collected segments (every one lies on a real ray within its range).
     void flush() {
-      steps += detail::mark_segments(batch, g.dims, fields(), bits.words(), simd);
+      steps += detail::mark_segments(batch, g.dims, fields(), bits.words(), simd_lanes);
       batch.clear();
     }
 
@@ -312,7 +312,7 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   // result is the same with one thread or two. One thread writes both halves' misses into one set
   // (marking only ORs bits) unless the stop-after-cleared rule reads them.
   auto make_tracer = [&](BrickBits& bits, BrickBits& claims, std::vector<detail::Segment>& batch) {
-    return Impl::Tracer{g, rays, R, origin_g, bits, claims, batch, im.range, reach, im, dedup, settings_.simd, inv, settings_.stop_after_cleared};
+    return Impl::Tracer{g, rays, R, origin_g, bits, claims, batch, im.range, reach, im, dedup, settings_.simd_lanes, inv, settings_.stop_after_cleared};
   };
   auto run_half = [&](Impl::Tracer& tr, int half) {
     if (im.levels == 0) {

@@ -105,24 +105,34 @@ TEST_F(Fixture, OneAndTwoThreadsGiveTheSameMap) {
   EXPECT_TRUE(std::equal(a.log_odds().begin(), a.log_odds().end(), b.log_odds().begin()));
 }
 
-// The AVX2 lanes (where the CPU has them) and the scalar walk mark the same voxels: same deltas,
-// same log-odds, same ray-step counts.
+// The AVX-512 and AVX2 lanes (where the CPU has them) and the scalar walk mark the same voxels:
+// same deltas, same log-odds, same ray-step counts.
 TEST_F(Fixture, VectorisedAndScalarRayWalksGiveTheSameMap) {
-  IntegratorSettings sv, ss;
-  sv.threads = ss.threads = 1;
-  ss.simd = false;
-  ProbabilisticMap a(grid), b(grid);
-  ScanIntegrator iv(sv), is(ss);
+  std::vector<ProbabilisticMap> maps;
+  std::vector<ScanIntegrator> integs;
+  for (const int lanes : {8, 4, 1}) {
+    IntegratorSettings s;
+    s.threads = 1;
+    s.simd_lanes = lanes;
+    maps.emplace_back(grid);
+    integs.emplace_back(s);
+  }
   for (int k = 0; k < 3; ++k) {
     const auto img = test::render(scene, rays, test::orbit_pose(k, 3), static_cast<std::uint64_t>(k), 40u + static_cast<unsigned>(k));
-    auto ra = iv.integrate(a, img);
-    auto rb = is.integrate(b, img);
-    ASSERT_TRUE(ra && rb);
-    EXPECT_EQ(ra->delta.changes, rb->delta.changes);
-    EXPECT_EQ(ra->stats.ray_steps, rb->stats.ray_steps);
-    EXPECT_EQ(ra->stats.free_distinct, rb->stats.free_distinct);
+    std::vector<IntegrationResult> r;
+    for (std::size_t v = 0; v < maps.size(); ++v) {
+      auto res = integs[v].integrate(maps[v], img);
+      ASSERT_TRUE(res);
+      r.push_back(std::move(*res));
+    }
+    for (std::size_t v = 1; v < r.size(); ++v) {
+      EXPECT_EQ(r[v].delta.changes, r[0].delta.changes) << v;
+      EXPECT_EQ(r[v].stats.ray_steps, r[0].stats.ray_steps) << v;
+      EXPECT_EQ(r[v].stats.free_distinct, r[0].stats.free_distinct) << v;
+    }
   }
-  EXPECT_TRUE(std::equal(a.log_odds().begin(), a.log_odds().end(), b.log_odds().begin()));
+  for (std::size_t v = 1; v < maps.size(); ++v)
+    EXPECT_TRUE(std::equal(maps[v].log_odds().begin(), maps[v].log_odds().end(), maps[0].log_odds().begin()));
 }
 
 TEST_F(Fixture, NoReturnClearsUpToMaxRangeAndNanOrTooCloseAreSkipped) {

@@ -36,7 +36,9 @@ struct IntegratorSettings {
   /// A sensor origin farther than this outside the grid's box is rejected as a bad pose, m.
   double max_origin_outside_m = 1.0;
   int threads = 2;                   ///< worker threads for tracing and updating (1 or 2); same result either way
-  bool simd = true;                  ///< walk rays four at a time in AVX2 lanes where the CPU has them; same result either way
+  /// Rays walked side by side: up to 8 (AVX-512F) or 4 (AVX2) as the CPU has them, 1 = scalar;
+  /// same result either way.
+  int simd_lanes = 8;
 };
 
 /// What one integration did, for the status topic and the benchmarks.
