@@ -255,7 +255,7 @@ struct ApplyJob {
   const std::uint64_t* hit_mask;
   const std::uint64_t* miss_mask;
   std::uint64_t* changed_mask;
-  std::size_t bdx, bdy, nx, plane;
+  std::size_t bdx, bdy, nx, ny, nz, plane;
   unsigned lbx, lby;
   int min_q, max_q, occ_q, hit_q, miss_q;
 };
@@ -269,14 +269,6 @@ constexpr auto kBitCount = [] {
   for (int v = 0; v < 256; ++v) t[static_cast<std::size_t>(v)] = static_cast<std::uint8_t>((v & 1) + t[static_cast<std::size_t>(v >> 1)]);
   return t;
 }();
-
-/// Byte k of the result's low 8 bits: byte k of v equals b (bytes in memory order).
-inline std::uint32_t bytes_equal(std::uint64_t v, std::uint8_t b) {
-  constexpr std::uint64_t k7f = 0x7F7F7F7F7F7F7F7Full;
-  const std::uint64_t x = v ^ (0x0101010101010101ull * b);  // zero bytes where equal
-  const std::uint64_t zero = ~(((x & k7f) + k7f) | x | k7f);  // 0x80 in the zero bytes, exact
-  return static_cast<std::uint32_t>(((zero >> 7) * 0x0102040810204080ull) >> 56);
-}
 
 /// 16 int8 lanes (GCC/Clang vector extension; SSE2 on x86-64), the low 8 used: a voxel row.
 using I8x16 = std::int8_t __attribute__((vector_size(16)));
@@ -342,13 +334,11 @@ inline std::uint32_t update_row(std::int8_t* p, std::uint32_t sel, std::uint32_t
 
 /// Pass 1 of update_bricks over bricks [b0, b1), brick by brick (the order is free here):
 /// log-odds and states; each brick's miss words keep only the voxels whose state changed and
-/// changed_mask marks the bricks that have any. A voxel row of 8 (one byte of a brick word) whose
-/// misses all fall on voxels already at the lower clamp is skipped with one 8-byte compare: after
-/// a few scans that is most of the free space a scan crosses.
+/// changed_mask marks the bricks that have any. A voxel row of 8 (one byte of a brick word) is
+/// updated in one vector step where the grid's x size allows it.
 ApplyCounts apply_bricks(const ApplyJob& job_in, std::size_t b0, std::size_t b1) {
   const ApplyJob j = job_in;  // a local copy stays in registers; the int8 stores may alias memory
   ApplyCounts n;
-  const auto min_byte = static_cast<std::uint8_t>(static_cast<std::int8_t>(j.min_q));
   constexpr bool kSwar = std::endian::native == std::endian::little;
   // Whole-row vector updates need rows of 8 inside the grid's rows (and byte order as in memory).
   const bool vector_rows = kSwar && j.nx % 8 == 0;
@@ -361,16 +351,20 @@ ApplyCounts apply_bricks(const ApplyJob& job_in, std::size_t b0, std::size_t b1)
       if (b < b0 || b >= b1) continue;
       const auto bx = static_cast<int>(b & (j.bdx - 1)), by = static_cast<int>((b >> j.lbx) & (j.bdy - 1)),
                  bz = static_cast<int>(b >> (j.lbx + j.lby));
+      // Bits outside the grid (padding bricks, rows past its edge) are never set by the walks,
+      // whose segments are clipped 1e-7 voxel inside; skipped all the same, so a stray bit can
+      // never index past the log-odds.
+      if (static_cast<std::size_t>(bx) * 8 >= j.nx || static_cast<std::size_t>(by) * 8 >= j.ny || static_cast<std::size_t>(bz) * 8 >= j.nz) continue;
       const std::uint32_t brick = j.om->brick_index(bx, by, bz);
       const std::size_t base = static_cast<std::size_t>(bx) * 8 + j.nx * (static_cast<std::size_t>(by) * 8) +
                                j.plane * (static_cast<std::size_t>(bz) * 8);
       std::uint64_t any = 0;
-      for (std::size_t zz = 0; zz < 8; ++zz) {
+      for (std::size_t zz = 0; zz < 8 && static_cast<std::size_t>(bz) * 8 + zz < j.nz; ++zz) {
         const std::uint64_t h = j.hw[8 * b + zz];
         const std::uint64_t all = h | j.mw[8 * b + zz];
         if (all == 0) continue;
         std::uint64_t changed = 0;
-        for (std::uint32_t yy = 0; yy < 8; ++yy) {
+        for (std::uint32_t yy = 0; yy < 8 && static_cast<std::size_t>(by) * 8 + yy < j.ny; ++yy) {
           std::uint32_t sel = static_cast<std::uint32_t>(all >> (8 * yy)) & 0xFFu;
           if (sel == 0) continue;
           const std::uint32_t hb = static_cast<std::uint32_t>(h >> (8 * yy)) & 0xFFu;
@@ -387,11 +381,9 @@ ApplyCounts apply_bricks(const ApplyJob& job_in, std::size_t b0, std::size_t b1)
             }
             continue;
           }
-          if constexpr (kSwar) {
-            std::uint64_t row;
-            std::memcpy(&row, j.lo + r, 8);
-            sel &= ~(bytes_equal(row, min_byte) & ~hb);
-          }
+          // Scalar path (x size not a multiple of 8): only voxels inside the row.
+          const std::size_t x0 = static_cast<std::size_t>(bx) * 8;
+          if (x0 + 8 > j.nx) sel &= (1u << (j.nx - x0)) - 1u;
           while (sel) {
             const int bit = std::countr_zero(sel);
             sel &= sel - 1;
@@ -440,7 +432,7 @@ MapDelta ProbabilisticMap::update_bricks(BrickBits& hits, BrickBits& misses, int
   const std::size_t layer_bricks = bdx * bdy;
   std::vector<std::uint64_t> changed_mask(hits.mask().size(), 0);
   const ApplyJob job{lo, st, &map_, hw, mw, hits.mask().data(), misses.mask().data(), changed_mask.data(),
-                     bdx, bdy, nx, plane, lbx, lby, min_q_, max_q_, occupied_q_, hit_q_, miss_q_};
+                     bdx, bdy, nx, ny, static_cast<std::size_t>(nz), plane, lbx, lby, min_q_, max_q_, occupied_q_, hit_q_, miss_q_};
 
   // Pass 2: the changed voxels in linear index order (z, then y, then x; a voxel row of 8 is one
   // byte of a brick line) into out[0, ...): the delta comes out sorted without a sort.
