@@ -36,6 +36,7 @@ struct Sweep {
   double delta;  // travel bound of any sphere between consecutive samples
   std::vector<kinematics::Sphere>& buf;
   std::atomic<std::size_t>& counter;
+  std::vector<Eigen::Vector3d>* block_centres = nullptr;  // when set: the spheres' centres at each block's middle
   void at(int j) {
     robot.spheres(j == 0 ? a : j == n ? b : Joints(a + d * (static_cast<double>(j) / n)), buf);
     counter.fetch_add(1, std::memory_order_relaxed);
@@ -46,10 +47,16 @@ struct Sweep {
 // `hit(sphere, inflation_m, exact)` says whether the (inflated) sphere touches what is looked for;
 // an exact hit stops the sweep (returns false).
 template <class Hit>
-bool sweep_range(Sweep& sw, int lo, int hi, std::uint64_t mask, std::size_t first, Hit& hit) {
+bool sweep_range(Sweep& sw, int lo, int hi, std::uint64_t mask, std::size_t first, Hit& hit, int block = -1) {
   if (lo > hi || !mask) return true;
   const int m = lo + (hi - lo) / 2;
   sw.at(m);
+  if (block >= 0 && sw.block_centres && first == 0) {
+    const std::size_t count = sw.buf.size();
+    auto& keep = *sw.block_centres;
+    if (keep.size() < (static_cast<std::size_t>(block) + 1) * count) keep.resize((static_cast<std::size_t>(block) + 1) * count);
+    for (std::size_t i = 0; i < count; ++i) keep[static_cast<std::size_t>(block) * count + i] = sw.buf[i].center_m;
+  }
   const int half = std::max(m - lo, hi - m);
   std::uint64_t rest = mask;
   if (half > 0) {
@@ -86,7 +93,7 @@ bool sweep_motion(Sweep& sw, int lo, int hi, Hit& hit) {
     for (std::size_t first = 0; first < count; first += 64) {
       const std::size_t k = std::min<std::size_t>(64, count - first);
       const std::uint64_t mask = k == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << k) - 1;
-      if (!sweep_range(sw, s0, s1, mask, first, hit)) return false;
+      if (!sweep_range(sw, s0, s1, mask, first, hit, b)) return false;
     }
     if (b > b0) order.emplace_back(b0, b - 1);
     if (b < b1) order.emplace_back(b + 1, b1);
@@ -200,7 +207,7 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
     const double a = spec.origin_m[axis] + k * v, b = a + v;
     return c[axis] < a ? a - c[axis] : (c[axis] > b ? c[axis] - b : 0.0);
   };
-  const double r2 = r * r;
+  const double r2 = r * r, ox = spec.origin_m.x(), oy = spec.origin_m.y();
   for (int bz = blo.z(); bz <= bhi.z(); ++bz)
     for (int by = blo.y(); by <= bhi.y(); ++by)
       for (int bx = blo.x(); bx <= bhi.x(); ++bx) {
@@ -215,7 +222,20 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
           const double dz = slab(2, z);
           const double rz = r2 - dz * dz;
           if (rz < 0.0) continue;
-          for (int y = y0; y <= y1; ++y) {
+          // The slice's disk within its bounding square: when no non-free voxel of the brick lies
+          // in that square (one word operation), the slice is free; else row by row.
+          const double wz = std::sqrt(rz);
+          const int sxa = std::max(bx * kBrick, static_cast<int>(std::floor((c.x() - wz - ox) / v)));
+          const int sxb = std::min(bx * kBrick + kBrick - 1, static_cast<int>(std::floor((c.x() + wz - ox) / v)));
+          const int ya = std::max(y0, static_cast<int>(std::floor((c.y() - wz - oy) / v)));
+          const int yb = std::min(y1, static_cast<int>(std::floor((c.y() + wz - oy) / v)));
+          if (sxa > sxb || ya > yb) continue;
+          const std::uint64_t xr = ((std::uint64_t{1} << (sxb - sxa + 1)) - 1) << (sxa - bx * kBrick);
+          const int nrows = yb - ya + 1;
+          const std::uint64_t rows = (nrows == kBrick ? ~std::uint64_t{0} : (std::uint64_t{1} << (kBrick * nrows)) - 1)
+                                     << (kBrick * (ya - by * kBrick));
+          if (!(nz & (xr * 0x0101010101010101ull) & rows)) continue;
+          for (int y = ya; y <= yb; ++y) {
             const int yl = y - by * kBrick;
             const std::uint64_t row = (nz >> (kBrick * yl)) & 0xffu;
             if (!row) continue;
@@ -224,8 +244,8 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
             if (ry < 0.0) continue;
             const double w = std::sqrt(ry);
             // Voxels whose x slab lies within w of c.x.
-            const int xa = std::max(bx * kBrick, static_cast<int>(std::floor((c.x() - w - spec.origin_m.x()) / v)));
-            const int xb = std::min(bx * kBrick + kBrick - 1, static_cast<int>(std::floor((c.x() + w - spec.origin_m.x()) / v)));
+            const int xa = std::max(bx * kBrick, static_cast<int>(std::floor((c.x() - w - ox) / v)));
+            const int xb = std::min(bx * kBrick + kBrick - 1, static_cast<int>(std::floor((c.x() + w - ox) / v)));
             if (xa > xb) continue;
             const std::uint64_t range = ((std::uint64_t{1} << (xb - xa + 1)) - 1) << (xa - bx * kBrick);
             const std::uint64_t hit = row & range;
@@ -321,17 +341,15 @@ CheckResult MapChecker::check_motion(const Joints& a, const Joints& b, std::vect
   CheckResult r;
   r.status = Status::kFree;
   if (n <= 1) return r;
-  Sweep sw{robot_, a, b, b - a, n, robot_.max_displacement_m(a, b) / n, sc.spheres, configs_checked_};
+  const double delta = robot_.max_displacement_m(a, b) / n;
+  Sweep sw{robot_, a, b, b - a, n, delta, sc.spheres, configs_checked_};
+  if (touched) sw.block_centres = &sc.block_centres;
   BrickId blocker = kNoBrick;
   auto hit = [&](const kinematics::Sphere& s, double inflation, bool exact) {
-    const map::Sphere ms{s.center_m, s.radius_m + inflation};
     BrickId blk = kNoBrick;
     Eigen::Vector3f point;
-    const Status st = sphere_status(ms, blk, point);
-    if (st == Status::kFree) {
-      if (touched) add_overlapped(sc, ms, *touched);  // a superset when inflated: still sound
-      return false;
-    }
+    const Status st = sphere_status(map::Sphere{s.center_m, s.radius_m + inflation}, blk, point);
+    if (st == Status::kFree) return false;
     if (exact) {
       r.status = st;
       r.blocker_point_m = point;
@@ -340,6 +358,40 @@ CheckResult MapChecker::check_motion(const Joints& a, const Joints& b, std::vect
     return true;
   };
   if (!sweep_motion(sw, 1, n - 1, hit)) return fail(r, blocker);
+  if (!touched) return r;
+  // Free: watch the bricks of each sphere inflated over its block (it contains the sphere at every
+  // sample of the block), blocks in order so that a sphere's brick box mostly repeats.
+  const auto& spec = map_.spec();
+  const std::size_t count = robot_.link_spheres().size();
+  const auto& radii = robot_.link_spheres();
+  sc.last_box.assign(count, {Eigen::Vector3i::Constant(1), Eigen::Vector3i::Zero()});
+  const int blocks = (n - 2) / kBlock + 1;
+  for (int k = 0; k < blocks; ++k) {
+    const int s0 = 1 + k * kBlock, s1 = std::min(n - 1, s0 + kBlock - 1);
+    const int m = s0 + (s1 - s0) / 2;
+    const double inflation = std::max(m - s0, s1 - m) * delta;
+    for (std::size_t i = 0; i < count; ++i) {
+      const Eigen::Vector3d& c = sc.block_centres[static_cast<std::size_t>(k) * count + i];
+      const Eigen::Vector3d rv = Eigen::Vector3d::Constant(radii[i].radius_m + inflation);
+      const Eigen::Vector3i lo = spec.key_at(c - rv).cwiseMax(0) / kBrick;
+      const Eigen::Vector3i hi = spec.key_at(c + rv).cwiseMin(spec.dims - Eigen::Vector3i::Ones()) / kBrick;
+      auto& [plo, phi] = sc.last_box[i];
+      if (lo == plo && hi == phi) continue;
+      for (int z = lo.z(); z <= hi.z(); ++z)
+        for (int y = lo.y(); y <= hi.y(); ++y)
+          for (int x = lo.x(); x <= hi.x(); ++x) {
+            const Eigen::Vector3i bk(x, y, z);
+            if ((bk.array() >= plo.array()).all() && (bk.array() <= phi.array()).all()) continue;  // done just before
+            const auto bid = static_cast<BrickId>(x + brick_dims_.x() * (y + brick_dims_.y() * z));
+            if (sc.mark[bid] != sc.stamp) {
+              sc.mark[bid] = sc.stamp;
+              touched->push_back(bid);
+            }
+          }
+      plo = lo;
+      phi = hi;
+    }
+  }
   return r;
 }
 

@@ -59,6 +59,8 @@ class MapChecker final : public WorkspaceChecker {
     std::vector<kinematics::Sphere> spheres;     // robot spheres at one configuration
     std::vector<std::uint32_t> mark;             // per brick: stamp of the last touched-set it joined
     std::uint32_t stamp = 0;
+    std::vector<Eigen::Vector3d> block_centres;                        // motion checks: per block, per sphere
+    std::vector<std::pair<Eigen::Vector3i, Eigen::Vector3i>> last_box;  // per sphere: brick box last watched
   };
   Scratch& scratch() const;
 
