@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
           evaluate(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence)));
     }
     // The final model (the registration service's) is what the last entry reports, when present.
-    for (const fs::path final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+    for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
       if (auto g = evaluate(final_cloud); g && !input->ground_truth.empty()) {
         input->ground_truth.back() = g;
         break;
@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
       }
     }
     if (input->pictures.empty()) {
-      for (const fs::path cloud_file : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+      for (const fs::path& cloud_file : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
         if (auto cloud = evaluator::read_cloud(cloud_file)) {
           input->pictures.emplace_back("model point cloud", coordinator::render_points(*cloud, {1, 0.3, -0.4}, 360, 300));
           break;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <unordered_set>
 
 #include <fmt/format.h>
@@ -10,6 +11,7 @@
 #include "vantage/config/yaml.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/logging/log.hpp"
+#include "vantage/robot/robot.hpp"
 
 namespace vantage::nbv_node {
 namespace {
@@ -127,8 +129,7 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
       replica_(grid_of(setup.workspace)) {
   rays_ = std::make_unique<sensor_model::RayTable>(setup_.sensor.spec);
   targets_ = std::make_unique<nbv::TargetSet>(settings_.targets, roi_box(setup_.roi));
-  planner_ = std::make_unique<nbv::NbvPlanner>(setup_.roi.center_m, setup_.sensor.spec, settings_.planner);
-  planner_->restrict_positions(setup_.workspace.box());
+  make_planner();
   status_.set_run_id(settings_.run_id);
   status_.watch(images_);
   status_.watch(registered_);
@@ -144,6 +145,25 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
   loop_.on(requests_, [this](msg::ViewPlanRequest&& m) { on_request(std::move(m)); });
   loop_.every(std::chrono::milliseconds(20), [this] { serve_pending(); }, "pending requests");
   status_.attach(loop_);
+}
+
+void NbvNode::make_planner() {
+  planner_ = std::make_unique<nbv::NbvPlanner>(setup_.roi.center_m, setup_.sensor.spec, settings_.planner);
+  planner_->restrict_positions(setup_.workspace.box());
+  if (!settings_.reachable_positions_only) return;
+  // A position from which the arm cannot look at the ROI centre at any roll is never a candidate:
+  // the robot's kinematics decide, from its model (the motion planner checks collisions).
+  const kinematics::ArmModel arm = robot::make_arm(setup_.robot, setup_.file);
+  const std::uint32_t disabled = planner_->restrict_positions([&](const geometry::Pose& T) {
+    for (int k = 0; k < 8; ++k) {
+      geometry::Pose Tr = T;
+      Tr.linear() = T.linear() * Eigen::AngleAxisd(k * std::numbers::pi / 4.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      if (arm.inverse(Tr).ok()) return true;
+    }
+    return false;
+  });
+  logging::get("nbv")->info("{} viewpoint positions out of the arm's reach disabled ({} enabled)", disabled,
+                            planner_->space().enabled_position_count());
 }
 
 void NbvNode::run() {
@@ -177,7 +197,13 @@ void NbvNode::on_registered(msg::RegisteredScan&& scan) {
     logging::get("nbv")->warn("registered scan {}: {}", scan.header().scan_sequence(), pose.error().describe());
     return;
   }
-  if (scan.status() == msg::kRegistrationBadInput) return;  // registration refused the scan: no targets from it
+  if (scan.status() == msg::kRegistrationBadInput) {
+    // Refused (e.g. an exploration scan with nothing of the object in it): it gives no targets,
+    // so it is done with; a request that names it must not wait for it.
+    last_processed_seq_ = std::max(last_processed_seq_, scan.header().scan_sequence());
+    images_by_seq_.erase(scan.header().scan_sequence());
+    return;
+  }
   registered_pose_by_seq_[scan.header().scan_sequence()] = *pose;
   max_registered_model_version_ = std::max(max_registered_model_version_, scan.model_version());
   pending_model_version_[scan.header().scan_sequence()] = scan.model_version();
@@ -305,7 +331,10 @@ void NbvNode::serve_pending() {
 }
 
 double NbvNode::coverage_estimate() const {
-  // modelled surface cells against modelled plus still-unseen (target) cells, at the target spacing
+  // Modelled surface cells against modelled plus possibly unseen cells, at the target spacing.
+  // Unseen surface can only lie in unknown space: every cell of the ROI where unknown space meets
+  // known free space (the frontier the sensor has not looked behind) counts as possibly unseen,
+  // and so does every target cell. An overestimate of what is left, so the estimate errs low.
   const double s = settings_.targets.spacing_m;
   auto key = [s](const Eigen::Vector3d& p) {
     const Eigen::Vector3i k = (p / s).array().floor().cast<int>();
@@ -313,14 +342,29 @@ double NbvNode::coverage_estimate() const {
            static_cast<std::uint64_t>(k.z() + (1 << 20));
   };
   const Eigen::AlignedBox3d roi = targets_->roi();
-  std::unordered_set<std::uint64_t> model_cells, target_cells;
+  std::unordered_set<std::uint64_t> model_cells, unseen_cells;
   for (const auto& [id, p] : model_)
     if (roi.contains(p.cast<double>())) model_cells.insert(key(p.cast<double>()));
   for (const auto& t : targets_->targets()) {
     const auto k = key(t.position_m);
-    if (!model_cells.contains(k)) target_cells.insert(k);
+    if (!model_cells.contains(k)) unseen_cells.insert(k);
   }
-  const double total = static_cast<double>(model_cells.size() + target_cells.size());
+  const map::OccupancyMap& m = replica_.map();
+  const auto& spec = m.spec();
+  const Eigen::Vector3i lo = spec.key_at(roi.min()), hi = spec.key_at(roi.max());
+  static const Eigen::Vector3i kNeighbours[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int x = lo.x(); x <= hi.x(); ++x) {
+        const Eigen::Vector3i k(x, y, z);
+        if (!spec.contains(k) || m.at_key(k) != map::Occupancy::kUnknown) continue;
+        bool frontier = false;
+        for (const auto& d : kNeighbours) frontier = frontier || m.at_key(k + d) == map::Occupancy::kFree;
+        if (!frontier) continue;
+        const auto c = key(spec.center(k));
+        if (!model_cells.contains(c)) unseen_cells.insert(c);
+      }
+  const double total = static_cast<double>(model_cells.size() + unseen_cells.size());
   return total > 0 ? static_cast<double>(model_cells.size()) / total : 0.0;
 }
 
@@ -359,8 +403,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
     if (ps.selection.top_k != static_cast<int>(request.top_k())) {
       ps.selection.top_k = static_cast<int>(request.top_k());
       settings_.planner.selection.top_k = ps.selection.top_k;
-      planner_ = std::make_unique<nbv::NbvPlanner>(setup_.roi.center_m, setup_.sensor.spec, settings_.planner);
-      planner_->restrict_positions(setup_.workspace.box());
+      make_planner();
     }
     result = planner_->plan(input, method);
   }

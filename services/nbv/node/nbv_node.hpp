@@ -32,6 +32,7 @@ struct NodeSettings {
   nbv::TargetSettings targets;
   double max_version_wait_s = 10.0;  ///< a request for a version not yet held waits at most this (and its time budget)
   std::size_t max_pending_images = 16;  ///< range images kept while their RegisteredScan is awaited
+  bool reachable_positions_only = true; ///< disable viewpoint positions the arm cannot look at the ROI from
   std::string run_id;
 };
 
@@ -56,6 +57,8 @@ class NbvNode {
   void on_snapshot(msg::MapSnapshot&& snapshot);
   void on_request(msg::ViewPlanRequest&& request);
   void process_ready_scans();
+  // (Re)creates the planner with its position restrictions (workspace box, the arm's reach).
+  void make_planner();
   void serve_pending();
   /// nullopt: answerable now; else the reason it is not (yet).
   std::optional<std::string> not_ready(const msg::ViewPlanRequest& request, bool& never) const;

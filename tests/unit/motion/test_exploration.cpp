@@ -66,12 +66,8 @@ TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   }
   // Known C-space must grow with every exploration scan (the criterion's purpose) ...
   EXPECT_GT(h.roadmap.stats().nodes, 2 * nodes_after_first_scan);
-  // ... and a modelling view should open up. Not met yet in the bunny scene within kMaxScans
-  // (see the README's open points): reported, not asserted, so that the suite stays usable.
-  if (plan.status != PlanStatus::kOk) {
-    std::printf("NOT MET: no modelling view after %d exploration scans: %s\n", kMaxScans, plan.reason.c_str());
-    return;
-  }
+  // ... and a modelling view opens up within the bound.
+  ASSERT_EQ(plan.status, PlanStatus::kOk) << "no modelling view after " << kMaxScans << " exploration scans: " << plan.reason;
   std::printf("modelling view %zu reached after %d exploration scans\n", plan.view_index, scans + 1);
   const JointTrajectory t = time_parametrize(plan.path, h.arm.limits());
   arm_sim::Trajectory traj;

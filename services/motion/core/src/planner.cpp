@@ -12,9 +12,14 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <optional>
+#include <tuple>
 
 namespace vantage::motion {
 
@@ -198,6 +203,27 @@ std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
   return path;
 }
 
+std::optional<Joints> MotionPlanner::anchor_start(const Joints& start) const {
+  if (!start.allFinite() || !arm_.within_limits(start, 1e-6)) return std::nullopt;
+  if (config_free(checker_, start)) return start;
+  // The arm stops where its encoders say, a little off the planned (known-free) goal: plan from
+  // the nearest known-free roadmap node within the encoder tolerance, and move there first.
+  std::optional<Joints> best;
+  double best_d = settings_.start_tolerance_rad;
+  nearest_node_rad_ = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < roadmap_.sample_count(); ++i) {
+    if (roadmap_.sample_state(i) != SampleState::kNode) continue;
+    const Joints& q = roadmap_.sample(i);
+    const double d = (q - start).cwiseAbs().maxCoeff();
+    nearest_node_rad_ = std::min(nearest_node_rad_, d);
+    if (d <= best_d && config_free(checker_, q)) {
+      best_d = d;
+      best = q;
+    }
+  }
+  return best;
+}
+
 std::vector<std::pair<Joints, double>> MotionPlanner::goals_for_view(const ViewGoal& view, const Joints& seed,
                                                                      int* ik_status) const {
   std::vector<std::pair<Joints, double>> out;
@@ -238,7 +264,7 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
   return local;
 }
 
-Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal> views) {
+Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const ViewGoal> views) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_budget_s));
@@ -253,11 +279,18 @@ Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal>
     plan.reason = "no view poses";
     return done(plan);
   }
-  if (!start.allFinite() || !arm_.within_limits(start, 1e-6) || !config_free(checker_, start)) {
+  const std::optional<Joints> anchor = anchor_start(measured_start);
+  if (!anchor) {
     plan.status = PlanStatus::kStartInvalid;
-    plan.reason = "start configuration out of limits or not in known free space";
+    const CheckResult r = checker_.check_config(measured_start, nullptr);
+    plan.reason = fmt::format("start configuration out of limits or not in known free space (map: {}, blocker at "
+                              "({:.3f} {:.3f} {:.3f}), self-collision: {}; nearest roadmap node {:.4f} rad away)",
+                              r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied",
+                              r.blocker_point_m.x(), r.blocker_point_m.y(), r.blocker_point_m.z(),
+                              checker_.self_collision(measured_start) ? "yes" : "no", nearest_node_rad_);
     return done(plan);
   }
+  const Joints& start = *anchor;
   for (std::size_t v = 0; v < views.size(); ++v) {
     CandidateReport rep;
     rep.view_index = v;
@@ -354,6 +387,7 @@ Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal>
     plan.reason = "view " + std::to_string(v);
     plan.view_index = v;
     plan.roll_rad = free_goals[res->goal_index].second;
+    if (measured_start != start) path.insert(path.begin(), measured_start);
     plan.length_rad = path_length(path);
     plan.path = std::move(path);
     if (settings_.add_goal_to_roadmap) roadmap_.add_sample(plan.path.back());
@@ -376,7 +410,7 @@ Plan MotionPlanner::plan_to_views(const Joints& start, std::span<const ViewGoal>
   return done(plan);
 }
 
-Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGoal> views) {
+Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_budget_s));
@@ -387,11 +421,18 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return p;
   };
-  if (!start.allFinite() || !arm_.within_limits(start, 1e-6) || !config_free(checker_, start)) {
+  const std::optional<Joints> anchor = anchor_start(measured_start);
+  if (!anchor) {
     plan.status = PlanStatus::kStartInvalid;
-    plan.reason = "start configuration out of limits or not in known free space";
+    const CheckResult r = checker_.check_config(measured_start, nullptr);
+    plan.reason = fmt::format("start configuration out of limits or not in known free space (map: {}, blocker at "
+                              "({:.3f} {:.3f} {:.3f}), self-collision: {}; nearest roadmap node {:.4f} rad away)",
+                              r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied",
+                              r.blocker_point_m.x(), r.blocker_point_m.y(), r.blocker_point_m.z(),
+                              checker_.self_collision(measured_start) ? "yes" : "no", nearest_node_rad_);
     return done(plan);
   }
+  const Joints& start = *anchor;
 
   // Where the map is known first is around the robot: densify the roadmap there (SBIC-PRM's
   // samples near the sensed free space), so that reachable candidates exist from the first scan.
@@ -400,18 +441,21 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     roadmap_.add_samples(local);
   }
 
-  // Unknown items: waiting samples, waiting edges, unknown goals of the requested views.
-  struct Item {
-    Eigen::Vector3d p;
-    double w;
-  };
-  std::vector<Item> items;
+  // What the scan should resolve, as weights on unknown voxels (see the README): every unknown
+  // voxel the padded robot touches at the unknown IK goals of the requested views (a view's weight
+  // spread over its goals and their voxels: seeing all of one goal's unknown voxels frees it), and
+  // the unknown voxel that keeps each waiting sample or edge of the roadmap waiting.
+  const auto& spec = checker_.map().spec();
+  std::vector<std::pair<Eigen::Vector3i, float>> weighted;
   std::vector<int> comp;
   std::vector<std::size_t> sizes;
   roadmap_.components(comp, sizes);
   const auto reach = roadmap_.reachable_nodes(start);
   std::vector<char> start_comp(sizes.size(), 0);
   for (std::size_t n : reach) start_comp[static_cast<std::size_t>(comp[n])] = 1;
+  auto add_point = [&](const Eigen::Vector3f& p, double w) {
+    weighted.emplace_back(spec.key_at(p.cast<double>()), static_cast<float>(w * settings_.cspace_weight));
+  };
   for (std::size_t i = 0; i < roadmap_.sample_count(); ++i) {
     if (roadmap_.sample_state(i) != SampleState::kWaiting) continue;
     // It opens up the edges it would get to nodes, more so into components the start cannot reach.
@@ -423,7 +467,7 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
       w += 0.25;
       if (!start_comp[static_cast<std::size_t>(comp[o])]) w += 0.25 * std::log2(1.0 + static_cast<double>(sizes[static_cast<std::size_t>(comp[o])]));
     }
-    items.push_back({roadmap_.sample_blocker(i).cast<double>(), w});
+    add_point(roadmap_.sample_blocker(i), w);
   }
   for (std::size_t e = 0; e < roadmap_.edge_count(); ++e) {
     if (roadmap_.edge_state(e) != EdgeState::kWaiting) continue;
@@ -434,14 +478,68 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
       w = 1.0 + std::log2(1.0 + static_cast<double>(std::min(sizes[static_cast<std::size_t>(ca)], sizes[static_cast<std::size_t>(cb)])));
       if (start_comp[static_cast<std::size_t>(ca)] != start_comp[static_cast<std::size_t>(cb)]) w *= 2.0;
     }
-    items.push_back({roadmap_.edge_blocker(e).cast<double>(), w});
+    add_point(roadmap_.edge_blocker(e), w);
   }
-  for (const auto& view : views) {
-    if (!geometry::is_finite(view.T_world_sensor)) continue;
-    for (const auto& [q, roll] : goals_for_view(view, start)) {
-      if (checker_.self_collision(q)) continue;
-      const CheckResult r = checker_.check_config(q, nullptr);
-      if (r.status == Status::kUnknown) items.push_back({r.blocker_point_m.cast<double>(), settings_.goal_weight});
+  // The requested views ("gain information about the view configurations that are unknown"):
+  // the unknown voxels the padded robot touches at a view's goal configurations (the nearest the
+  // start first) share the view's weight. A goal is of use only once all of it is known, so goals
+  // with few unknown voxels left weigh most: up to focus_voxels they get their whole share, beyond
+  // that proportionally less.
+  const std::size_t view_limit = std::min(views.size(), settings_.explore_views);
+  std::vector<kinematics::Sphere> spheres;
+  std::vector<Eigen::Vector3i> goal_voxels;
+  const double h = 0.5 * spec.voxel_m;
+  for (std::size_t v = 0; v < view_limit; ++v) {
+    if (!geometry::is_finite(views[v].T_world_sensor)) continue;
+    std::vector<std::pair<double, Joints>> goals;
+    for (const auto& [q, roll] : goals_for_view(views[v], start)) {
+      if (checker_.self_collision(q) || checker_.check_config(q, nullptr).status == Status::kOccupied) continue;
+      goals.emplace_back((q - start).norm(), q);
+    }
+    if (goals.empty()) continue;
+    std::sort(goals.begin(), goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    if (goals.size() > settings_.explore_goals_per_view) goals.resize(settings_.explore_goals_per_view);
+    const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(v));  // NBV order
+    for (const auto& g : goals) {
+      goal_voxels.clear();
+      checker_.robot().spheres(g.second, spheres);
+      for (const auto& sp : spheres) {
+        if (checker_.map().sphere(map::Sphere{sp.center_m, sp.radius_m}) != map::VolumeStatus::kUnknown) continue;
+        const Eigen::Vector3i lo = spec.key_at(sp.center_m - Eigen::Vector3d::Constant(sp.radius_m));
+        const Eigen::Vector3i hi = spec.key_at(sp.center_m + Eigen::Vector3d::Constant(sp.radius_m));
+        for (int z = lo.z(); z <= hi.z(); ++z)
+          for (int y = lo.y(); y <= hi.y(); ++y)
+            for (int x = lo.x(); x <= hi.x(); ++x) {
+              const Eigen::Vector3i key(x, y, z);
+              if (!spec.contains(key) || checker_.map().at_key(key) != map::Occupancy::kUnknown) continue;
+              // The voxel's cube touches the sphere (the checker's conservative test).
+              const Eigen::Vector3d d = ((spec.center(key) - sp.center_m).cwiseAbs().array() - h).max(0.0).matrix();
+              if (d.squaredNorm() <= sp.radius_m * sp.radius_m) goal_voxels.push_back(key);
+            }
+      }
+      std::sort(goal_voxels.begin(), goal_voxels.end(), [](const auto& x, const auto& y) {
+        return std::tie(x.z(), x.y(), x.x()) < std::tie(y.z(), y.y(), y.x());
+      });
+      goal_voxels.erase(std::unique(goal_voxels.begin(), goal_voxels.end()), goal_voxels.end());
+      if (goal_voxels.empty()) continue;
+      const double u = static_cast<double>(goal_voxels.size());
+      const double w = view_w * std::min(1.0, settings_.focus_voxels / u) / (static_cast<double>(goals.size()) * u);
+      for (const auto& k : goal_voxels) weighted.emplace_back(k, static_cast<float>(w));
+    }
+  }
+  map::VoxelWeights weights;
+  if (!weighted.empty()) {
+    Eigen::Vector3i lo = weighted.front().first, hi = lo;
+    for (const auto& [k, w] : weighted) {
+      lo = lo.cwiseMin(k);
+      hi = hi.cwiseMax(k);
+    }
+    weights.lo = lo;
+    weights.dims = hi - lo + Eigen::Vector3i::Ones();
+    weights.weight.assign(static_cast<std::size_t>(weights.dims.prod()), 0.0f);
+    for (const auto& [k, w] : weighted) {
+      const Eigen::Vector3i r = k - lo;
+      weights.weight[static_cast<std::size_t>(r.x() + weights.dims.x() * (r.y() + static_cast<std::size_t>(weights.dims.y()) * r.z()))] += w;
     }
   }
 
@@ -456,7 +554,6 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     cand.resize(settings_.explore_candidates);
   }
   const geometry::Pose T_start = arm_.forward(start);
-  const double cos_half = std::cos(0.5 * sensor_.fov_rad);
   struct Scored {
     std::size_t node;
     double gain;
@@ -473,25 +570,12 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     if (geometry::translation_distance(T, T_start) < settings_.min_view_change_m &&
         geometry::rotation_angle(T, T_start) < settings_.min_view_change_rad)
       continue;  // the scan there would repeat the last one
-    const Eigen::Vector3d o = T.translation();
-    const Eigen::Vector3d z = T.linear().col(2);
-    double gain = 0.0;
-    std::size_t seen = 0;
-    for (const auto& it : items) {
-      const Eigen::Vector3d v = it.p - o;
-      const double d = v.norm();
-      if (d < sensor_.min_range_m || d > sensor_.max_range_m) continue;
-      if (v.dot(z) < cos_half * d) continue;
-      // Line of sight through free or unknown space (an occupied voxel hides it).
-      if (checker_.map().segment(o, o + v * std::max(0.0, 1.0 - 0.5 * checker_.map().spec().voxel_m / d)) ==
-          map::VolumeStatus::kOccupied)
-        continue;
-      gain += it.w;
-      ++seen;
-    }
     map::VisibilityOptions vis;
     vis.ray_stride = settings_.visibility_ray_stride;
-    gain += settings_.unknown_voxel_weight * static_cast<double>(checker_.map().count_unknown_visible(T, *rays_, vis));
+    vis.max_range_m = settings_.visibility_range_m;
+    const map::WeightedVisibility seen_from = checker_.map().weighted_unknown_visible(T, *rays_, vis, weights);
+    const double gain = seen_from.gain + settings_.unknown_voxel_weight * static_cast<double>(seen_from.unknown_seen);
+    const std::size_t seen = seen_from.weighted_seen;
     if (gain > 0.0) scored.push_back({node, gain, seen});
   }
   std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
@@ -510,6 +594,7 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
     plan.reason = "exploration view, gain " + std::to_string(s.gain);
     plan.gain = s.gain;
     plan.gain_items = s.seen;
+    if (measured_start != start) path.insert(path.begin(), measured_start);
     plan.length_rad = path_length(path);
     plan.path = std::move(path);
     return done(plan);
@@ -521,7 +606,7 @@ Plan MotionPlanner::plan_exploration(const Joints& start, std::span<const ViewGo
   }
   plan.status = PlanStatus::kNothingToExplore;
   plan.reason = "no reachable configuration sees unknown C-space (" + std::to_string(cand.size()) +
-                " candidates, " + std::to_string(items.size()) + " unknown items)";
+                " candidates, " + std::to_string(weighted.size()) + " weighted unknown voxels)";
   return done(plan);
 }
 

@@ -71,6 +71,18 @@ void ViewpointSpace::restrict_positions(const Eigen::AlignedBox3d& box) {
   for (std::size_t p = 0; p < positions_.size(); ++p) enabled_[p] = box.contains(positions_[p]) ? 1 : 0;
 }
 
+std::uint32_t ViewpointSpace::restrict_positions(const std::function<bool(const geometry::Pose&)>& keep) {
+  std::uint32_t disabled = 0;
+  for (std::size_t p = 0; p < positions_.size(); ++p) {
+    if (!enabled_[p]) continue;
+    if (!keep(geometry::look_along(positions_[p], center_ - positions_[p], 0.0))) {
+      enabled_[p] = 0;
+      ++disabled;
+    }
+  }
+  return disabled;
+}
+
 std::uint32_t ViewpointSpace::enabled_position_count() const {
   std::uint32_t n = 0;
   for (auto e : enabled_) n += e;

@@ -14,7 +14,7 @@ namespace vantage::coordinator {
 
 struct CoordinatorSettings {
   int max_views = 20;                  ///< view budget: scans taken, the first included
-  int top_k = 30;                      ///< candidates asked of the view planner per iteration
+  int top_k = 100;                     ///< candidates asked of the view planner per iteration
   int plateau_views = 3;               ///< stop when the estimate grew < plateau_gain over this many views
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -56,11 +57,19 @@ struct PlannerSettings {
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
   double rrt_fallback_s = 1.0;       ///< when the roadmap has no path: RRTConnect per goal (2 nearest), s; 0: off
-  // Exploration gain (see README): sum of weights of unknown items the scan would see.
+  /// The measured start may sit this far (per joint, rad) from a known-free roadmap node: the
+  /// encoders' error about the planned goal the arm stopped at. The path then starts with that step.
+  double start_tolerance_rad = 0.01;
+  // Exploration gain (see README): sum of the weights of the unknown voxels the scan would see.
   std::size_t explore_candidates = 96;  ///< reachable nodes scored (seeded subset when more)
-  double goal_weight = 10.0;            ///< an unknown IK goal of a requested view
+  std::size_t explore_views = 8;        ///< requested views whose unknown goals weigh in
+  std::size_t explore_goals_per_view = 3;  ///< unknown goals per view that weigh in (nearest the start)
+  double focus_voxels = 100.0;         ///< goals with more unknown voxels left than this weigh less
+  double view_weight = 100.0;           ///< a requested view whose goals' unknown voxels are all seen (first view)
+  double cspace_weight = 0.1;           ///< scale of the waiting samples' and edges' weights (1 .. ~10 each)
   double unknown_voxel_weight = 0.002;  ///< per unknown voxel the scan would see (tie-breaker)
-  int visibility_ray_stride = 16;       ///< pixel stride of the unknown-voxel count
+  int visibility_ray_stride = 8;        ///< pixel stride of the gain's rays
+  double visibility_range_m = 2.0;      ///< the gain's rays end here, m
   double min_view_change_m = 0.05;      ///< exploration views must move the sensor this far ...
   double min_view_change_rad = 0.17;    ///< ... or turn it this much
   std::size_t local_samples = 120;      ///< samples added around the start per exploration request
@@ -101,6 +110,7 @@ class MotionPlanner {
   ~MotionPlanner();
 
   /// Algorithm 2: the first view (in the given order) with a known-free path from `start`.
+  /// `start` is the measured configuration (see start_tolerance_rad).
   Plan plan_to_views(const Joints& start, std::span<const ViewGoal> views);
   /// An exploration view reachable from `start`; `views` are the modelling views it should unlock
   /// (their unknown IK goals weigh goal_weight each).
@@ -116,6 +126,8 @@ class MotionPlanner {
 
  private:
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
+  // `start` if it is known free, else the nearest known-free node within start_tolerance_rad.
+  std::optional<Joints> anchor_start(const Joints& start) const;
   // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
   std::vector<Joints> local_samples(const Joints& center, std::size_t count);
 
@@ -127,6 +139,7 @@ class MotionPlanner {
   struct Simplifier;
   std::unique_ptr<Simplifier> simplifier_;
   std::uint32_t explore_round_ = 0;
+  mutable double nearest_node_rad_ = 0.0;  // of the last anchor_start (for its failure reason)
   std::unique_ptr<sensor_model::RayTable> rays_;
 };
 

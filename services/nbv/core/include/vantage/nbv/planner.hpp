@@ -81,6 +81,9 @@ class NbvPlanner {
   const PlannerSettings& settings() const { return settings_; }
   /// Disable positions outside `box` (e.g. the workspace, or above the table only).
   void restrict_positions(const Eigen::AlignedBox3d& box) { space_->restrict_positions(box); }
+  std::uint32_t restrict_positions(const std::function<bool(const geometry::Pose&)>& keep) {
+    return space_->restrict_positions(keep);
+  }
 
   /// Rejects non-finite targets or model points (kInvalidArgument, with the index).
   Expected<PlanResult> plan(const PlanInput& input, Method method);

@@ -5,6 +5,7 @@
 // the roll about the axis irrelevant, so a viewpoint is (sphere, theta_p, phi_p, theta_o, phi_o).
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -85,6 +86,9 @@ class ViewpointSpace {
 
   /// Positions outside `box` are disabled (never candidates); all are enabled by default.
   void restrict_positions(const Eigen::AlignedBox3d& box);
+  /// Further disables the positions whose pose looking at the centre `keep` rejects (e.g. poses
+  /// the arm cannot take). Returns the number of positions disabled by it.
+  std::uint32_t restrict_positions(const std::function<bool(const geometry::Pose&)>& keep);
   bool position_enabled(std::uint32_t position) const { return enabled_[position] != 0; }
   std::uint32_t enabled_position_count() const;
 
