@@ -102,7 +102,8 @@ TEST(MapChecker, MotionCheckEqualsEverySampleCheckedAndWatchesCoverTheSweep) {
   std::mt19937 rng(11);
   const auto& lim = arm.limits();
   const Eigen::Vector3i bricks = (spec.dims.array() + 7) / 8;
-  int free_motions = 0, unknown_motions = 0, occupied_motions = 0, touches = 0, misses = 0;
+  int free_motions = 0, unknown_motions = 0, occupied_motions = 0, touches = 0, misses = 0, edges_between_free = 0,
+      blocked_between = 0;
   for (int round = 0; round < 4; ++round) {
     random_boxes(m, checker, rng, round == 0 ? 30 : 15, round == 0);
     for (int k = 0; k < 60; ++k) {
@@ -114,7 +115,7 @@ TEST(MapChecker, MotionCheckEqualsEverySampleCheckedAndWatchesCoverTheSweep) {
       const int n = checker.motion_samples(a, b) - 1;
       // Reference: every sample with the map's own query, and the bricks each sphere overlaps.
       bool all_free = true, any_occupied = false;
-      std::vector<BrickId> need;
+      std::vector<BrickId> need, interior_need;
       std::vector<kinematics::Sphere> ks;
       for (int i = 0; i <= n; ++i) {
         const Joints q = i == 0 ? a : i == n ? b : Joints(a + (b - a) * (static_cast<double>(i) / n));
@@ -127,8 +128,10 @@ TEST(MapChecker, MotionCheckEqualsEverySampleCheckedAndWatchesCoverTheSweep) {
           const Eigen::Vector3i hi = spec.key_at(s.center_m + r).cwiseMin(spec.dims - Eigen::Vector3i::Ones()) / 8;
           for (int z = lo.z(); z <= hi.z(); ++z)
             for (int y = lo.y(); y <= hi.y(); ++y)
-              for (int x = lo.x(); x <= hi.x(); ++x)
+              for (int x = lo.x(); x <= hi.x(); ++x) {
                 need.push_back(static_cast<BrickId>(x + bricks.x() * (y + bricks.y() * z)));
+                if (i > 0 && i < n) interior_need.push_back(need.back());
+              }
         }
         const map::VolumeStatus st = m.spheres(ms);
         all_free = all_free && st == map::VolumeStatus::kFree;
@@ -151,6 +154,56 @@ TEST(MapChecker, MotionCheckEqualsEverySampleCheckedAndWatchesCoverTheSweep) {
         ASSERT_TRUE(std::includes(touched.begin(), touched.end(), need.begin(), need.end()))
             << "a free motion must watch every brick its spheres overlap";
       }
+      // As a roadmap edge between free ends: same answer, with or without the stop hint.
+      if (checker.check_config(a, nullptr).status == Status::kFree && checker.check_config(b, nullptr).status == Status::kFree) {
+        int hint = -1;
+        std::vector<BrickId> edge_touched;
+        const CheckResult e1 = checker.check_edge(a, b, &edge_touched, &hint);
+        ASSERT_EQ(e1.status == Status::kFree, all_free);
+        ASSERT_EQ(hint >= 0, !all_free);
+        const CheckResult e2 = checker.check_edge(a, b, nullptr, &hint);
+        ASSERT_EQ(e2.status == Status::kFree, all_free);
+        if (all_free) {  // the interior's bricks at least (the ends' nodes watch theirs)
+          std::sort(edge_touched.begin(), edge_touched.end());
+          edge_touched.erase(std::unique(edge_touched.begin(), edge_touched.end()), edge_touched.end());
+          for (BrickId x : interior_need) ASSERT_TRUE(std::binary_search(edge_touched.begin(), edge_touched.end(), x));
+        }
+        ++edges_between_free;
+        // Unknown voxels at the middle of a free edge: it waits, from any hint; freed again: free.
+        if (all_free && blocked_between < 20) {
+          // The voxel at the middle position of the sphere that travels farthest.
+          std::vector<kinematics::Sphere> ka, kb;
+          robot.spheres(a, ka);
+          robot.spheres(b, kb);
+          std::size_t far = 0;
+          for (std::size_t i = 1; i < ka.size(); ++i)
+            if ((ka[i].center_m - kb[i].center_m).norm() > (ka[far].center_m - kb[far].center_m).norm()) far = i;
+          robot.spheres(a + 0.5 * (b - a), ks);
+          const Eigen::Vector3i key = spec.key_at(ks[far].center_m);
+          auto set_cube = [&](map::Occupancy state) {
+            map::MapDelta d;
+            d.base_version = m.version();
+            d.new_version = m.version() + 1;
+            if (spec.contains(key)) d.changes.emplace_back(spec.index(key), state);
+            const BrickChange change = checker.summarize(d);
+            ASSERT_TRUE(m.apply(d).has_value());
+            checker.refresh(change);
+          };
+          set_cube(map::Occupancy::kUnknown);
+          if (checker.check_config(a, nullptr).status == Status::kFree && checker.check_config(b, nullptr).status == Status::kFree) {
+            int h = -1;
+            ASSERT_EQ(checker.check_edge(a, b, nullptr, &h).status, Status::kUnknown);
+            ASSERT_GT(h, 0);
+            ASSERT_EQ(checker.check_edge(a, b, nullptr, &h).status, Status::kUnknown);
+            set_cube(map::Occupancy::kFree);
+            ASSERT_EQ(checker.check_edge(a, b, nullptr, &h).status, Status::kFree);
+            ASSERT_EQ(h, -1);
+            ++blocked_between;
+          } else {
+            set_cube(map::Occupancy::kFree);
+          }
+        }
+      }
       // motion_touches against a few voxels near the motion's middle equals the per-sample test.
       robot.spheres(a + 0.5 * (b - a), ks);
       std::vector<Eigen::Vector3f> voxels;
@@ -166,9 +219,11 @@ TEST(MapChecker, MotionCheckEqualsEverySampleCheckedAndWatchesCoverTheSweep) {
       ++(expect_touch ? touches : misses);
     }
   }
-  std::printf("motions: %d free, %d unknown, %d occupied; voxel sets %d touched, %d missed\n", free_motions,
-              unknown_motions, occupied_motions, touches, misses);
+  std::printf("motions: %d free, %d unknown, %d occupied, %d between free ends; voxel sets %d touched, %d missed\n",
+              free_motions, unknown_motions, occupied_motions, edges_between_free, touches, misses);
   EXPECT_GT(free_motions, 20);
+  EXPECT_GE(edges_between_free, free_motions);
+  EXPECT_GT(blocked_between, 10);
   EXPECT_GT(unknown_motions, 10);
   EXPECT_GT(occupied_motions, 5);
   EXPECT_GT(touches, 10);

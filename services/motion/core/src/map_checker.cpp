@@ -37,7 +37,9 @@ struct Sweep {
   std::vector<kinematics::Sphere>& buf;
   std::atomic<std::size_t>& counter;
   std::vector<Eigen::Vector3d>* block_centres = nullptr;  // when set: the spheres' centres at each block's middle
+  int last = -1;  // the sample at()'s spheres are for
   void at(int j) {
+    last = j;
     robot.spheres(j == 0 ? a : j == n ? b : Joints(a + d * (static_cast<double>(j) / n)), buf);
     counter.fetch_add(1, std::memory_order_relaxed);
   }
@@ -318,6 +320,15 @@ int MapChecker::motion_samples(const Joints& a, const Joints& b) const {
 }
 
 CheckResult MapChecker::check_motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched) const {
+  return motion(a, b, touched, true, nullptr);
+}
+
+CheckResult MapChecker::check_edge(const Joints& a, const Joints& b, std::vector<BrickId>* touched, int* hint) const {
+  return motion(a, b, touched, false, hint);
+}
+
+CheckResult MapChecker::motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched, bool check_ends,
+                               int* hint) const {
   Scratch& sc = scratch();
   ++sc.stamp;
   const int n = motion_samples(a, b) - 1;  // intervals
@@ -330,17 +341,31 @@ CheckResult MapChecker::check_motion(const Joints& a, const Joints& b, std::vect
     return res;
   };
   // Ends first (often where unknown space starts), then the interior.
-  for (const Joints* q : {&a, &b}) {
-    const std::size_t before = touched ? touched->size() : 0;
-    const CheckResult res = check_spheres(sc, *q, touched);
-    if (res.status != Status::kFree) {
-      const BrickId blocker = touched && touched->size() > before ? touched->back() : kNoBrick;
-      return fail(res, blocker);
+  if (check_ends) {
+    for (const Joints* q : {&a, &b}) {
+      const std::size_t before = touched ? touched->size() : 0;
+      const CheckResult res = check_spheres(sc, *q, touched);
+      if (res.status != Status::kFree) {
+        const BrickId blocker = touched && touched->size() > before ? touched->back() : kNoBrick;
+        return fail(res, blocker);
+      }
     }
   }
   CheckResult r;
   r.status = Status::kFree;
   if (n <= 1) return r;
+  // Where the last check stopped: most re-checked waiting edges still wait there.
+  if (hint && *hint > 0 && *hint < n) {
+    robot_.spheres(a + (b - a) * (static_cast<double>(*hint) / n), sc.spheres);
+    configs_checked_.fetch_add(1, std::memory_order_relaxed);
+    for (const auto& s : sc.spheres) {
+      BrickId blk = kNoBrick;
+      CheckResult res;
+      res.status = sphere_status(map::Sphere{s.center_m, s.radius_m}, blk, res.blocker_point_m);
+      if (res.status != Status::kFree) return fail(res, blk);
+    }
+  }
+  int stopped = -1;
   const double delta = robot_.max_displacement_m(a, b) / n;
   Sweep sw{robot_, a, b, b - a, n, delta, sc.spheres, configs_checked_};
   if (touched) sw.block_centres = &sc.block_centres;
@@ -354,10 +379,15 @@ CheckResult MapChecker::check_motion(const Joints& a, const Joints& b, std::vect
       r.status = st;
       r.blocker_point_m = point;
       blocker = blk;
+      stopped = sw.last;
     }
     return true;
   };
-  if (!sweep_motion(sw, 1, n - 1, hit)) return fail(r, blocker);
+  if (!sweep_motion(sw, 1, n - 1, hit)) {
+    if (hint) *hint = stopped;
+    return fail(r, blocker);
+  }
+  if (hint) *hint = -1;
   if (!touched) return r;
   // Free: watch the bricks of each sphere inflated over its block (it contains the sphere at every
   // sample of the block), blocks in order so that a sphere's brick box mostly repeats.

@@ -51,6 +51,7 @@ struct EdgeData {
   std::uint32_t a = 0, b = 0;
   EdgeState state = EdgeState::kInactive;
   std::int8_t self = -1;  // -1 not yet checked, 0 free, 1 self-colliding
+  std::int32_t hint = -1;  // motion sample where the last map check stopped (tried first next time)
   std::uint32_t epoch = 0;
   double length = 0.0;
   Eigen::Vector3f blocker{0, 0, 0};
@@ -243,6 +244,7 @@ struct Roadmap::Impl {
   struct Checked {
     CheckResult r;
     std::int8_t self = -1;  // edges: self-collision, when it had to be computed
+    int hint = -1;          // edges: where the map check stopped
     std::vector<BrickId> touched;
   };
   std::vector<Checked> checked;  // per queue slot; capacity reused across rounds
@@ -308,7 +310,8 @@ struct Roadmap::Impl {
     const auto& ed = edges[e];
     c.touched.clear();
     c.self = -1;
-    c.r = checker.check_motion(samples[ed.a].q, samples[ed.b].q, &c.touched);
+    c.hint = ed.hint;
+    c.r = checker.check_edge(samples[ed.a].q, samples[ed.b].q, &c.touched, &c.hint);
     // Self-collision never changes: checked once, and only for edges free in the map (the costly
     // mesh test is skipped for the many edges that wait in unknown space).
     if (c.r.status == Status::kFree && ed.self < 0)
@@ -326,6 +329,7 @@ struct Roadmap::Impl {
       return;
     }
     ++st.edges_checked;
+    ed.hint = c->hint;
     switch (c->r.status) {
       case Status::kFree: ed.state = EdgeState::kFree; break;
       case Status::kUnknown:

@@ -29,6 +29,7 @@ class MapChecker final : public WorkspaceChecker {
 
   CheckResult check_config(const Joints& q, std::vector<BrickId>* touched) const override;
   CheckResult check_motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched) const override;
+  CheckResult check_edge(const Joints& a, const Joints& b, std::vector<BrickId>* touched, int* hint) const override;
   bool config_touches(const Joints& q, std::span<const Eigen::Vector3f> voxels) const override;
   bool motion_touches(const Joints& a, const Joints& b, std::span<const Eigen::Vector3f> voxels) const override;
   bool self_collision(const Joints& q) const override;
@@ -68,6 +69,7 @@ class MapChecker final : public WorkspaceChecker {
   // Map status of the robot at q; adds bricks to `touched` per the WorkspaceChecker contract.
   CheckResult check_spheres(Scratch& sc, const Joints& q, std::vector<BrickId>* touched) const;
   void add_overlapped(Scratch& sc, const map::Sphere& s, std::vector<BrickId>& out) const;
+  CheckResult motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched, bool check_ends, int* hint) const;
 
   // Per brick, bit (x + 8 y) of word z: non-free voxels, occupied voxels (outside the grid counts
   // as unknown). The robot's spheres are tested row by row against them: a wholly free brick

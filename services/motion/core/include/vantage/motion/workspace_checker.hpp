@@ -47,6 +47,14 @@ class WorkspaceChecker {
   /// non-free sample. `touched` as for check_config.
   virtual CheckResult check_motion(const Joints& a, const Joints& b, std::vector<BrickId>* touched) const = 0;
 
+  /// check_motion for a roadmap edge whose ends are known free in the current map (nodes): the
+  /// ends may be skipped, and `touched` need not hold their bricks (the nodes watch those; a node
+  /// that stops being free deactivates its edges). `hint` (in/out, may be null): the sample index
+  /// where the previous check of this motion stopped (-1: none), tried first.
+  virtual CheckResult check_edge(const Joints& a, const Joints& b, std::vector<BrickId>* touched, int* /*hint*/) const {
+    return check_motion(a, b, touched);
+  }
+
   /// Self-collision of one configuration and along a -> b (same sampling as check_motion).
   virtual bool self_collision(const Joints& q) const = 0;
   virtual bool motion_self_collision(const Joints& a, const Joints& b) const = 0;
