@@ -2,7 +2,12 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
 #include <fmt/format.h>
 #include <memory>
 
@@ -32,63 +37,177 @@ Expected<Format> format_of(const std::filesystem::path& file) {
   return fail(ErrorCode::kInvalidArgument, fmt::format("octomap: {} is neither .bt nor .ot", file.string()));
 }
 
-/// Builds the tree from per-voxel log-odds (NaN = unknown, skipped) and writes it.
-template <typename LogOddsOf>
-Expected<void> write_tree(const GridSpec& g, const LogOddsSettings& s, const std::filesystem::path& file, LogOddsOf&& log_odds_of) {
+/// OcTree with a way to plant the root, so the tree can be built top-down through the public
+/// createNodeChild() instead of one setNodeValue() descent per voxel.
+class BuildTree : public octomap::OcTree {
+ public:
+  using octomap::OcTree::OcTree;
+  octomap::OcTreeNode* create_root() {
+    root = new octomap::OcTreeNode();
+    ++tree_size;
+    size_changed = true;
+    return root;
+  }
+};
+
+/// Voxel value codes: 0..255 index a log-odds table; the two negatives mark cells of the pyramid.
+constexpr std::int16_t kUnknownCode = -1;  // no known voxel (also: outside the grid)
+constexpr std::int16_t kMixedCode = -2;    // known voxels of different values, or known and unknown
+
+/// Per-axis summary pyramid over TREE keys: level j cell p covers the keys with prefix
+/// (base[j] + p) << j, i.e. one aligned 2^j cube of the tree, clipped by nothing (keys outside the
+/// grid count as unknown). A cell holds the common code of its cube, or kMixedCode.
+struct Pyramid {
+  static constexpr int kLevels = 16;  // octomap's tree depth
+  std::array<Eigen::Vector3i, kLevels + 1> base, size;
+  std::array<std::vector<std::int16_t>, kLevels + 1> cell;  // level 0 unused (the voxels themselves)
+
+  std::int16_t at(int level, const Eigen::Vector3i& p) const {
+    if ((p.array() < 0).any() || (p.array() >= size[level].array()).any()) return kUnknownCode;
+    const auto& n = size[level];
+    return cell[level][static_cast<std::size_t>(p.x()) + static_cast<std::size_t>(n.x()) * (static_cast<std::size_t>(p.y()) + static_cast<std::size_t>(n.y()) * static_cast<std::size_t>(p.z()))];
+  }
+};
+
+/// Builds the pyramid from level-0 codes `code_of(grid index)`; `lo` is the tree key of grid voxel 0.
+template <typename CodeOf>
+Pyramid build_pyramid(const GridSpec& g, const Eigen::Vector3i& lo, CodeOf&& code_of) {
+  Pyramid py;
+  for (int j = 0; j <= Pyramid::kLevels; ++j)
+    for (int a = 0; a < 3; ++a) {
+      py.base[j][a] = lo[a] >> j;
+      py.size[j][a] = ((lo[a] + g.dims[a] - 1) >> j) - py.base[j][a] + 1;
+    }
+  for (int j = 1; j <= Pyramid::kLevels; ++j) {
+    const Eigen::Vector3i n = py.size[j];
+    auto& out = py.cell[j];
+    out.resize(static_cast<std::size_t>(n.x()) * static_cast<std::size_t>(n.y()) * static_cast<std::size_t>(n.z()));
+    // Child c of cell p sits at 2 * (base[j] + p) + bit - base[j - 1] on level j - 1.
+    const Eigen::Vector3i shift = 2 * py.base[j] - py.base[j - 1];
+    std::size_t o = 0;
+    for (int z = 0; z < n.z(); ++z)
+      for (int y = 0; y < n.y(); ++y)
+        for (int x = 0; x < n.x(); ++x, ++o) {
+          const Eigen::Vector3i c0 = 2 * Eigen::Vector3i(x, y, z) + shift;
+          std::int16_t first = 0;
+          bool mixed = false;
+          for (int k = 0; k < 8 && !mixed; ++k) {
+            const Eigen::Vector3i c = c0 + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+            std::int16_t v;
+            if (j == 1)
+              v = g.contains(c) ? code_of(g.index(c)) : kUnknownCode;
+            else
+              v = py.at(j - 1, c);
+            if (k == 0) first = v;
+            mixed = v == kMixedCode || v != first;
+          }
+          out[o] = mixed ? kMixedCode : first;
+        }
+  }
+  return py;
+}
+
+/// Builds the tree from per-voxel codes (`code_of(index)`: kUnknownCode, or an index into
+/// `log_odds`) and writes it. Every aligned cube of the tree whose voxels share one value becomes a
+/// single leaf, which is the tree the per-voxel insertion gives after prune(): the file is the same.
+template <typename CodeOf>
+Expected<void> write_tree(const GridSpec& g, const LogOddsSettings& s, const std::filesystem::path& file,
+                          std::span<const float> log_odds, CodeOf&& code_of) {
   const auto fmt = format_of(file);
   if (!fmt) return std::unexpected(fmt.error());
   const auto off = lattice_offset(g);
   if (!off) return std::unexpected(off.error());
-  octomap::OcTree tree(g.voxel_m);
+  BuildTree tree(g.voxel_m);
   tree.setProbHit(s.prob_hit);
   tree.setProbMiss(s.prob_miss);
   tree.setClampingThresMin(s.clamp_min_prob);
   tree.setClampingThresMax(s.clamp_max_prob);
   tree.setOccupancyThres(s.occupied_prob);
-  for (int z = 0; z < g.dims.z(); ++z)
-    for (int y = 0; y < g.dims.y(); ++y)
-      for (int x = 0; x < g.dims.x(); ++x) {
-        const float l = log_odds_of(g.index({x, y, z}));
-        if (std::isnan(l)) continue;
-        const octomap::OcTreeKey key(static_cast<octomap::key_type>(kTreeCentre + (*off)[0] + x),
-                                     static_cast<octomap::key_type>(kTreeCentre + (*off)[1] + y),
-                                     static_cast<octomap::key_type>(kTreeCentre + (*off)[2] + z));
-        tree.setNodeValue(key, l, true);
-      }
+
+  const Eigen::Vector3i lo = off->array() + kTreeCentre;
+  const Pyramid py = build_pyramid(g, lo, code_of);
+  // Level-0 codes (grid voxels) and the pyramid above them, both addressed by tree-key prefix.
+  auto code_at = [&](int level, const Eigen::Vector3i& prefix) -> std::int16_t {
+    const Eigen::Vector3i p = prefix - py.base[level];
+    if (level == 0) return g.contains(p) ? code_of(g.index(p)) : kUnknownCode;
+    return py.at(level, p);
+  };
+  auto grow = [&](auto& self, octomap::OcTreeNode* node, int level, const Eigen::Vector3i& prefix) -> void {
+    for (unsigned i = 0; i < 8; ++i) {
+      const Eigen::Vector3i child = 2 * prefix + Eigen::Vector3i(static_cast<int>(i & 1u), static_cast<int>((i >> 1) & 1u), static_cast<int>((i >> 2) & 1u));
+      const std::int16_t c = code_at(level - 1, child);
+      if (c == kUnknownCode) continue;
+      octomap::OcTreeNode* n = tree.createNodeChild(node, i);
+      if (c == kMixedCode)
+        self(self, n, level - 1, child);
+      else
+        n->setLogOdds(log_odds[static_cast<std::size_t>(c)]);
+    }
+  };
+  const std::int16_t root = py.at(Pyramid::kLevels, {0, 0, 0});
+  if (root != kUnknownCode) {
+    octomap::OcTreeNode* r = tree.create_root();
+    if (root == kMixedCode)
+      grow(grow, r, Pyramid::kLevels, {0, 0, 0});
+    else
+      r->setLogOdds(log_odds[static_cast<std::size_t>(root)]);
+  }
   tree.updateInnerOccupancy();
   bool ok = false;
   if (*fmt == Format::kBinary) {
     ok = tree.writeBinary(file.string());  // maximum likelihood + prune
   } else {
-    tree.prune();
+    tree.prune();  // already maximal; kept so the file never depends on that
     ok = tree.write(file.string());
   }
   if (!ok) return fail(ErrorCode::kIoError, fmt::format("octomap: cannot write {}", file.string()));
   return {};
 }
 
+/// OctoMap clamps every value it is given (setNodeValue); codes whose clamped log-odds are equal
+/// are merged so that cubes OctoMap's prune() would merge are merged here too.
+struct CodeTable {
+  std::vector<float> log_odds;          // per canonical code
+  std::array<std::int16_t, 256> canon;  // raw code -> canonical code (or kUnknownCode)
+};
+
+CodeTable make_codes(const LogOddsSettings& s, const std::array<float, 256>& raw, const std::array<bool, 256>& known) {
+  const float lo = octomap::logodds(s.clamp_min_prob), hi = octomap::logodds(s.clamp_max_prob);
+  CodeTable t;
+  for (std::size_t r = 0; r < 256; ++r) {
+    t.canon[r] = kUnknownCode;
+    if (!known[r]) continue;
+    const float v = std::min(std::max(raw[r], lo), hi);
+    const auto it = std::find(t.log_odds.begin(), t.log_odds.end(), v);
+    t.canon[r] = static_cast<std::int16_t>(it - t.log_odds.begin());
+    if (it == t.log_odds.end()) t.log_odds.push_back(v);
+  }
+  return t;
+}
+
 }  // namespace
 
 Expected<void> write_octomap(const OccupancyMap& map, const std::filesystem::path& file) {
   const LogOddsSettings s;
-  const float lo = static_cast<float>(std::log(s.clamp_min_prob / (1 - s.clamp_min_prob)));
-  const float hi = static_cast<float>(std::log(s.clamp_max_prob / (1 - s.clamp_max_prob)));
-  return write_tree(map.spec(), s, file, [&](std::uint32_t i) {
-    switch (map.at_index(i)) {
-      case Occupancy::kFree: return lo;
-      case Occupancy::kOccupied: return hi;
-      case Occupancy::kUnknown: break;
-    }
-    return std::numeric_limits<float>::quiet_NaN();
-  });
+  std::array<float, 256> raw{};
+  std::array<bool, 256> known{};
+  raw[static_cast<std::uint8_t>(Occupancy::kFree)] = static_cast<float>(std::log(s.clamp_min_prob / (1 - s.clamp_min_prob)));
+  raw[static_cast<std::uint8_t>(Occupancy::kOccupied)] = static_cast<float>(std::log(s.clamp_max_prob / (1 - s.clamp_max_prob)));
+  known[static_cast<std::uint8_t>(Occupancy::kFree)] = known[static_cast<std::uint8_t>(Occupancy::kOccupied)] = true;
+  const CodeTable t = make_codes(s, raw, known);
+  return write_tree(map.spec(), s, file, t.log_odds, [&](std::uint32_t i) { return t.canon[static_cast<std::uint8_t>(map.at_index(i))]; });
 }
 
 Expected<void> write_octomap(const ProbabilisticMap& map, const std::filesystem::path& file) {
-  return write_tree(map.spec(), map.settings(), file, [&](std::uint32_t i) {
-    const std::int8_t q = map.log_odds_at(i);
-    if (q == ProbabilisticMap::kUnknownLogOdds) return std::numeric_limits<float>::quiet_NaN();
-    return static_cast<float>(q / ProbabilisticMap::kLogOddsScale);
-  });
+  std::array<float, 256> raw{};
+  std::array<bool, 256> known{};
+  for (int q = -128; q < 128; ++q) {
+    raw[static_cast<std::uint8_t>(q)] = static_cast<float>(q / ProbabilisticMap::kLogOddsScale);
+    known[static_cast<std::uint8_t>(q)] = q != ProbabilisticMap::kUnknownLogOdds;
+  }
+  const CodeTable t = make_codes(map.settings(), raw, known);
+  const std::int8_t* q = map.log_odds().data();
+  return write_tree(map.spec(), map.settings(), file, t.log_odds, [&, q](std::uint32_t i) { return t.canon[static_cast<std::uint8_t>(q[i])]; });
 }
 
 Expected<ProbabilisticMap> read_octomap(const std::filesystem::path& file, const GridSpec& spec, const LogOddsSettings& settings) {
