@@ -81,17 +81,17 @@ bool sweep_range(Sweep& sw, int lo, int hi, std::uint64_t mask, std::size_t firs
 // Samples lo..hi in blocks of kBlock, blocks in bisection order (non-free motions end early on
 // average), every sphere. False when `hit` stopped the sweep.
 template <class Hit>
-bool sweep_motion(Sweep& sw, int lo, int hi, Hit& hit) {
+bool sweep_motion(Sweep& sw, int lo, int hi, Hit& hit, int block_size = kBlock) {
   if (lo > hi) return true;
   const std::size_t count = sw.robot.link_spheres().size();
-  const int blocks = (hi - lo) / kBlock + 1;
+  const int blocks = (hi - lo) / block_size + 1;
   std::deque<std::pair<int, int>> order;  // block index ranges
   order.emplace_back(0, blocks - 1);
   while (!order.empty()) {
     const auto [b0, b1] = order.front();
     order.pop_front();
     const int b = b0 + (b1 - b0) / 2;
-    const int s0 = lo + b * kBlock, s1 = std::min(hi, s0 + kBlock - 1);
+    const int s0 = lo + b * block_size, s1 = std::min(hi, s0 + block_size - 1);
     for (std::size_t first = 0; first < count; first += 64) {
       const std::size_t k = std::min<std::size_t>(64, count - first);
       const std::uint64_t mask = k == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << k) - 1;

@@ -562,33 +562,48 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   // Free items near voxels that stopped being free: test against those voxels only.
   std::sort(suspects.begin(), suspects.end());
   suspects.erase(std::unique(suspects.begin(), suspects.end()), suspects.end());
-  std::vector<Eigen::Vector3f> voxels;
+  std::vector<std::pair<std::size_t, std::size_t>> ranges;  // per suspect item: its entries in `suspects`
   for (std::size_t i = 0; i < suspects.size();) {
-    const std::uint32_t item = suspects[i].first;
-    voxels.clear();
-    for (; i < suspects.size() && suspects[i].first == item; ++i) {
-      const BrickId b = suspects[i].second;
-      auto it = std::lower_bound(change.lost_voxels.begin(), change.lost_voxels.end(), b,
-                                 [](const auto& v, BrickId x) { return v.first < x; });
-      for (; it != change.lost_voxels.end() && it->first == b; ++it) voxels.push_back(it->second);
-    }
-    ++st.free_items_tested;
-    const bool is_edge = (item & kEdgeBit) != 0;
+    std::size_t j = i;
+    while (j < suspects.size() && suspects[j].first == suspects[i].first) ++j;
+    ranges.emplace_back(i, j);
+    i = j;
+  }
+  st.free_items_tested = ranges.size();
+  std::vector<std::uint8_t> fire(ranges.size(), 1);
+  // Without the voxel list (a change built by hand) every suspect is fully re-checked.
+  if (!change.lost_voxels.empty()) {
+    m.run_parallel(ranges.size(), [&](std::size_t k) {
+      thread_local std::vector<Eigen::Vector3f> voxels;
+      voxels.clear();
+      for (std::size_t i = ranges[k].first; i < ranges[k].second; ++i) {
+        const BrickId b = suspects[i].second;
+        auto it = std::lower_bound(change.lost_voxels.begin(), change.lost_voxels.end(), b,
+                                   [](const auto& v, BrickId x) { return v.first < x; });
+        for (; it != change.lost_voxels.end() && it->first == b; ++it) voxels.push_back(it->second);
+      }
+      const std::uint32_t item = suspects[ranges[k].first].first;
+      const std::uint32_t id = item & ~kEdgeBit;
+      if ((item & kEdgeBit) != 0) {
+        const auto& ed = m.edges[id];
+        fire[k] = m.checker.motion_touches(m.samples[ed.a].q, m.samples[ed.b].q, voxels) ? 1 : 0;
+      } else {
+        fire[k] = m.checker.config_touches(m.samples[id].q, voxels) ? 1 : 0;
+      }
+    });
+  }
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    if (!fire[k]) continue;
+    const std::uint32_t item = suspects[ranges[k].first].first;
     const std::uint32_t id = item & ~kEdgeBit;
-    // Without the voxel list (a change built by hand) every suspect is fully re-checked.
-    if (is_edge) {
-      const auto& ed = m.edges[id];
-      if (change.lost_voxels.empty() || m.checker.motion_touches(m.samples[ed.a].q, m.samples[ed.b].q, voxels)) {
-        if (m.edge_stamp[id] != m.stamp) {
-          m.edge_stamp[id] = m.stamp;
-          eq.push_back(id);
-        }
+    if ((item & kEdgeBit) != 0) {
+      if (m.edge_stamp[id] != m.stamp) {
+        m.edge_stamp[id] = m.stamp;
+        eq.push_back(id);
       }
-    } else if (change.lost_voxels.empty() || m.checker.config_touches(m.samples[id].q, voxels)) {
-      if (m.sample_stamp[id] != m.stamp) {
-        m.sample_stamp[id] = m.stamp;
-        sq.push_back(id);
-      }
+    } else if (m.sample_stamp[id] != m.stamp) {
+      m.sample_stamp[id] = m.stamp;
+      sq.push_back(id);
     }
   }
   m.process(sq, eq, st);
