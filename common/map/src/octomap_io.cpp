@@ -78,7 +78,39 @@ Pyramid build_pyramid(const GridSpec& g, const Eigen::Vector3i& lo, CodeOf&& cod
       py.base[j][a] = lo[a] >> j;
       py.size[j][a] = ((lo[a] + g.dims[a] - 1) >> j) - py.base[j][a] + 1;
     }
-  for (int j = 1; j <= Pyramid::kLevels; ++j) {
+  // Level 1 straight from the voxels: each cell reads two x-pairs from each of four grid rows
+  // (a row outside the grid, or x outside it, reads as unknown).
+  {
+    const Eigen::Vector3i n = py.size[1];
+    const Eigen::Vector3i shift = 2 * py.base[1] - py.base[0];  // grid coordinate of a cell's first child
+    auto& out = py.cell[1];
+    out.resize(static_cast<std::size_t>(n.x()) * static_cast<std::size_t>(n.y()) * static_cast<std::size_t>(n.z()));
+    std::size_t o = 0;
+    for (int z = 0; z < n.z(); ++z)
+      for (int y = 0; y < n.y(); ++y, o += static_cast<std::size_t>(n.x())) {
+        std::array<bool, 4> row_in{};
+        std::array<std::uint32_t, 4> row_start{};
+        for (int r = 0; r < 4; ++r) {
+          const int gy = 2 * y + shift.y() + (r & 1), gz = 2 * z + shift.z() + (r >> 1);
+          row_in[static_cast<std::size_t>(r)] = gy >= 0 && gy < g.dims.y() && gz >= 0 && gz < g.dims.z();
+          if (row_in[static_cast<std::size_t>(r)]) row_start[static_cast<std::size_t>(r)] = g.index({0, gy, gz});
+        }
+        for (int x = 0; x < n.x(); ++x) {
+          const int gx = 2 * x + shift.x();
+          const bool in0 = gx >= 0, in1 = gx + 1 < g.dims.x();
+          std::int16_t first = kMixedCode;
+          bool mixed = false;
+          for (std::size_t r = 0; r < 4 && !mixed; ++r) {
+            const std::int16_t a = row_in[r] && in0 ? code_of(row_start[r] + static_cast<std::uint32_t>(gx)) : kUnknownCode;
+            const std::int16_t b = row_in[r] && in1 ? code_of(row_start[r] + static_cast<std::uint32_t>(gx + 1)) : kUnknownCode;
+            if (r == 0) first = a;
+            mixed = a != first || b != first;
+          }
+          out[o + static_cast<std::size_t>(x)] = mixed ? kMixedCode : first;
+        }
+      }
+  }
+  for (int j = 2; j <= Pyramid::kLevels; ++j) {
     const Eigen::Vector3i n = py.size[j];
     auto& out = py.cell[j];
     out.resize(static_cast<std::size_t>(n.x()) * static_cast<std::size_t>(n.y()) * static_cast<std::size_t>(n.z()));
@@ -89,18 +121,9 @@ Pyramid build_pyramid(const GridSpec& g, const Eigen::Vector3i& lo, CodeOf&& cod
       for (int y = 0; y < n.y(); ++y)
         for (int x = 0; x < n.x(); ++x, ++o) {
           const Eigen::Vector3i c0 = 2 * Eigen::Vector3i(x, y, z) + shift;
-          std::int16_t first = 0;
-          bool mixed = false;
-          for (int k = 0; k < 8 && !mixed; ++k) {
-            const Eigen::Vector3i c = c0 + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-            std::int16_t v;
-            if (j == 1)
-              v = g.contains(c) ? code_of(g.index(c)) : kUnknownCode;
-            else
-              v = py.at(j - 1, c);
-            if (k == 0) first = v;
-            mixed = v == kMixedCode || v != first;
-          }
+          const std::int16_t first = py.at(j - 1, c0);
+          bool mixed = first == kMixedCode;
+          for (int k = 1; k < 8 && !mixed; ++k) mixed = py.at(j - 1, c0 + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1)) != first;
           out[o] = mixed ? kMixedCode : first;
         }
   }
