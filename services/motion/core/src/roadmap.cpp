@@ -9,6 +9,7 @@
 #include <limits>
 #include <mutex>
 #include <queue>
+#include <system_error>
 #include <thread>
 
 namespace vantage::motion {
@@ -77,7 +78,12 @@ class SelfWorker {
         next_ = 0;
       }
       jobs_.insert(jobs_.end(), std::make_move_iterator(jobs.begin()), std::make_move_iterator(jobs.end()));
-      if (!thread_.joinable()) thread_ = std::thread([this] { run(); });
+      if (!thread_.joinable()) {
+        try {
+          thread_ = std::thread([this] { run(); });
+        } catch (const std::system_error&) {  // none to be had: updates compute on demand
+        }
+      }
     }
     cv_.notify_one();
   }
@@ -263,9 +269,13 @@ struct Roadmap::Impl {
     auto loop = [&] {
       for (std::size_t k; (k = next.fetch_add(1, std::memory_order_relaxed)) < n;) fn(k);
     };
-    std::thread helper(loop);
+    std::thread helper;
+    try {
+      helper = std::thread(loop);
+    } catch (const std::system_error&) {  // no thread to be had: all on this one
+    }
     loop();
-    helper.join();
+    if (helper.joinable()) helper.join();
   }
 
   void compute_sample(std::uint32_t i, Checked& c) const {
