@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
   }
   st = h.roadmap.stats();
   if (updates_only) {
-    std::printf("incremental update (%zu nodes): median %.2f ms, max %.2f ms\n", st.nodes, pct(upd_ms, 0.5), pct(upd_ms, 1.0));
+    std::printf("incremental update (%zu nodes): median %.2f ms, p90 %.2f ms, max %.2f ms\n", st.nodes, pct(upd_ms, 0.5),
+                pct(upd_ms, 0.9), pct(upd_ms, 1.0));
     return 0;
   }
   double rebuild_ms = 0.0;
@@ -107,7 +108,8 @@ int main(int argc, char** argv) {
     h.roadmap.rebuild();
     rebuild_ms = since(t_rebuild) * 1e3;
   }
-  std::printf("incremental update (%zu nodes): median %.2f ms, max %.2f ms\n", st.nodes, pct(upd_ms, 0.5), pct(upd_ms, 1.0));
+  std::printf("incremental update (%zu nodes): median %.2f ms, p90 %.2f ms, max %.2f ms\n", st.nodes, pct(upd_ms, 0.5),
+              pct(upd_ms, 0.9), pct(upd_ms, 1.0));
   if (!short_run)
     std::printf("full re-check of the same roadmap: %.1f ms; ratio full / incremental median %.1fx\n", rebuild_ms,
                 rebuild_ms / std::max(1e-9, pct(upd_ms, 0.5)));
