@@ -12,7 +12,7 @@ add_library(vantage::motion_core ALIAS motion_core)
 target_include_directories(motion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_link_libraries(motion_core
   PUBLIC vantage::core vantage::geometry vantage::sensor_model vantage::kinematics vantage::map Eigen3::Eigen
-  PRIVATE vantage::ompl fmt::fmt vantage::warnings)
+  PRIVATE vantage::ompl fmt::fmt Threads::Threads vantage::warnings)
 set_target_properties(motion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
