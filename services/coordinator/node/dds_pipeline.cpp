@@ -140,7 +140,14 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
            s.registered_scans.matched() > 0 && s.view_candidates.matched() > 0 && s.plan_results.matched() > 0 &&
            s.motion_results.matched() > 0 && s.joints.has_value();
   };
-  if (wait_until(all_matched, timeout)) return {};
+  if (wait_until(all_matched, timeout)) {
+    // Matching is pairwise and asynchronous: the coordinator seeing every service does not mean
+    // the services see each other yet (a first range image published before mapping's reader has
+    // matched the sensor is lost, and the first scan then waits for its timeout). Let the other
+    // pairs settle.
+    wait_until([] { return false; }, Seconds(options_.discovery_settle_s));
+    return {};
+  }
   std::string missing;
   const auto note = [&](bool ok, const char* what) {
     if (!ok) missing += std::string(missing.empty() ? "" : ", ") + what;
