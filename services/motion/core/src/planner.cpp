@@ -224,6 +224,16 @@ std::optional<Joints> MotionPlanner::anchor_start(const Joints& start) const {
   return best;
 }
 
+std::string MotionPlanner::start_failure(const Joints& start) const {
+  if (!start.allFinite() || !arm_.within_limits(start, 1e-6)) return "start configuration non-finite or out of limits";
+  const CheckResult r = checker_.check_config(start, nullptr);
+  return fmt::format("start configuration not in known free space (map: {}, blocker at ({:.3f} {:.3f} {:.3f}), "
+                     "self-collision: {}; nearest roadmap node {:.4f} rad away)",
+                     r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied",
+                     r.blocker_point_m.x(), r.blocker_point_m.y(), r.blocker_point_m.z(),
+                     checker_.self_collision(start) ? "yes" : "no", nearest_node_rad_);
+}
+
 std::vector<std::pair<Joints, double>> MotionPlanner::goals_for_view(const ViewGoal& view, const Joints& seed,
                                                                      int* ik_status) const {
   std::vector<std::pair<Joints, double>> out;
@@ -282,12 +292,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   const std::optional<Joints> anchor = anchor_start(measured_start);
   if (!anchor) {
     plan.status = PlanStatus::kStartInvalid;
-    const CheckResult r = checker_.check_config(measured_start, nullptr);
-    plan.reason = fmt::format("start configuration out of limits or not in known free space (map: {}, blocker at "
-                              "({:.3f} {:.3f} {:.3f}), self-collision: {}; nearest roadmap node {:.4f} rad away)",
-                              r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied",
-                              r.blocker_point_m.x(), r.blocker_point_m.y(), r.blocker_point_m.z(),
-                              checker_.self_collision(measured_start) ? "yes" : "no", nearest_node_rad_);
+    plan.reason = start_failure(measured_start);
     return done(plan);
   }
   const Joints& start = *anchor;
@@ -424,12 +429,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   const std::optional<Joints> anchor = anchor_start(measured_start);
   if (!anchor) {
     plan.status = PlanStatus::kStartInvalid;
-    const CheckResult r = checker_.check_config(measured_start, nullptr);
-    plan.reason = fmt::format("start configuration out of limits or not in known free space (map: {}, blocker at "
-                              "({:.3f} {:.3f} {:.3f}), self-collision: {}; nearest roadmap node {:.4f} rad away)",
-                              r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied",
-                              r.blocker_point_m.x(), r.blocker_point_m.y(), r.blocker_point_m.z(),
-                              checker_.self_collision(measured_start) ? "yes" : "no", nearest_node_rad_);
+    plan.reason = start_failure(measured_start);
     return done(plan);
   }
   const Joints& start = *anchor;

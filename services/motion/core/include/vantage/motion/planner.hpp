@@ -128,6 +128,8 @@ class MotionPlanner {
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
   // `start` if it is known free, else the nearest known-free node within start_tolerance_rad.
   std::optional<Joints> anchor_start(const Joints& start) const;
+  // Why anchor_start found nothing (limits, map state and blocker, self-collision).
+  std::string start_failure(const Joints& start) const;
   // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
   std::vector<Joints> local_samples(const Joints& center, std::size_t count);
 
