@@ -134,11 +134,20 @@ bool DdsPipeline::wait_until(Done&& done, Seconds timeout) {
 
 Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   auto& s = *state_;
+  // A service reports ready once its loop runs (its readers exist): then only matching is left.
+  const auto every_service_ready = [&] {
+    for (const char* name : {"arm", "sensor", "mapping", "registration", "nbv", "motion"}) {
+      const auto it = s.status_by_service.find(name);
+      if (it == s.status_by_service.end() || (it->second.state() != msg::kStateReady && it->second.state() != msg::kStateBusy))
+        return false;
+    }
+    return true;
+  };
   const auto all_matched = [&] {
     return s.scan_requests.matched() > 0 && s.view_requests.matched() > 0 && s.plan_requests.matched() > 0 &&
            s.trajectories.matched() > 0 && s.range_images.matched() > 0 && s.map_deltas.matched() > 0 &&
            s.registered_scans.matched() > 0 && s.view_candidates.matched() > 0 && s.plan_results.matched() > 0 &&
-           s.motion_results.matched() > 0 && s.joints.has_value();
+           s.motion_results.matched() > 0 && s.joints.has_value() && every_service_ready();
   };
   if (wait_until(all_matched, timeout)) {
     // Matching is pairwise and asynchronous: the coordinator seeing every service does not mean
@@ -158,6 +167,8 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   note(s.view_requests.matched() > 0 && s.view_candidates.matched() > 0, "nbv");
   note(s.plan_requests.matched() > 0 && s.plan_results.matched() > 0, "motion");
   note(s.trajectories.matched() > 0 && s.motion_results.matched() > 0 && s.joints.has_value(), "arm");
+  for (const char* name : {"arm", "sensor", "mapping", "registration", "nbv", "motion"})
+    if (!s.status_by_service.contains(name)) note(false, (std::string(name) + " status").c_str());
   return fail(stop_requested() ? ErrorCode::kFailed : ErrorCode::kTimeout,
               "services not found on the domain: " + missing);
 }
