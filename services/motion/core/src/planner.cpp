@@ -203,6 +203,13 @@ std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
   return path;
 }
 
+Joints MotionPlanner::within_tolerance_of_limits(const Joints& q) const {
+  const auto& lim = arm_.limits();
+  const Joints clamped = q.cwiseMax(lim.lower_rad).cwiseMin(lim.upper_rad);
+  // Farther out it stays out (and is refused as a start): not an encoder error.
+  return (clamped - q).cwiseAbs().maxCoeff() <= settings_.start_tolerance_rad ? clamped : q;
+}
+
 std::optional<Joints> MotionPlanner::anchor_start(const Joints& start) const {
   if (!start.allFinite() || !arm_.within_limits(start, 1e-6)) return std::nullopt;
   if (config_free(checker_, start)) return start;
@@ -289,10 +296,13 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     plan.reason = "no view poses";
     return done(plan);
   }
-  const std::optional<Joints> anchor = anchor_start(measured_start);
+  // Encoder noise may put a joint that stopped at its limit a little beyond it: the path starts at
+  // the measured configuration brought within the limits.
+  const Joints entry = within_tolerance_of_limits(measured_start);
+  const std::optional<Joints> anchor = anchor_start(entry);
   if (!anchor) {
     plan.status = PlanStatus::kStartInvalid;
-    plan.reason = start_failure(measured_start);
+    plan.reason = start_failure(entry);
     return done(plan);
   }
   const Joints& start = *anchor;
@@ -392,7 +402,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     plan.reason = "view " + std::to_string(v);
     plan.view_index = v;
     plan.roll_rad = free_goals[res->goal_index].second;
-    if (measured_start != start) path.insert(path.begin(), measured_start);
+    if (entry != start) path.insert(path.begin(), entry);
     plan.length_rad = path_length(path);
     plan.path = std::move(path);
     if (settings_.add_goal_to_roadmap) roadmap_.add_sample(plan.path.back());
@@ -426,10 +436,13 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return p;
   };
-  const std::optional<Joints> anchor = anchor_start(measured_start);
+  // Encoder noise may put a joint that stopped at its limit a little beyond it: the path starts at
+  // the measured configuration brought within the limits.
+  const Joints entry = within_tolerance_of_limits(measured_start);
+  const std::optional<Joints> anchor = anchor_start(entry);
   if (!anchor) {
     plan.status = PlanStatus::kStartInvalid;
-    plan.reason = start_failure(measured_start);
+    plan.reason = start_failure(entry);
     return done(plan);
   }
   const Joints& start = *anchor;
@@ -594,7 +607,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     plan.reason = "exploration view, gain " + std::to_string(s.gain);
     plan.gain = s.gain;
     plan.gain_items = s.seen;
-    if (measured_start != start) path.insert(path.begin(), measured_start);
+    if (entry != start) path.insert(path.begin(), entry);
     plan.length_rad = path_length(path);
     plan.path = std::move(path);
     return done(plan);

@@ -128,6 +128,8 @@ class MotionPlanner {
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
   // `start` if it is known free, else the nearest known-free node within start_tolerance_rad.
   std::optional<Joints> anchor_start(const Joints& start) const;
+  // q clamped into the joint limits when it lies within start_tolerance_rad of them, else q.
+  Joints within_tolerance_of_limits(const Joints& q) const;
   // Why anchor_start found nothing (limits, map state and blocker, self-collision).
   std::string start_failure(const Joints& start) const;
   // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
