@@ -314,11 +314,9 @@ WeightedVisibility OccupancyMap::weighted_unknown_visible(const geometry::Pose& 
                                                           const VisibilityOptions& options,
                                                           const VoxelWeights& weights) const {
   WeightedVisibility out;
-  const auto nx = static_cast<std::uint32_t>(spec_.dims.x()), ny = static_cast<std::uint32_t>(spec_.dims.y());
   visit_unknown_visible(T_world_sensor, rays, options, [&](std::uint32_t i) {
     ++out.unknown_seen;
-    const Eigen::Vector3i key(static_cast<int>(i % nx), static_cast<int>((i / nx) % ny), static_cast<int>(i / (nx * ny)));
-    const float w = weights.at(key);
+    const float w = weights.at(spec_.key(i));
     if (w > 0.0f) {
       out.gain += w;
       ++out.weighted_seen;

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <expected>
 #include <optional>
 #include <tuple>
 
@@ -65,6 +66,31 @@ JointTrajectory time_parametrize(std::span<const Joints> path, const kinematics:
 }
 
 namespace {
+
+// The distinct unknown voxels (keys, sorted) whose cubes touch any of `spheres`: the checker's
+// conservative sphere test, voxel by voxel, only inside spheres the map reports as unknown.
+void unknown_voxels_touched(const map::OccupancyMap& m, std::span<const kinematics::Sphere> spheres,
+                            std::vector<Eigen::Vector3i>& out) {
+  out.clear();
+  const auto& spec = m.spec();
+  const double h = 0.5 * spec.voxel_m;
+  for (const auto& sp : spheres) {
+    if (m.sphere(map::Sphere{sp.center_m, sp.radius_m}) != map::VolumeStatus::kUnknown) continue;
+    const Eigen::Vector3i lo = spec.key_at(sp.center_m - Eigen::Vector3d::Constant(sp.radius_m));
+    const Eigen::Vector3i hi = spec.key_at(sp.center_m + Eigen::Vector3d::Constant(sp.radius_m));
+    for (int z = lo.z(); z <= hi.z(); ++z)
+      for (int y = lo.y(); y <= hi.y(); ++y)
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+          const Eigen::Vector3i key(x, y, z);
+          if (!spec.contains(key) || m.at_key(key) != map::Occupancy::kUnknown) continue;
+          const Eigen::Vector3d d = ((spec.center(key) - sp.center_m).cwiseAbs().array() - h).max(0.0).matrix();
+          if (d.squaredNorm() <= sp.radius_m * sp.radius_m) out.push_back(key);
+        }
+  }
+  std::sort(out.begin(), out.end(),
+            [](const auto& a, const auto& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); });
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
 
 Joints to_joints(const ob::State* s) {
   const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
@@ -203,42 +229,35 @@ std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
   return path;
 }
 
-Joints MotionPlanner::within_tolerance_of_limits(const Joints& q) const {
+std::expected<MotionPlanner::Start, std::string> MotionPlanner::resolve_start(const Joints& measured) const {
+  if (!measured.allFinite()) return std::unexpected("start configuration non-finite");
+  // Encoder noise may put a joint that stopped at its limit a little beyond it: bring it within.
   const auto& lim = arm_.limits();
-  const Joints clamped = q.cwiseMax(lim.lower_rad).cwiseMin(lim.upper_rad);
-  // Farther out it stays out (and is refused as a start): not an encoder error.
-  return (clamped - q).cwiseAbs().maxCoeff() <= settings_.start_tolerance_rad ? clamped : q;
-}
-
-std::optional<Joints> MotionPlanner::anchor_start(const Joints& start) const {
-  if (!start.allFinite() || !arm_.within_limits(start, 1e-6)) return std::nullopt;
-  if (config_free(checker_, start)) return start;
+  const Joints entry = measured.cwiseMax(lim.lower_rad).cwiseMin(lim.upper_rad);
+  if ((entry - measured).cwiseAbs().maxCoeff() > settings_.start_tolerance_rad)
+    return std::unexpected("start configuration out of limits");
+  if (config_free(checker_, entry)) return Start{entry, entry};
   // The arm stops where its encoders say, a little off the planned (known-free) goal: plan from
   // the nearest known-free roadmap node within the encoder tolerance, and move there first.
   std::optional<Joints> best;
-  double best_d = settings_.start_tolerance_rad;
-  nearest_node_rad_ = std::numeric_limits<double>::infinity();
+  double best_d = settings_.start_tolerance_rad, nearest = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < roadmap_.sample_count(); ++i) {
     if (roadmap_.sample_state(i) != SampleState::kNode) continue;
     const Joints& q = roadmap_.sample(i);
-    const double d = (q - start).cwiseAbs().maxCoeff();
-    nearest_node_rad_ = std::min(nearest_node_rad_, d);
+    const double d = (q - entry).cwiseAbs().maxCoeff();
+    nearest = std::min(nearest, d);
     if (d <= best_d && config_free(checker_, q)) {
       best_d = d;
       best = q;
     }
   }
-  return best;
-}
-
-std::string MotionPlanner::start_failure(const Joints& start) const {
-  if (!start.allFinite() || !arm_.within_limits(start, 1e-6)) return "start configuration non-finite or out of limits";
-  const CheckResult r = checker_.check_config(start, nullptr);
-  return fmt::format("start configuration not in known free space (map: {}, blocker at ({:.3f} {:.3f} {:.3f}), "
-                     "self-collision: {}; nearest roadmap node {:.4f} rad away)",
-                     r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied",
-                     r.blocker_point_m.x(), r.blocker_point_m.y(), r.blocker_point_m.z(),
-                     checker_.self_collision(start) ? "yes" : "no", nearest_node_rad_);
+  if (best) return Start{entry, *best};
+  const CheckResult r = checker_.check_config(entry, nullptr);
+  return std::unexpected(fmt::format(
+      "start configuration not in known free space (map: {}, blocker at ({:.3f} {:.3f} {:.3f}), self-collision: {}; "
+      "nearest roadmap node {:.4f} rad away)",
+      r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied", r.blocker_point_m.x(),
+      r.blocker_point_m.y(), r.blocker_point_m.z(), checker_.self_collision(entry) ? "yes" : "no", nearest));
 }
 
 std::vector<std::pair<Joints, double>> MotionPlanner::goals_for_view(const ViewGoal& view, const Joints& seed,
@@ -296,16 +315,14 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     plan.reason = "no view poses";
     return done(plan);
   }
-  // Encoder noise may put a joint that stopped at its limit a little beyond it: the path starts at
-  // the measured configuration brought within the limits.
-  const Joints entry = within_tolerance_of_limits(measured_start);
-  const std::optional<Joints> anchor = anchor_start(entry);
-  if (!anchor) {
+  const auto resolved = resolve_start(measured_start);
+  if (!resolved) {
     plan.status = PlanStatus::kStartInvalid;
-    plan.reason = start_failure(entry);
+    plan.reason = resolved.error();
     return done(plan);
   }
-  const Joints& start = *anchor;
+  const Joints& entry = resolved->entry;
+  const Joints& start = resolved->from;
   for (std::size_t v = 0; v < views.size(); ++v) {
     CandidateReport rep;
     rep.view_index = v;
@@ -436,16 +453,14 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return p;
   };
-  // Encoder noise may put a joint that stopped at its limit a little beyond it: the path starts at
-  // the measured configuration brought within the limits.
-  const Joints entry = within_tolerance_of_limits(measured_start);
-  const std::optional<Joints> anchor = anchor_start(entry);
-  if (!anchor) {
+  const auto resolved = resolve_start(measured_start);
+  if (!resolved) {
     plan.status = PlanStatus::kStartInvalid;
-    plan.reason = start_failure(entry);
+    plan.reason = resolved.error();
     return done(plan);
   }
-  const Joints& start = *anchor;
+  const Joints& entry = resolved->entry;
+  const Joints& start = resolved->from;
 
   // Where the map is known first is around the robot: densify the roadmap there (SBIC-PRM's
   // samples near the sensed free space), so that reachable candidates exist from the first scan.
@@ -501,7 +516,6 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   const std::size_t view_limit = std::min(views.size(), settings_.explore_views);
   std::vector<kinematics::Sphere> spheres;
   std::vector<Eigen::Vector3i> goal_voxels;
-  const double h = 0.5 * spec.voxel_m;
   for (std::size_t v = 0; v < view_limit; ++v) {
     if (!geometry::is_finite(views[v].T_world_sensor)) continue;
     std::vector<std::pair<double, Joints>> goals;
@@ -514,26 +528,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     if (goals.size() > settings_.explore_goals_per_view) goals.resize(settings_.explore_goals_per_view);
     const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(v));  // NBV order
     for (const auto& g : goals) {
-      goal_voxels.clear();
       checker_.robot().spheres(g.second, spheres);
-      for (const auto& sp : spheres) {
-        if (checker_.map().sphere(map::Sphere{sp.center_m, sp.radius_m}) != map::VolumeStatus::kUnknown) continue;
-        const Eigen::Vector3i lo = spec.key_at(sp.center_m - Eigen::Vector3d::Constant(sp.radius_m));
-        const Eigen::Vector3i hi = spec.key_at(sp.center_m + Eigen::Vector3d::Constant(sp.radius_m));
-        for (int z = lo.z(); z <= hi.z(); ++z)
-          for (int y = lo.y(); y <= hi.y(); ++y)
-            for (int x = lo.x(); x <= hi.x(); ++x) {
-              const Eigen::Vector3i key(x, y, z);
-              if (!spec.contains(key) || checker_.map().at_key(key) != map::Occupancy::kUnknown) continue;
-              // The voxel's cube touches the sphere (the checker's conservative test).
-              const Eigen::Vector3d d = ((spec.center(key) - sp.center_m).cwiseAbs().array() - h).max(0.0).matrix();
-              if (d.squaredNorm() <= sp.radius_m * sp.radius_m) goal_voxels.push_back(key);
-            }
-      }
-      std::sort(goal_voxels.begin(), goal_voxels.end(), [](const auto& x, const auto& y) {
-        return std::tie(x.z(), x.y(), x.x()) < std::tie(y.z(), y.y(), y.x());
-      });
-      goal_voxels.erase(std::unique(goal_voxels.begin(), goal_voxels.end()), goal_voxels.end());
+      unknown_voxels_touched(checker_.map(), spheres, goal_voxels);
       if (goal_voxels.empty()) continue;
       const double u = static_cast<double>(goal_voxels.size());
       const double w = view_w * std::min(1.0, settings_.focus_voxels / u) / (static_cast<double>(goals.size()) * u);
@@ -550,10 +546,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     weights.lo = lo;
     weights.dims = hi - lo + Eigen::Vector3i::Ones();
     weights.weight.assign(static_cast<std::size_t>(weights.dims.prod()), 0.0f);
-    for (const auto& [k, w] : weighted) {
-      const Eigen::Vector3i r = k - lo;
-      weights.weight[static_cast<std::size_t>(r.x() + weights.dims.x() * (r.y() + static_cast<std::size_t>(weights.dims.y()) * r.z()))] += w;
-    }
+    for (const auto& [k, w] : weighted) weights.weight[weights.offset(k)] += w;
   }
 
   // Candidate configurations: reachable nodes (a seeded subset when many).

@@ -37,10 +37,15 @@ struct VoxelWeights {
   Eigen::Vector3i lo{0, 0, 0};
   Eigen::Vector3i dims{0, 0, 0};
   std::vector<float> weight;
+  /// Index into `weight` of a grid key inside the box.
+  std::size_t offset(const Eigen::Vector3i& key) const {
+    const Eigen::Vector3i k = key - lo;
+    return static_cast<std::size_t>(k.x()) + static_cast<std::size_t>(dims.x()) * (static_cast<std::size_t>(k.y()) + static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(k.z()));
+  }
   float at(const Eigen::Vector3i& key) const {
     const Eigen::Vector3i k = key - lo;
     if ((k.array() < 0).any() || (k.array() >= dims.array()).any()) return 0.0f;
-    return weight[static_cast<std::size_t>(k.x() + dims.x() * (k.y() + static_cast<std::size_t>(dims.y()) * k.z()))];
+    return weight[offset(key)];
   }
 };
 

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <expected>
 #include <optional>
 #include <span>
 #include <string>
@@ -126,12 +127,13 @@ class MotionPlanner {
 
  private:
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
-  // `start` if it is known free, else the nearest known-free node within start_tolerance_rad.
-  std::optional<Joints> anchor_start(const Joints& start) const;
-  // q clamped into the joint limits when it lies within start_tolerance_rad of them, else q.
-  Joints within_tolerance_of_limits(const Joints& q) const;
-  // Why anchor_start found nothing (limits, map state and blocker, self-collision).
-  std::string start_failure(const Joints& start) const;
+  // Where a plan starts: `entry` is the measured configuration brought within the joint limits
+  // (when within start_tolerance_rad of them), `from` is entry if known free, else the nearest
+  // known-free roadmap node within start_tolerance_rad (the path then starts entry -> from).
+  struct Start {
+    Joints entry, from;
+  };
+  std::expected<Start, std::string> resolve_start(const Joints& measured) const;
   // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
   std::vector<Joints> local_samples(const Joints& center, std::size_t count);
 
@@ -143,7 +145,6 @@ class MotionPlanner {
   struct Simplifier;
   std::unique_ptr<Simplifier> simplifier_;
   std::uint32_t explore_round_ = 0;
-  mutable double nearest_node_rad_ = 0.0;  // of the last anchor_start (for its failure reason)
   std::unique_ptr<sensor_model::RayTable> rays_;
 };
 
