@@ -135,8 +135,9 @@ bool DdsPipeline::wait_until(Done&& done, Seconds timeout) {
 Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   auto& s = *state_;
   // A service reports ready once its loop runs (its readers exist): then only matching is left.
+  static constexpr const char* kServices[] = {"arm", "sensor", "mapping", "registration", "nbv", "motion"};
   const auto every_service_ready = [&] {
-    for (const char* name : {"arm", "sensor", "mapping", "registration", "nbv", "motion"}) {
+    for (const char* name : kServices) {
       const auto it = s.status_by_service.find(name);
       if (it == s.status_by_service.end() || (it->second.state() != msg::kStateReady && it->second.state() != msg::kStateBusy))
         return false;
@@ -167,7 +168,7 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   note(s.view_requests.matched() > 0 && s.view_candidates.matched() > 0, "nbv");
   note(s.plan_requests.matched() > 0 && s.plan_results.matched() > 0, "motion");
   note(s.trajectories.matched() > 0 && s.motion_results.matched() > 0 && s.joints.has_value(), "arm");
-  for (const char* name : {"arm", "sensor", "mapping", "registration", "nbv", "motion"})
+  for (const char* name : kServices)
     if (!s.status_by_service.contains(name)) note(false, (std::string(name) + " status").c_str());
   return fail(stop_requested() ? ErrorCode::kFailed : ErrorCode::kTimeout,
               "services not found on the domain: " + missing);

@@ -129,7 +129,23 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
       replica_(grid_of(setup.workspace)) {
   rays_ = std::make_unique<sensor_model::RayTable>(setup_.sensor.spec);
   targets_ = std::make_unique<nbv::TargetSet>(settings_.targets, roi_box(setup_.roi));
-  make_planner();
+  planner_ = std::make_unique<nbv::NbvPlanner>(setup_.roi.center_m, setup_.sensor.spec, settings_.planner);
+  planner_->restrict_positions(setup_.workspace.box());
+  if (settings_.reachable_positions_only) {
+    // A position from which the arm cannot look at the ROI centre at any roll is never a candidate:
+    // the robot's kinematics decide, from its model (the motion planner checks collisions).
+    const kinematics::ArmModel arm = robot::make_arm(setup_.robot, setup_.file);
+    const std::uint32_t disabled = planner_->restrict_positions([&](const geometry::Pose& T) {
+      for (int k = 0; k < 8; ++k) {
+        geometry::Pose Tr = T;
+        Tr.linear() = T.linear() * Eigen::AngleAxisd(k * std::numbers::pi / 4.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        if (arm.inverse(Tr).ok()) return true;
+      }
+      return false;
+    });
+    logging::get("nbv")->info("{} viewpoint positions out of the arm's reach disabled ({} enabled)", disabled,
+                              planner_->space().enabled_position_count());
+  }
   status_.set_run_id(settings_.run_id);
   status_.watch(images_);
   status_.watch(registered_);
@@ -145,25 +161,6 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
   loop_.on(requests_, [this](msg::ViewPlanRequest&& m) { on_request(std::move(m)); });
   loop_.every(std::chrono::milliseconds(20), [this] { serve_pending(); }, "pending requests");
   status_.attach(loop_);
-}
-
-void NbvNode::make_planner() {
-  planner_ = std::make_unique<nbv::NbvPlanner>(setup_.roi.center_m, setup_.sensor.spec, settings_.planner);
-  planner_->restrict_positions(setup_.workspace.box());
-  if (!settings_.reachable_positions_only) return;
-  // A position from which the arm cannot look at the ROI centre at any roll is never a candidate:
-  // the robot's kinematics decide, from its model (the motion planner checks collisions).
-  const kinematics::ArmModel arm = robot::make_arm(setup_.robot, setup_.file);
-  const std::uint32_t disabled = planner_->restrict_positions([&](const geometry::Pose& T) {
-    for (int k = 0; k < 8; ++k) {
-      geometry::Pose Tr = T;
-      Tr.linear() = T.linear() * Eigen::AngleAxisd(k * std::numbers::pi / 4.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      if (arm.inverse(Tr).ok()) return true;
-    }
-    return false;
-  });
-  logging::get("nbv")->info("{} viewpoint positions out of the arm's reach disabled ({} enabled)", disabled,
-                            planner_->space().enabled_position_count());
 }
 
 void NbvNode::run() {
@@ -395,16 +392,10 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   input.map = &replica_.map();
   input.model_points = model_points;
   input.sequence = request.header().scan_sequence();
-  nbv::PlannerSettings ps = planner_->settings();
   Expected<nbv::PlanResult> result = fail(ErrorCode::kFailed, "not run");
   {
     auto timer = status_.time("nbv");
-    // top_k comes from the request: the planner's selection is rebuilt only when it changes
-    if (ps.selection.top_k != static_cast<int>(request.top_k())) {
-      ps.selection.top_k = static_cast<int>(request.top_k());
-      settings_.planner.selection.top_k = ps.selection.top_k;
-      make_planner();
-    }
+    planner_->set_top_k(static_cast<int>(request.top_k()));  // from the request (validated at entry)
     result = planner_->plan(input, method);
   }
   if (!result) {

@@ -57,8 +57,6 @@ class NbvNode {
   void on_snapshot(msg::MapSnapshot&& snapshot);
   void on_request(msg::ViewPlanRequest&& request);
   void process_ready_scans();
-  // (Re)creates the planner with its position restrictions (workspace box, the arm's reach).
-  void make_planner();
   void serve_pending();
   /// nullopt: answerable now; else the reason it is not (yet).
   std::optional<std::string> not_ready(const msg::ViewPlanRequest& request, bool& never) const;

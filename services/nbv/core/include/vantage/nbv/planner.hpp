@@ -80,6 +80,8 @@ class NbvPlanner {
   const ViewpointSpace& space() const { return *space_; }
   const PlannerSettings& settings() const { return settings_; }
   /// Disable positions outside `box` (e.g. the workspace, or above the table only).
+  /// Candidates returned per plan (>= 1).
+  void set_top_k(int top_k) { settings_.selection.top_k = top_k; }
   void restrict_positions(const Eigen::AlignedBox3d& box) { space_->restrict_positions(box); }
   std::uint32_t restrict_positions(const std::function<bool(const geometry::Pose&)>& keep) {
     return space_->restrict_positions(keep);
