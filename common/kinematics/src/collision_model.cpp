@@ -9,6 +9,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 
 #include "shapes.hpp"
 
@@ -381,6 +382,31 @@ void RobotCollisionModel::spheres(const Joints& q, std::vector<Sphere>& out) con
     out[i].center_m = T[static_cast<std::size_t>(s.frame)] * s.center_link_m;
     out[i].radius_m = s.radius_m;
   }
+}
+
+std::vector<Sphere> RobotCollisionModel::base_sweep(const Joints& q, double step_m) const {
+  if (!(step_m > 0.0)) throw std::invalid_argument("base_sweep: step_m must be positive");
+  const JointLimits& limits = impl_->arm.limits();
+  std::vector<Sphere> at;
+  spheres(q, at);
+  // How far a frame-1 sphere centre moves per radian of joint 1: at most its distance from the
+  // frame's origin, which lies on the joint axis (URDF joint frames do).
+  ArmModel::FramePoses T;
+  impl_->arm.link_poses(q, T);
+  double lever = 0.0;
+  for (std::size_t i = 0; i < impl_->spheres.size(); ++i)
+    if (impl_->spheres[i].frame == 1) lever = std::max(lever, (at[i].center_m - T[1].translation()).norm());
+  const double range = limits.upper_rad[0] - limits.lower_rad[0];
+  const int samples = 1 + static_cast<int>(std::ceil(range * lever / step_m));
+  std::vector<Sphere> out;
+  Joints qs = q;
+  for (int k = 0; k <= samples; ++k) {
+    qs[0] = limits.lower_rad[0] + range * k / samples;
+    spheres(qs, at);
+    for (std::size_t i = 0; i < impl_->spheres.size(); ++i)
+      if (impl_->spheres[i].frame == 1) out.push_back(at[i]);
+  }
+  return out;
 }
 
 bool RobotCollisionModel::self_collision(const Joints& q) const {

@@ -279,7 +279,16 @@ void OccupancyMap::visit_unknown_visible(const geometry::Pose& T_world_sensor, c
     for (int u = stride / 2; u < sspec.width; u += stride) {
       const int idx = v * sspec.width + u;
       if (!rays.in_cone(idx)) continue;
-      const Eigen::Vector3d g1 = g0 + R * rays.dir(idx).cast<double>() * range_g;
+      const Eigen::Vector3d dir = R * rays.dir(idx).cast<double>();
+      double ray_g = range_g;
+      for (const Sphere& o : options.occluders) {  // first entry into an occluder, in grid units
+        const Eigen::Vector3d oc = (o.center_m - spec_.origin_m) / spec_.voxel_m - g0;
+        const double r = o.radius_m / spec_.voxel_m, along = oc.dot(dir), d2 = oc.squaredNorm() - along * along;
+        if (d2 > r * r || along + r < 0 || oc.squaredNorm() < r * r) continue;  // missed, behind, or holds the sensor
+        ray_g = std::min(ray_g, std::max(0.0, along - std::sqrt(r * r - d2)));
+      }
+      if (ray_g <= 0.0) continue;
+      const Eigen::Vector3d g1 = g0 + dir * ray_g;
       double t0 = 0, t1 = 1;
       if (!detail::clip_to_grid(g0, g1, spec_.dims, t0, t1)) continue;
       // A ray that starts outside the grid enters it through unknown space only; start at entry.

@@ -355,10 +355,13 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   return out;
 }
 
-Expected<IntegrationResult> ScanIntegrator::seed_free(ProbabilisticMap& map, std::span<const Sphere> spheres) {
+Expected<IntegrationResult> ScanIntegrator::seed_free(ProbabilisticMap& map, std::span<const Sphere> spheres,
+                                                     const std::optional<HalfSpace>& above) {
   for (const Sphere& s : spheres)
     if (!s.center_m.allFinite() || !std::isfinite(s.radius_m) || s.radius_m < 0)
       return fail(ErrorCode::kInvalidArgument, "seed_free: sphere not finite or negative radius");
+  if (above && (!above->point.allFinite() || !above->normal.allFinite() || std::abs(above->normal.norm() - 1.0) > 1e-6))
+    return fail(ErrorCode::kInvalidArgument, "seed_free: half-space point not finite or normal not unit");
   const auto t_start = Clock::now();
   Impl& im = *impl_;
   const GridSpec& g = map.spec();
@@ -369,10 +372,13 @@ Expected<IntegrationResult> ScanIntegrator::seed_free(ProbabilisticMap& map, std
     const Eigen::Vector3i lo = g.key_at((s.center_m.array() - s.radius_m).matrix()).cwiseMax(0);
     const Eigen::Vector3i hi = g.key_at((s.center_m.array() + s.radius_m).matrix()).cwiseMin(g.dims - Eigen::Vector3i::Ones());
     const double r2 = s.radius_m * s.radius_m;
+    // A voxel lies wholly above the plane when its centre is half its projected extent above it.
+    const double half_extent = above ? 0.5 * g.voxel_m * above->normal.cwiseAbs().sum() : 0.0;
     for (int z = lo.z(); z <= hi.z(); ++z)
       for (int y = lo.y(); y <= hi.y(); ++y)
         for (int x = lo.x(); x <= hi.x(); ++x)
-          if ((g.center({x, y, z}) - s.center_m).squaredNorm() <= r2) {
+          if ((g.center({x, y, z}) - s.center_m).squaredNorm() <= r2 &&
+              (!above || (g.center({x, y, z}) - above->point).dot(above->normal) >= half_extent)) {
             if (!im.misses.test_and_set(im.misses.pos(x, y, z))) ++st.free_distinct;
           }
   }

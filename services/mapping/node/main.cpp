@@ -70,7 +70,10 @@ int main(int argc, char** argv) {
     dds::Participant participant(dds::ParticipantOptions().with_name("mapping").with_domain(domain));
     mapping::node::MappingNode node(participant, core, node_settings);
     node.publish_snapshot();  // version of the empty map: replicas start from it
-    if (settings.seed_start_free) node.seed(setup.robot.initial_joints_rad);
+    if (settings.seed_start_free) {
+      const auto seed = mapping::start_seed(robot_model, setup.robot.initial_joints_rad, settings, grid.voxel_m);
+      node.seed(setup.robot.initial_joints_rad, seed.extra, seed.above);
+    }
     log->info("scene {}: grid {}x{}x{} at {} m, domain {}, versions from {}; ready", setup.name, grid.dims.x(), grid.dims.y(),
               grid.dims.z(), grid.voxel_m, participant.domain_id(), core.version());
     node.run();

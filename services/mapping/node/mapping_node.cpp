@@ -126,15 +126,17 @@ void MappingNode::process_ready() {
   }
 }
 
-void MappingNode::seed(const std::array<double, 6>& joints_rad) {
+void MappingNode::seed(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra,
+                       const std::optional<map::ScanIntegrator::HalfSpace>& above) {
   auto log = logging::get("mapping");
-  auto seeded = core_.seed_free(joints_rad);
+  auto seeded = core_.seed_free(joints_rad, extra, above);
   if (!seeded) {
     log->warn("seeding the robot volume failed: {}", seeded.error().describe());
     return;
   }
   publish_update(*seeded);
-  log->info("robot volume at the initial joints seeded free: {} voxels -> map version {}", seeded->change_count, seeded->new_version);
+  log->info("robot volume at the initial joints{} seeded free: {} voxels -> map version {}", extra.empty() ? "" : " (with the arm's room and the base sweep)",
+            seeded->change_count, seeded->new_version);
 }
 
 void MappingNode::publish_update(const UpdateOutcome& u) {

@@ -5,6 +5,7 @@
 // file on shutdown and on SIGUSR1. All work runs on the node's wait loop thread.
 
 #include <array>
+#include <span>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -30,8 +31,10 @@ class MappingNode {
   dds::WaitLoop& loop() { return loop_; }
   std::uint64_t scans_integrated() const { return integrated_; }
 
-  /// Seeds the robot's volume at `joints_rad` as free and publishes the delta.
-  void seed(const std::array<double, 6>& joints_rad);
+  /// Seeds the robot's volume at `joints_rad` (and `extra`, above `above`: see start_seed) as
+  /// free and publishes the delta.
+  void seed(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra = {},
+            const std::optional<map::ScanIntegrator::HalfSpace>& above = std::nullopt);
   /// Publishes the current map as a snapshot now.
   void publish_snapshot();
   /// Writes the map file now (logged on failure).

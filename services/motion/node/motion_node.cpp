@@ -199,14 +199,12 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     }
     goals.push_back({*pose, g.roll_free()});
   }
-  motion::PlannerSettings planner_settings = planner_.settings();
   motion::Plan plan;
   {
     auto timer = status_.time("plan");
     plan = request.mode() == msg::kPlanExplore ? planner_.plan_exploration(start, goals)
                                                 : planner_.plan_to_views(start, goals);
   }
-  (void)planner_settings;
   msg::PlanResult result;
   result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));
   result.request_id(request.request_id());
@@ -244,9 +242,12 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     log->info("request {}: {} in {:.3f} s, {} waypoints, {:.2f} rad{}", request.request_id(),
               plan.exploration ? "exploration view" : fmt::format("view {}", plan.view_index), plan.seconds,
               plan.path.size(), plan.length_rad,
-              plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items)", plan.gain, plan.gain_items) : "");
+              plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items); {}", plan.gain, plan.gain_items, plan.reason) : "");
   } else {
     log->info("request {}: {}: {}", request.request_id(), motion::to_string(plan.status), plan.reason);
+    // The reply's reasons are cut to fit the message: the log keeps the first candidates' whole.
+    for (std::size_t c = 0; c < plan.candidates.size() && c < 3; ++c)
+      log->info("  view {}: {}", plan.candidates[c].view_index, plan.candidates[c].reason);
   }
   (void)results_.write(result);
   status_.count_processed();

@@ -14,6 +14,7 @@
 #include "vantage/map/map_replica.hpp"
 #include "vantage/map/probabilistic_map.hpp"
 #include "vantage/map/scan_integrator.hpp"
+#include "vantage/mapping/mapping_core.hpp"
 #include "vantage/motion/map_checker.hpp"
 #include "vantage/motion/planner.hpp"
 #include "vantage/motion/roadmap.hpp"
@@ -48,7 +49,7 @@ struct SimHarness {
   UpdateStats last_update;
 
   explicit SimHarness(const std::string& scene_name, RoadmapSettings rs = {}, PlannerSettings ps = {},
-                      double start_margin_m = 0.05)
+                      double start_margin_m = mapping::MappingSettings{}.seed_padding_m)
       : scene(scene::load_scene(scene::resolve_scene_path(scene_name))),
         arm(robot::make_arm(scene.setup.robot, scene.setup.file)),
         robot(arm),
@@ -66,13 +67,14 @@ struct SimHarness {
     for (const auto& body : scene.world.obstacles)
       if (!scanner.caster().add_static(body.mesh_world)) throw std::runtime_error("add_static");
     roadmap.initialize();
-    // The mapping service seeds the robot's own start volume as free. seed_free frees voxels whose
-    // centre is inside a sphere while queries count every voxel a sphere touches: inflate (by at
-    // least a voxel) so that the start configuration itself is known free; a few centimetres more
-    // give the arm room for its first wrist motions.
+    // What the mapping service seeds free at the start (mapping::start_seed): the robot's own
+    // volume padded by start_margin_m, the arm's room to move and the base sweep.
+    const mapping::MappingSettings ms;
     auto start_volume = spheres(q_initial);
     for (auto& s : start_volume) s.radius_m += start_margin_m;
-    auto seeded = integrator.seed_free(primary, start_volume);
+    const auto seed = mapping::start_seed(robot, scene.setup.robot.initial_joints_rad, ms, scene.setup.workspace.voxel_m);
+    start_volume.insert(start_volume.end(), seed.extra.begin(), seed.extra.end());
+    auto seeded = integrator.seed_free(primary, start_volume, seed.above);
     if (!seeded) throw std::runtime_error(seeded.error().describe());
     apply(seeded->delta);
   }

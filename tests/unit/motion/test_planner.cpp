@@ -182,5 +182,29 @@ TEST(MotionPlanner, SafetyAndSuccessOverSeededQueries) {
   EXPECT_GE(tally.ok, 0.97 * reachable);
 }
 
+// What mapping seeds free before the first scan (the robot's start volume and base sweep, padded)
+// must hold no obstacle in either scene: checked against the ground-truth surfaces (dilated by a
+// voxel). Planners trust these voxels like scanned free space.
+TEST(MotionPlanner, SeededStartVolumeHoldsNoObstacle) {
+  for (const char* name : {"bunny", "chair"}) {
+    SimHarness h(name);
+    h.rasterize_truth();
+    const auto states = h.replica.map().states();
+    std::size_t free = 0, wrong = 0;
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      if (static_cast<map::Occupancy>(states[i]) != map::Occupancy::kFree) continue;
+      ++free;
+      if (h.truth_occupied_[i] && wrong++ < 5) {
+        const auto& spec = h.replica.map().spec();
+        const Eigen::Vector3d c = spec.center(spec.key(static_cast<std::uint32_t>(i)));
+        std::printf("  %s: seeded free voxel at (%.3f %.3f %.3f) lies within a voxel of a surface\n", name, c.x(), c.y(), c.z());
+      }
+    }
+    std::printf("%s: %zu voxels seeded free, %zu of them within a voxel of a surface\n", name, free, wrong);
+    EXPECT_GT(free, 10000u) << name;
+    EXPECT_EQ(wrong, 0u) << name;
+  }
+}
+
 }  // namespace
 }  // namespace vantage::motion::test

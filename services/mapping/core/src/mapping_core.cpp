@@ -25,9 +25,9 @@ void StageTiming::add(double s) {
 
 MappingSettings MappingSettings::from_yaml(const config::Node& node) {
   node.expect_keys({"max_range_m", "clear_no_return", "bundle_width_voxels", "dedup_endpoints", "max_origin_outside_m", "threads",
-                    "prob_hit", "prob_miss", "clamp_min_prob", "clamp_max_prob", "occupied_prob", "self_filter_padding_m", "seed_padding_m",
+                    "prob_hit", "prob_miss", "clamp_min_prob", "clamp_max_prob", "occupied_prob", "self_filter_padding_m", "seed_padding_m", "seed_arm_padding_m", "base_sweep_padding_m",
                     "use_registered_pose", "registered_pose_timeout_s", "snapshot_every_scans", "snapshot_period_s", "delta_zstd",
-                    "seed_start_free", "final_map"});
+                    "seed_start_free", "seed_base_sweep", "final_map"});
   MappingSettings s;
   auto& in = s.integrator;
   in.max_range_m = node.get_or("max_range_m", in.max_range_m, 0.01, 100.0);
@@ -45,12 +45,15 @@ MappingSettings MappingSettings::from_yaml(const config::Node& node) {
   if (auto ok = lo.validate(); !ok) node.fail(ok.error().message);
   s.self_filter_padding_m = node.get_or("self_filter_padding_m", s.self_filter_padding_m, 0.0, 0.5);
   s.seed_padding_m = node.get_or("seed_padding_m", s.seed_padding_m, 0.0, 0.5);
+  s.seed_arm_padding_m = node.get_or("seed_arm_padding_m", s.seed_arm_padding_m, 0.0, 0.5);
+  s.base_sweep_padding_m = node.get_or("base_sweep_padding_m", s.base_sweep_padding_m, 0.0, 0.5);
   s.use_registered_pose = node.get_or("use_registered_pose", s.use_registered_pose);
   s.registered_pose_timeout_s = node.get_or("registered_pose_timeout_s", s.registered_pose_timeout_s, 0.0, 600.0);
   if (node.has("snapshot_every_scans")) s.snapshot_every_scans = node["snapshot_every_scans"].as_int(0, 1000000);
   s.snapshot_period_s = node.get_or("snapshot_period_s", s.snapshot_period_s, 0.0, 1e6);
   s.delta_zstd = node.get_or("delta_zstd", s.delta_zstd);
   s.seed_start_free = node.get_or("seed_start_free", s.seed_start_free);
+  s.seed_base_sweep = node.get_or("seed_base_sweep", s.seed_base_sweep);
   if (node.has("final_map")) {
     const auto n = node["final_map"];
     s.final_map = n.as_string().empty() ? std::filesystem::path() : n.as_path();
@@ -70,15 +73,20 @@ void MappingCore::set_initial_version(std::uint64_t version) {
   snapshot_version_ = version;
 }
 
-Expected<UpdateOutcome> MappingCore::seed_free(const std::array<double, 6>& joints_rad) {
+Expected<UpdateOutcome> MappingCore::seed_free(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra,
+                                               const std::optional<map::ScanIntegrator::HalfSpace>& above) {
   if (!robot_spheres_) return fail(ErrorCode::kFailed, "seed_free: no robot model");
   for (const double q : joints_rad)
     if (!std::isfinite(q)) return fail(ErrorCode::kInvalidArgument, "seed_free: non-finite joint value");
+  for (const auto& s : extra)
+    if (!s.center_m.allFinite() || !std::isfinite(s.radius_m) || s.radius_m < 0.0)
+      return fail(ErrorCode::kInvalidArgument, "seed_free: non-finite or negative sphere");
   spheres_.clear();
   robot_spheres_(joints_rad, spheres_);
   for (auto& sphere : spheres_) sphere.radius_m += settings_.seed_padding_m;
+  spheres_.insert(spheres_.end(), extra.begin(), extra.end());
   const auto t0 = Clock::now();
-  auto r = integrator_.seed_free(map_, spheres_);
+  auto r = integrator_.seed_free(map_, spheres_, above);
   if (!r) return std::unexpected(r.error());
   UpdateOutcome out;
   out.base_version = r->delta.base_version;

@@ -4,6 +4,9 @@
 #include <bit>
 #include <cmath>
 #include <deque>
+#include <map>
+
+#include <fmt/format.h>
 
 namespace vantage::motion {
 
@@ -262,6 +265,32 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
         }
       }
   return Status::kFree;
+}
+
+std::string MapChecker::explain_config(const Joints& q) const {
+  std::vector<kinematics::Sphere> spheres;
+  robot_.spheres(q, spheres);
+  const auto link = robot_.link_spheres();
+  struct FrameBlock {
+    int unknown = 0, occupied = 0;
+    Eigen::Vector3f point{0, 0, 0};
+  };
+  std::map<int, FrameBlock> frames;
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    BrickId brick = kNoBrick;
+    Eigen::Vector3f point = spheres[i].center_m.cast<float>();
+    const Status st = sphere_status(map::Sphere{spheres[i].center_m, spheres[i].radius_m}, brick, point);
+    if (st == Status::kFree) continue;
+    FrameBlock& f = frames[link[i].frame];
+    if (f.unknown + f.occupied == 0) f.point = st == Status::kOccupied ? spheres[i].center_m.cast<float>() : point;
+    ++(st == Status::kOccupied ? f.occupied : f.unknown);
+  }
+  if (frames.empty()) return "free";
+  std::string out;
+  for (const auto& [frame, f] : frames)
+    out += fmt::format("{}frame {}: {} unknown, {} occupied at ({:.2f} {:.2f} {:.2f})", out.empty() ? "" : "; ", frame,
+                       f.unknown, f.occupied, f.point.x(), f.point.y(), f.point.z());
+  return out;
 }
 
 BrickId MapChecker::brick_of(const Eigen::Vector3i& key) const {

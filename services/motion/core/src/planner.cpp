@@ -348,6 +348,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       continue;
     }
     std::vector<std::pair<Joints, double>> free_goals;
+    const Joints* nearest_unknown = nullptr;  // named in the reason: what holds it back
     for (const auto& g : goals) {
       if (checker_.self_collision(g.first)) {
         ++rep.colliding_goals;
@@ -355,7 +356,10 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       }
       switch (checker_.check_config(g.first, nullptr).status) {
         case Status::kFree: ++rep.free_goals; free_goals.push_back(g); break;
-        case Status::kUnknown: ++rep.unknown_goals; break;
+        case Status::kUnknown:
+          ++rep.unknown_goals;
+          if (!nearest_unknown || (g.first - start).norm() < (*nearest_unknown - start).norm()) nearest_unknown = &g.first;
+          break;
         case Status::kOccupied: ++rep.colliding_goals; break;
       }
     }
@@ -363,6 +367,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       rep.status = rep.unknown_goals > 0 ? PlanStatus::kGoalsUnknown : PlanStatus::kGoalsInCollision;
       rep.reason = std::to_string(rep.unknown_goals) + " goals touch unknown space, " +
                    std::to_string(rep.colliding_goals) + " collide";
+      if (nearest_unknown) rep.reason += " (nearest: " + checker_.explain_config(*nearest_unknown) + ")";
       plan.candidates.push_back(rep);
       continue;
     }
@@ -516,6 +521,24 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   const std::size_t view_limit = std::min(views.size(), settings_.explore_views);
   std::vector<kinematics::Sphere> spheres;
   std::vector<Eigen::Vector3i> goal_voxels;
+  // Where the sensor should look: per goal and link, the centre of the link's spheres that touch
+  // unknown space. Exploration views aimed at them join the candidates below: the roadmap's
+  // reachable nodes rarely look at the space the arm is about to need (beside and behind the sensor).
+  std::vector<Eigen::Vector3d> look_targets;
+  const auto link_spheres = checker_.robot().link_spheres();
+  auto add_look_targets = [&](std::span<const kinematics::Sphere> world, std::vector<Eigen::Vector3d>& out) {
+    std::array<Eigen::Vector3d, kinematics::ArmModel::kNumFrames> sum;
+    std::array<int, kinematics::ArmModel::kNumFrames> count{};
+    for (auto& x : sum) x.setZero();
+    for (std::size_t i = 0; i < world.size(); ++i) {
+      if (checker_.map().sphere(map::Sphere{world[i].center_m, world[i].radius_m}) != map::VolumeStatus::kUnknown) continue;
+      const auto f = static_cast<std::size_t>(link_spheres[i].frame);
+      sum[f] += world[i].center_m;
+      ++count[f];
+    }
+    for (std::size_t f = 0; f < sum.size(); ++f)
+      if (count[f] > 0) out.push_back(sum[f] / count[f]);
+  };
   for (std::size_t v = 0; v < view_limit; ++v) {
     if (!geometry::is_finite(views[v].T_world_sensor)) continue;
     std::vector<std::pair<double, Joints>> goals;
@@ -529,7 +552,22 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(v));  // NBV order
     for (const auto& g : goals) {
       checker_.robot().spheres(g.second, spheres);
+      add_look_targets(spheres, look_targets);
       unknown_voxels_touched(checker_.map(), spheres, goal_voxels);
+      if (goal_voxels.empty()) {
+        // A known-free goal the roadmap cannot reach: what holds back the straight motion to it.
+        const int n = settings_.explore_path_samples;
+        std::vector<Eigen::Vector3i> along;
+        for (int k = 1; k <= n; ++k) {
+          checker_.robot().spheres(start + (g.second - start) * (static_cast<double>(k) / (n + 1)), spheres);
+          add_look_targets(spheres, look_targets);
+          unknown_voxels_touched(checker_.map(), spheres, along);
+          goal_voxels.insert(goal_voxels.end(), along.begin(), along.end());
+        }
+        std::sort(goal_voxels.begin(), goal_voxels.end(),
+                  [](const auto& a, const auto& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); });
+        goal_voxels.erase(std::unique(goal_voxels.begin(), goal_voxels.end()), goal_voxels.end());
+      }
       if (goal_voxels.empty()) continue;
       const double u = static_cast<double>(goal_voxels.size());
       const double w = view_w * std::min(1.0, settings_.focus_voxels / u) / (static_cast<double>(goals.size()) * u);
@@ -549,40 +587,101 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     for (const auto& [k, w] : weighted) weights.weight[weights.offset(k)] += w;
   }
 
-  // Candidate configurations: reachable nodes (a seeded subset when many).
-  std::vector<std::size_t> cand = reach;
-  if (cand.size() > settings_.explore_candidates) {
+  // Candidate configurations: reachable nodes (a seeded subset when many), and views from the
+  // sensor's place aimed at the look targets that a straight known-free motion reaches.
+  std::vector<std::size_t> reach_subset = reach;
+  if (reach_subset.size() > settings_.explore_candidates) {
     ompl::RNG rng(settings_.seed);
     for (std::size_t i = 0; i < settings_.explore_candidates; ++i) {
-      const auto j = i + static_cast<std::size_t>(rng.uniformInt(0, static_cast<int>(cand.size() - 1 - i)));
-      std::swap(cand[i], cand[j]);
+      const auto j = i + static_cast<std::size_t>(rng.uniformInt(0, static_cast<int>(reach_subset.size() - 1 - i)));
+      std::swap(reach_subset[i], reach_subset[j]);
     }
-    cand.resize(settings_.explore_candidates);
+    reach_subset.resize(settings_.explore_candidates);
   }
+  struct Candidate {
+    Joints q;
+    std::optional<std::size_t> node;  // a roadmap node; else reached by the straight motion from start
+  };
+  std::vector<Candidate> cand;
+  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n});
   const geometry::Pose T_start = arm_.forward(start);
+  // Aimed views turn only the wrist (joints 4-6; the arm's large links stay where they are known
+  // free): over a grid of wrist angles, the free one whose viewing axis points closest to a target.
+  if (!look_targets.empty()) {
+    if (look_targets.size() > settings_.explore_look_targets) look_targets.resize(settings_.explore_look_targets);
+    const auto& lim = arm_.limits();
+    std::vector<std::pair<Joints, geometry::Pose>> wrist;
+    const int steps = settings_.explore_wrist_steps;
+    for (int a = 0; a < steps; ++a)
+      for (int b = 0; b < steps; ++b)
+        for (int c = 0; c < steps; ++c) {
+          Joints q = start;
+          const std::array<int, 3> k{a, b, c};
+          for (int j = 0; j < 3; ++j)
+            q[3 + j] = lim.lower_rad[3 + j] + (lim.upper_rad[3 + j] - lim.lower_rad[3 + j]) * (k[j] + 0.5) / steps;
+          wrist.emplace_back(q, arm_.forward(q));
+        }
+    std::vector<char> tried(wrist.size(), 0), usable(wrist.size(), 0);
+    for (const auto& target : look_targets) {
+      if (Clock::now() > deadline) break;
+      // Well aimed (within a quarter of the field of view) nearest in joint space first, then the
+      // rest of the field of view best aligned first; the first that is free and reached by a
+      // straight free motion joins.
+      std::vector<std::pair<double, std::size_t>> order;
+      for (std::size_t w = 0; w < wrist.size(); ++w) {
+        const Eigen::Vector3d d = target - wrist[w].second.translation();
+        if (d.norm() < 2.0 * sensor_.min_range_m) continue;
+        const double cosang = d.normalized().dot(wrist[w].second.linear().col(2));
+        if (cosang > std::cos(sensor_.fov_rad / 4)) order.emplace_back(-10.0 + (wrist[w].first - start).norm() / 100.0, w);
+        else if (cosang > std::cos(sensor_.fov_rad / 2)) order.emplace_back(-cosang, w);
+      }
+      std::sort(order.begin(), order.end());
+      for (const auto& [c, w] : order) {
+        if (!tried[w]) {
+          tried[w] = 1;
+          const Joints& q = wrist[w].first;
+          usable[w] = !checker_.self_collision(q) && !checker_.motion_self_collision(start, q) &&
+                      checker_.check_motion(start, q, nullptr).status == Status::kFree;
+        }
+        if (usable[w]) {
+          cand.push_back({wrist[w].first, std::nullopt});
+          usable[w] = 0;  // once
+          break;
+        }
+      }
+    }
+  }
   struct Scored {
-    std::size_t node;
+    std::size_t index;  // into cand
     double gain;
     std::size_t seen;
   };
   std::vector<Scored> scored;
+  std::vector<map::Sphere> occluders;
   bool scoring_timed_out = false;
-  for (std::size_t node : cand) {
+  for (std::size_t ci = 0; ci < cand.size(); ++ci) {
     if (Clock::now() > deadline) {
       scoring_timed_out = true;
       break;
     }
-    const geometry::Pose T = arm_.forward(roadmap_.sample(node));
+    const geometry::Pose T = arm_.forward(cand[ci].q);
     if (geometry::translation_distance(T, T_start) < settings_.min_view_change_m &&
         geometry::rotation_angle(T, T_start) < settings_.min_view_change_rad)
       continue;  // the scan there would repeat the last one
     map::VisibilityOptions vis;
     vis.ray_stride = settings_.visibility_ray_stride;
     vis.max_range_m = settings_.visibility_range_m;
+    // The arm's own links hide what lies behind them (the sensor's body is left out, and so is
+    // any sphere that holds the sensor: the rays leave through its window).
+    checker_.robot().spheres(cand[ci].q, spheres);
+    occluders.clear();
+    for (std::size_t i = 0; i < spheres.size(); ++i)
+      if (link_spheres[i].frame < kinematics::ArmModel::kNumFrames - 1) occluders.push_back({spheres[i].center_m, spheres[i].radius_m});
+    vis.occluders = occluders;
     const map::WeightedVisibility seen_from = checker_.map().weighted_unknown_visible(T, *rays_, vis, weights);
     const double gain = seen_from.gain + settings_.unknown_voxel_weight * static_cast<double>(seen_from.unknown_seen);
     const std::size_t seen = seen_from.weighted_seen;
-    if (gain > 0.0) scored.push_back({node, gain, seen});
+    if (gain > 0.0) scored.push_back({ci, gain, seen});
   }
   std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
   for (const auto& s : scored) {
@@ -591,13 +690,20 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       plan.reason = "time budget spent while planning to the exploration view";
       return done(plan);
     }
-    const Joints goal = roadmap_.sample(s.node);
-    auto res = roadmap_.query(start, std::span<const Joints>(&goal, 1), deadline);
-    if (!res) continue;
-    std::vector<Joints> path = finish_path(std::move(res->path));
+    const Joints goal = cand[s.index].q;
+    std::vector<Joints> path;
+    if (cand[s.index].node) {
+      auto res = roadmap_.query(start, std::span<const Joints>(&goal, 1), deadline);
+      if (!res) continue;
+      path = finish_path(std::move(res->path));
+    } else {
+      path = {start, goal};
+    }
     if (!path_is_free(path)) continue;
     plan.status = PlanStatus::kOk;
-    plan.reason = "exploration view, gain " + std::to_string(s.gain);
+    plan.reason = fmt::format("exploration view, gain {:.1f}: {} of {} candidates aimed at {} unknown places{}", s.gain,
+                              cand.size() - reach_subset.size(), cand.size(), look_targets.size(),
+                              cand[s.index].node ? "" : " (this one aimed)");
     plan.gain = s.gain;
     plan.gain_items = s.seen;
     if (entry != start) path.insert(path.begin(), entry);

@@ -64,6 +64,11 @@ class RobotCollisionModel {
   /// shrunk by padding_m.
   void spheres(const Joints& q, std::vector<Sphere>& out_world) const;
   std::span<const LinkSphere> link_spheres() const;
+  /// The padded spheres of the frames that move with joint 1 alone (frame 1, the column turning on
+  /// the base) over joint 1's whole range, the other joints as in q: the robot's own base
+  /// interference contour, which must be clear of obstacles for the arm to turn at all. Samples
+  /// joint 1 so that no sphere centre moves more than `step_m` between samples.
+  std::vector<Sphere> base_sweep(const Joints& q, double step_m) const;
 
   /// True when two non-adjacent frames intersect (pairs in contact in the home configuration are
   /// permanently allowed: they touch by construction, see allowed_pairs()).

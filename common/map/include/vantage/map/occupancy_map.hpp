@@ -29,6 +29,9 @@ struct QueryOptions {
 struct VisibilityOptions {
   int ray_stride = 4;          ///< use every ray_stride-th pixel in u and in v
   double max_range_m = -1.0;   ///< cast up to this range; <= 0 uses the sensor's max_range_m
+  /// Bodies that are not in the map but block the view (the robot's own links: the real scan
+  /// stops at them); a ray ends where it enters the first one.
+  std::span<const Sphere> occluders;
 };
 
 /// Weights of the voxels a planner wants to see, over a box of the grid (keys lo .. lo+dims-1,

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -82,8 +83,15 @@ class ScanIntegrator {
                                         std::span<const Sphere> robot_spheres = {});
 
   /// Marks the voxels whose centre lies inside any sphere as observed free (a miss each): the
-  /// robot's own volume at its start is free of obstacles. One version step, like a scan.
-  Expected<IntegrationResult> seed_free(ProbabilisticMap& map, std::span<const Sphere> spheres);
+  /// robot's own volume at its start is free of obstacles. With `above`, only voxels wholly on the
+  /// side of the plane its normal points to (the robot stands on its mounting surface: nothing
+  /// below it is free). One version step, like a scan.
+  struct HalfSpace {
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit
+  };
+  Expected<IntegrationResult> seed_free(ProbabilisticMap& map, std::span<const Sphere> spheres,
+                                        const std::optional<HalfSpace>& above = std::nullopt);
 
  private:
   struct Impl;

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "vantage/core/error.hpp"
@@ -21,6 +22,10 @@
 
 namespace vantage::config {
 class Node;
+}
+
+namespace vantage::kinematics {
+class RobotCollisionModel;
 }
 
 namespace vantage::mapping {
@@ -35,15 +40,36 @@ struct MappingSettings {
   double snapshot_period_s = 10.0;         ///< and at least this often after a change (0: never by time), s
   bool delta_zstd = true;                  ///< zstd inside the delta encoding
   bool seed_start_free = true;             ///< mark the robot's volume at its first joint state free
+  /// ... and its base interference contour: the column on the base (frame 1) over joint 1's whole
+  /// range. It must be clear for the arm to turn at all (an installation requirement of any arm),
+  /// yet the scanner can hardly ever see it: it lies behind and below the arm's own body.
+  bool seed_base_sweep = true;
   /// Added to the robot's spheres when seeding: seeding frees voxels whose centre is inside a
   /// sphere, while planners count every voxel a sphere touches, so the seed must reach further
   /// (at least one voxel) for the start configuration to be known free, plus room to move, m.
   double seed_padding_m = 0.05;
+  /// Added instead to the arm's spheres beyond the column (frames 2 .. 6 and the sensor): room
+  /// for the first motions, which the scanner cannot see (it looks away from the arm). The start
+  /// configuration must keep this clearance from every obstacle (docs/scenes.md), m.
+  double seed_arm_padding_m = 0.10;
+  /// Added to the base sweep's spheres: a voxel and a bit (the sweep is the robot's own contour,
+  /// not room to move), m.
+  double base_sweep_padding_m = 0.02;
   std::filesystem::path final_map;         ///< .bt/.ot written on shutdown and on request ("" = none)
 
   /// Reads the `mapping:` section (every key optional; unknown keys are errors). Throws ConfigError.
   static MappingSettings from_yaml(const config::Node& node);
 };
+
+/// What is seeded free before the first scan besides the robot's spheres (padded by
+/// seed_padding_m): the arm's room to move and the base sweep, per MappingSettings, and the
+/// mounting surface all of it stays above (a voxel above the base link's xy plane).
+struct StartSeed {
+  std::vector<map::Sphere> extra;
+  std::optional<map::ScanIntegrator::HalfSpace> above;
+};
+StartSeed start_seed(const kinematics::RobotCollisionModel& robot, const std::array<double, 6>& joints_rad,
+                     const MappingSettings& settings, double voxel_m);
 
 /// The robot's padded link spheres in the world frame for a joint state (kinematics in the node).
 using RobotSpheresFn = std::function<void(const std::array<double, 6>& joints_rad, std::vector<map::Sphere>& out_world)>;
@@ -76,8 +102,11 @@ class MappingCore {
   /// start time lets replicas tell a restarted mapping service from an old one.
   void set_initial_version(std::uint64_t version);
 
-  /// Marks the robot's volume at `joints_rad` free (the robot is there, so no obstacle is).
-  Expected<UpdateOutcome> seed_free(const std::array<double, 6>& joints_rad);
+  /// Marks the robot's volume at `joints_rad` free (the robot is there, so no obstacle is), its
+  /// spheres padded by seed_padding_m, and `extra` as given (see start_seed); only above `above`
+  /// (the mounting surface) when given. One version step.
+  Expected<UpdateOutcome> seed_free(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra = {},
+                                    const std::optional<map::ScanIntegrator::HalfSpace>& above = std::nullopt);
   /// Integrates one scan at its measured pose, or at `corrected` when given. Rejects (map
   /// unchanged) invalid images, duplicates of the last sequence, and non-finite corrected poses.
   Expected<UpdateOutcome> integrate(const sensor_model::RangeImage& image, const std::optional<geometry::Pose>& corrected = {});

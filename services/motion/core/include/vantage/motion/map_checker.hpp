@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "vantage/kinematics/collision_model.hpp"
@@ -50,6 +51,10 @@ class MapChecker final : public WorkspaceChecker {
   double step_m() const { return step_m_; }
   /// Number of checked motion samples for a -> b (>= 2: both ends).
   int motion_samples(const Joints& a, const Joints& b) const;
+  /// Why q is not known free, for failure reasons: per frame (1 .. 7 = sensor) the number of its
+  /// spheres that touch unknown / occupied space and one blocking voxel, e.g.
+  /// "frame 3: 2 unknown at (0.12 0.30 0.41); frame 5: 1 occupied at (...)"; "free" when none.
+  std::string explain_config(const Joints& q) const;
   /// Counters since construction (benchmarks).
   std::size_t configs_checked() const { return configs_checked_; }
 

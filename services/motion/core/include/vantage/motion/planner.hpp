@@ -65,10 +65,13 @@ struct PlannerSettings {
   std::size_t explore_candidates = 96;  ///< reachable nodes scored (seeded subset when more)
   std::size_t explore_views = 8;        ///< requested views whose unknown goals weigh in
   std::size_t explore_goals_per_view = 3;  ///< unknown goals per view that weigh in (nearest the start)
+  std::size_t explore_look_targets = 24;   ///< links' unknown places the sensor is aimed at from where it is
+  int explore_path_samples = 4;             ///< known-free but unreached goals: configurations along the straight motion that weigh in
+  int explore_wrist_steps = 12;             ///< aimed views: wrist grid per joint (4, 5, 6) over its range
   double focus_voxels = 100.0;         ///< goals with more unknown voxels left than this weigh less
   double view_weight = 100.0;           ///< a requested view whose goals' unknown voxels are all seen (first view)
   double cspace_weight = 0.1;           ///< scale of the waiting samples' and edges' weights (1 .. ~10 each)
-  double unknown_voxel_weight = 0.002;  ///< per unknown voxel the scan would see (tie-breaker)
+  double unknown_voxel_weight = 0.0002;  ///< per unknown voxel the scan would see (tie-breaker)
   int visibility_ray_stride = 8;        ///< pixel stride of the gain's rays
   double visibility_range_m = 2.0;      ///< the gain's rays end here, m
   double min_view_change_m = 0.05;      ///< exploration views must move the sensor this far ...
