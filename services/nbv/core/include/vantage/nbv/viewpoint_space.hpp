@@ -17,7 +17,7 @@ namespace vantage::nbv {
 
 /// Resolution and size of V. Defaults: 4 spheres x 32 x 32 positions x 32 x 32 orientations.
 struct ViewpointSpaceSettings {
-  std::vector<double> radii_m{0.25, 0.30, 0.35, 0.40};  ///< sphere radii around the ROI centre, m
+  std::vector<double> radii_m{0.35, 0.45, 0.55, 0.65};  ///< sphere radii around the ROI centre, m
   int position_theta_cells = 32;     ///< polar cells of a position sphere (theta in [0, pi], from +z)
   int position_phi_cells = 32;       ///< azimuth cells of a position sphere (phi in [0, 2 pi))
   int orientation_theta_cells = 32;  ///< polar cells of the viewing-axis direction
