@@ -41,10 +41,10 @@ obstacles:
     shape: box
     size_m: [0.32, 0.03, 0.36]
     pose: {xyz: [0.38, -0.23, 0.18]}
-  - name: ball                  # on the floor in front of the pedestal: blocks low views (clear of the base sweep)
+  - name: ball                  # on the floor in front of the pedestal: blocks low views
     shape: sphere
     radius_m: 0.06
-    pose: {xyz: [0.28, 0.11, 0.06]}
+    pose: {xyz: [0.25, 0.10, 0.06]}
 
 robot:
   urdf: ../robots/kuka_kr5_sixx_r650/kr5_sixx_r650.urdf

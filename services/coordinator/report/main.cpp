@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
     }
     if (!input->ground_truth.empty() && input->ground_truth.back()) {
       const auto& g = *input->ground_truth.back();
-      std::printf("ground truth: coverage %.1f %%, scannable surface %.1f %%, accuracy mean %.2f mm, p95 %.2f mm\n",
+      std::printf("ground truth: coverage %.1f %% of the surface, %.1f %% of the scannable surface; accuracy mean %.2f mm, p95 %.2f mm\n",
                   100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m);
     }
     std::printf("report: %s\n", (dir / "report.html").c_str());

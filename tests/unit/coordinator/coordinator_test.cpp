@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <optional>
 
 #include "vantage/coordinator/coordinator.hpp"
 
@@ -18,6 +19,7 @@ class ScriptedPipeline : public Pipeline {
   std::deque<Expected<MotionPlan>> explore_plans;
   std::deque<MotionOutcome> motions;
   int scans = 0, scan_timeouts = 0, explore_calls = 0;
+  std::vector<std::size_t> candidates_offered;  // per plan_to_views call
   bool stop = false;
 
   Expected<Joints> joints(Seconds) override { return Joints{}; }
@@ -39,7 +41,9 @@ class ScriptedPipeline : public Pipeline {
     views.pop_front();
     return v;
   }
-  Expected<MotionPlan> plan_to_views(const Joints&, const std::vector<ViewCandidate>&, std::uint64_t, Seconds) override {
+  Expected<MotionPlan> plan_to_views(const Joints&, const std::vector<ViewCandidate>& c, std::uint64_t, Seconds) override {
+    candidates_offered.push_back(c.size());
+    if (c.empty()) return fail(ErrorCode::kFailed, "no candidates");
     auto p = model_plans.front();
     model_plans.pop_front();
     return p;
@@ -59,11 +63,15 @@ class ScriptedPipeline : public Pipeline {
   bool stop_requested() const override { return stop; }
 };
 
-ViewPlan view_plan(int targets, double coverage) {
+// Each plan's candidate is a new view (0.1 m from the last) unless `pose` is given.
+ViewPlan view_plan(int targets, double coverage, std::optional<geometry::Pose> pose = std::nullopt) {
+  static int made = 0;
   ViewPlan v;
   v.targets = targets;
   v.coverage_estimate = coverage;
-  v.candidates.push_back({geometry::Pose::Identity(), 10, 0.5});
+  geometry::Pose T = geometry::Pose::Identity();
+  T.translation().x() = 0.1 * made++;
+  v.candidates.push_back({pose.value_or(T), 10, 0.5});
   return v;
 }
 MotionPlan ok_plan() {
@@ -114,6 +122,28 @@ TEST(Coordinator, ExploresWhenNoModellingViewIsReachable) {
   EXPECT_EQ(run.iterations[0].phase, Phase::kExploration);
   EXPECT_NE(run.iterations[0].note.find("goal component not connected"), std::string::npos);
   EXPECT_EQ(run.iterations[1].phase, Phase::kModelling);
+}
+
+// A view the arm reached is not offered again (the planner would propose it over and over when
+// the scan from it did not remove its targets); the run explores instead.
+TEST(Coordinator, DoesNotRetakeAView) {
+  ScriptedPipeline p;
+  geometry::Pose same = geometry::Pose::Identity();
+  same.translation() = Eigen::Vector3d(0.3, 0.2, 0.5);
+  geometry::Pose turned = same;
+  turned.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  p.views = {view_plan(50, 0.3, same), view_plan(50, 0.4, same), view_plan(50, 0.5, turned), view_plan(0, 0.9)};
+  p.model_plans = {ok_plan(), ok_plan()};
+  p.explore_plans = {ok_plan()};
+  p.motions = {reached(), reached(), reached()};
+  const RunRecord run = Coordinator(p, {}).run();
+  // The second plan's only candidate (the same place, looking the same way) is dropped, so only
+  // exploration is asked; the third (the same place, looking elsewhere) is a new view.
+  ASSERT_EQ(p.candidates_offered.size(), 2u);
+  EXPECT_EQ(p.candidates_offered[0], 1u);
+  EXPECT_EQ(p.candidates_offered[1], 1u);
+  EXPECT_EQ(p.explore_calls, 1);
+  EXPECT_EQ(run.iterations[1].phase, Phase::kExploration);
 }
 
 TEST(Coordinator, StopsOnViewBudgetAndPlateau) {

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace vantage::coordinator {
 
 std::string_view to_string(PlanStatus status) {
@@ -75,6 +78,7 @@ RunRecord Coordinator::run() {
   }
   Joints current = *start;
   int consecutive_failures = 0;
+  std::vector<geometry::Pose> taken_views;  // modelling views the arm reached
 
   for (int iteration = 1; state_ != State::kDone; ++iteration) {
     if (pipeline_.stop_requested()) {
@@ -140,6 +144,16 @@ RunRecord Coordinator::run() {
       break;
     }
 
+    // A view taken before is not taken again: when the scan from it did not remove its targets
+    // (the arm's own links hid them, or registration refused it), the planner would propose it
+    // over and over. The cone's roll is free, so views compare by position and viewing axis.
+    std::erase_if(views->candidates, [&](const ViewCandidate& c) {
+      return std::any_of(taken_views.begin(), taken_views.end(), [&](const geometry::Pose& t) {
+        return (t.translation() - c.T_world_sensor.translation()).norm() < settings_.same_view_m &&
+               t.linear().col(2).dot(c.T_world_sensor.linear().col(2)) > std::cos(settings_.same_view_rad);
+      });
+    });
+
     // Modelling phase: the first reachable candidate; else exploration.
     state_ = State::kPlanModelling;
     Expected<MotionPlan> plan = fail(ErrorCode::kFailed, "no view candidates");
@@ -204,6 +218,7 @@ RunRecord Coordinator::run() {
     consecutive_failures = 0;
     current = moved->final_joints;
     rec.moved = true;
+    if (rec.phase == Phase::kModelling) taken_views.push_back(rec.T_world_view);
     rec.joint_path_rad = plan->joint_path_rad;
     rec.cartesian_path_m = plan->cartesian_path_m;
     rec.trajectory = plan->trajectory;

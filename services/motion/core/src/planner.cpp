@@ -525,6 +525,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // unknown space. Exploration views aimed at them join the candidates below: the roadmap's
   // reachable nodes rarely look at the space the arm is about to need (beside and behind the sensor).
   std::vector<Eigen::Vector3d> look_targets;
+  std::vector<Joints> goal_configs;  // the goals weighed, in view order
   const auto link_spheres = checker_.robot().link_spheres();
   auto add_look_targets = [&](std::span<const kinematics::Sphere> world, std::vector<Eigen::Vector3d>& out) {
     std::array<Eigen::Vector3d, kinematics::ArmModel::kNumFrames> sum;
@@ -551,6 +552,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     if (goals.size() > settings_.explore_goals_per_view) goals.resize(settings_.explore_goals_per_view);
     const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(v));  // NBV order
     for (const auto& g : goals) {
+      goal_configs.push_back(g.second);
       checker_.robot().spheres(g.second, spheres);
       add_look_targets(spheres, look_targets);
       unknown_voxels_touched(checker_.map(), spheres, goal_voxels);
@@ -600,22 +602,37 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   struct Candidate {
     Joints q;
-    std::optional<std::size_t> node;  // a roadmap node; else reached by the straight motion from start
+    std::optional<std::size_t> via;  // the roadmap node a path reaches first (q itself when is_node)
+    bool is_node = false;            // else q is one straight motion on from `via` (or from start)
   };
   std::vector<Candidate> cand;
-  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n});
-  const geometry::Pose T_start = arm_.forward(start);
+  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n, true});
   // Aimed views turn only the wrist (joints 4-6; the arm's large links stay where they are known
-  // free): over a grid of wrist angles, the free one whose viewing axis points closest to a target.
-  if (!look_targets.empty()) {
-    if (look_targets.size() > settings_.explore_look_targets) look_targets.resize(settings_.explore_look_targets);
-    const auto& lim = arm_.limits();
+  // free): over a grid of wrist angles, the free one whose viewing axis points closest to a
+  // target. From the start, and from the reachable nodes whose arm (joints 1-3) is nearest the
+  // requested views' goals: the wrist can look there once the arm has moved.
+  std::vector<std::optional<std::size_t>> anchors{std::nullopt};
+  for (const Joints& g : goal_configs) {
+    if (anchors.size() > settings_.explore_anchors) break;
+    std::optional<std::size_t> best;
+    double best_d = (start.head<3>() - g.head<3>()).norm();
+    for (std::size_t n : reach) {
+      const double d = (roadmap_.sample(n).head<3>() - g.head<3>()).norm();
+      if (d < best_d) best_d = d, best = n;
+    }
+    if (best && std::find(anchors.begin(), anchors.end(), best) == anchors.end()) anchors.push_back(best);
+  }
+  if (look_targets.size() > settings_.explore_look_targets) look_targets.resize(settings_.explore_look_targets);
+  const auto& lim = arm_.limits();
+  const int steps = settings_.explore_wrist_steps;
+  for (const auto& anchor : anchors) {
+    if (look_targets.empty() || Clock::now() > deadline) break;
+    const Joints from = anchor ? roadmap_.sample(*anchor) : start;
     std::vector<std::pair<Joints, geometry::Pose>> wrist;
-    const int steps = settings_.explore_wrist_steps;
     for (int a = 0; a < steps; ++a)
       for (int b = 0; b < steps; ++b)
         for (int c = 0; c < steps; ++c) {
-          Joints q = start;
+          Joints q = from;
           const std::array<int, 3> k{a, b, c};
           for (int j = 0; j < 3; ++j)
             q[3 + j] = lim.lower_rad[3 + j] + (lim.upper_rad[3 + j] - lim.lower_rad[3 + j]) * (k[j] + 0.5) / steps;
@@ -632,7 +649,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         const Eigen::Vector3d d = target - wrist[w].second.translation();
         if (d.norm() < 2.0 * sensor_.min_range_m) continue;
         const double cosang = d.normalized().dot(wrist[w].second.linear().col(2));
-        if (cosang > std::cos(sensor_.fov_rad / 4)) order.emplace_back(-10.0 + (wrist[w].first - start).norm() / 100.0, w);
+        if (cosang > std::cos(sensor_.fov_rad / 4)) order.emplace_back(-10.0 + (wrist[w].first - from).norm() / 100.0, w);
         else if (cosang > std::cos(sensor_.fov_rad / 2)) order.emplace_back(-cosang, w);
       }
       std::sort(order.begin(), order.end());
@@ -640,17 +657,18 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         if (!tried[w]) {
           tried[w] = 1;
           const Joints& q = wrist[w].first;
-          usable[w] = !checker_.self_collision(q) && !checker_.motion_self_collision(start, q) &&
-                      checker_.check_motion(start, q, nullptr).status == Status::kFree;
+          usable[w] = !checker_.self_collision(q) && !checker_.motion_self_collision(from, q) &&
+                      checker_.check_motion(from, q, nullptr).status == Status::kFree;
         }
         if (usable[w]) {
-          cand.push_back({wrist[w].first, std::nullopt});
+          cand.push_back({wrist[w].first, anchor, false});
           usable[w] = 0;  // once
           break;
         }
       }
     }
   }
+  const geometry::Pose T_start = arm_.forward(start);
   struct Scored {
     std::size_t index;  // into cand
     double gain;
@@ -690,20 +708,20 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       plan.reason = "time budget spent while planning to the exploration view";
       return done(plan);
     }
-    const Joints goal = cand[s.index].q;
-    std::vector<Joints> path;
-    if (cand[s.index].node) {
-      auto res = roadmap_.query(start, std::span<const Joints>(&goal, 1), deadline);
+    const Candidate& c = cand[s.index];
+    std::vector<Joints> path{start};
+    if (c.via) {
+      const Joints via = roadmap_.sample(*c.via);
+      auto res = roadmap_.query(start, std::span<const Joints>(&via, 1), deadline);
       if (!res) continue;
       path = finish_path(std::move(res->path));
-    } else {
-      path = {start, goal};
     }
+    if (!c.is_node) path.push_back(c.q);
     if (!path_is_free(path)) continue;
     plan.status = PlanStatus::kOk;
     plan.reason = fmt::format("exploration view, gain {:.1f}: {} of {} candidates aimed at {} unknown places{}", s.gain,
                               cand.size() - reach_subset.size(), cand.size(), look_targets.size(),
-                              cand[s.index].node ? "" : " (this one aimed)");
+                              c.is_node ? "" : " (this one aimed)");
     plan.gain = s.gain;
     plan.gain_items = s.seen;
     if (entry != start) path.insert(path.begin(), entry);

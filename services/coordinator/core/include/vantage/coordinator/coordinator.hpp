@@ -13,17 +13,19 @@
 namespace vantage::coordinator {
 
 struct CoordinatorSettings {
-  int max_views = 20;                  ///< view budget: scans taken, the first included
+  int max_views = 100;                 ///< view budget: scans taken, the first included (most are exploration scans)
   int top_k = 100;                     ///< candidates asked of the view planner per iteration
   int plateau_views = 3;               ///< stop when the estimate grew < plateau_gain over this many views
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
   int retries = 1;                     ///< retries of a step that timed out
-  double scan_timeout_s = 30.0;        ///< scan + map + registration
+  double scan_timeout_s = 8.0;         ///< scan + map + registration (~0.2 s; a first range image lost to discovery is retried after this)
   double view_timeout_s = 20.0;
   double plan_timeout_s = 30.0;
   double motion_timeout_s = 120.0;
+  double same_view_m = 0.03;           ///< a candidate this close to a view taken before ...
+  double same_view_rad = 0.1;          ///< ... and looking this nearly the same way is dropped
 };
 
 enum class Phase : std::uint8_t { kModelling, kExploration };
