@@ -315,6 +315,10 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
     }
   }
   plan.chosen_candidate = static_cast<int>(reply.chosen_goal_index());
+  for (std::size_t i = 0; i < reply.goal_results().size() && i < candidates.size(); ++i) {
+    const auto f = reply.goal_results()[i].failure();
+    if (f == msg::kGoalNoIk || f == msg::kGoalInCollision) plan.infeasible_candidates.push_back(static_cast<int>(i));
+  }
   plan.path_search_s = reply.planning_time_s();
   for (const auto& p : reply.trajectory()) {
     plan.trajectory.points.push_back(p.positions_rad());

@@ -146,6 +146,24 @@ TEST(Coordinator, DoesNotRetakeAView) {
   EXPECT_EQ(run.iterations[1].phase, Phase::kExploration);
 }
 
+// A view the motion planner found infeasible (every goal collides) is not offered again.
+TEST(Coordinator, DropsInfeasibleViews) {
+  ScriptedPipeline p;
+  geometry::Pose blocked = geometry::Pose::Identity();
+  blocked.translation() = Eigen::Vector3d(0.5, -0.2, 0.4);
+  p.views = {view_plan(50, 0.3, blocked), view_plan(50, 0.3, blocked), view_plan(0, 0.9)};
+  MotionPlan collides;
+  collides.status = PlanStatus::kAllGoalsInCollision;
+  collides.infeasible_candidates = {0};
+  p.model_plans = {collides};
+  p.explore_plans = {ok_plan(), ok_plan()};
+  p.motions = {reached(), reached()};
+  const RunRecord run = Coordinator(p, {}).run();
+  ASSERT_EQ(p.candidates_offered.size(), 1u);  // the second iteration had nothing left to offer
+  EXPECT_EQ(p.explore_calls, 2);
+  EXPECT_EQ(run.exploration_views, 2);
+}
+
 TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
   ScriptedPipeline p;
   for (int i = 0; i < 10; ++i) p.views.push_back(view_plan(30, 0.1 * i));
@@ -163,7 +181,9 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
     flat.model_plans.push_back(ok_plan());
     flat.motions.push_back(reached());
   }
-  const RunRecord run = Coordinator(flat, {}).run();
+  CoordinatorSettings three;
+  three.plateau_views = 3;
+  const RunRecord run = Coordinator(flat, three).run();
   EXPECT_NE(run.termination.find("grew less than"), std::string::npos);
   EXPECT_EQ(run.iterations.size(), 6u);  // estimates 0, .3, .6, .6, .6, .6: no gain over the last 3 views at the 6th
 }

@@ -17,6 +17,7 @@ TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   rs.sample_count = 2000;
   PlannerSettings ps;
   ps.time_budget_s = 10.0;
+  ps.explore_time_budget_s = 10.0;
   SimHarness h("bunny", rs, ps);
   std::vector<geometry::TriangleMesh> meshes{h.scene.world.object.mesh_world};
   std::vector<std::string> names{h.scene.world.object.name};

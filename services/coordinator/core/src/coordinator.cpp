@@ -78,7 +78,8 @@ RunRecord Coordinator::run() {
   }
   Joints current = *start;
   int consecutive_failures = 0;
-  std::vector<geometry::Pose> taken_views;  // modelling views the arm reached
+  std::vector<geometry::Pose> taken_views;       // modelling views the arm reached
+  std::vector<geometry::Pose> infeasible_views;  // views the motion planner can never reach
 
   for (int iteration = 1; state_ != State::kDone; ++iteration) {
     if (pipeline_.stop_requested()) {
@@ -110,8 +111,9 @@ RunRecord Coordinator::run() {
 
     // View planning on exactly the state that includes this scan.
     state_ = State::kPlanViews;
-    auto views = with_retries<ViewPlan>(
-        [&] { return pipeline_.plan_views(*scan, settings_.top_k, Seconds(settings_.view_timeout_s)); });
+    // Ask for more candidates as views are ruled out below, so that top_k remain.
+    const int ask = std::min(settings_.top_k + static_cast<int>(taken_views.size() + infeasible_views.size()), kMaxCandidates);
+    auto views = with_retries<ViewPlan>([&] { return pipeline_.plan_views(*scan, ask, Seconds(settings_.view_timeout_s)); });
     if (!views) {
       finish("view planning failed: " + views.error().describe(), true);
       run.iterations.push_back(record);
@@ -146,13 +148,19 @@ RunRecord Coordinator::run() {
 
     // A view taken before is not taken again: when the scan from it did not remove its targets
     // (the arm's own links hid them, or registration refused it), the planner would propose it
-    // over and over. The cone's roll is free, so views compare by position and viewing axis.
+    // over and over. Nor is one the motion planner found infeasible (no IK, every goal collides):
+    // late in a run all of the best candidates were. The cone's roll is free, so views compare by
+    // position and viewing axis.
+    const auto same_view = [&](const geometry::Pose& a, const geometry::Pose& b) {
+      return (a.translation() - b.translation()).norm() < settings_.same_view_m &&
+             a.linear().col(2).dot(b.linear().col(2)) > std::cos(settings_.same_view_rad);
+    };
     std::erase_if(views->candidates, [&](const ViewCandidate& c) {
-      return std::any_of(taken_views.begin(), taken_views.end(), [&](const geometry::Pose& t) {
-        return (t.translation() - c.T_world_sensor.translation()).norm() < settings_.same_view_m &&
-               t.linear().col(2).dot(c.T_world_sensor.linear().col(2)) > std::cos(settings_.same_view_rad);
-      });
+      const auto is_c = [&](const geometry::Pose& t) { return same_view(t, c.T_world_sensor); };
+      return std::any_of(taken_views.begin(), taken_views.end(), is_c) ||
+             std::any_of(infeasible_views.begin(), infeasible_views.end(), is_c);
     });
+    if (static_cast<int>(views->candidates.size()) > settings_.top_k) views->candidates.resize(static_cast<std::size_t>(settings_.top_k));
 
     // Modelling phase: the first reachable candidate; else exploration.
     state_ = State::kPlanModelling;
@@ -162,6 +170,11 @@ RunRecord Coordinator::run() {
         return pipeline_.plan_to_views(current, views->candidates, scan->map_version, Seconds(settings_.plan_timeout_s));
       });
     }
+    if (plan)
+      for (const int i : plan->infeasible_candidates)
+        if (i >= 0 && static_cast<std::size_t>(i) < views->candidates.size())
+          infeasible_views.push_back(views->candidates[static_cast<std::size_t>(i)].T_world_sensor);
+    if (plan && plan->status != PlanStatus::kOk) rec.path_search_s = plan->path_search_s;
     if (plan && plan->status == PlanStatus::kOk) {
       rec.phase = Phase::kModelling;
       rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
@@ -179,7 +192,7 @@ RunRecord Coordinator::run() {
           });
     }
     if (plan) {
-      rec.path_search_s = plan->path_search_s;
+      rec.path_search_s += plan->path_search_s;  // the failed modelling attempt's time counts too
       if (plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;
     }
     if (!plan || plan->status != PlanStatus::kOk) {

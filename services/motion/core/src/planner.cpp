@@ -323,6 +323,36 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   }
   const Joints& entry = resolved->entry;
   const Joints& start = resolved->from;
+  // A found path for view v (its report: plan.candidates[report]) -> the plan.
+  auto succeed = [&](std::size_t v, std::size_t report, const std::vector<std::pair<Joints, double>>& free_goals,
+                     QueryResult res) -> std::optional<Plan> {
+    std::vector<Joints> path = finish_path(std::move(res.path));
+    CandidateReport& rep = plan.candidates[report];
+    if (!path_is_free(path)) {  // never expected: the roadmap checked every edge
+      rep.status = PlanStatus::kUnreachable;
+      rep.reason = "path failed the final known-free validation";
+      return std::nullopt;
+    }
+    rep.status = PlanStatus::kOk;
+    rep.reason = "ok";
+    plan.status = PlanStatus::kOk;
+    plan.reason = "view " + std::to_string(v);
+    plan.view_index = v;
+    plan.roll_rad = free_goals[res.goal_index].second;
+    if (entry != start) path.insert(path.begin(), entry);
+    plan.length_rad = path_length(path);
+    plan.path = std::move(path);
+    if (settings_.add_goal_to_roadmap) roadmap_.add_sample(plan.path.back());
+    return done(plan);
+  };
+  // Candidates with known-free goals the roadmap did not reach: RRTConnect gets them after every
+  // candidate had its roadmap query (it would otherwise spend the budget on the first).
+  struct Unreached {
+    std::size_t v, report;
+    std::vector<std::pair<Joints, double>> free_goals;
+  };
+  std::vector<Unreached> unreached;
+  std::size_t densified = 0;
   for (std::size_t v = 0; v < views.size(); ++v) {
     CandidateReport rep;
     rep.view_index = v;
@@ -378,9 +408,11 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     std::vector<Joints> qs;
     for (const auto& g : free_goals) qs.push_back(g.first);
     auto res = roadmap_.query(start, qs, deadline);
-    if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0) {
+    if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0 &&
+        densified < settings_.densify_candidates) {
       // Densify where this query needs it (around the start and the nearest goals), then retry:
       // the free goals themselves join the roadmap (Algorithm 2: "Add q_g to the Roadmap").
+      ++densified;
       std::vector<Joints> local = local_samples(start, settings_.query_local_samples);
       for (std::size_t g = 0; g < std::min<std::size_t>(qs.size(), 3); ++g) {
         auto around = local_samples(qs[g], settings_.query_local_samples);
@@ -389,46 +421,32 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       roadmap_.add_samples(local);
       res = roadmap_.query(start, qs, deadline);
     }
-    if (!res && res.error() != QueryFailure::kTimeout && settings_.rrt_fallback_s > 0.0) {
-      // OMPL's RRTConnect in the same known free space for the nearest goals; its vertices join the
-      // roadmap so that the next query finds the way directly.
-      const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
-      for (std::size_t g = 0; g < std::min<std::size_t>(qs.size(), 2) && left > 0.05; ++g) {
-        RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, qs[g], std::min(settings_.rrt_fallback_s, left / 2), false);
-        if (!rrt.solved) continue;
-        roadmap_.add_samples(rrt.path);
-        QueryResult q;
-        q.path = std::move(rrt.path);
-        q.goal_index = g;
-        res = std::move(q);
-        break;
-      }
-    }
     if (!res) {
       rep.status = res.error() == QueryFailure::kTimeout ? PlanStatus::kTimeout : PlanStatus::kUnreachable;
       rep.reason = std::string(to_string(res.error()));
       plan.candidates.push_back(rep);
+      if (rep.status == PlanStatus::kUnreachable) unreached.push_back({v, plan.candidates.size() - 1, free_goals});
       continue;
     }
-    std::vector<Joints> path = finish_path(std::move(res->path));
-    if (!path_is_free(path)) {  // never expected: the roadmap checked every edge
-      rep.status = PlanStatus::kUnreachable;
-      rep.reason = "path failed the final known-free validation";
-      plan.candidates.push_back(rep);
-      continue;
-    }
-    rep.status = PlanStatus::kOk;
-    rep.reason = "ok";
     plan.candidates.push_back(rep);
-    plan.status = PlanStatus::kOk;
-    plan.reason = "view " + std::to_string(v);
-    plan.view_index = v;
-    plan.roll_rad = free_goals[res->goal_index].second;
-    if (entry != start) path.insert(path.begin(), entry);
-    plan.length_rad = path_length(path);
-    plan.path = std::move(path);
-    if (settings_.add_goal_to_roadmap) roadmap_.add_sample(plan.path.back());
-    return done(plan);
+    if (auto p = succeed(v, plan.candidates.size() - 1, free_goals, std::move(*res))) return *p;
+  }
+  // OMPL's RRTConnect in the same known free space, candidates in order, their two nearest goals;
+  // its vertices join the roadmap so that the next query finds the way directly.
+  for (const auto& u : unreached) {
+    for (std::size_t g = 0; g < std::min<std::size_t>(u.free_goals.size(), 2); ++g) {
+      const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+      if (settings_.rrt_fallback_s <= 0.0 || left <= 0.05) break;
+      RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, u.free_goals[g].first,
+                                  std::min(settings_.rrt_fallback_s, left), false);
+      if (!rrt.solved) continue;
+      roadmap_.add_samples(rrt.path);
+      QueryResult q;
+      q.path = std::move(rrt.path);
+      q.goal_index = g;
+      if (auto p = succeed(u.v, u.report, u.free_goals, std::move(q))) return *p;
+    }
+    plan.candidates[u.report].reason += "; RRTConnect found no path either";
   }
   // Report the most informative failure: any unreachable-but-free view first.
   plan.status = PlanStatus::kNoIk;
@@ -450,7 +468,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
 Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_budget_s));
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.explore_time_budget_s));
   Plan plan;
   plan.exploration = true;
   plan.map_version = checker_.map().version();

@@ -12,10 +12,13 @@
 
 namespace vantage::coordinator {
 
+/// Most candidates a request may carry (the messages' kMaxViewCandidates and kMaxPlanGoals).
+inline constexpr int kMaxCandidates = 256;
+
 struct CoordinatorSettings {
   int max_views = 100;                 ///< view budget: scans taken, the first included (most are exploration scans)
   int top_k = 100;                     ///< candidates asked of the view planner per iteration
-  int plateau_views = 3;               ///< stop when the estimate grew < plateau_gain over this many views
+  int plateau_views = 6;               ///< stop when the estimate grew < plateau_gain over this many modelling views
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up

@@ -65,6 +65,9 @@ struct MotionPlan {
   PlanStatus status = PlanStatus::kFailed;
   std::string reason;
   int chosen_candidate = -1;           ///< index into the request's candidates (modelling phase)
+  /// Candidates that can never be reached: no IK solution, or every IK goal collides (with the
+  /// robot itself or with space known occupied, which stays so).
+  std::vector<int> infeasible_candidates;
   Trajectory trajectory;
   double path_search_s = 0.0;
   double roadmap_update_s = 0.0;       ///< the planner's last roadmap update, when it reports one here

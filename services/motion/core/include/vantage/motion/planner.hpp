@@ -53,11 +53,13 @@ struct CandidateReport {
 struct PlannerSettings {
   int rolls = 8;                     ///< rolls about the viewing axis per view, evenly over 2*pi
   std::size_t max_goals = 24;        ///< free goals per view passed to the roadmap (nearest first)
-  double time_budget_s = 2.0;        ///< per request; candidates after it report kTimeout
+  double time_budget_s = 0.5;        ///< per modelling request; candidates after it report kTimeout
+  double explore_time_budget_s = 1.0; ///< per exploration request (typically done in 0.2-0.5 s)
   bool simplify = true;              ///< OMPL shortcutting, every motion checked in known free space
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
-  double rrt_fallback_s = 1.0;       ///< when the roadmap has no path: RRTConnect per goal (2 nearest), s; 0: off
+  double rrt_fallback_s = 0.2;       ///< when no candidate's roadmap query succeeds: RRTConnect per unreached candidate (nearest goal) in order, s; 0: off
+  std::size_t densify_candidates = 3;  ///< unreached candidates per request that get local samples and a second query
   /// The measured start may sit this far (per joint, rad) from a known-free roadmap node: the
   /// encoders' error about the planned goal the arm stopped at. The path then starts with that step.
   double start_tolerance_rad = 0.01;
