@@ -54,7 +54,7 @@ struct PlannerSettings {
   int rolls = 8;                     ///< rolls about the viewing axis per view, evenly over 2*pi
   std::size_t max_goals = 24;        ///< free goals per view passed to the roadmap (nearest first)
   double time_budget_s = 0.5;        ///< per modelling request; candidates after it report kTimeout
-  double explore_time_budget_s = 1.0; ///< per exploration request (typically done in 0.2-0.5 s)
+  double explore_time_budget_s = 2.0; ///< per exploration request (bunny: typically done in 0.2-0.5 s)
   bool simplify = true;              ///< OMPL shortcutting, every motion checked in known free space
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
