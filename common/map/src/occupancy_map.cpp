@@ -253,7 +253,7 @@ VolumeStatus OccupancyMap::segment(const Eigen::Vector3d& a_world, const Eigen::
 std::size_t OccupancyMap::count_unknown_visible(const geometry::Pose& T_world_sensor, const sensor_model::SensorSpec& spec,
                                                 int ray_stride) const {
   const sensor_model::RayTable rays(spec);
-  return count_unknown_visible(T_world_sensor, rays, VisibilityOptions{ray_stride, -1.0});
+  return count_unknown_visible(T_world_sensor, rays, VisibilityOptions{ray_stride, -1.0, {}});
 }
 
 // Calls on_unknown(index) once per distinct unknown voxel seen from T_world_sensor: rays (every

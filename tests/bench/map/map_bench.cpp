@@ -224,7 +224,7 @@ int main(int argc, char** argv) {
     std::vector<geometry::Pose> boxes;
     for (int i = 0; i < 2000; ++i) boxes.push_back(geometry::from_xyz_rpy({ux(rng), uy(rng), uz(rng)}, {ua(rng), ua(rng), ua(rng)}));
     const double us_box = time_us(2000, [&](int i) { (void)om.box(boxes[static_cast<std::size_t>(i)], Eigen::Vector3d(0.05, 0.05, 0.15)); });
-    const double us_gain = time_us(20, [&](int i) { (void)om.count_unknown_visible(map::test::orbit_pose(i, 20, 1.2), rays, map::VisibilityOptions{4, -1}); });
+    const double us_gain = time_us(20, [&](int i) { (void)om.count_unknown_visible(map::test::orbit_pose(i, 20, 1.2), rays, map::VisibilityOptions{4, -1, {}}); });
     std::printf("queries (cpu): 20-sphere set %.2f us (%.2f us stop_at_unknown; free/unknown/occupied %zu/%zu/%zu of 2000), "
                 "0.3 m segment %.2f us, 10x10x30 cm box %.2f us, exploration gain (stride 4) %.0f us\n",
                 us_spheres, us_spheres_fast, counts[0], counts[1], counts[2], us_seg, us_box, us_gain);

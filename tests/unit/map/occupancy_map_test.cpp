@@ -175,21 +175,43 @@ TEST(OccupancyMap, CountUnknownVisibleCountsDistinctVoxelsAndStopsAtOccupied) {
   const sensor_model::RayTable rays(spec);
   const geometry::Pose T = geometry::look_along({0, 0, 0.2}, {0, 0, 1});
   // All unknown: the count is the number of distinct voxels the rays cross; brute force it.
-  const std::size_t all = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1});
+  const std::size_t all = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}});
   EXPECT_GT(all, 10000u);
   // Repeated calls give the same number (the scratch is cleared).
-  EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1}), all);
+  EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}}), all);
   // An occupied plane at z = 0.4 hides what is behind it.
   for (int y = 0; y < 100; ++y)
     for (int x = 0; x < 100; ++x) m.set_state(g.index({x, y, 40}), Occupancy::kOccupied);
-  const std::size_t blocked = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1});
+  const std::size_t blocked = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}});
   EXPECT_LT(blocked, all);
   // Nothing at or beyond the plane is counted: mark the space before it free and the count is 0.
   for (int z = 0; z < 40; ++z)
     for (int y = 0; y < 100; ++y)
       for (int x = 0; x < 100; ++x) m.set_state(g.index({x, y, z}), Occupancy::kFree);
-  EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1}), 0u);
+  EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}}), 0u);
   EXPECT_EQ(m.count_unknown_visible(T, spec, 2), 0u);
+}
+
+// Occluders (the robot's own links) end the rays that enter them; one holding the sensor does not.
+TEST(OccupancyMap, OccludersHideWhatLiesBehindThem) {
+  GridSpec g;
+  g.origin_m = {-0.5, -0.5, 0.0};
+  g.dims = {100, 100, 100};
+  const OccupancyMap m(g);
+  sensor_model::SensorSpec spec;
+  spec.width = spec.height = 64;
+  spec.max_range_m = 0.6;
+  const sensor_model::RayTable rays(spec);
+  const geometry::Pose T = geometry::look_along({0, 0, 0.2}, {0, 0, 1});
+  const std::size_t all = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}});
+  // A ball 0.1 m ahead on the axis, large enough to fill the cone: only the voxels before it count.
+  const std::vector<Sphere> ahead{{Eigen::Vector3d(0, 0, 0.3), 0.08}};
+  const std::size_t hidden = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, ahead});
+  EXPECT_LT(hidden, all / 20);
+  EXPECT_GT(hidden, 0u);
+  // A ball around the sensor (its own housing) hides nothing.
+  const std::vector<Sphere> around{{Eigen::Vector3d(0, 0, 0.2), 0.03}};
+  EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, around}), all);
 }
 
 TEST(OccupancyMap, ApplyRefusesWrongBaseAndBadIndicesLeavingMapUnchanged) {
