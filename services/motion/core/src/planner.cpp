@@ -15,10 +15,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <expected>
 #include <limits>
 #include <numbers>
-#include <expected>
 #include <optional>
 #include <tuple>
 
@@ -67,15 +68,24 @@ JointTrajectory time_parametrize(std::span<const Joints> path, const kinematics:
 
 namespace {
 
-// The distinct unknown voxels (keys, sorted) whose cubes touch any of `spheres`: the checker's
-// conservative sphere test, voxel by voxel, only inside spheres the map reports as unknown.
-void unknown_voxels_touched(const map::OccupancyMap& m, std::span<const kinematics::Sphere> spheres,
-                            std::vector<Eigen::Vector3i>& out) {
-  out.clear();
+// What holds back the padded robot at one configuration (`spheres`, in link_spheres() order): the
+// unknown voxels whose cubes touch a sphere the map reports as touching unknown space (the
+// checker's conservative test, voxel by voxel), appended to `voxels` unsorted; and per link the
+// centre of those spheres, appended to `look_targets`: where the sensor should look.
+void add_unknown(const map::OccupancyMap& m, std::span<const kinematics::Sphere> spheres,
+                 std::span<const kinematics::LinkSphere> links, std::vector<Eigen::Vector3i>& voxels,
+                 std::vector<Eigen::Vector3d>& look_targets) {
   const auto& spec = m.spec();
   const double h = 0.5 * spec.voxel_m;
-  for (const auto& sp : spheres) {
+  std::array<Eigen::Vector3d, kinematics::ArmModel::kNumFrames> sum;
+  std::array<int, kinematics::ArmModel::kNumFrames> count{};
+  for (auto& x : sum) x.setZero();
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    const auto& sp = spheres[i];
     if (m.sphere(map::Sphere{sp.center_m, sp.radius_m}) != map::VolumeStatus::kUnknown) continue;
+    const auto f = static_cast<std::size_t>(links[i].frame);
+    sum[f] += sp.center_m;
+    ++count[f];
     const Eigen::Vector3i lo = spec.key_at(sp.center_m - Eigen::Vector3d::Constant(sp.radius_m));
     const Eigen::Vector3i hi = spec.key_at(sp.center_m + Eigen::Vector3d::Constant(sp.radius_m));
     for (int z = lo.z(); z <= hi.z(); ++z)
@@ -84,12 +94,17 @@ void unknown_voxels_touched(const map::OccupancyMap& m, std::span<const kinemati
           const Eigen::Vector3i key(x, y, z);
           if (!spec.contains(key) || m.at_key(key) != map::Occupancy::kUnknown) continue;
           const Eigen::Vector3d d = ((spec.center(key) - sp.center_m).cwiseAbs().array() - h).max(0.0).matrix();
-          if (d.squaredNorm() <= sp.radius_m * sp.radius_m) out.push_back(key);
+          if (d.squaredNorm() <= sp.radius_m * sp.radius_m) voxels.push_back(key);
         }
   }
-  std::sort(out.begin(), out.end(),
+  for (std::size_t f = 0; f < sum.size(); ++f)
+    if (count[f] > 0) look_targets.push_back(sum[f] / count[f]);
+}
+
+void sort_unique(std::vector<Eigen::Vector3i>& keys) {
+  std::sort(keys.begin(), keys.end(),
             [](const auto& a, const auto& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); });
-  out.erase(std::unique(out.begin(), out.end()), out.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
 }
 
 Joints to_joints(const ob::State* s) {
@@ -543,21 +558,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // unknown space. Exploration views aimed at them join the candidates below: the roadmap's
   // reachable nodes rarely look at the space the arm is about to need (beside and behind the sensor).
   std::vector<Eigen::Vector3d> look_targets;
-  std::vector<Joints> goal_configs;  // the goals weighed, in view order
   const auto link_spheres = checker_.robot().link_spheres();
-  auto add_look_targets = [&](std::span<const kinematics::Sphere> world, std::vector<Eigen::Vector3d>& out) {
-    std::array<Eigen::Vector3d, kinematics::ArmModel::kNumFrames> sum;
-    std::array<int, kinematics::ArmModel::kNumFrames> count{};
-    for (auto& x : sum) x.setZero();
-    for (std::size_t i = 0; i < world.size(); ++i) {
-      if (checker_.map().sphere(map::Sphere{world[i].center_m, world[i].radius_m}) != map::VolumeStatus::kUnknown) continue;
-      const auto f = static_cast<std::size_t>(link_spheres[i].frame);
-      sum[f] += world[i].center_m;
-      ++count[f];
-    }
-    for (std::size_t f = 0; f < sum.size(); ++f)
-      if (count[f] > 0) out.push_back(sum[f] / count[f]);
-  };
   for (std::size_t v = 0; v < view_limit; ++v) {
     if (!geometry::is_finite(views[v].T_world_sensor)) continue;
     std::vector<std::pair<double, Joints>> goals;
@@ -570,24 +571,18 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     if (goals.size() > settings_.explore_goals_per_view) goals.resize(settings_.explore_goals_per_view);
     const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(v));  // NBV order
     for (const auto& g : goals) {
-      goal_configs.push_back(g.second);
+      goal_voxels.clear();
       checker_.robot().spheres(g.second, spheres);
-      add_look_targets(spheres, look_targets);
-      unknown_voxels_touched(checker_.map(), spheres, goal_voxels);
+      add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
       if (goal_voxels.empty()) {
         // A known-free goal the roadmap cannot reach: what holds back the straight motion to it.
         const int n = settings_.explore_path_samples;
-        std::vector<Eigen::Vector3i> along;
         for (int k = 1; k <= n; ++k) {
           checker_.robot().spheres(start + (g.second - start) * (static_cast<double>(k) / (n + 1)), spheres);
-          add_look_targets(spheres, look_targets);
-          unknown_voxels_touched(checker_.map(), spheres, along);
-          goal_voxels.insert(goal_voxels.end(), along.begin(), along.end());
+          add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
         }
-        std::sort(goal_voxels.begin(), goal_voxels.end(),
-                  [](const auto& a, const auto& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); });
-        goal_voxels.erase(std::unique(goal_voxels.begin(), goal_voxels.end()), goal_voxels.end());
       }
+      sort_unique(goal_voxels);
       if (goal_voxels.empty()) continue;
       const double u = static_cast<double>(goal_voxels.size());
       const double w = view_w * std::min(1.0, settings_.focus_voxels / u) / (static_cast<double>(goals.size()) * u);
@@ -620,37 +615,21 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   struct Candidate {
     Joints q;
-    std::optional<std::size_t> via;  // the roadmap node a path reaches first (q itself when is_node)
-    bool is_node = false;            // else q is one straight motion on from `via` (or from start)
+    std::optional<std::size_t> node;  // a roadmap node; else reached by the straight motion from start
   };
   std::vector<Candidate> cand;
-  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n, true});
+  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n});
   // Aimed views turn only the wrist (joints 4-6; the arm's large links stay where they are known
-  // free): over a grid of wrist angles, the free one whose viewing axis points closest to a
-  // target. From the start, and from the reachable nodes whose arm (joints 1-3) is nearest the
-  // requested views' goals: the wrist can look there once the arm has moved.
-  std::vector<std::optional<std::size_t>> anchors{std::nullopt};
-  for (const Joints& g : goal_configs) {
-    if (anchors.size() > settings_.explore_anchors) break;
-    std::optional<std::size_t> best;
-    double best_d = (start.head<3>() - g.head<3>()).norm();
-    for (std::size_t n : reach) {
-      const double d = (roadmap_.sample(n).head<3>() - g.head<3>()).norm();
-      if (d < best_d) best_d = d, best = n;
-    }
-    if (best && std::find(anchors.begin(), anchors.end(), best) == anchors.end()) anchors.push_back(best);
-  }
+  // free): over a grid of wrist angles, the free one whose viewing axis points closest to a target.
   if (look_targets.size() > settings_.explore_look_targets) look_targets.resize(settings_.explore_look_targets);
-  const auto& lim = arm_.limits();
-  const int steps = settings_.explore_wrist_steps;
-  for (const auto& anchor : anchors) {
-    if (look_targets.empty() || Clock::now() > deadline) break;
-    const Joints from = anchor ? roadmap_.sample(*anchor) : start;
+  if (!look_targets.empty()) {
+    const auto& lim = arm_.limits();
+    const int steps = settings_.explore_wrist_steps;
     std::vector<std::pair<Joints, geometry::Pose>> wrist;
     for (int a = 0; a < steps; ++a)
       for (int b = 0; b < steps; ++b)
         for (int c = 0; c < steps; ++c) {
-          Joints q = from;
+          Joints q = start;
           const std::array<int, 3> k{a, b, c};
           for (int j = 0; j < 3; ++j)
             q[3 + j] = lim.lower_rad[3 + j] + (lim.upper_rad[3 + j] - lim.lower_rad[3 + j]) * (k[j] + 0.5) / steps;
@@ -667,7 +646,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         const Eigen::Vector3d d = target - wrist[w].second.translation();
         if (d.norm() < 2.0 * sensor_.min_range_m) continue;
         const double cosang = d.normalized().dot(wrist[w].second.linear().col(2));
-        if (cosang > std::cos(sensor_.fov_rad / 4)) order.emplace_back(-10.0 + (wrist[w].first - from).norm() / 100.0, w);
+        if (cosang > std::cos(sensor_.fov_rad / 4)) order.emplace_back(-10.0 + (wrist[w].first - start).norm() / 100.0, w);
         else if (cosang > std::cos(sensor_.fov_rad / 2)) order.emplace_back(-cosang, w);
       }
       std::sort(order.begin(), order.end());
@@ -675,11 +654,11 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         if (!tried[w]) {
           tried[w] = 1;
           const Joints& q = wrist[w].first;
-          usable[w] = !checker_.self_collision(q) && !checker_.motion_self_collision(from, q) &&
-                      checker_.check_motion(from, q, nullptr).status == Status::kFree;
+          usable[w] = !checker_.self_collision(q) && !checker_.motion_self_collision(start, q) &&
+                      checker_.check_motion(start, q, nullptr).status == Status::kFree;
         }
         if (usable[w]) {
-          cand.push_back({wrist[w].first, anchor, false});
+          cand.push_back({wrist[w].first, std::nullopt});
           usable[w] = 0;  // once
           break;
         }
@@ -727,19 +706,17 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       return done(plan);
     }
     const Candidate& c = cand[s.index];
-    std::vector<Joints> path{start};
-    if (c.via) {
-      const Joints via = roadmap_.sample(*c.via);
-      auto res = roadmap_.query(start, std::span<const Joints>(&via, 1), deadline);
+    std::vector<Joints> path{start, c.q};
+    if (c.node) {
+      auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), deadline);
       if (!res) continue;
       path = finish_path(std::move(res->path));
     }
-    if (!c.is_node) path.push_back(c.q);
     if (!path_is_free(path)) continue;
     plan.status = PlanStatus::kOk;
     plan.reason = fmt::format("exploration view, gain {:.1f}: {} of {} candidates aimed at {} unknown places{}", s.gain,
                               cand.size() - reach_subset.size(), cand.size(), look_targets.size(),
-                              c.is_node ? "" : " (this one aimed)");
+                              c.node ? "" : " (this one aimed)");
     plan.gain = s.gain;
     plan.gain_items = s.seen;
     if (entry != start) path.insert(path.begin(), entry);

@@ -69,7 +69,6 @@ struct PlannerSettings {
   std::size_t explore_goals_per_view = 3;  ///< unknown goals per view that weigh in (nearest the start)
   std::size_t explore_look_targets = 24;   ///< links' unknown places the sensor is aimed at from where it is
   int explore_path_samples = 4;             ///< known-free but unreached goals: configurations along the straight motion that weigh in
-  std::size_t explore_anchors = 0;          ///< aimed views also from this many reachable nodes nearest the goals
   int explore_wrist_steps = 12;             ///< aimed views: wrist grid per joint (4, 5, 6) over its range
   double focus_voxels = 100.0;         ///< goals with more unknown voxels left than this weigh less
   double view_weight = 100.0;           ///< a requested view whose goals' unknown voxels are all seen (first view)
