@@ -164,16 +164,28 @@ TEST(OccupancyMap, SegmentsMatchDenseSampling) {
   EXPECT_EQ(m.segment({0, 0, 0.1}, {0, 0, 5.0}), VolumeStatus::kUnknown);  // leaves the grid
 }
 
+// A 1 m grid of unknown voxels and a 64x64 sensor of 0.6 m range at (0, 0, 0.2) looking up.
+struct UpwardView {
+  GridSpec g = [] {
+    GridSpec s;
+    s.origin_m = {-0.5, -0.5, 0.0};
+    s.dims = {100, 100, 100};
+    return s;
+  }();
+  sensor_model::SensorSpec spec = [] {
+    sensor_model::SensorSpec s;
+    s.width = s.height = 64;
+    s.max_range_m = 0.6;
+    return s;
+  }();
+  sensor_model::RayTable rays{spec};
+  geometry::Pose T = geometry::look_along({0, 0, 0.2}, {0, 0, 1});
+};
+
 TEST(OccupancyMap, CountUnknownVisibleCountsDistinctVoxelsAndStopsAtOccupied) {
-  GridSpec g;
-  g.origin_m = {-0.5, -0.5, 0.0};
-  g.dims = {100, 100, 100};
+  const UpwardView view;
+  const auto& [g, spec, rays, T] = view;
   OccupancyMap m(g);
-  sensor_model::SensorSpec spec;
-  spec.width = spec.height = 64;
-  spec.max_range_m = 0.6;
-  const sensor_model::RayTable rays(spec);
-  const geometry::Pose T = geometry::look_along({0, 0, 0.2}, {0, 0, 1});
   // All unknown: the count is the number of distinct voxels the rays cross; brute force it.
   const std::size_t all = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}});
   EXPECT_GT(all, 10000u);
@@ -194,15 +206,9 @@ TEST(OccupancyMap, CountUnknownVisibleCountsDistinctVoxelsAndStopsAtOccupied) {
 
 // Occluders (the robot's own links) end the rays that enter them; one holding the sensor does not.
 TEST(OccupancyMap, OccludersHideWhatLiesBehindThem) {
-  GridSpec g;
-  g.origin_m = {-0.5, -0.5, 0.0};
-  g.dims = {100, 100, 100};
+  const UpwardView view;
+  const auto& [g, spec, rays, T] = view;
   const OccupancyMap m(g);
-  sensor_model::SensorSpec spec;
-  spec.width = spec.height = 64;
-  spec.max_range_m = 0.6;
-  const sensor_model::RayTable rays(spec);
-  const geometry::Pose T = geometry::look_along({0, 0, 0.2}, {0, 0, 1});
   const std::size_t all = m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, {}});
   // A ball 0.1 m ahead on the axis, large enough to fill the cone: only the voxels before it count.
   const std::vector<Sphere> ahead{{Eigen::Vector3d(0, 0, 0.3), 0.08}};
