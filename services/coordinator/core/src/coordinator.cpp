@@ -170,11 +170,13 @@ RunRecord Coordinator::run() {
         return pipeline_.plan_to_views(current, views->candidates, scan->map_version, Seconds(settings_.plan_timeout_s));
       });
     }
-    if (plan)
+    // Path search is every plan request of the iteration: a failed modelling attempt counts too.
+    if (plan) {
+      rec.path_search_s += plan->path_search_s;
       for (const int i : plan->infeasible_candidates)
         if (i >= 0 && static_cast<std::size_t>(i) < views->candidates.size())
           infeasible_views.push_back(views->candidates[static_cast<std::size_t>(i)].T_world_sensor);
-    if (plan && plan->status != PlanStatus::kOk) rec.path_search_s = plan->path_search_s;
+    }
     if (plan && plan->status == PlanStatus::kOk) {
       rec.phase = Phase::kModelling;
       rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
@@ -190,11 +192,9 @@ RunRecord Coordinator::run() {
             return pipeline_.plan_exploration(current, views->candidates, scan->map_version,
                                               Seconds(settings_.plan_timeout_s));
           });
+      if (plan) rec.path_search_s += plan->path_search_s;
     }
-    if (plan) {
-      rec.path_search_s += plan->path_search_s;  // the failed modelling attempt's time counts too
-      if (plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;
-    }
+    if (plan && plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;
     if (!plan || plan->status != PlanStatus::kOk) {
       const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
                                    : plan.error().describe();
