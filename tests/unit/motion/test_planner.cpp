@@ -208,5 +208,36 @@ TEST(MotionPlanner, SeededStartVolumeHoldsNoObstacle) {
   }
 }
 
+// A view from behind the robot looks through its own base (a late bunny run took four such views,
+// each scan seeing only the robot): every IK goal of it is known free and no goal at all; the
+// start's view, which looks at the bunny over the arm's front, is not occluded.
+TEST(MotionPlanner, ViewThroughTheArmsOwnBaseIsNoGoal) {
+  SimHarness h("bunny");
+  geometry::Pose behind = geometry::Pose::Identity();
+  behind.translation() = Eigen::Vector3d(-0.23, -0.06, 0.30);
+  // Sensor z along +x (at the bunny, through the base at the origin), y down.
+  behind.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  const ViewGoal through{behind, true};
+  std::vector<Joints> goals;
+  for (const auto& [q, roll] : h.planner.goals_for_view(through, h.q_initial))
+    if (!h.checker.self_collision(q)) goals.push_back(q);
+  ASSERT_FALSE(goals.empty());
+  h.seed_robot_volumes(goals, 0.06);  // known free: only the occlusion can rule them out
+  const Plan plan = h.planner.plan_to_views(h.q_initial, std::span<const ViewGoal>(&through, 1));
+  ASSERT_EQ(plan.candidates.size(), 1u);
+  const CandidateReport& rep = plan.candidates[0];
+  std::printf("view through the base: %d IK goals, %d known free but occluded, %d free, %d unknown, %d colliding\n",
+              rep.ik_solutions, rep.occluded_goals, rep.free_goals, rep.unknown_goals, rep.colliding_goals);
+  EXPECT_EQ(plan.status, PlanStatus::kGoalsInCollision) << plan.reason;
+  EXPECT_GT(rep.occluded_goals, 0);
+  EXPECT_EQ(rep.free_goals, 0);
+
+  const ViewGoal start_view{h.arm.forward(h.q_initial), false};
+  const Plan again = h.planner.plan_to_views(h.q_initial, std::span<const ViewGoal>(&start_view, 1));
+  ASSERT_EQ(again.candidates.size(), 1u);
+  EXPECT_EQ(again.candidates[0].occluded_goals, 0);
+  EXPECT_GT(again.candidates[0].free_goals, 0);
+}
+
 }  // namespace
 }  // namespace vantage::motion::test

@@ -91,6 +91,7 @@ TEST(Checks, APlaneIsDegenerateAndRefused) {
     RegistrarSettings s;
     s.model.roi = world.roi();
     s.on_failure = policy;
+    s.hold_degenerate_directions = false;
     Registrar reg(s);
     const Eigen::Vector3d target(0.4, 0.0, 0.2);
     const geometry::Pose a = geometry::look_along({0.4, -0.1, 0.6}, target - Eigen::Vector3d(0.4, -0.1, 0.6));
@@ -119,6 +120,33 @@ TEST(Checks, APlaneIsDegenerateAndRefused) {
         break;
     }
   }
+}
+
+// The default: a plane constrains three directions (along its normal, the two tilts) and leaves
+// three (sliding in it, turning about its normal). The scan registers in the first three and keeps
+// the reported pose in the others: the 3 mm error off the plane is corrected, the 5 mm along it is
+// kept (no scan of a plane can see it), and nothing slides on noise.
+TEST(Checks, APlaneRegistersInTheDirectionsItConstrains) {
+  PlaneWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  Registrar reg(s);
+  const Eigen::Vector3d target(0.4, 0.0, 0.2);
+  const geometry::Pose a = geometry::look_along({0.4, -0.1, 0.6}, target - Eigen::Vector3d(0.4, -0.1, 0.6));
+  const geometry::Pose b = geometry::look_along({0.45, 0.05, 0.6}, target - Eigen::Vector3d(0.45, 0.05, 0.6));
+  ASSERT_EQ(reg.process(world.scan(a, a, 1)).scan.status, ScanStatus::kModelInitialised);
+  const geometry::Pose reported = geometry::Pose(Eigen::Translation3d(0.005, 0.0, 0.003)) * b;
+  const auto out = reg.process(world.scan(b, reported, 2));
+  ASSERT_EQ(out.scan.status, ScanStatus::kRegistered) << out.scan.reason_text;
+  EXPECT_EQ(out.scan.held_directions, 3);
+  EXPECT_NE(out.scan.reason_text.find("3 weak directions kept at the reported pose"), std::string::npos)
+      << out.scan.reason_text;
+  const Eigen::Vector3d err = out.scan.T_world_sensor.translation() - b.translation();
+  EXPECT_NEAR(err.z(), 0.0, 0.0005);   // off the plane: corrected
+  EXPECT_NEAR(err.x(), 0.005, 0.0005);  // along it: kept as reported
+  EXPECT_NEAR(err.y(), 0.0, 0.0005);
+  EXPECT_LT(Eigen::AngleAxisd(out.scan.T_world_sensor.rotation().transpose() * b.rotation()).angle(), 0.002);
+  EXPECT_EQ(reg.model().version(), 2u);
 }
 
 TEST(Checks, InvalidPoseAndEmptyScanAreRefused) {

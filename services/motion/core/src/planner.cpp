@@ -101,6 +101,40 @@ void add_unknown(const map::OccupancyMap& m, std::span<const kinematics::Sphere>
     if (count[f] > 0) look_targets.push_back(sum[f] / count[f]);
 }
 
+// Fraction of nine rays in the view's central cone (the axis and eight at `half_angle` about it)
+// that one of the arm's own link spheres blocks within `range_m` of the sensor: the real scan stops
+// at them (a view from behind the robot looks through its base). Spheres of the sensor's own frame
+// and any holding the sensor's origin are left out: the rays leave through the sensor's window.
+double self_occluded_fraction(const geometry::Pose& T_world_sensor, std::span<const kinematics::Sphere> spheres,
+                              std::span<const kinematics::LinkSphere> links, double half_angle, double range_m) {
+  const Eigen::Vector3d o = T_world_sensor.translation();
+  const Eigen::Matrix3d R = T_world_sensor.linear();
+  int blocked = 0;
+  constexpr int kRays = 9;
+  for (int r = 0; r < kRays; ++r) {
+    Eigen::Vector3d d_sensor = Eigen::Vector3d::UnitZ();
+    if (r > 0) {
+      const double phi = 2.0 * std::numbers::pi * (r - 1) / (kRays - 1);
+      d_sensor = Eigen::Vector3d(std::sin(half_angle) * std::cos(phi), std::sin(half_angle) * std::sin(phi),
+                                 std::cos(half_angle));
+    }
+    const Eigen::Vector3d d = R * d_sensor;
+    for (std::size_t i = 0; i < spheres.size(); ++i) {
+      if (links[i].frame == kinematics::ArmModel::kNumFrames - 1) continue;
+      const Eigen::Vector3d c = spheres[i].center_m - o;
+      const double rr = spheres[i].radius_m * spheres[i].radius_m;
+      if (c.squaredNorm() <= rr) continue;
+      const double t = c.dot(d);  // nearest approach along the ray
+      if (t <= 0.0 || t - spheres[i].radius_m > range_m) continue;
+      if ((c - t * d).squaredNorm() <= rr) {
+        ++blocked;
+        break;
+      }
+    }
+  }
+  return static_cast<double>(blocked) / kRays;
+}
+
 void sort_unique(std::vector<Eigen::Vector3i>& keys) {
   std::sort(keys.begin(), keys.end(),
             [](const auto& a, const auto& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); });
@@ -219,6 +253,14 @@ bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
   for (std::size_t i = 1; i < path.size(); ++i)
     if (!motion_free(checker_, path[i - 1], path[i])) return false;
   return true;
+}
+
+bool MotionPlanner::self_occluded(const Joints& goal) const {
+  if (settings_.self_occlusion_range_m <= 0.0) return false;
+  thread_local std::vector<kinematics::Sphere> spheres;
+  checker_.robot().spheres(goal, spheres);
+  return self_occluded_fraction(arm_.forward(goal), spheres, checker_.robot().link_spheres(), sensor_.fov_rad / 4,
+                                settings_.self_occlusion_range_m) > settings_.max_self_occlusion;
 }
 
 std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
@@ -400,7 +442,14 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
         continue;
       }
       switch (checker_.check_config(g.first, nullptr).status) {
-        case Status::kFree: ++rep.free_goals; free_goals.push_back(g); break;
+        case Status::kFree:
+          if (self_occluded(g.first)) {
+            ++rep.occluded_goals;
+            break;
+          }
+          ++rep.free_goals;
+          free_goals.push_back(g);
+          break;
         case Status::kUnknown:
           ++rep.unknown_goals;
           if (!nearest_unknown || (g.first - start).norm() < (*nearest_unknown - start).norm()) nearest_unknown = &g.first;
@@ -412,6 +461,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       rep.status = rep.unknown_goals > 0 ? PlanStatus::kGoalsUnknown : PlanStatus::kGoalsInCollision;
       rep.reason = std::to_string(rep.unknown_goals) + " goals touch unknown space, " +
                    std::to_string(rep.colliding_goals) + " collide";
+      if (rep.occluded_goals > 0) rep.reason += ", " + std::to_string(rep.occluded_goals) + " see the arm's own links";
       if (nearest_unknown) rep.reason += " (nearest: " + checker_.explain_config(*nearest_unknown) + ")";
       plan.candidates.push_back(rep);
       continue;

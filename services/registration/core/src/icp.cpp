@@ -114,9 +114,20 @@ IcpResult align_point_to_plane(const ObjectModel& model, std::span<const Eigen::
                                  threads, k < s.anneal_iterations ? std::max(s.coarse_stride, 1) : 1);
     result.iterations = k + 1;
     if (acc.inliers < 6) break;
-    Eigen::LDLT<Mat6> ldlt(acc.H);
-    if (ldlt.info() != Eigen::Success) break;
-    const Vec6 delta = -ldlt.solve(acc.g);
+    Vec6 delta;
+    if (s.constrain_below_ratio > 0.0) {
+      // Solve in the eigenbasis and leave out the weak directions (a truncated pseudo-inverse).
+      const Eigen::SelfAdjointEigenSolver<Mat6> es(acc.H);
+      if (es.info() != Eigen::Success || !(es.eigenvalues()(5) > 0.0)) break;
+      Vec6 y = es.eigenvectors().transpose() * acc.g;
+      for (int i = 0; i < 6; ++i)
+        y(i) = es.eigenvalues()(i) >= s.constrain_below_ratio * es.eigenvalues()(5) ? y(i) / es.eigenvalues()(i) : 0.0;
+      delta = -(es.eigenvectors() * y);
+    } else {
+      Eigen::LDLT<Mat6> ldlt(acc.H);
+      if (ldlt.info() != Eigen::Success) break;
+      delta = -ldlt.solve(acc.g);
+    }
     if (!delta.allFinite()) break;
     const Eigen::Vector3d omega = delta.head<3>() / L;
     const Eigen::Vector3d tau = delta.tail<3>();
@@ -150,6 +161,8 @@ IcpResult align_point_to_plane(const ObjectModel& model, std::span<const Eigen::
     result.weakest_direction = es.eigenvectors().col(0);
     const double largest = result.eigenvalues(5);
     result.degeneracy_ratio = largest > 0.0 ? std::max(result.eigenvalues(0), 0.0) / largest : 0.0;
+    if (s.constrain_below_ratio > 0.0)
+      for (int i = 0; i < 6; ++i) result.held_directions += result.eigenvalues(i) < s.constrain_below_ratio * largest;
   }
   return result;
 }

@@ -234,11 +234,14 @@ ScanResult Registrar::attempt(const ScanInput& scan, bool retry, std::vector<Mod
     return r;
   }
 
-  const IcpResult icp = align_point_to_plane(model_, prep.source_sensor, scan.T_world_sensor_reported, settings_.icp);
+  IcpSettings icp_settings = settings_.icp;
+  if (settings_.hold_degenerate_directions) icp_settings.constrain_below_ratio = settings_.min_degeneracy_ratio;
+  const IcpResult icp = align_point_to_plane(model_, prep.source_sensor, scan.T_world_sensor_reported, icp_settings);
   r.register_s = seconds_since(t0);
   r.rmse_m = icp.rmse_m;
   r.overlap = icp.overlap;
   r.degeneracy_ratio = icp.degeneracy_ratio;
+  r.held_directions = icp.held_directions;
   r.iterations = icp.iterations;
   r.correction_m = (icp.T_world_sensor.translation() - scan.T_world_sensor_reported.translation()).norm();
   r.correction_rad =
@@ -249,7 +252,7 @@ ScanResult Registrar::attempt(const ScanInput& scan, bool retry, std::vector<Mod
     r.reason = FailureReason::kLowOverlap;
     r.reason_text = fmt::format("overlap {:.3f} below {:.3f} ({} of {} points within {:.1f} mm)", icp.overlap,
                                 S.min_overlap, icp.inliers, icp.source_points, 1e3 * S.icp.max_correspondence_final_m);
-  } else if (icp.degeneracy_ratio < S.min_degeneracy_ratio) {
+  } else if (!S.hold_degenerate_directions && icp.degeneracy_ratio < S.min_degeneracy_ratio) {
     const auto& d = icp.weakest_direction;
     r.reason = FailureReason::kDegenerate;
     r.reason_text = fmt::format(
@@ -268,6 +271,9 @@ ScanResult Registrar::attempt(const ScanInput& scan, bool retry, std::vector<Mod
 
   if (r.reason == FailureReason::kNone) {
     r.status = ScanStatus::kRegistered;
+    if (icp.held_directions > 0)
+      r.reason_text = fmt::format("{} weak direction{} kept at the reported pose (Hessian eigenvalue ratio {:.2e})",
+                                  icp.held_directions, icp.held_directions > 1 ? "s" : "", icp.degeneracy_ratio);
     r.T_world_sensor = icp.T_world_sensor;
     fuse(prep, icp.T_world_sensor, r, updates);
     fused = true;

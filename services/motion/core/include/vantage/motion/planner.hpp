@@ -48,6 +48,7 @@ struct CandidateReport {
   std::string reason;
   int ik_solutions = 0;    ///< over all rolls
   int free_goals = 0, unknown_goals = 0, colliding_goals = 0;
+  int occluded_goals = 0;  ///< known free, but the arm's own links block the view (self_occlusion_range_m)
 };
 
 struct PlannerSettings {
@@ -59,6 +60,11 @@ struct PlannerSettings {
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
   double rrt_fallback_s = 0.2;       ///< when no candidate's roadmap query succeeds: RRTConnect per unreached candidate (nearest goal) in order, s; 0: off
+  /// A goal whose view is more than max_self_occlusion blocked by the arm's own links within this
+  /// range (rays in the central cone) is no goal: the scan would see the robot, not the object.
+  /// Below the views' standoff (nbv: 0.35 m and more), so links beyond the object never count.
+  double self_occlusion_range_m = 0.3;
+  double max_self_occlusion = 0.34;
   std::size_t densify_candidates = 3;  ///< unreached candidates per request that get local samples and a second query
   /// The measured start may sit this far (per joint, rad) from a known-free roadmap node: the
   /// encoders' error about the planned goal the arm stopped at. The path then starts with that step.
@@ -132,6 +138,7 @@ class MotionPlanner {
 
  private:
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
+  bool self_occluded(const Joints& goal) const;
   // Where a plan starts: `entry` is the measured configuration brought within the joint limits
   // (when within start_tolerance_rad of them), `from` is entry if known free, else the nearest
   // known-free roadmap node within start_tolerance_rad (the path then starts entry -> from).

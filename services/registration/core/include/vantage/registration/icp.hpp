@@ -26,6 +26,10 @@ struct IcpSettings {
   double converged_translation_m = 1e-5;     ///< stop when a step moves less than this ...
   double converged_rotation_rad = 1e-6;      ///< ... and rotates less than this
   int threads = 2;                           ///< OpenMP threads for correspondence search
+  /// Degeneracy-aware steps (Zhang, Kaess and Singh, ICRA 2016): directions whose Hessian
+  /// eigenvalue is below this fraction of the largest get no update, so they keep the initial
+  /// (arm-reported) pose instead of sliding along a plane on noise. 0: plain Gauss-Newton.
+  double constrain_below_ratio = 0.0;
 };
 
 struct IcpResult {
@@ -42,6 +46,8 @@ struct IcpResult {
   /// Direction of the weakest constraint (eigenvector of the smallest eigenvalue; [rot; trans]).
   Eigen::Matrix<double, 6, 1> weakest_direction = Eigen::Matrix<double, 6, 1>::Zero();
   double degeneracy_ratio = 0.0;    ///< smallest / largest eigenvalue (0: unconstrained direction)
+  /// Directions held at the initial pose (constrain_below_ratio), in the final Hessian.
+  int held_directions = 0;
 };
 
 /// Aligns `points_sensor` (sensor frame) to `model`, starting from `T_init_world_sensor`.

@@ -65,6 +65,10 @@ struct RegistrarSettings {
   std::size_t min_points = 200;        ///< fewer scan points in the ROI: refused (also a first scan)
   double min_overlap = 0.3;            ///< smallest accepted inlier fraction
   double min_degeneracy_ratio = 0.01;  ///< smallest accepted Hessian eigenvalue ratio
+  /// A degenerate scan (planes: a chair's seat and back) is registered in the directions its
+  /// surface constrains and keeps the reported pose in the others (IcpSettings::
+  /// constrain_below_ratio = min_degeneracy_ratio), instead of being refused.
+  bool hold_degenerate_directions = true;
   double max_rmse_m = 0.008;           ///< largest accepted inlier RMSE (point-to-plane)
   double max_correction_m = 0.03;      ///< largest accepted translation of the sensor origin
   double max_correction_rad = 0.05;    ///< largest accepted rotation (~2.9 degrees)
@@ -109,6 +113,7 @@ struct ScanResult {
   double rmse_m = 0.0;                  ///< ICP fitness
   double overlap = 0.0;                 ///< ICP inlier fraction
   double degeneracy_ratio = 0.0;
+  int held_directions = 0;              ///< directions kept at the reported pose (hold_degenerate_directions)
   double correction_m = 0.0;            ///< |t_corrected - t_reported|
   double correction_rad = 0.0;          ///< angle between corrected and reported rotations
   int iterations = 0;
