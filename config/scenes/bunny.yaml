@@ -9,9 +9,9 @@ workspace:                      # the paper's imaging workspace: a 2.56 m cube a
   size_m: 2.56
   voxel_m: 0.01
 
-roi:                            # what planners know of the object: it lies inside this box
-  center_m: [0.42, 0.0, 0.33]
-  half_extents_m: [0.15, 0.15, 0.14]
+roi:                            # what planners know of the object: it lies inside this box, which
+  center_m: [0.42, 0.0, 0.337]  # starts 4 mm above the pedestal (z 0.204 .. 0.47): else its top is
+  half_extents_m: [0.15, 0.15, 0.133]   # modelled too (20 % of the model once) and draws views to its rim
 
 object:
   name: bunny

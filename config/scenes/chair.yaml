@@ -13,9 +13,9 @@ workspace:                      # 2.56 m cube at 1 cm, shifted to hold the arm's
   size_m: 2.56
   voxel_m: 0.01
 
-roi:
-  center_m: [1.45, 0.0, 0.45]
-  half_extents_m: [0.28, 0.28, 0.46]
+roi:                            # from 7 mm above the floor (z 0.006 .. 0.91), and clear of the cabinet's
+  center_m: [1.45, 0.0, 0.458]  # side at y 0.27: neither is modelled as chair, nor draws views
+  half_extents_m: [0.28, 0.25, 0.452]
 
 object:
   name: chair                   # parts placed in the chair frame: origin on the floor, seat centre above it
