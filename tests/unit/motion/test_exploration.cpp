@@ -53,7 +53,7 @@ TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   ASSERT_NE(plan.status, PlanStatus::kOk) << "the views must start behind unknown space";
   const std::size_t nodes_after_first_scan = h.roadmap.stats().nodes;
   int scans = 0;
-  constexpr int kMaxScans = 20;
+  constexpr int kMaxScans = 8;  // measured 2 (11 before the views were ranked nearest-to-free first)
   for (; scans < kMaxScans; ++scans) {
     const Plan e = h.planner.plan_exploration(q, views);
     ASSERT_EQ(e.status, PlanStatus::kOk) << e.reason;

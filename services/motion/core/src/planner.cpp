@@ -21,6 +21,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <queue>
 #include <tuple>
 
 namespace vantage::motion {
@@ -134,6 +135,91 @@ double self_occluded_fraction(const geometry::Pose& T_world_sensor, std::span<co
   }
   return static_cast<double>(blocked) / kRays;
 }
+
+// The roadmap read optimistically: waiting samples and edges (they touch unknown space) are
+// passable at a cost. One Dijkstra from the nodes the start reaches; route() then names, for a
+// configuration, the configurations on its cheapest route where the map is still unknown.
+class OptimisticRoutes {
+ public:
+  OptimisticRoutes(const Roadmap& rm, std::span<const std::size_t> sources, double unknown_cost)
+      : rm_(rm), unknown_cost_(unknown_cost), dist_(rm.sample_count(), kInf), via_(rm.sample_count(), kNone) {
+    using Item = std::pair<double, std::size_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+    for (std::size_t n : sources) {
+      dist_[n] = 0.0;
+      open.emplace(0.0, n);
+    }
+    while (!open.empty()) {
+      const auto [d, i] = open.top();
+      open.pop();
+      if (d > dist_[i]) continue;
+      for (std::uint32_t e : rm.sample_edges(i)) {
+        const EdgeState st = rm.edge_state(e);
+        if (st == EdgeState::kBlocked) continue;
+        const auto [a, b] = rm.edge_ends(e);
+        const std::size_t o = a == i ? b : a;
+        if (rm.sample_state(o) == SampleState::kDropped) continue;
+        double c = (rm.sample(o) - rm.sample(i)).norm();
+        if (st != EdgeState::kFree) c += unknown_cost_;
+        if (rm.sample_state(o) == SampleState::kWaiting) c += unknown_cost_;
+        if (d + c < dist_[o]) {
+          dist_[o] = d + c;
+          via_[o] = i;
+          open.emplace(d + c, o);
+        }
+      }
+    }
+  }
+
+  /// Up to `max_configs` configurations where the cheapest optimistic route to `q` (through a
+  /// sample within `connect_rad`) first leaves the known free space, in route order: waiting
+  /// samples, and `per_edge` configurations inside edges that are not known free (the last
+  /// straight motion to q counts as one). Empty when no sample reaches.
+  std::vector<Joints> unknown_on_route(const Joints& q, double connect_rad, int per_edge, std::size_t max_configs) const {
+    std::size_t best = kNone;
+    double best_cost = kInf;
+    for (std::size_t i = 0; i < dist_.size(); ++i) {
+      if (dist_[i] == kInf) continue;
+      const double d = (rm_.sample(i) - q).norm();
+      if (d > connect_rad) continue;
+      const double c = dist_[i] + d + unknown_cost_;
+      if (c < best_cost) {
+        best_cost = c;
+        best = i;
+      }
+    }
+    std::vector<Joints> out;
+    if (best == kNone) return out;
+    std::vector<std::size_t> chain;
+    for (std::size_t i = best; i != kNone; i = via_[i]) chain.push_back(i);
+    std::reverse(chain.begin(), chain.end());
+    auto inside = [&](const Joints& a, const Joints& b) {
+      for (int k = 1; k <= per_edge && out.size() < max_configs; ++k) out.push_back(a + (b - a) * (double(k) / (per_edge + 1)));
+    };
+    for (std::size_t k = 0; k < chain.size() && out.size() < max_configs; ++k) {
+      const std::size_t i = chain[k];
+      if (k > 0 && !edge_free(chain[k - 1], i)) inside(rm_.sample(chain[k - 1]), rm_.sample(i));
+      if (rm_.sample_state(i) == SampleState::kWaiting && out.size() < max_configs) out.push_back(rm_.sample(i));
+    }
+    inside(rm_.sample(best), q);
+    return out;
+  }
+
+ private:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  bool edge_free(std::size_t a, std::size_t b) const {
+    for (std::uint32_t e : rm_.sample_edges(a)) {
+      const auto [x, y] = rm_.edge_ends(e);
+      if ((x == b || y == b) && rm_.edge_state(e) == EdgeState::kFree) return true;
+    }
+    return false;
+  }
+  const Roadmap& rm_;
+  double unknown_cost_;
+  std::vector<double> dist_;
+  std::vector<std::size_t> via_;
+};
 
 void sort_unique(std::vector<Eigen::Vector3i>& keys) {
   std::sort(keys.begin(), keys.end(),
@@ -609,28 +695,63 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // reachable nodes rarely look at the space the arm is about to need (beside and behind the sensor).
   std::vector<Eigen::Vector3d> look_targets;
   const auto link_spheres = checker_.robot().link_spheres();
-  for (std::size_t v = 0; v < view_limit; ++v) {
+  const OptimisticRoutes routes(roadmap_, reach, settings_.explore_unknown_cost_rad);
+  // The views nearest to being free first: per view its goals not known to collide, ranked by how
+  // many of their link spheres touch unknown space (then joint distance); views ranked by their
+  // best goal, NBV order breaking ties. Scans then resolve the goals they can finish soonest.
+  struct ExploreView {
+    double rank;
+    std::size_t v;
+    std::vector<std::pair<double, Joints>> goals;  // (rank, q), best first
+  };
+  std::vector<ExploreView> ranked;
+  for (std::size_t v = 0; v < std::min(views.size(), settings_.explore_views_ranked); ++v) {
+    if (Clock::now() > deadline) break;
     if (!geometry::is_finite(views[v].T_world_sensor)) continue;
-    std::vector<std::pair<double, Joints>> goals;
+    ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
     for (const auto& [q, roll] : goals_for_view(views[v], start)) {
       if (checker_.self_collision(q) || checker_.check_config(q, nullptr).status == Status::kOccupied) continue;
-      goals.emplace_back((q - start).norm(), q);
+      if (self_occluded(q)) continue;
+      checker_.robot().spheres(q, spheres);
+      int unknown = 0;
+      for (const auto& sp : spheres)
+        unknown += checker_.map().sphere(map::Sphere{sp.center_m, sp.radius_m}) == map::VolumeStatus::kUnknown;
+      ev.goals.emplace_back(unknown + 0.1 * (q - start).norm(), q);
     }
-    if (goals.empty()) continue;
-    std::sort(goals.begin(), goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    if (goals.size() > settings_.explore_goals_per_view) goals.resize(settings_.explore_goals_per_view);
-    const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(v));  // NBV order
+    if (ev.goals.empty()) continue;
+    std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    if (ev.goals.size() > settings_.explore_goals_per_view) ev.goals.resize(settings_.explore_goals_per_view);
+    // The way there counts too: unknown spheres at the unknown configurations of its route.
+    for (auto& [rank, q] : ev.goals)
+      for (const Joints& c : routes.unknown_on_route(q, roadmap_.settings().max_edge_rad, 1, settings_.explore_route_configs)) {
+        checker_.robot().spheres(c, spheres);
+        for (const auto& sp : spheres)
+          rank += checker_.map().sphere(map::Sphere{sp.center_m, sp.radius_m}) == map::VolumeStatus::kUnknown;
+      }
+    std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    ev.rank = ev.goals.front().first + settings_.explore_view_order_weight * static_cast<double>(v);
+    ranked.push_back(std::move(ev));
+  }
+  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
+  if (ranked.size() > view_limit) ranked.resize(view_limit);
+  for (std::size_t r = 0; r < ranked.size(); ++r) {
+    const auto& goals = ranked[r].goals;
+    const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(r));  // best first
     for (const auto& g : goals) {
       goal_voxels.clear();
       checker_.robot().spheres(g.second, spheres);
       add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
-      if (goal_voxels.empty()) {
-        // A known-free goal the roadmap cannot reach: what holds back the straight motion to it.
+      // What holds back the way there: the first unknown places on the goal's cheapest route
+      // through the roadmap read optimistically (else on the straight motion from the start).
+      std::vector<Joints> on_route = routes.unknown_on_route(g.second, roadmap_.settings().max_edge_rad,
+                                                             settings_.explore_path_samples, settings_.explore_route_configs);
+      if (on_route.empty()) {
         const int n = settings_.explore_path_samples;
-        for (int k = 1; k <= n; ++k) {
-          checker_.robot().spheres(start + (g.second - start) * (static_cast<double>(k) / (n + 1)), spheres);
-          add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
-        }
+        for (int k = 1; k <= n; ++k) on_route.push_back(start + (g.second - start) * (static_cast<double>(k) / (n + 1)));
+      }
+      for (const Joints& q : on_route) {
+        checker_.robot().spheres(q, spheres);
+        add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
       }
       sort_unique(goal_voxels);
       if (goal_voxels.empty()) continue;

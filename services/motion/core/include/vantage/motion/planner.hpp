@@ -72,9 +72,15 @@ struct PlannerSettings {
   // Exploration gain (see README): sum of the weights of the unknown voxels the scan would see.
   std::size_t explore_candidates = 96;  ///< reachable nodes scored (seeded subset when more)
   std::size_t explore_views = 8;        ///< requested views whose unknown goals weigh in
+  std::size_t explore_views_ranked = 64;  ///< requested views ranked for it (goals' link spheres in unknown space)
+  double explore_view_order_weight = 0.25;  ///< rank added per place in the NBV order (spheres)
   std::size_t explore_goals_per_view = 3;  ///< unknown goals per view that weigh in (nearest the start)
   std::size_t explore_look_targets = 24;   ///< links' unknown places the sensor is aimed at from where it is
-  int explore_path_samples = 4;             ///< known-free but unreached goals: configurations along the straight motion that weigh in
+  int explore_path_samples = 4;             ///< configurations per unknown motion on a goal's route that weigh in
+  /// A goal's route: the cheapest path through the roadmap with waiting samples and edges passable
+  /// at this extra cost each (rad); its first explore_route_configs unknown configurations weigh in.
+  double explore_unknown_cost_rad = 1.0;
+  std::size_t explore_route_configs = 6;
   int explore_wrist_steps = 12;             ///< aimed views: wrist grid per joint (4, 5, 6) over its range
   double focus_voxels = 100.0;         ///< goals with more unknown voxels left than this weigh less
   double view_weight = 100.0;           ///< a requested view whose goals' unknown voxels are all seen (first view)
