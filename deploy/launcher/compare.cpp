@@ -63,9 +63,9 @@ int main(int argc, char** argv) {
   const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
   fs::create_directories(out);
   std::vector<std::string> rows;
-  const std::string header = fmt::format("{:<10} {:<11} {:>4} {:>6} {:>6} {:>6} {:>6} {:>9} {:>10} {:>8} {:>8} {:>10}  {}",
-                                         "scene", "method", "seed", "views", "->80%", "->90%", "->95%", "coverage",
-                                         "scannable", "joint_rad", "sensor_m", "plan_s/view", "ended");
+  const std::string header = fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10}  {}",
+                                         "scene", "method", "seed", "views", "explore", "->80%", "->90%", "->95%", "coverage",
+                                         "scannable", "underside", "joint_rad", "sensor_m", "plan_s/view", "ended");
   for (const auto& scene : scenes) {
     for (const auto& method : methods) {
       for (unsigned seed : seeds) {
@@ -86,16 +86,22 @@ int main(int argc, char** argv) {
         text << in.rdbuf();
         const json r = json::parse(text.str());
         const auto& its = r.at("iterations");
-        double planning = 0.0, coverage = 0.0, scannable = 0.0;
-        for (const auto& it : its) planning += it.at("planning_compute_s").get<double>();
+        double planning = 0.0, coverage = 0.0, scannable = 0.0, underside = 0.0;
+        int exploration = 0;
+        for (const auto& it : its) {
+          planning += it.at("planning_compute_s").get<double>();
+          exploration += it.value("phase", std::string()) == "exploration";
+        }
         if (!its.empty() && its.back().contains("ground_truth")) {
           coverage = its.back()["ground_truth"].at("coverage").get<double>();
           scannable = its.back()["ground_truth"].at("scannable_coverage").get<double>();
+          underside = its.back()["ground_truth"].value("underside_coverage", 0.0);
         }
         rows.push_back(fmt::format(
-            "{:<10} {:<11} {:>4} {:>6} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}", r.at("scene").get<std::string>(),
-            method, seed, its.size(), views_to(its, 0.80), views_to(its, 0.90), views_to(its, 0.95), 100 * coverage,
-            100 * scannable, r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
+            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}",
+            r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
+            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, 100 * underside,
+            r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
             its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.at("termination").get<std::string>()));
       }
     }

@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
       if (!cloud) return std::nullopt;
       const auto r = evaluator.evaluate(*cloud);
       return coordinator::GroundTruthSample{r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage,
-                                            r.accuracy.mean_m, r.accuracy.p95_m};
+                                            r.accuracy.mean_m, r.accuracy.p95_m, r.underside_points,
+                                            r.underside_coverage};
     };
     input->ground_truth.clear();
     for (const auto& it : input->run.iterations) {
@@ -133,6 +134,9 @@ int main(int argc, char** argv) {
       const auto& g = *input->ground_truth.back();
       std::printf("ground truth: coverage %.1f %% of the surface, %.1f %% of the scannable surface; accuracy mean %.2f mm, p95 %.2f mm\n",
                   100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m);
+      if (g.underside_points > 0)
+        std::printf("ground truth: %.1f %% of the %d scannable surface points facing down (seen only from below)\n",
+                    100 * g.underside_coverage, g.underside_points);
     }
     std::printf("report: %s\n", (dir / "report.html").c_str());
     return 0;

@@ -84,6 +84,8 @@ int main(int argc, char** argv) {
                   sr.viewpoints_reachable, reachable ? "reachable by the arm" : "used (no reachability test)", setup_s);
       std::printf("scannable coverage  %.2f %%\n", 100.0 * r.scannable_coverage);
     }
+    std::printf("underside coverage  %.2f %% (%d %spoints facing down: seen only from below)\n", 100.0 * r.underside_coverage,
+                r.underside_points, settings.compute_scannable ? "scannable " : "");
     std::printf("accuracy            mean %.2f mm, p95 %.2f mm, max %.2f mm (%zu points)\n", 1000 * r.accuracy.mean_m,
                 1000 * r.accuracy.p95_m, 1000 * r.accuracy.max_m, r.accuracy.count);
     if (!json_path.empty()) {
@@ -91,9 +93,10 @@ int main(int argc, char** argv) {
       j << fmt::format(
           "{{\"scene\": \"{}\", \"cloud\": \"{}\", \"cloud_points\": {}, \"ground_truth_points\": {}, "
           "\"radius_m\": {}, \"coverage\": {}, \"scannable_fraction\": {}, \"scannable_coverage\": {}, "
+          "\"underside_points\": {}, \"underside_coverage\": {}, "
           "\"accuracy_mean_m\": {}, \"accuracy_p95_m\": {}, \"accuracy_max_m\": {}}}\n",
           scene.setup.name, cloud_path, r.cloud_points, r.ground_truth_points, settings.coverage_radius_m, r.coverage,
-          r.scannable_fraction, r.scannable_coverage, r.accuracy.mean_m, r.accuracy.p95_m, r.accuracy.max_m);
+          r.scannable_fraction, r.scannable_coverage, r.underside_points, r.underside_coverage, r.accuracy.mean_m, r.accuracy.p95_m, r.accuracy.max_m);
       if (!j) {
         std::fprintf(stderr, "vantage_evaluate: cannot write %s\n", json_path.c_str());
         return 1;

@@ -230,6 +230,28 @@ TEST(Evaluator, BunnySceneReport) {
   EXPECT_EQ(empty.accuracy.count, 0u);
 }
 
+// The surface facing down that a view can see (the chair seat's underside, the stretcher's and the
+// backrest's lower faces; not the leg ends on the floor): covered by the whole chair, and barely once
+// the seat's underside (z = 0.41) is left out.
+TEST(Evaluator, ChairUndersideCoverage) {
+  const auto s = scene::load_scene(kScenes / "chair.yaml");
+  EvaluatorSettings settings;
+  settings.samples = 4000;
+  settings.scannable.directions_per_sphere = 100;
+  Evaluator ev(s, settings);
+  const auto cloud = sample_surface(s.world.object.mesh_world, 200000, 9);
+  const Report full = ev.evaluate(cloud.points);
+  std::printf("chair: %d scannable points face down of %d\n", full.underside_points, full.ground_truth_points);
+  EXPECT_GT(full.underside_points, 200);  // the seat's underside alone is ~17 % of the surface
+  EXPECT_GT(full.underside_coverage, 0.99);
+  std::vector<Eigen::Vector3f> no_underside;
+  for (const auto& p : cloud.points)
+    if (std::abs(p.z() - 0.41f) > 0.004f) no_underside.push_back(p);
+  const Report r = ev.evaluate(no_underside);
+  EXPECT_LT(r.underside_coverage, 0.2);
+  EXPECT_GT(r.coverage, 0.7);
+}
+
 TEST(CloudIo, RoundTripsAndErrors) {
   const auto dir = std::filesystem::temp_directory_path() / ("vantage_cloud_io_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

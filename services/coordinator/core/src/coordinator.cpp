@@ -231,6 +231,7 @@ RunRecord Coordinator::run() {
     consecutive_failures = 0;
     current = moved->final_joints;
     rec.moved = true;
+    if (rec.phase == Phase::kExploration) rec.T_world_view = plan->goal_T_world_sensor;
     if (rec.phase == Phase::kModelling) taken_views.push_back(rec.T_world_view);
     rec.joint_path_rad = plan->joint_path_rad;
     rec.cartesian_path_m = plan->cartesian_path_m;

@@ -176,7 +176,9 @@ std::string report_json(const ReportInput& in) {
       it["ground_truth"] = {{"coverage", g.coverage},
                             {"scannable_coverage", g.scannable_coverage},
                             {"accuracy_mean_m", g.accuracy_mean_m},
-                            {"accuracy_p95_m", g.accuracy_p95_m}};
+                            {"accuracy_p95_m", g.accuracy_p95_m},
+                            {"underside_points", g.underside_points},
+                            {"underside_coverage", g.underside_coverage}};
     }
     iterations.push_back(it);
   }
@@ -248,7 +250,8 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
         in.ground_truth.resize(in.run.iterations.size() + 1);
         in.ground_truth.back() = GroundTruthSample{g.at("coverage").get<double>(), g.at("scannable_coverage").get<double>(),
                                                    g.at("accuracy_mean_m").get<double>(),
-                                                   g.at("accuracy_p95_m").get<double>()};
+                                                   g.at("accuracy_p95_m").get<double>(), g.value("underside_points", 0),
+                                                   g.value("underside_coverage", 0.0)};
       }
       in.run.iterations.push_back(r);
     }
@@ -295,6 +298,10 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
         "{:.2f} mm, 95th percentile {:.2f} mm.</p>",
         100 * last_gt->coverage, 100 * last_gt->scannable_coverage, 1000 * last_gt->accuracy_mean_m,
         1000 * last_gt->accuracy_p95_m);
+    if (last_gt->underside_points > 0)
+      html += fmt::format("<p>Surface facing down (seen only from below, e.g. a chair seat's underside): {:.1f} % of {} "
+                          "scannable ground-truth points covered.</p>",
+                          100 * last_gt->underside_coverage, last_gt->underside_points);
   }
 
   html += "<h2>Table I: time per iteration</h2><table><tr><th>stage</th><th>this run, mean s</th>"

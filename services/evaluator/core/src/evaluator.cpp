@@ -318,12 +318,17 @@ Report Evaluator::evaluate(std::span<const Eigen::Vector3f> cloud) const {
   r.cloud_points = cloud.size();
   r.ground_truth_points = static_cast<int>(samples_.points.size());
   const auto covered = covered_mask(samples_.points, cloud, settings_.coverage_radius_m);
-  int n_cov = 0, n_scan = 0, n_scan_cov = 0;
+  int n_cov = 0, n_scan = 0, n_scan_cov = 0, n_under = 0, n_under_cov = 0;
   for (std::size_t i = 0; i < covered.size(); ++i) {
     n_cov += covered[i];
     n_scan += scannable_.mask[i];
     n_scan_cov += covered[i] && scannable_.mask[i];
+    const bool under = samples_.normals[i].z() < -0.7f && (!settings_.compute_scannable || scannable_.mask[i]);
+    n_under += under;
+    n_under_cov += under && covered[i];
   }
+  r.underside_points = n_under;
+  r.underside_coverage = n_under > 0 ? static_cast<double>(n_under_cov) / n_under : 0.0;
   const double n = std::max<std::size_t>(1, covered.size());
   r.coverage = n_cov / n;
   r.scannable_points = n_scan;

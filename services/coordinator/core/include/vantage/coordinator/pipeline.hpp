@@ -69,6 +69,7 @@ struct MotionPlan {
   /// robot itself or with space known occupied, which stays so).
   std::vector<int> infeasible_candidates;
   Trajectory trajectory;
+  geometry::Pose goal_T_world_sensor = geometry::Pose::Identity();  ///< the sensor pose the trajectory ends at
   double path_search_s = 0.0;
   double roadmap_update_s = 0.0;       ///< the planner's last roadmap update, when it reports one here
   double joint_path_rad = 0.0;         ///< sum of |dq| along the path

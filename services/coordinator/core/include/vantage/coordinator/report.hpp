@@ -18,6 +18,9 @@ struct GroundTruthSample {
   double scannable_coverage = 0.0;   ///< the same over the samples some reachable pose can see
   double accuracy_mean_m = 0.0;
   double accuracy_p95_m = 0.0;
+  /// The scannable surface facing down (a chair seat's underside: only a view from below sees it).
+  int underside_points = 0;
+  double underside_coverage = 0.0;
 };
 
 struct ProcessExit {

@@ -101,6 +101,10 @@ struct Report {
   int scannable_points = 0;
   double scannable_fraction = 0.0;   ///< scannable / all
   double scannable_coverage = 0.0;   ///< covered and scannable / scannable
+  /// The scannable surface that faces down (normal z < -0.7; all such samples without the
+  /// scannable mask): what only a view from below sees, e.g. a chair seat's underside.
+  int underside_points = 0;
+  double underside_coverage = 0.0;   ///< covered / underside_points
   Accuracy accuracy;
 };
 
