@@ -12,13 +12,14 @@
 namespace vantage::motion::test {
 namespace {
 
-TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
+// Scans until a modelling view (two rings of 12 views `radius_m` from the ROI centre) opens up.
+void reaches_a_modelling_view(const std::string& scene, double radius_m, int max_scans) {
   RoadmapSettings rs;
   rs.sample_count = 2000;
   PlannerSettings ps;
   ps.time_budget_s = 10.0;
   ps.explore_time_budget_s = 10.0;
-  SimHarness h("bunny", rs, ps);
+  SimHarness h(scene, rs, ps);
   std::vector<geometry::TriangleMesh> meshes{h.scene.world.object.mesh_world};
   std::vector<std::string> names{h.scene.world.object.name};
   for (const auto& b : h.scene.world.obstacles) {
@@ -30,13 +31,13 @@ TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   as.encoder.noise_sigma_rad = 0.0;
   arm_sim::ArmSimulator sim(h.arm, meshes, names, as, h.q_initial);
 
-  // Modelling views of the object from all around (two rings, 0.3 m from the ROI centre).
+  // Modelling views of the object from all around.
   const Eigen::Vector3d c = h.scene.setup.roi.center_m;
   std::vector<ViewGoal> views;
   for (const double el : {std::numbers::pi / 6, std::numbers::pi / 3})
     for (int k = 0; k < 12; ++k) {
       const double az = 2.0 * std::numbers::pi * k / 12.0;
-      const Eigen::Vector3d p = c + 0.3 * Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
+      const Eigen::Vector3d p = c + radius_m * Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
       views.push_back({geometry::look_along(p, c - p, 0.0), true});
     }
 
@@ -53,8 +54,7 @@ TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   ASSERT_NE(plan.status, PlanStatus::kOk) << "the views must start behind unknown space";
   const std::size_t nodes_after_first_scan = h.roadmap.stats().nodes;
   int scans = 0;
-  constexpr int kMaxScans = 8;  // measured 2 (11 before the views were ranked nearest-to-free first)
-  for (; scans < kMaxScans; ++scans) {
+  for (; scans < max_scans; ++scans) {
     const Plan e = h.planner.plan_exploration(q, views);
     ASSERT_EQ(e.status, PlanStatus::kOk) << e.reason;
     const JointTrajectory t = time_parametrize(e.path, h.arm.limits());
@@ -74,13 +74,23 @@ TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   // Known C-space must grow with every exploration scan (the criterion's purpose) ...
   EXPECT_GT(h.roadmap.stats().nodes, 2 * nodes_after_first_scan);
   // ... and a modelling view opens up within the bound.
-  ASSERT_EQ(plan.status, PlanStatus::kOk) << "no modelling view after " << kMaxScans << " exploration scans: " << plan.reason;
+  ASSERT_EQ(plan.status, PlanStatus::kOk) << "no modelling view after " << max_scans << " exploration scans: " << plan.reason;
   std::printf("modelling view %zu reached after %d exploration scans\n", plan.view_index, scans + 1);
   const JointTrajectory t = time_parametrize(plan.path, h.arm.limits());
   arm_sim::Trajectory traj;
   for (std::size_t i = 0; i < t.positions_rad.size(); ++i)
     traj.points.push_back({t.positions_rad[i], Joints::Zero(), t.time_from_start_s[i]});
   EXPECT_EQ(sim.execute(traj).outcome, arm_sim::MotionOutcome::kReached);
+}
+
+TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
+  reaches_a_modelling_view("bunny", 0.3, 8);  // measured 2 (11 before the views were ranked nearest-to-free first)
+}
+
+TEST(MotionExploration, ChairReachesAModellingViewBehindUnknownSpace) {
+  // The large arm needs much more known space than the KR5: measured 40 scans (one run; the
+  // roadmap's background threads make the count vary).
+  reaches_a_modelling_view("chair", 0.6, 80);
 }
 
 }  // namespace

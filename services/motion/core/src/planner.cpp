@@ -619,7 +619,14 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
 Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.explore_time_budget_s));
+  const auto after = [&](double fraction) {
+    return t0 + std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double>(fraction * settings_.explore_time_budget_s));
+  };
+  // Each phase has its share of the budget, so that a slow one (ranking many views for a large
+  // arm) cannot leave nothing for scoring and reaching the best view: ranking a quarter, candidates
+  // and scoring up to three quarters, the path to the chosen view the rest (weights by 0.45).
+  const auto deadline = after(1.0), rank_deadline = after(0.25), score_deadline = after(0.75);
   Plan plan;
   plan.exploration = true;
   plan.map_version = checker_.map().version();
@@ -706,7 +713,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   };
   std::vector<ExploreView> ranked;
   for (std::size_t v = 0; v < std::min(views.size(), settings_.explore_views_ranked); ++v) {
-    if (Clock::now() > deadline) break;
+    if (Clock::now() > rank_deadline) break;
     if (!geometry::is_finite(views[v].T_world_sensor)) continue;
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
     for (const auto& [q, roll] : goals_for_view(views[v], start)) {
@@ -734,7 +741,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
   if (ranked.size() > view_limit) ranked.resize(view_limit);
-  for (std::size_t r = 0; r < ranked.size(); ++r) {
+  const auto weigh_deadline = after(0.45);
+  for (std::size_t r = 0; r < ranked.size() && Clock::now() < weigh_deadline; ++r) {
     const auto& goals = ranked[r].goals;
     const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(r));  // best first
     for (const auto& g : goals) {
@@ -808,7 +816,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         }
     std::vector<char> tried(wrist.size(), 0), usable(wrist.size(), 0);
     for (const auto& target : look_targets) {
-      if (Clock::now() > deadline) break;
+      if (Clock::now() > score_deadline) break;
       // Well aimed (within a quarter of the field of view) nearest in joint space first, then the
       // rest of the field of view best aligned first; the first that is free and reached by a
       // straight free motion joins.
@@ -846,7 +854,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   std::vector<map::Sphere> occluders;
   bool scoring_timed_out = false;
   for (std::size_t ci = 0; ci < cand.size(); ++ci) {
-    if (Clock::now() > deadline) {
+    if (Clock::now() > score_deadline) {
       scoring_timed_out = true;
       break;
     }
