@@ -79,8 +79,20 @@ class PlaneWorld {
     return scan_from_image(*image, scanner_.rays());
   }
   Aabb roi() const { return roi_; }
+  // Two overlapping views of the plane from 0.4 m above it.
+  static geometry::Pose view_a() { return look_at_plane({0.4, -0.1, 0.6}); }
+  static geometry::Pose view_b() { return look_at_plane({0.45, 0.05, 0.6}); }
+  // The first scan (view a, reported exactly) starts the model; the outcome of the second (view b,
+  // reported off by `offset_m` in the world frame).
+  ProcessOutcome two_scans(Registrar& reg, const Eigen::Vector3d& offset_m) {
+    EXPECT_EQ(reg.process(scan(view_a(), view_a(), 1)).scan.status, ScanStatus::kModelInitialised);
+    return reg.process(scan(view_b(), geometry::Pose(Eigen::Translation3d(offset_m)) * view_b(), 2));
+  }
 
  private:
+  static geometry::Pose look_at_plane(const Eigen::Vector3d& from) {
+    return geometry::look_along(from, Eigen::Vector3d(0.4, 0.0, 0.2) - from);
+  }
   sensor_sim::Scanner scanner_;
   Aabb roi_;
 };
@@ -93,13 +105,9 @@ TEST(Checks, APlaneIsDegenerateAndRefused) {
     s.on_failure = policy;
     s.hold_degenerate_directions = false;
     Registrar reg(s);
-    const Eigen::Vector3d target(0.4, 0.0, 0.2);
-    const geometry::Pose a = geometry::look_along({0.4, -0.1, 0.6}, target - Eigen::Vector3d(0.4, -0.1, 0.6));
-    const geometry::Pose b = geometry::look_along({0.45, 0.05, 0.6}, target - Eigen::Vector3d(0.45, 0.05, 0.6));
-    ASSERT_EQ(reg.process(world.scan(a, a, 1)).scan.status, ScanStatus::kModelInitialised);
     // Reported 5 mm off along the plane: ICP cannot see that, and must not pretend it did.
-    const geometry::Pose reported = geometry::Pose(Eigen::Translation3d(0.005, 0.0, 0.0)) * b;
-    const auto out = reg.process(world.scan(b, reported, 2));
+    const auto out = world.two_scans(reg, {0.005, 0.0, 0.0});
+    const geometry::Pose reported = geometry::Pose(Eigen::Translation3d(0.005, 0.0, 0.0)) * world.view_b();
     EXPECT_EQ(out.scan.reason, FailureReason::kDegenerate) << out.scan.reason_text;
     EXPECT_NE(out.scan.reason_text.find("degenerate"), std::string::npos);
     EXPECT_LT(out.scan.degeneracy_ratio, s.min_degeneracy_ratio);
@@ -131,12 +139,8 @@ TEST(Checks, APlaneRegistersInTheDirectionsItConstrains) {
   RegistrarSettings s;
   s.model.roi = world.roi();
   Registrar reg(s);
-  const Eigen::Vector3d target(0.4, 0.0, 0.2);
-  const geometry::Pose a = geometry::look_along({0.4, -0.1, 0.6}, target - Eigen::Vector3d(0.4, -0.1, 0.6));
-  const geometry::Pose b = geometry::look_along({0.45, 0.05, 0.6}, target - Eigen::Vector3d(0.45, 0.05, 0.6));
-  ASSERT_EQ(reg.process(world.scan(a, a, 1)).scan.status, ScanStatus::kModelInitialised);
-  const geometry::Pose reported = geometry::Pose(Eigen::Translation3d(0.005, 0.0, 0.003)) * b;
-  const auto out = reg.process(world.scan(b, reported, 2));
+  const geometry::Pose b = world.view_b();
+  const auto out = world.two_scans(reg, {0.005, 0.0, 0.003});
   ASSERT_EQ(out.scan.status, ScanStatus::kRegistered) << out.scan.reason_text;
   EXPECT_EQ(out.scan.held_directions, 3);
   EXPECT_NE(out.scan.reason_text.find("3 weak directions kept at the reported pose"), std::string::npos)
