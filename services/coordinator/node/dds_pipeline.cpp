@@ -215,6 +215,7 @@ Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout)
   out.model_version = std::max<std::uint64_t>(registered.model_version(), s.model_version);
   out.registered = registered.status() == msg::kRegistrationOk || registered.status() == msg::kRegistrationFirstScan;
   if (!out.registered) out.registration_note = registered.reason().to_string();
+  if (auto pose = dds::to_pose(registered.T_world_sensor())) out.T_world_sensor = *pose;
   out.scan_s = std::chrono::duration<double>(image_at - start).count();
   // Service-reported compute times when the service publishes them; arrival gaps otherwise.
   const auto mapping = s.status_by_service.find("mapping");
@@ -233,7 +234,7 @@ Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout)
   return out;
 }
 
-Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, Seconds timeout) {
+Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, double near_radius_m, Seconds timeout) {
   auto& s = *state_;
   msg::ViewPlanRequest request;
   const std::uint64_t id = next_request_id_++;
@@ -246,6 +247,15 @@ Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, S
                                                  : msg::kMethodPaper);
   request.top_k(static_cast<std::uint32_t>(top_k));
   request.time_budget_s(timeout.count());
+  if (near_radius_m > 0.0) {
+    const Eigen::Vector3d p = scan.T_world_sensor.translation();
+    msg::Vector3 near;
+    near.x(p.x());
+    near.y(p.y());
+    near.z(p.z());
+    request.near_position_m(near);
+    request.near_radius_m(near_radius_m);
+  }
   if (auto ok = s.view_requests.write(request); !ok) return std::unexpected(ok.error());
   if (!wait_until([&] { return s.candidates_by_request.contains(id); }, timeout)) {
     return fail(ErrorCode::kTimeout, fmt::format("no view candidates for request {}", id));

@@ -33,7 +33,7 @@ class DdsPipeline : public Pipeline {
 
   Expected<Joints> joints(Seconds timeout) override;
   Expected<ScanOutcome> scan(std::uint64_t sequence, Seconds timeout) override;
-  Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, Seconds timeout) override;
+  Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, double near_radius_m, Seconds timeout) override;
   Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                      std::uint64_t map_version, Seconds timeout) override;
   Expected<MotionPlan> plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,

@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "view planner")->check(CLI::IsMember({"paper", "volumetric", "random"}));
   app.add_option("--max-views", max_views, "view budget");
   app.add_option("--top-k", settings.top_k, "candidates asked per iteration")->capture_default_str();
+  app.add_option("--near-radius", settings.near_radius_m,
+                 "when no best view is reachable, try views this close to the sensor first, m (0: off)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (max_views > 0) settings.max_views = max_views;
   auto log = logging::get("coordinator");

@@ -16,6 +16,10 @@
 namespace vantage::nbv_node {
 namespace {
 
+Eigen::Vector3d near_position(const msg::ViewPlanRequest& r) {
+  return {r.near_position_m().x(), r.near_position_m().y(), r.near_position_m().z()};
+}
+
 using Clock = std::chrono::steady_clock;
 
 map::GridSpec grid_of(const scene::Workspace& ws) {
@@ -298,6 +302,14 @@ void NbvNode::on_request(msg::ViewPlanRequest&& request) {
     reply(request, msg::kViewPlanBadRequest, "time_budget_s must be > 0", {});
     return;
   }
+  if (!(request.near_radius_m() >= 0.0 && request.near_radius_m() <= 10.0)) {
+    reply(request, msg::kViewPlanBadRequest, fmt::format("near_radius_m {} not in 0..10", request.near_radius_m()), {});
+    return;
+  }
+  if (request.near_radius_m() > 0.0 && !near_position(request).allFinite()) {
+    reply(request, msg::kViewPlanBadRequest, "near_position_m is not finite", {});
+    return;
+  }
   if (auto m = to_method(request.method()); !m) {
     reply(request, msg::kViewPlanBadRequest, m.error().message, {});
     return;
@@ -392,6 +404,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   input.map = &replica_.map();
   input.model_points = model_points;
   input.sequence = request.header().scan_sequence();
+  if (request.near_radius_m() > 0.0) input.near = nbv::NearFilter{near_position(request), request.near_radius_m()};
   Expected<nbv::PlanResult> result = fail(ErrorCode::kFailed, "not run");
   {
     auto timer = status_.time("nbv");

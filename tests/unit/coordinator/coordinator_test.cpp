@@ -15,6 +15,8 @@ namespace {
 class ScriptedPipeline : public Pipeline {
  public:
   std::deque<ViewPlan> views;
+  std::deque<ViewPlan> near_views;  // answers to requests for views near the sensor (none: empty)
+  int near_requests = 0;
   std::deque<Expected<MotionPlan>> model_plans;
   std::deque<Expected<MotionPlan>> explore_plans;
   std::deque<MotionOutcome> motions;
@@ -35,7 +37,14 @@ class ScriptedPipeline : public Pipeline {
     out.registered = true;
     return out;
   }
-  Expected<ViewPlan> plan_views(const ScanOutcome&, int, Seconds) override {
+  Expected<ViewPlan> plan_views(const ScanOutcome&, int, double near_radius_m, Seconds) override {
+    if (near_radius_m > 0.0) {  // views near the sensor: scripted separately
+      ++near_requests;
+      if (near_views.empty()) return ViewPlan{};
+      auto v = near_views.front();
+      near_views.pop_front();
+      return v;
+    }
     if (views.empty()) return fail(ErrorCode::kFailed, "script ran out of views");
     auto v = views.front();
     views.pop_front();
@@ -122,6 +131,39 @@ TEST(Coordinator, ExploresWhenNoModellingViewIsReachable) {
   EXPECT_EQ(run.iterations[0].phase, Phase::kExploration);
   EXPECT_NE(run.iterations[0].note.find("goal component not connected"), std::string::npos);
   EXPECT_EQ(run.iterations[1].phase, Phase::kModelling);
+}
+
+// None of the best views is reachable, one near the sensor is: it is taken as a modelling view,
+// before any exploration.
+TEST(Coordinator, TriesViewsNearTheSensorBeforeExploring) {
+  ScriptedPipeline p;
+  p.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+  p.near_views = {view_plan(50, 0.3)};
+  const geometry::Pose near_view = p.near_views.front().candidates.front().T_world_sensor;
+  MotionPlan unreachable;
+  unreachable.status = PlanStatus::kUnreachable;
+  p.model_plans = {unreachable, ok_plan()};
+  p.motions = {reached()};
+  const RunRecord run = Coordinator(p, {}).run();
+  EXPECT_EQ(p.near_requests, 1);
+  EXPECT_EQ(p.explore_calls, 0);
+  EXPECT_EQ(run.exploration_views, 0);
+  ASSERT_GE(run.iterations.size(), 1u);
+  EXPECT_EQ(run.iterations[0].phase, Phase::kModelling);
+  EXPECT_TRUE(run.iterations[0].T_world_view.isApprox(near_view));
+  EXPECT_NE(run.iterations[0].note.find("best views unreachable: a view within 0.25 m"), std::string::npos)
+      << run.iterations[0].note;
+  // Off: straight to exploration.
+  ScriptedPipeline q;
+  q.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+  q.near_views = {view_plan(50, 0.3)};
+  q.model_plans = {unreachable};
+  q.explore_plans = {ok_plan()};
+  q.motions = {reached()};
+  CoordinatorSettings off;
+  off.near_radius_m = 0.0;
+  EXPECT_EQ(Coordinator(q, off).run().exploration_views, 1);
+  EXPECT_EQ(q.near_requests, 0);
 }
 
 // A view the arm reached is not offered again (the planner would propose it over and over when

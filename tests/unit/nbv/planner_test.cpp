@@ -73,6 +73,26 @@ TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
   EXPECT_GT(r->candidates.front().count, set.size() / 10);
 }
 
+// Near the sensor only (a short motion reaches them): every candidate lies within the radius, the
+// best of them still sees targets; a radius that holds no viewpoint gives none, with no error.
+TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
+  const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
+  for (const Method m : {Method::kTargetCones, Method::kRandom, Method::kInformationGain}) {
+    NbvPlanner planner(center(), spec, settings(m));
+    PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
+    in.near = NearFilter{sensor, 0.3};
+    auto r = planner.plan(in);
+    ASSERT_TRUE(r.has_value()) << r.error().message;
+    ASSERT_FALSE(r->candidates.empty()) << to_string(m);
+    for (const auto& c : r->candidates) EXPECT_LE((c.position_m - sensor).norm(), 0.3 + 1e-9) << to_string(m);
+    if (m == Method::kTargetCones) EXPECT_GT(r->candidates.front().count, 0U);
+    in.near = NearFilter{Eigen::Vector3d(5, 5, 5), 0.3};
+    auto none = planner.plan(in);
+    ASSERT_TRUE(none.has_value()) << none.error().message;
+    EXPECT_TRUE(none->candidates.empty()) << to_string(m);
+  }
+}
+
 TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   NbvPlanner random(center(), spec, settings(Method::kRandom));
   PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3, {}};

@@ -99,6 +99,8 @@ TEST(SensorNode, ScanFromTruthStampedWithReported) {
   m = h.images.wait_take(10s);
   ASSERT_TRUE(m.has_value());
   EXPECT_EQ(m->request_id(), 12u);
+  // The node counts a scan after writing it: the reader may see it first on a loaded machine.
+  for (int i = 0; i < 200 && h.node->scans_published() < 2u; ++i) std::this_thread::sleep_for(10ms);
   EXPECT_EQ(h.node->scans_published(), 2u);
 }
 

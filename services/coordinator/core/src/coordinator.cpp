@@ -113,7 +113,7 @@ RunRecord Coordinator::run() {
     state_ = State::kPlanViews;
     // Ask for more candidates as views are ruled out below, so that top_k remain.
     const int ask = std::min(settings_.top_k + static_cast<int>(taken_views.size() + infeasible_views.size()), kMaxCandidates);
-    auto views = with_retries<ViewPlan>([&] { return pipeline_.plan_views(*scan, ask, Seconds(settings_.view_timeout_s)); });
+    auto views = with_retries<ViewPlan>([&] { return pipeline_.plan_views(*scan, ask, 0.0, Seconds(settings_.view_timeout_s)); });
     if (!views) {
       finish("view planning failed: " + views.error().describe(), true);
       run.iterations.push_back(record);
@@ -155,27 +155,57 @@ RunRecord Coordinator::run() {
       return (a.translation() - b.translation()).norm() < settings_.same_view_m &&
              a.linear().col(2).dot(b.linear().col(2)) > std::cos(settings_.same_view_rad);
     };
-    std::erase_if(views->candidates, [&](const ViewCandidate& c) {
-      const auto is_c = [&](const geometry::Pose& t) { return same_view(t, c.T_world_sensor); };
-      return std::any_of(taken_views.begin(), taken_views.end(), is_c) ||
-             std::any_of(infeasible_views.begin(), infeasible_views.end(), is_c);
-    });
-    if (static_cast<int>(views->candidates.size()) > settings_.top_k) views->candidates.resize(static_cast<std::size_t>(settings_.top_k));
+    const auto drop_ruled_out = [&](std::vector<ViewCandidate>& candidates) {
+      std::erase_if(candidates, [&](const ViewCandidate& c) {
+        const auto is_c = [&](const geometry::Pose& t) { return same_view(t, c.T_world_sensor); };
+        return std::any_of(taken_views.begin(), taken_views.end(), is_c) ||
+               std::any_of(infeasible_views.begin(), infeasible_views.end(), is_c);
+      });
+      if (static_cast<int>(candidates.size()) > settings_.top_k) candidates.resize(static_cast<std::size_t>(settings_.top_k));
+    };
+    drop_ruled_out(views->candidates);
 
     // Modelling phase: the first reachable candidate; else exploration.
     state_ = State::kPlanModelling;
-    Expected<MotionPlan> plan = fail(ErrorCode::kFailed, "no view candidates");
-    if (!views->candidates.empty()) {
-      plan = with_retries<MotionPlan>([&] {
-        return pipeline_.plan_to_views(current, views->candidates, scan->map_version, Seconds(settings_.plan_timeout_s));
-      });
-    }
     // Path search is every plan request of the iteration: a failed modelling attempt counts too.
-    if (plan) {
-      rec.path_search_s += plan->path_search_s;
-      for (const int i : plan->infeasible_candidates)
-        if (i >= 0 && static_cast<std::size_t>(i) < views->candidates.size())
-          infeasible_views.push_back(views->candidates[static_cast<std::size_t>(i)].T_world_sensor);
+    const auto plan_modelling = [&](const std::vector<ViewCandidate>& candidates) {
+      Expected<MotionPlan> p = fail(ErrorCode::kFailed, "no view candidates");
+      if (candidates.empty()) return p;
+      p = with_retries<MotionPlan>([&] {
+        return pipeline_.plan_to_views(current, candidates, scan->map_version, Seconds(settings_.plan_timeout_s));
+      });
+      if (p) {
+        rec.path_search_s += p->path_search_s;
+        for (const int i : p->infeasible_candidates)
+          if (i >= 0 && static_cast<std::size_t>(i) < candidates.size())
+            infeasible_views.push_back(candidates[static_cast<std::size_t>(i)].T_world_sensor);
+      }
+      return p;
+    };
+    Expected<MotionPlan> plan = plan_modelling(views->candidates);
+    if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0) {
+      // None of the best views is reachable: the best of those a short sensor motion reaches
+      // (they see targets too) before exploring. The best views lie far from the sensor early
+      // on, behind space the arm has not seen.
+      auto near = with_retries<ViewPlan>(
+          [&] { return pipeline_.plan_views(*scan, settings_.top_k, settings_.near_radius_m, Seconds(settings_.view_timeout_s)); });
+      if (near) {
+        rec.nbv_s += near->nbv_s;
+        drop_ruled_out(near->candidates);
+        // Only those that see a good part of what the best view would: a view that sees a few
+        // targets adds little and counts towards the plateau that ends the run.
+        const int best = views->candidates.empty() ? 0 : views->candidates.front().score;
+        std::erase_if(near->candidates, [&](const ViewCandidate& c) {
+          return c.score < settings_.near_min_score_fraction * best;
+        });
+        auto near_plan = plan_modelling(near->candidates);
+        if (near_plan && near_plan->status == PlanStatus::kOk) {
+          rec.note += fmt::format("{}best views unreachable: a view within {:.2f} m", rec.note.empty() ? "" : "; ",
+                                  settings_.near_radius_m);
+          plan = std::move(near_plan);
+          views->candidates = std::move(near->candidates);
+        }
+      }
     }
     if (plan && plan->status == PlanStatus::kOk) {
       rec.phase = Phase::kModelling;

@@ -77,7 +77,8 @@ ViewCandidate make_candidate(const ViewpointSpace& space, std::uint32_t v) {
 
 std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
-                                      const SelectionSettings& settings, SelectionStats* stats) {
+                                      const SelectionSettings& settings, SelectionStats* stats,
+                                      const std::optional<NearFilter>& near) {
   const auto t0 = std::chrono::steady_clock::now();
   SelectionStats local;
   SelectionStats& st = stats ? *stats : local;
@@ -98,7 +99,7 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
   std::vector<Entry> pool;
   std::vector<Entry> best;
   for (std::uint32_t pos = 0; pos < space.position_count(); ++pos) {
-    if (!space.position_enabled(pos)) continue;
+    if (!space.position_enabled(pos) || (near && !near->keeps(space.position(pos)))) continue;
     const std::uint32_t* c = counts.data() + std::size_t{pos} * no;
     const std::uint32_t m = *std::max_element(c, c + no);
     if (m == 0) continue;

@@ -131,7 +131,7 @@ Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult
   result.search = *stats;
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
   result.candidates = select_top(*space_, counts_, input.model_points.empty() ? nullptr : &overlap, settings_.overlap,
-                                 settings_.selection, &result.selection);
+                                 settings_.selection, &result.selection, input.near);
   return result;
 }
 
@@ -139,8 +139,8 @@ Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult 
   std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence);
   std::vector<std::uint32_t> enabled;
   for (std::uint32_t p = 0; p < space_->position_count(); ++p)
-    if (space_->position_enabled(p)) enabled.push_back(p);
-  if (enabled.empty()) return fail(ErrorCode::kFailed, "nbv: no enabled viewpoint position");
+    if (space_->position_enabled(p) && (!input.near || input.near->keeps(space_->position(p)))) enabled.push_back(p);
+  if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
@@ -166,8 +166,8 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
   std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence + 1);
   std::vector<std::uint32_t> enabled;
   for (std::uint32_t p = 0; p < space_->position_count(); ++p)
-    if (space_->position_enabled(p)) enabled.push_back(p);
-  if (enabled.empty()) return fail(ErrorCode::kFailed, "nbv: no enabled viewpoint position");
+    if (space_->position_enabled(p) && (!input.near || input.near->keeps(space_->position(p)))) enabled.push_back(p);
+  if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);

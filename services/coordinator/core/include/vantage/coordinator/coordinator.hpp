@@ -18,6 +18,10 @@ inline constexpr int kMaxCandidates = 256;
 struct CoordinatorSettings {
   int max_views = 100;                 ///< view budget: scans taken, the first included (most are exploration scans)
   int top_k = 100;                     ///< candidates asked of the view planner per iteration
+  /// When none of the top_k is reachable, candidates from viewpoints within this distance of the
+  /// sensor are tried before exploring, m (0: off).
+  double near_radius_m = 0.25;
+  double near_min_score_fraction = 0.5;  ///< of the best candidate's score (targets seen)
   int plateau_views = 6;               ///< stop when the estimate grew < plateau_gain over this many modelling views
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this

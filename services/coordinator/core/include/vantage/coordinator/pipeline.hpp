@@ -24,6 +24,7 @@ struct ScanOutcome {
   std::uint64_t map_version = 0;       ///< the map version that includes this scan
   std::uint64_t model_version = 0;     ///< the model version that includes this scan
   bool registered = false;             ///< registration accepted (false: fused at reported pose or held back)
+  geometry::Pose T_world_sensor = geometry::Pose::Identity();  ///< where the scan was taken (registration's pose)
   std::string registration_note;       ///< why registration was refused, when it was
   double scan_s = 0.0;                 ///< acquisition (simulated scan) time
   double map_update_s = 0.0;           ///< integration into the workspace map
@@ -92,8 +93,9 @@ class Pipeline {
   virtual Expected<Joints> joints(Seconds timeout) = 0;
   /// Scan now and wait until mapping and registration have both processed the scan.
   virtual Expected<ScanOutcome> scan(std::uint64_t sequence, Seconds timeout) = 0;
-  /// Ask the view planner for candidates on the state that includes `scan`.
-  virtual Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, Seconds timeout) = 0;
+  /// Ask the view planner for candidates on the state that includes `scan`; with `near_radius_m`
+  /// > 0 only from viewpoints that close to where the scan was taken.
+  virtual Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, double near_radius_m, Seconds timeout) = 0;
   /// Plan to the first reachable of `candidates` (modelling phase).
   virtual Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                              std::uint64_t map_version, Seconds timeout) = 0;

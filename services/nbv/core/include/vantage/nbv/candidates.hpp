@@ -3,6 +3,7 @@
 // surface (registration needs it), and the sorted top-K candidates with full sensor poses.
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -71,11 +72,20 @@ struct SelectionStats {
 /// Builds a candidate (pose, cell) for viewpoint `v`.
 ViewCandidate make_candidate(const ViewpointSpace& space, std::uint32_t v);
 
+/// Viewpoint positions within `radius_m` of `position_m` only (views a short sensor motion reaches).
+struct NearFilter {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+  bool keeps(const Eigen::Vector3d& p) const { return (p - position_m).norm() <= radius_m; }
+};
+
 /// The best viewpoints by `counts` (size space.size()): per position its best `max_per_position`
 /// orientations (ties broken towards the ROI centre), sorted by count, then overlap-checked in
-/// order until top_k pass. `overlap` may be null (overlap not checked, reported as 0).
+/// order until top_k pass. `overlap` may be null (overlap not checked, reported as 0). With
+/// `near`, only its positions.
 std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
-                                      const SelectionSettings& settings, SelectionStats* stats = nullptr);
+                                      const SelectionSettings& settings, SelectionStats* stats = nullptr,
+                                      const std::optional<NearFilter>& near = std::nullopt);
 
 }  // namespace vantage::nbv

@@ -57,6 +57,7 @@ struct PlanInput {
   /// Targets with normals given by the caller (a request may carry them): used instead of
   /// `targets` when non-empty, normals taken as they are.
   std::span<const SearchTarget> given_targets;
+  std::optional<NearFilter> near;               ///< candidates from these positions only
 };
 
 struct PlanResult {
