@@ -57,6 +57,20 @@ int main(int argc, char** argv) {
     // every version it published before and replicas resync from its first snapshot.
     const auto epoch_s = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
     mapping::MappingCore core(grid, settings, robot_spheres);
+    {
+      // The base is rendered in every scan that looks at it; mapped as an obstacle it touched link
+      // 1's padded spheres in every configuration (one such scan dropped 6,000 roadmap nodes).
+      kinematics::SphereModelSettings with_base;
+      with_base.include_base = true;
+      const kinematics::RobotCollisionModel whole(robot::make_arm(setup.robot, setup.file), with_base);
+      std::vector<kinematics::Sphere> at;
+      whole.spheres(kinematics::Joints::Zero(), at);
+      std::vector<map::Sphere> base;
+      for (std::size_t i = 0; i < at.size(); ++i)
+        if (whole.link_spheres()[i].frame == 0) base.push_back({at[i].center_m, at[i].radius_m});
+      log->info("self filter: {} spheres of the robot's base", base.size());
+      core.set_fixed_robot_spheres(std::move(base));
+    }
     core.set_initial_version(static_cast<std::uint64_t>(epoch_s) << 20);
 
     mapping::node::NodeSettings node_settings;

@@ -99,6 +99,21 @@ TEST(MappingCore, SelfFilterUsesTheRobotSpheresWithPadding) {
   EXPECT_EQ(core.map().occupancy().sphere({Eigen::Vector3d(0, 0, 0.6), 0.15}), map::VolumeStatus::kUnknown);
 }
 
+// The robot's fixed base (not in the arm's cover) filters the same way: without it its returns
+// are obstacles.
+TEST(MappingCore, FixedRobotSpheresFilterTheirReturnsToo) {
+  const map::Sphere base{Eigen::Vector3d(0, 0, 0.6), 0.15};
+  MappingCore without(map::GridSpec{}, MappingSettings{}, fake_robot);
+  ASSERT_TRUE(without.integrate(scan(0, 1)));
+  EXPECT_EQ(without.map().occupancy().sphere(base), map::VolumeStatus::kOccupied);
+  MappingCore with(map::GridSpec{}, MappingSettings{}, fake_robot);
+  with.set_fixed_robot_spheres({base});
+  auto r = with.integrate(scan(0, 1));
+  ASSERT_TRUE(r);
+  EXPECT_GT(r->stats.rays_self, 5000u);
+  EXPECT_EQ(with.map().occupancy().sphere(base), map::VolumeStatus::kUnknown);
+}
+
 TEST(MappingCore, CorrectedPoseIsUsedWhenGiven) {
   MappingCore a(map::GridSpec{}, MappingSettings{}), b(map::GridSpec{}, MappingSettings{});
   auto img = scan(0, 1);

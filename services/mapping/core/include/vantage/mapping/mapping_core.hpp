@@ -107,6 +107,9 @@ class MappingCore {
   /// (the mounting surface) when given. One version step.
   Expected<UpdateOutcome> seed_free(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra = {},
                                     const std::optional<map::ScanIntegrator::HalfSpace>& above = std::nullopt);
+  /// The robot's fixed parts the scanner can see (its base, which the arm's sphere cover leaves
+  /// out): returns inside them (padded like the arm's) are the robot, not obstacles.
+  void set_fixed_robot_spheres(std::vector<map::Sphere> spheres) { fixed_robot_ = std::move(spheres); }
   /// Integrates one scan at its measured pose, or at `corrected` when given. Rejects (map
   /// unchanged) invalid images, duplicates of the last sequence, and non-finite corrected poses.
   Expected<UpdateOutcome> integrate(const sensor_model::RangeImage& image, const std::optional<geometry::Pose>& corrected = {});
@@ -133,6 +136,7 @@ class MappingCore {
   map::ProbabilisticMap map_;
   map::ScanIntegrator integrator_;
   RobotSpheresFn robot_spheres_;
+  std::vector<map::Sphere> fixed_robot_;
   std::vector<map::Sphere> spheres_;
   std::optional<std::uint64_t> last_sequence_;
   std::uint64_t rejected_ = 0;
