@@ -281,12 +281,10 @@ void OccupancyMap::visit_unknown_visible(const geometry::Pose& T_world_sensor, c
       if (!rays.in_cone(idx)) continue;
       const Eigen::Vector3d dir = R * rays.dir(idx).cast<double>();
       double ray_g = range_g;
-      for (const Sphere& o : options.occluders) {  // first entry into an occluder, in grid units
-        const Eigen::Vector3d oc = (o.center_m - spec_.origin_m) / spec_.voxel_m - g0;
-        const double r = o.radius_m / spec_.voxel_m, along = oc.dot(dir), d2 = oc.squaredNorm() - along * along;
-        if (d2 > r * r || along + r < 0 || oc.squaredNorm() < r * r) continue;  // missed, behind, or holds the sensor
-        ray_g = std::min(ray_g, std::max(0.0, along - std::sqrt(r * r - d2)));
-      }
+      for (const Sphere& o : options.occluders)  // first entry into an occluder, in grid units
+        if (const auto t = geometry::ray_sphere_entry(g0, dir, (o.center_m - spec_.origin_m) / spec_.voxel_m,
+                                                      o.radius_m / spec_.voxel_m))
+          ray_g = std::min(ray_g, *t);
       if (ray_g <= 0.0) continue;
       const Eigen::Vector3d g1 = g0 + dir * ray_g;
       double t0 = 0, t1 = 1;

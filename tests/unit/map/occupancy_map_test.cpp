@@ -218,6 +218,9 @@ TEST(OccupancyMap, OccludersHideWhatLiesBehindThem) {
   // A ball around the sensor (its own housing) hides nothing.
   const std::vector<Sphere> around{{Eigen::Vector3d(0, 0, 0.2), 0.03}};
   EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, around}), all);
+  // Nor does one just behind the sensor (the next link down the arm): every ray leaves it.
+  const std::vector<Sphere> behind{{Eigen::Vector3d(0, 0, 0.155), 0.044}};
+  EXPECT_EQ(m.count_unknown_visible(T, rays, VisibilityOptions{1, -1, behind}), all);
 }
 
 TEST(OccupancyMap, ApplyRefusesWrongBaseAndBadIndicesLeavingMapUnchanged) {

@@ -3,7 +3,9 @@
 // frames: T_world_sensor maps a point in the sensor frame to the world frame.
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace vantage::geometry {
@@ -27,6 +29,19 @@ Pose look_along(const Eigen::Vector3d& position_m, const Eigen::Vector3d& z_axis
 double rotation_angle(const Pose& a, const Pose& b);
 /// Distance in metres between the origins of a and b.
 double translation_distance(const Pose& a, const Pose& b);
+
+/// Where the ray origin + t * dir (dir unit) enters the sphere, t >= 0 in the units given; none when
+/// it misses, leaves away from it, or starts inside it (a body that holds the ray's origin, e.g. the
+/// sensor's own housing, hides nothing).
+inline std::optional<double> ray_sphere_entry(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                              const Eigen::Vector3d& center, double radius) {
+  const Eigen::Vector3d oc = center - origin;
+  const double along = oc.dot(dir), r2 = radius * radius, c2 = oc.squaredNorm();
+  if (c2 <= r2 || along <= 0.0) return std::nullopt;
+  const double d2 = c2 - along * along;  // squared distance of the centre from the ray's line
+  if (d2 > r2) return std::nullopt;
+  return along - std::sqrt(r2 - d2);
+}
 
 /// Indexed triangle mesh in the frame its owner says (usually the world frame).
 struct TriangleMesh {
