@@ -122,12 +122,8 @@ double self_occluded_fraction(const geometry::Pose& T_world_sensor, std::span<co
     const Eigen::Vector3d d = R * d_sensor;
     for (std::size_t i = 0; i < spheres.size(); ++i) {
       if (links[i].frame == kinematics::ArmModel::kNumFrames - 1) continue;
-      const Eigen::Vector3d c = spheres[i].center_m - o;
-      const double rr = spheres[i].radius_m * spheres[i].radius_m;
-      if (c.squaredNorm() <= rr) continue;
-      const double t = c.dot(d);  // nearest approach along the ray
-      if (t <= 0.0 || t - spheres[i].radius_m > range_m) continue;
-      if ((c - t * d).squaredNorm() <= rr) {
+      const auto t = geometry::ray_sphere_entry(o, d, spheres[i].center_m, spheres[i].radius_m);
+      if (t && *t <= range_m) {
         ++blocked;
         break;
       }
@@ -220,6 +216,13 @@ class OptimisticRoutes {
   std::vector<double> dist_;
   std::vector<std::size_t> via_;
 };
+
+// How many of `spheres` the map reports as touching unknown space.
+int unknown_spheres(const map::OccupancyMap& m, std::span<const kinematics::Sphere> spheres) {
+  int n = 0;
+  for (const auto& sp : spheres) n += m.sphere(map::Sphere{sp.center_m, sp.radius_m}) == map::VolumeStatus::kUnknown;
+  return n;
+}
 
 void sort_unique(std::vector<Eigen::Vector3i>& keys) {
   std::sort(keys.begin(), keys.end(),
@@ -345,7 +348,12 @@ bool MotionPlanner::self_occluded(const Joints& goal) const {
   if (settings_.self_occlusion_range_m <= 0.0) return false;
   thread_local std::vector<kinematics::Sphere> spheres;
   checker_.robot().spheres(goal, spheres);
-  return self_occluded_fraction(arm_.forward(goal), spheres, checker_.robot().link_spheres(), sensor_.fov_rad / 4,
+  return self_occluded(goal, spheres);
+}
+
+bool MotionPlanner::self_occluded(const Joints& goal, std::span<const kinematics::Sphere> spheres) const {
+  return settings_.self_occlusion_range_m > 0.0 &&
+         self_occluded_fraction(arm_.forward(goal), spheres, checker_.robot().link_spheres(), sensor_.fov_rad / 4,
                                 settings_.self_occlusion_range_m) > settings_.max_self_occlusion;
 }
 
@@ -718,12 +726,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
     for (const auto& [q, roll] : goals_for_view(views[v], start)) {
       if (checker_.self_collision(q) || checker_.check_config(q, nullptr).status == Status::kOccupied) continue;
-      if (self_occluded(q)) continue;
       checker_.robot().spheres(q, spheres);
-      int unknown = 0;
-      for (const auto& sp : spheres)
-        unknown += checker_.map().sphere(map::Sphere{sp.center_m, sp.radius_m}) == map::VolumeStatus::kUnknown;
-      ev.goals.emplace_back(unknown + 0.1 * (q - start).norm(), q);
+      if (self_occluded(q, spheres)) continue;
+      ev.goals.emplace_back(unknown_spheres(checker_.map(), spheres) + 0.1 * (q - start).norm(), q);
     }
     if (ev.goals.empty()) continue;
     std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
@@ -732,8 +737,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     for (auto& [rank, q] : ev.goals)
       for (const Joints& c : routes.unknown_on_route(q, roadmap_.settings().max_edge_rad, 1, settings_.explore_route_configs)) {
         checker_.robot().spheres(c, spheres);
-        for (const auto& sp : spheres)
-          rank += checker_.map().sphere(map::Sphere{sp.center_m, sp.radius_m}) == map::VolumeStatus::kUnknown;
+        rank += unknown_spheres(checker_.map(), spheres);
       }
     std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     ev.rank = ev.goals.front().first + settings_.explore_view_order_weight * static_cast<double>(v);

@@ -144,7 +144,10 @@ class MotionPlanner {
 
  private:
   std::vector<Joints> finish_path(std::vector<Joints> path) const;
+  // The arm's own links block the view from `goal` (see self_occlusion_range_m); `spheres` are
+  // the robot's at goal when the caller has them.
   bool self_occluded(const Joints& goal) const;
+  bool self_occluded(const Joints& goal, std::span<const kinematics::Sphere> spheres) const;
   // Where a plan starts: `entry` is the measured configuration brought within the joint limits
   // (when within start_tolerance_rad of them), `from` is entry if known free, else the nearest
   // known-free roadmap node within start_tolerance_rad (the path then starts entry -> from).
