@@ -52,16 +52,24 @@ Expected<geometry::Pose> to_pose(const msg::Pose& pose) {
   const Eigen::Quaterniond rotation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized();
   geometry::Pose result = geometry::Pose::Identity();
   result.linear() = rotation.toRotationMatrix();
-  result.translation() = Eigen::Vector3d(pose.position().x(), pose.position().y(), pose.position().z());
+  result.translation() = to_eigen(pose.position());
   return result;
+}
+
+Eigen::Vector3d to_eigen(const msg::Vector3& v) { return {v.x(), v.y(), v.z()}; }
+
+msg::Vector3 to_msg(const Eigen::Vector3d& v) {
+  msg::Vector3 m;
+  m.x(v.x());
+  m.y(v.y());
+  m.z(v.z());
+  return m;
 }
 
 msg::Pose to_msg(const geometry::Pose& pose) {
   const Eigen::Quaterniond q = Eigen::Quaterniond(pose.rotation()).normalized();
   msg::Pose m;
-  m.position().x(pose.translation().x());
-  m.position().y(pose.translation().y());
-  m.position().z(pose.translation().z());
+  m.position(to_msg(Eigen::Vector3d(pose.translation())));
   m.orientation().x(q.x());
   m.orientation().y(q.y());
   m.orientation().z(q.z());

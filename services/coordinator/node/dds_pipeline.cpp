@@ -248,12 +248,7 @@ Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, d
   request.top_k(static_cast<std::uint32_t>(top_k));
   request.time_budget_s(timeout.count());
   if (near_radius_m > 0.0) {
-    const Eigen::Vector3d p = scan.T_world_sensor.translation();
-    msg::Vector3 near;
-    near.x(p.x());
-    near.y(p.y());
-    near.z(p.z());
-    request.near_position_m(near);
+    request.near_position_m(dds::to_msg(Eigen::Vector3d(scan.T_world_sensor.translation())));
     request.near_radius_m(near_radius_m);
   }
   if (auto ok = s.view_requests.write(request); !ok) return std::unexpected(ok.error());

@@ -24,8 +24,8 @@ Expected<std::vector<nbv::SearchTarget>> to_targets(const msg::ViewPlanRequest& 
   out.reserve(request.targets().size());
   for (std::size_t i = 0; i < request.targets().size(); ++i) {
     const auto& t = request.targets()[i];
-    const Eigen::Vector3d p(t.position_m().x(), t.position_m().y(), t.position_m().z());
-    const Eigen::Vector3d n(t.normal().x(), t.normal().y(), t.normal().z());
+    const Eigen::Vector3d p = dds::to_eigen(t.position_m());
+    const Eigen::Vector3d n = dds::to_eigen(t.normal());
     if (!p.allFinite()) return fail(ErrorCode::kInvalidArgument, "target " + std::to_string(i) + ": non-finite position");
     if (!n.allFinite() || std::fabs(n.norm() - 1.0) > 1e-3)
       return fail(ErrorCode::kInvalidArgument, "target " + std::to_string(i) + ": normal is not a unit vector");
@@ -37,11 +37,7 @@ Expected<std::vector<nbv::SearchTarget>> to_targets(const msg::ViewPlanRequest& 
 msg::ViewCandidate to_msg(const nbv::ViewCandidate& c) {
   msg::ViewCandidate m;
   m.T_world_sensor(dds::to_msg(c.T_world_sensor));
-  msg::Vector3 axis;
-  axis.x(c.axis.x());
-  axis.y(c.axis.y());
-  axis.z(c.axis.z());
-  m.viewing_axis(axis);
+  m.viewing_axis(dds::to_msg(c.axis));
   m.roll_free(c.roll_free);
   m.score(c.score);
   m.target_count(c.count);

@@ -16,10 +16,6 @@
 namespace vantage::nbv_node {
 namespace {
 
-Eigen::Vector3d near_position(const msg::ViewPlanRequest& r) {
-  return {r.near_position_m().x(), r.near_position_m().y(), r.near_position_m().z()};
-}
-
 using Clock = std::chrono::steady_clock;
 
 map::GridSpec grid_of(const scene::Workspace& ws) {
@@ -306,7 +302,7 @@ void NbvNode::on_request(msg::ViewPlanRequest&& request) {
     reply(request, msg::kViewPlanBadRequest, fmt::format("near_radius_m {} not in 0..10", request.near_radius_m()), {});
     return;
   }
-  if (request.near_radius_m() > 0.0 && !near_position(request).allFinite()) {
+  if (request.near_radius_m() > 0.0 && !dds::to_eigen(request.near_position_m()).allFinite()) {
     reply(request, msg::kViewPlanBadRequest, "near_position_m is not finite", {});
     return;
   }
@@ -404,7 +400,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   input.map = &replica_.map();
   input.model_points = model_points;
   input.sequence = request.header().scan_sequence();
-  if (request.near_radius_m() > 0.0) input.near = nbv::NearFilter{near_position(request), request.near_radius_m()};
+  if (request.near_radius_m() > 0.0) input.near = nbv::NearFilter{dds::to_eigen(request.near_position_m()), request.near_radius_m()};
   Expected<nbv::PlanResult> result = fail(ErrorCode::kFailed, "not run");
   {
     auto timer = status_.time("nbv");

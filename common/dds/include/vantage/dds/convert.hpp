@@ -43,6 +43,9 @@ Expected<HeaderData> from_msg(const msg::Header& header);
 /// kQuaternionNormTolerance; the result's rotation is exactly orthonormal.
 Expected<geometry::Pose> to_pose(const msg::Pose& pose);
 msg::Pose to_msg(const geometry::Pose& pose);
+/// As they are (validate() checks finiteness).
+Eigen::Vector3d to_eigen(const msg::Vector3& v);
+msg::Vector3 to_msg(const Eigen::Vector3d& v);
 
 Joints to_joints(const std::array<double, 6>& values);
 std::array<double, 6> to_array(const Joints& joints);
