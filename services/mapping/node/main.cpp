@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
       // 1's padded spheres in every configuration (one such scan dropped 6,000 roadmap nodes).
       kinematics::SphereModelSettings with_base;
       with_base.include_base = true;
-      const kinematics::RobotCollisionModel whole(robot::make_arm(setup.robot, setup.file), with_base);
+      const kinematics::RobotCollisionModel whole(robot_model.arm(), with_base);
       std::vector<kinematics::Sphere> at;
       whole.spheres(kinematics::Joints::Zero(), at);
       std::vector<map::Sphere> base;

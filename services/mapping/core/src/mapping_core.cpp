@@ -78,15 +78,12 @@ Expected<UpdateOutcome> MappingCore::seed_free(const std::array<double, 6>& join
   if (!robot_spheres_) return fail(ErrorCode::kFailed, "seed_free: no robot model");
   for (const double q : joints_rad)
     if (!std::isfinite(q)) return fail(ErrorCode::kInvalidArgument, "seed_free: non-finite joint value");
-  for (const auto& s : extra)
-    if (!s.center_m.allFinite() || !std::isfinite(s.radius_m) || s.radius_m < 0.0)
-      return fail(ErrorCode::kInvalidArgument, "seed_free: non-finite or negative sphere");
   spheres_.clear();
   robot_spheres_(joints_rad, spheres_);
   for (auto& sphere : spheres_) sphere.radius_m += settings_.seed_padding_m;
   spheres_.insert(spheres_.end(), extra.begin(), extra.end());
   const auto t0 = Clock::now();
-  auto r = integrator_.seed_free(map_, spheres_, above);
+  auto r = integrator_.seed_free(map_, spheres_, above);  // rejects non-finite or negative spheres
   if (!r) return std::unexpected(r.error());
   UpdateOutcome out;
   out.base_version = r->delta.base_version;
