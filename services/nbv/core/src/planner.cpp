@@ -135,11 +135,16 @@ Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult
   return result;
 }
 
-Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult result) {
-  std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence);
+std::vector<std::uint32_t> NbvPlanner::enabled_positions(const PlanInput& input) const {
   std::vector<std::uint32_t> enabled;
   for (std::uint32_t p = 0; p < space_->position_count(); ++p)
     if (space_->position_enabled(p) && (!input.near || input.near->keeps(space_->position(p)))) enabled.push_back(p);
+  return enabled;
+}
+
+Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult result) {
+  std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence);
+  const std::vector<std::uint32_t> enabled = enabled_positions(input);
   if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
@@ -164,9 +169,7 @@ Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult 
 Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, PlanResult result) {
   if (input.map == nullptr) return fail(ErrorCode::kInvalidArgument, "nbv: information gain needs a map");
   std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence + 1);
-  std::vector<std::uint32_t> enabled;
-  for (std::uint32_t p = 0; p < space_->position_count(); ++p)
-    if (space_->position_enabled(p) && (!input.near || input.near->keeps(space_->position(p)))) enabled.push_back(p);
+  const std::vector<std::uint32_t> enabled = enabled_positions(input);
   if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);

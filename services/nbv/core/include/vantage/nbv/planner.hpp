@@ -98,6 +98,8 @@ class NbvPlanner {
   Expected<PlanResult> plan_information_gain(const PlanInput& input, PlanResult result);
   const OcclusionGrid* grid_for(const map::OccupancyMap* map, double& ms);
   std::vector<std::uint32_t> views_at_center(std::uint32_t position) const;
+  /// The baselines' positions: enabled ones, within input.near when given.
+  std::vector<std::uint32_t> enabled_positions(const PlanInput& input) const;
   /// Fills each candidate's target count (the paper's score) for the baselines, so methods compare.
   void count_targets(const PlanInput& input, std::vector<ViewCandidate>& candidates, PlanResult& result);
 
