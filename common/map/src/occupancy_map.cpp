@@ -198,6 +198,52 @@ VolumeStatus OccupancyMap::spheres(std::span<const Sphere> spheres, const QueryO
   return worst;
 }
 
+void OccupancyMap::unknown_voxels(const Sphere& s, std::vector<std::uint32_t>& indices) const {
+  if (!s.center_m.allFinite() || !std::isfinite(s.radius_m) || s.radius_m < 0.0) return;
+  const double inv = 1.0 / spec_.voxel_m;
+  const Eigen::Vector3d c = (s.center_m - spec_.origin_m) * inv;  // grid units
+  const double r = s.radius_m * inv, r2 = r * r;
+  const Eigen::Vector3d lo_g = c.array() - r, hi_g = c.array() + r;
+  // The grid box, clipped (floor before the cast: a negative corner must not round towards 0).
+  const Eigen::Vector3i lo = Eigen::Vector3i(static_cast<int>(std::floor(std::max(lo_g.x(), -1.0))),
+                                             static_cast<int>(std::floor(std::max(lo_g.y(), -1.0))),
+                                             static_cast<int>(std::floor(std::max(lo_g.z(), -1.0))))
+                                 .cwiseMax(0);
+  const Eigen::Vector3d top = spec_.dims.cast<double>();
+  const Eigen::Vector3i hi = Eigen::Vector3i(static_cast<int>(std::floor(std::min(hi_g.x(), top.x()))),
+                                             static_cast<int>(std::floor(std::min(hi_g.y(), top.y()))),
+                                             static_cast<int>(std::floor(std::min(hi_g.z(), top.z()))))
+                                 .cwiseMin(spec_.dims - Eigen::Vector3i::Ones());
+  if ((lo.array() > hi.array()).any()) return;
+  const auto gap = [](double v, int i) { return std::max({i - v, 0.0, v - (i + 1)}); };  // to the cube [i, i+1)
+  const Eigen::Vector3i blo = lo / kBrick, bhi = hi / kBrick;
+  for (int bz = blo.z(); bz <= bhi.z(); ++bz)
+    for (int by = blo.y(); by <= bhi.y(); ++by)
+      for (int bx = blo.x(); bx <= bhi.x(); ++bx) {
+        if (bricks_[static_cast<std::size_t>(bx + brick_dims_.x() * (by + brick_dims_.y() * bz))].unknown == 0) continue;
+        const int x0 = std::max(lo.x(), bx * kBrick), x1 = std::min(hi.x(), bx * kBrick + kBrick - 1);
+        const int y0 = std::max(lo.y(), by * kBrick), y1 = std::min(hi.y(), by * kBrick + kBrick - 1);
+        const int z0 = std::max(lo.z(), bz * kBrick), z1 = std::min(hi.z(), bz * kBrick + kBrick - 1);
+        for (int z = z0; z <= z1; ++z) {
+          const double dz = gap(c.z(), z);
+          for (int y = y0; y <= y1; ++y) {
+            const double dy = gap(c.y(), y), rest = r2 - dz * dz - dy * dy;
+            if (rest < 0.0) continue;
+            // The row's voxels within sqrt(rest) of the centre along x, each still tested exactly.
+            const double w = std::sqrt(rest);
+            const int xa = std::max(x0, static_cast<int>(std::floor(c.x() - w)) - 1);
+            const int xb = std::min(x1, static_cast<int>(std::floor(c.x() + w)) + 1);
+            const std::uint32_t row = spec_.index({0, y, z});
+            for (int x = xa; x <= xb; ++x) {
+              if (state_[row + static_cast<std::uint32_t>(x)] != kUnknownByte) continue;
+              const double dx = gap(c.x(), x);
+              if (dx * dx <= rest) indices.push_back(row + static_cast<std::uint32_t>(x));
+            }
+          }
+        }
+      }
+}
+
 VolumeStatus OccupancyMap::box(const geometry::Pose& T_world_box, const Eigen::Vector3d& half_extents_m,
                                const QueryOptions& options) const {
   if (!geometry::is_finite(T_world_box) || !half_extents_m.allFinite()) return VolumeStatus::kOccupied;

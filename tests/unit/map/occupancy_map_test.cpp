@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "vantage/map/occupancy_map.hpp"
@@ -94,6 +95,31 @@ TEST(OccupancyMap, SpheresMatchBruteForceOverManySeeds) {
   EXPECT_GT(occupied, 20);
   EXPECT_GT(unknown, 20);
   EXPECT_GT(free, 20);
+}
+
+TEST(OccupancyMap, UnknownVoxelsOfASphereMatchBruteForce) {
+  const GridSpec g = small_grid();
+  std::size_t total = 0;
+  for (std::uint32_t seed = 0; seed < 20; ++seed) {
+    const OccupancyMap m = random_map(seed, g);
+    std::mt19937 rng(seed + 200);
+    std::uniform_real_distribution<double> ux(-0.22, 0.22), uy(-0.12, 0.28), uz(-0.02, 0.46), ur(0.0, 0.12);
+    for (int q = 0; q < 25; ++q) {
+      const Sphere s{{ux(rng), uy(rng), uz(rng)}, ur(rng)};
+      std::vector<std::uint32_t> want;
+      for (std::uint32_t i = 0; i < g.voxel_count(); ++i) {
+        if (m.at_index(i) != Occupancy::kUnknown) continue;
+        const Eigen::Vector3d lo = g.origin_m + g.key(i).cast<double>() * g.voxel_m, hi = lo.array() + g.voxel_m;
+        if ((s.center_m.cwiseMax(lo).cwiseMin(hi) - s.center_m).norm() <= s.radius_m) want.push_back(i);
+      }
+      std::vector<std::uint32_t> got;
+      m.unknown_voxels(s, got);
+      std::sort(got.begin(), got.end());
+      ASSERT_EQ(got, want) << "seed " << seed << " query " << q;
+      total += want.size();
+    }
+  }
+  EXPECT_GT(total, 1000u);  // the cases do find unknown voxels
 }
 
 TEST(OccupancyMap, SphereSetIsTheWorstOfItsSpheres) {

@@ -66,8 +66,8 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
     q = e.path.back();
     h.scan_at(q);
     const auto st = h.roadmap.stats();
-    std::printf("exploration scan %d: gain %.1f (%zu unknown items seen), %zu nodes, %zu waiting, update %.1f ms\n",
-                scans + 1, e.gain, e.gain_items, st.nodes, st.waiting, h.last_update_s * 1e3);
+    std::printf("exploration scan %d: gain %.1f (%zu unknown items seen), %zu nodes, %zu waiting, update %.1f ms, planned in %.2f s (%s)\n",
+                scans + 1, e.gain, e.gain_items, st.nodes, st.waiting, h.last_update_s * 1e3, e.seconds, e.reason.c_str());
     plan = h.planner.plan_to_views(q, views);
     if (plan.status == PlanStatus::kOk) break;
   }

@@ -74,10 +74,8 @@ namespace {
 // checker's conservative test, voxel by voxel), appended to `voxels` unsorted; and per link the
 // centre of those spheres, appended to `look_targets`: where the sensor should look.
 void add_unknown(const map::OccupancyMap& m, std::span<const kinematics::Sphere> spheres,
-                 std::span<const kinematics::LinkSphere> links, std::vector<Eigen::Vector3i>& voxels,
+                 std::span<const kinematics::LinkSphere> links, std::vector<std::uint32_t>& voxels,
                  std::vector<Eigen::Vector3d>& look_targets) {
-  const auto& spec = m.spec();
-  const double h = 0.5 * spec.voxel_m;
   std::array<Eigen::Vector3d, kinematics::ArmModel::kNumFrames> sum;
   std::array<int, kinematics::ArmModel::kNumFrames> count{};
   for (auto& x : sum) x.setZero();
@@ -87,16 +85,7 @@ void add_unknown(const map::OccupancyMap& m, std::span<const kinematics::Sphere>
     const auto f = static_cast<std::size_t>(links[i].frame);
     sum[f] += sp.center_m;
     ++count[f];
-    const Eigen::Vector3i lo = spec.key_at(sp.center_m - Eigen::Vector3d::Constant(sp.radius_m));
-    const Eigen::Vector3i hi = spec.key_at(sp.center_m + Eigen::Vector3d::Constant(sp.radius_m));
-    for (int z = lo.z(); z <= hi.z(); ++z)
-      for (int y = lo.y(); y <= hi.y(); ++y)
-        for (int x = lo.x(); x <= hi.x(); ++x) {
-          const Eigen::Vector3i key(x, y, z);
-          if (!spec.contains(key) || m.at_key(key) != map::Occupancy::kUnknown) continue;
-          const Eigen::Vector3d d = ((spec.center(key) - sp.center_m).cwiseAbs().array() - h).max(0.0).matrix();
-          if (d.squaredNorm() <= sp.radius_m * sp.radius_m) voxels.push_back(key);
-        }
+    m.unknown_voxels(map::Sphere{sp.center_m, sp.radius_m}, voxels);
   }
   for (std::size_t f = 0; f < sum.size(); ++f)
     if (count[f] > 0) look_targets.push_back(sum[f] / count[f]);
@@ -224,11 +213,31 @@ int unknown_spheres(const map::OccupancyMap& m, std::span<const kinematics::Sphe
   return n;
 }
 
-void sort_unique(std::vector<Eigen::Vector3i>& keys) {
-  std::sort(keys.begin(), keys.end(),
-            [](const auto& a, const auto& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); });
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-}
+// A set of the grid's voxels, one bit each (2 MB for 256^3): it de-duplicates the voxels one goal
+// and its route touch in linear time (sorting them took most of the exploration time of the large
+// arm: 0.3-0.7 s for 10^7 voxels).
+class VoxelSet {
+ public:
+  explicit VoxelSet(std::size_t voxel_count) : bits_((voxel_count + 63) / 64, 0) {}
+  /// Keeps those of `indices` that were not in the set (in order, each once) and adds them.
+  void insert_new(std::vector<std::uint32_t>& indices) {
+    std::size_t kept = 0;
+    for (const std::uint32_t i : indices) {
+      std::uint64_t& word = bits_[i >> 6];
+      const std::uint64_t bit = std::uint64_t{1} << (i & 63);
+      if (word & bit) continue;
+      word |= bit;
+      indices[kept++] = i;
+    }
+    indices.resize(kept);
+  }
+  void erase(std::span<const std::uint32_t> indices) {
+    for (const std::uint32_t i : indices) bits_[i >> 6] &= ~(std::uint64_t{1} << (i & 63));
+  }
+
+ private:
+  std::vector<std::uint64_t> bits_;
+};
 
 Joints to_joints(const ob::State* s) {
   const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
@@ -663,7 +672,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // spread over its goals and their voxels: seeing all of one goal's unknown voxels frees it), and
   // the unknown voxel that keeps each waiting sample or edge of the roadmap waiting.
   const auto& spec = checker_.map().spec();
-  std::vector<std::pair<Eigen::Vector3i, float>> weighted;
+  std::vector<std::pair<std::uint32_t, float>> weighted;  // (voxel index, weight)
   std::vector<int> comp;
   std::vector<std::size_t> sizes;
   roadmap_.components(comp, sizes);
@@ -671,7 +680,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   std::vector<char> start_comp(sizes.size(), 0);
   for (std::size_t n : reach) start_comp[static_cast<std::size_t>(comp[n])] = 1;
   auto add_point = [&](const Eigen::Vector3f& p, double w) {
-    weighted.emplace_back(spec.key_at(p.cast<double>()), static_cast<float>(w * settings_.cspace_weight));
+    const Eigen::Vector3i key = spec.key_at(p.cast<double>());
+    if (spec.contains(key)) weighted.emplace_back(spec.index(key), static_cast<float>(w * settings_.cspace_weight));
   };
   for (std::size_t i = 0; i < roadmap_.sample_count(); ++i) {
     if (roadmap_.sample_state(i) != SampleState::kWaiting) continue;
@@ -704,7 +714,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // that proportionally less.
   const std::size_t view_limit = std::min(views.size(), settings_.explore_views);
   std::vector<kinematics::Sphere> spheres;
-  std::vector<Eigen::Vector3i> goal_voxels;
+  std::vector<std::uint32_t> goal_voxels;
+  VoxelSet goal_voxel_set(spec.voxel_count());
   // Where the sensor should look: per goal and link, the centre of the link's spheres that touch
   // unknown space. Exploration views aimed at them join the candidates below: the roadmap's
   // reachable nodes rarely look at the space the arm is about to need (beside and behind the sensor).
@@ -745,6 +756,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
   if (ranked.size() > view_limit) ranked.resize(view_limit);
+  const auto t_ranked = Clock::now();
   const auto weigh_deadline = after(0.45);
   for (std::size_t r = 0; r < ranked.size() && Clock::now() < weigh_deadline; ++r) {
     const auto& goals = ranked[r].goals;
@@ -765,7 +777,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         checker_.robot().spheres(q, spheres);
         add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
       }
-      sort_unique(goal_voxels);
+      goal_voxel_set.insert_new(goal_voxels);
+      goal_voxel_set.erase(goal_voxels);
       if (goal_voxels.empty()) continue;
       const double u = static_cast<double>(goal_voxels.size());
       const double w = view_w * std::min(1.0, settings_.focus_voxels / u) / (static_cast<double>(goals.size()) * u);
@@ -774,17 +787,19 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   map::VoxelWeights weights;
   if (!weighted.empty()) {
-    Eigen::Vector3i lo = weighted.front().first, hi = lo;
-    for (const auto& [k, w] : weighted) {
+    Eigen::Vector3i lo = spec.key(weighted.front().first), hi = lo;
+    for (const auto& [i, w] : weighted) {
+      const Eigen::Vector3i k = spec.key(i);
       lo = lo.cwiseMin(k);
       hi = hi.cwiseMax(k);
     }
     weights.lo = lo;
     weights.dims = hi - lo + Eigen::Vector3i::Ones();
     weights.weight.assign(static_cast<std::size_t>(weights.dims.prod()), 0.0f);
-    for (const auto& [k, w] : weighted) weights.weight[weights.offset(k)] += w;
+    for (const auto& [i, w] : weighted) weights.weight[weights.offset(spec.key(i))] += w;
   }
 
+  const auto t_weighed = Clock::now();
   // Candidate configurations: reachable nodes (a seeded subset when many), and views from the
   // sensor's place aimed at the look targets that a straight known-free motion reaches.
   std::vector<std::size_t> reach_subset = reach;
@@ -848,6 +863,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       }
     }
   }
+  const auto t_aimed = Clock::now();
   const geometry::Pose T_start = arm_.forward(start);
   struct Scored {
     std::size_t index;  // into cand
@@ -882,10 +898,18 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     if (gain > 0.0) scored.push_back({ci, gain, seen});
   }
   std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
+  const auto t_scored = Clock::now();
+  // Where the time went, for the log: the phases' shares of the budget are tuned from it.
+  const auto phases = [&] {
+    const auto s = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    return fmt::format("ranked {} views {:.2f} s, weights {:.2f} s, aimed {:.2f} s, scored {:.2f} s, path {:.2f} s",
+                       ranked.size(), s(t0, t_ranked), s(t_ranked, t_weighed), s(t_weighed, t_aimed),
+                       s(t_aimed, t_scored), s(t_scored, Clock::now()));
+  };
   for (const auto& s : scored) {
     if (Clock::now() > deadline) {
       plan.status = PlanStatus::kTimeout;
-      plan.reason = "time budget spent while planning to the exploration view";
+      plan.reason = "time budget spent while planning to the exploration view; " + phases();
       return done(plan);
     }
     const Candidate& c = cand[s.index];
@@ -900,6 +924,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     plan.reason = fmt::format("exploration view, gain {:.1f}: {} of {} candidates aimed at {} unknown places{}", s.gain,
                               cand.size() - reach_subset.size(), cand.size(), look_targets.size(),
                               c.node ? "" : " (this one aimed)");
+    plan.reason += "; " + phases();
     plan.gain = s.gain;
     plan.gain_items = s.seen;
     if (entry != start) path.insert(path.begin(), entry);
@@ -909,7 +934,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   if (scoring_timed_out) {
     plan.status = PlanStatus::kTimeout;
-    plan.reason = "time budget spent while scoring exploration views";
+    plan.reason = "time budget spent while scoring exploration views; " + phases();
     return done(plan);
   }
   plan.status = PlanStatus::kNothingToExplore;

@@ -84,6 +84,9 @@ class OccupancyMap {
   VolumeStatus sphere(const Sphere& s, const QueryOptions& options = {}) const {
     return spheres(std::span<const Sphere>(&s, 1), options);
   }
+  /// Appends to `indices` (linear, GridSpec::index) the unknown voxels inside the grid whose cube
+  /// intersects the sphere (the test of spheres(), voxel by voxel; in brick order, unsorted).
+  void unknown_voxels(const Sphere& s, std::vector<std::uint32_t>& indices) const;
   /// Voxels whose cube may intersect the oriented box T_world_box * [-h, h] (separating-axis test
   /// on the box's and the grid's axes: conservative, never misses a touching voxel).
   VolumeStatus box(const geometry::Pose& T_world_box, const Eigen::Vector3d& half_extents_m,
