@@ -229,7 +229,10 @@ int main(int argc, char** argv) {
     stop_all(just_coordinator, std::chrono::seconds(3));
     children[*coordinator] = just_coordinator[0];
   }
-  stop_all(children, std::chrono::seconds(4));
+  // A run that ended by itself waits for the services' outputs (the registration's mesh of a large
+  // model takes a few seconds); one stopped by a signal or a failure is stopped within 5 s.
+  const bool finished = !early_exit && g_signal == 0;
+  stop_all(children, finished ? std::chrono::seconds(20) : std::chrono::seconds(4));
 
   bool clean = !early_exit;
   std::ofstream processes(out_dir / "processes.json");

@@ -155,6 +155,7 @@ Expected<geometry::TriangleMesh> build_mesh(std::span<const ModelPoint> points, 
     poisson.setDepth(s.poisson_depth);
     poisson.setSamplesPerNode(static_cast<float>(s.poisson_samples_per_node));
     poisson.setManifold(true);
+    poisson.setThreads(0);  // all cores (it runs at shutdown, when the pipeline is idle): 3.0 -> 1.6 s for the chair
     poisson.setInputCloud(cloud);
     poisson.reconstruct(pm);
   } else {
