@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <expected>
 #include <limits>
@@ -23,6 +24,8 @@
 #include <optional>
 #include <queue>
 #include <tuple>
+
+#include "parallel.hpp"
 
 namespace vantage::motion {
 
@@ -730,30 +733,36 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     std::size_t v;
     std::vector<std::pair<double, Joints>> goals;  // (rank, q), best first
   };
-  std::vector<ExploreView> ranked;
-  for (std::size_t v = 0; v < std::min(views.size(), settings_.explore_views_ranked); ++v) {
-    if (Clock::now() > rank_deadline) break;
-    if (!geometry::is_finite(views[v].T_world_sensor)) continue;
+  // Views are independent: ranked on two threads, each into its own slot (same result either way).
+  const bool two_threads = settings_.threads > 1 && checker_.concurrent();
+  std::vector<std::optional<ExploreView>> rank_slots(std::min(views.size(), settings_.explore_views_ranked));
+  detail::parallel_for(rank_slots.size(), two_threads, [&](std::size_t v) {
+    if (Clock::now() > rank_deadline) return;
+    if (!geometry::is_finite(views[v].T_world_sensor)) return;
+    thread_local std::vector<kinematics::Sphere> sp;
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
     for (const auto& [q, roll] : goals_for_view(views[v], start)) {
       if (checker_.self_collision(q) || checker_.check_config(q, nullptr).status == Status::kOccupied) continue;
-      checker_.robot().spheres(q, spheres);
-      if (self_occluded(q, spheres)) continue;
-      ev.goals.emplace_back(unknown_spheres(checker_.map(), spheres) + 0.1 * (q - start).norm(), q);
+      checker_.robot().spheres(q, sp);
+      if (self_occluded(q, sp)) continue;
+      ev.goals.emplace_back(unknown_spheres(checker_.map(), sp) + 0.1 * (q - start).norm(), q);
     }
-    if (ev.goals.empty()) continue;
+    if (ev.goals.empty()) return;
     std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     if (ev.goals.size() > settings_.explore_goals_per_view) ev.goals.resize(settings_.explore_goals_per_view);
     // The way there counts too: unknown spheres at the unknown configurations of its route.
     for (auto& [rank, q] : ev.goals)
       for (const Joints& c : routes.unknown_on_route(q, roadmap_.settings().max_edge_rad, 1, settings_.explore_route_configs)) {
-        checker_.robot().spheres(c, spheres);
-        rank += unknown_spheres(checker_.map(), spheres);
+        checker_.robot().spheres(c, sp);
+        rank += unknown_spheres(checker_.map(), sp);
       }
     std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     ev.rank = ev.goals.front().first + settings_.explore_view_order_weight * static_cast<double>(v);
-    ranked.push_back(std::move(ev));
-  }
+    rank_slots[v] = std::move(ev);
+  });
+  std::vector<ExploreView> ranked;
+  for (auto& slot : rank_slots)
+    if (slot) ranked.push_back(std::move(*slot));
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
   if (ranked.size() > view_limit) ranked.resize(view_limit);
   const auto t_ranked = Clock::now();
@@ -870,33 +879,37 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     double gain;
     std::size_t seen;
   };
-  std::vector<Scored> scored;
-  std::vector<map::Sphere> occluders;
-  bool scoring_timed_out = false;
-  for (std::size_t ci = 0; ci < cand.size(); ++ci) {
+  // Candidates are independent too: scored on two threads, each into its own slot.
+  std::vector<std::optional<Scored>> score_slots(cand.size());
+  std::atomic<bool> scoring_timed_out{false};
+  detail::parallel_for(cand.size(), two_threads, [&](std::size_t ci) {
     if (Clock::now() > score_deadline) {
       scoring_timed_out = true;
-      break;
+      return;
     }
     const geometry::Pose T = arm_.forward(cand[ci].q);
     if (geometry::translation_distance(T, T_start) < settings_.min_view_change_m &&
         geometry::rotation_angle(T, T_start) < settings_.min_view_change_rad)
-      continue;  // the scan there would repeat the last one
+      return;  // the scan there would repeat the last one
     map::VisibilityOptions vis;
     vis.ray_stride = settings_.visibility_ray_stride;
     vis.max_range_m = settings_.visibility_range_m;
     // The arm's own links hide what lies behind them (the sensor's body is left out, and so is
     // any sphere that holds the sensor: the rays leave through its window).
-    checker_.robot().spheres(cand[ci].q, spheres);
+    thread_local std::vector<kinematics::Sphere> sp;
+    thread_local std::vector<map::Sphere> occluders;
+    checker_.robot().spheres(cand[ci].q, sp);
     occluders.clear();
-    for (std::size_t i = 0; i < spheres.size(); ++i)
-      if (link_spheres[i].frame < kinematics::ArmModel::kNumFrames - 1) occluders.push_back({spheres[i].center_m, spheres[i].radius_m});
+    for (std::size_t i = 0; i < sp.size(); ++i)
+      if (link_spheres[i].frame < kinematics::ArmModel::kNumFrames - 1) occluders.push_back({sp[i].center_m, sp[i].radius_m});
     vis.occluders = occluders;
     const map::WeightedVisibility seen_from = checker_.map().weighted_unknown_visible(T, *rays_, vis, weights);
     const double gain = seen_from.gain + settings_.unknown_voxel_weight * static_cast<double>(seen_from.unknown_seen);
-    const std::size_t seen = seen_from.weighted_seen;
-    if (gain > 0.0) scored.push_back({ci, gain, seen});
-  }
+    if (gain > 0.0) score_slots[ci] = Scored{ci, gain, seen_from.weighted_seen};
+  });
+  std::vector<Scored> scored;
+  for (const auto& slot : score_slots)
+    if (slot) scored.push_back(*slot);
   std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
   const auto t_scored = Clock::now();
   // Where the time went, for the log: the phases' shares of the budget are tuned from it.

@@ -12,6 +12,8 @@
 #include <system_error>
 #include <thread>
 
+#include "parallel.hpp"
+
 namespace vantage::motion {
 
 std::string_view to_string(QueryFailure failure) {
@@ -255,27 +257,12 @@ struct Roadmap::Impl {
   };
   std::vector<Checked> checked;  // per queue slot; capacity reused across rounds
 
-  // Runs fn(slot) for slot in [0, n), on two threads when allowed and the work is worth a thread
-  // (the checks cost 0.05-1 ms each; a thread start ~0.05 ms). fn must only touch its own slot.
+  // Runs fn(slot) for slot in [0, n), on two threads when allowed (the checks cost 0.05-1 ms each;
+  // a thread start ~0.05 ms). fn must only touch its own slot.
   template <class Fn>
   void run_parallel(std::size_t n, Fn&& fn) {
     if (checked.size() < n) checked.resize(n);
-    const bool two = settings.threads > 1 && checker.concurrent() && n >= 4 && std::thread::hardware_concurrency() > 1;
-    if (!two) {
-      for (std::size_t k = 0; k < n; ++k) fn(k);
-      return;
-    }
-    std::atomic<std::size_t> next{0};
-    auto loop = [&] {
-      for (std::size_t k; (k = next.fetch_add(1, std::memory_order_relaxed)) < n;) fn(k);
-    };
-    std::thread helper;
-    try {
-      helper = std::thread(loop);
-    } catch (const std::system_error&) {  // no thread to be had: all on this one
-    }
-    loop();
-    if (helper.joinable()) helper.join();
+    detail::parallel_for(n, settings.threads > 1 && checker.concurrent(), fn);
   }
 
   void compute_sample(std::uint32_t i, Checked& c) const {

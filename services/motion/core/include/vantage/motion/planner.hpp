@@ -82,6 +82,9 @@ struct PlannerSettings {
   double explore_unknown_cost_rad = 1.0;
   std::size_t explore_route_configs = 6;
   int explore_wrist_steps = 12;             ///< aimed views: wrist grid per joint (4, 5, 6) over its range
+  /// Exploration ranks views and scores candidates on this many threads (1 or 2) when the
+  /// checker allows concurrent calls.
+  std::size_t threads = 2;
   double focus_voxels = 100.0;         ///< goals with more unknown voxels left than this weigh less
   double view_weight = 100.0;           ///< a requested view whose goals' unknown voxels are all seen (first view)
   double cspace_weight = 0.1;           ///< scale of the waiting samples' and edges' weights (1 .. ~10 each)
