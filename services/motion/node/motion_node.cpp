@@ -244,7 +244,8 @@ void MotionNode::answer(const msg::PlanRequest& request) {
               plan.path.size(), plan.length_rad,
               plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items); {}", plan.gain, plan.gain_items, plan.reason) : "");
   } else {
-    log->info("request {}: {}: {}", request.request_id(), motion::to_string(plan.status), plan.reason);
+    log->info("request {}: {} after {:.3f} s, {} candidates: {}", request.request_id(), motion::to_string(plan.status),
+              plan.seconds, request.goals().size(), plan.reason);
     // The reply's reasons are cut to fit the message: the log keeps the first candidates' whole.
     for (std::size_t c = 0; c < plan.candidates.size() && c < 3; ++c)
       log->info("  view {}: {}", plan.candidates[c].view_index, plan.candidates[c].reason);

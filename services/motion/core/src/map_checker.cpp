@@ -267,6 +267,18 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
   return Status::kFree;
 }
 
+MapChecker::SphereCounts MapChecker::count_spheres(std::span<const kinematics::Sphere> spheres) const {
+  SphereCounts n;
+  for (const auto& s : spheres) {
+    BrickId brick = kNoBrick;
+    Eigen::Vector3f point;
+    const Status st = sphere_status(map::Sphere{s.center_m, s.radius_m}, brick, point);
+    n.unknown += st == Status::kUnknown;
+    n.occupied += st == Status::kOccupied;
+  }
+  return n;
+}
+
 std::string MapChecker::explain_config(const Joints& q) const {
   std::vector<kinematics::Sphere> spheres;
   robot_.spheres(q, spheres);

@@ -209,13 +209,6 @@ class OptimisticRoutes {
   std::vector<std::size_t> via_;
 };
 
-// How many of `spheres` the map reports as touching unknown space.
-int unknown_spheres(const map::OccupancyMap& m, std::span<const kinematics::Sphere> spheres) {
-  int n = 0;
-  for (const auto& sp : spheres) n += m.sphere(map::Sphere{sp.center_m, sp.radius_m}) == map::VolumeStatus::kUnknown;
-  return n;
-}
-
 // A set of the grid's voxels, one bit each (2 MB for 256^3): it de-duplicates the voxels one goal
 // and its route touch in linear time (sorting them took most of the exploration time of the large
 // arm: 0.3-0.7 s for 10^7 voxels).
@@ -742,10 +735,11 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     thread_local std::vector<kinematics::Sphere> sp;
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
     for (const auto& [q, roll] : goals_for_view(views[v], start)) {
-      if (checker_.self_collision(q) || checker_.check_config(q, nullptr).status == Status::kOccupied) continue;
+      if (checker_.self_collision(q)) continue;
       checker_.robot().spheres(q, sp);
-      if (self_occluded(q, sp)) continue;
-      ev.goals.emplace_back(unknown_spheres(checker_.map(), sp) + 0.1 * (q - start).norm(), q);
+      const auto n = checker_.count_spheres(sp);
+      if (n.occupied > 0 || self_occluded(q, sp)) continue;
+      ev.goals.emplace_back(n.unknown + 0.1 * (q - start).norm(), q);
     }
     if (ev.goals.empty()) return;
     std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
@@ -754,7 +748,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     for (auto& [rank, q] : ev.goals)
       for (const Joints& c : routes.unknown_on_route(q, roadmap_.settings().max_edge_rad, 1, settings_.explore_route_configs)) {
         checker_.robot().spheres(c, sp);
-        rank += unknown_spheres(checker_.map(), sp);
+        rank += checker_.count_spheres(sp).unknown;
       }
     std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     ev.rank = ev.goals.front().first + settings_.explore_view_order_weight * static_cast<double>(v);

@@ -55,6 +55,12 @@ class MapChecker final : public WorkspaceChecker {
   /// spheres that touch unknown / occupied space and one blocking voxel, e.g.
   /// "frame 3: 2 unknown at (0.12 0.30 0.41); frame 5: 1 occupied at (...)"; "free" when none.
   std::string explain_config(const Joints& q) const;
+  /// How many of the robot's spheres at `spheres` (from robot().spheres) touch unknown space and
+  /// how many occupied space: every sphere tested (check_config stops at the first non-free).
+  struct SphereCounts {
+    int unknown = 0, occupied = 0;
+  };
+  SphereCounts count_spheres(std::span<const kinematics::Sphere> spheres) const;
   /// Counters since construction (benchmarks).
   std::size_t configs_checked() const { return configs_checked_; }
 
