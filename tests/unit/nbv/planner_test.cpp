@@ -93,6 +93,36 @@ TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
   }
 }
 
+TEST_F(PlannerFixture, ASecondRequestOnTheSameInputsReusesTheSearchWithTheSameAnswer) {
+  // The coordinator's near-view request follows a full one on the same scan: the search is
+  // reused (no normals estimated again), and the answer equals a fresh planner's.
+  const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
+  NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
+  auto full = planner.plan(in);
+  ASSERT_TRUE(full.has_value()) << full.error().message;
+  EXPECT_GT(full->normals.pca + full->normals.fallback, 0U);
+  in.near = NearFilter{sensor, 0.3};
+  auto near = planner.plan(in);
+  ASSERT_TRUE(near.has_value()) << near.error().message;
+  EXPECT_EQ(near->normals_ms, 0.0);  // not estimated again
+  EXPECT_EQ(near->search.occlusion_rays, full->search.occlusion_rays);
+  NbvPlanner fresh(center(), spec, settings(Method::kTargetCones));
+  auto want = fresh.plan(in);
+  ASSERT_TRUE(want.has_value());
+  ASSERT_FALSE(want->candidates.empty());
+  ASSERT_EQ(near->candidates.size(), want->candidates.size());
+  for (std::size_t i = 0; i < want->candidates.size(); ++i) {
+    EXPECT_EQ(near->candidates[i].viewpoint, want->candidates[i].viewpoint);
+    EXPECT_EQ(near->candidates[i].count, want->candidates[i].count);
+  }
+  // A changed model is a new search.
+  in.model_points = in.model_points.first(in.model_points.size() - 1);
+  auto changed = planner.plan(in);
+  ASSERT_TRUE(changed.has_value());
+  EXPECT_GT(changed->normals_ms, 0.0);
+}
+
 TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   NbvPlanner random(center(), spec, settings(Method::kRandom));
   PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3, {}};

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <random>
 #include <string>
+#include <tuple>
 
 #include "vantage/map/occupancy_map.hpp"
 
@@ -110,25 +111,70 @@ Expected<PlanResult> NbvPlanner::plan(const PlanInput& input, Method method) {
   return r;
 }
 
-Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult result) {
-  std::vector<SearchTarget> st;
-  std::vector<Eigen::Vector3d> target_points;
-  if (!input.given_targets.empty()) {
-    st.assign(input.given_targets.begin(), input.given_targets.end());
-  } else {
-    const auto tn = Clock::now();
-    const PointIndex model({input.model_points.begin(), input.model_points.end()});
-    result.normals = estimate_normals(input.targets, model, settings_.normals);
-    result.normals_ms = ms_since(tn);
-    st.reserve(input.targets.size());
-    for (const Target& t : input.targets) st.push_back({t.position_m, t.normal});
+namespace {
+
+// FNV-1a over the bytes of the search's inputs: equal keys mean the same targets, model and map.
+struct Fnv {
+  std::uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
   }
-  for (const SearchTarget& t : st) target_points.push_back(t.position_m);
-  result.targets_used = st.size();
-  const OcclusionGrid* grid = grid_for(input.map, result.grid_ms);
-  auto stats = search_->run(st, grid, counts_);
-  if (!stats) return std::unexpected(stats.error());
-  result.search = *stats;
+  template <class T>
+  void value(const T& v) { bytes(&v, sizeof v); }
+};
+
+}  // namespace
+
+Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult result) {
+  Fnv key;
+  for (const Target& t : input.targets) {
+    key.value(t.kind);
+    for (const auto* v : {&t.position_m, &t.surface_m, &t.other_end_m, &t.sensor_origin_m}) key.bytes(v->data(), 3 * sizeof(double));
+  }
+  for (const SearchTarget& t : input.given_targets) {
+    key.bytes(t.position_m.data(), 3 * sizeof(double));
+    key.bytes(t.normal.data(), 3 * sizeof(double));
+  }
+  key.bytes(input.model_points.data(), input.model_points.size() * sizeof(Eigen::Vector3f));
+  key.value(input.map);
+  key.value(input.map != nullptr ? input.map->version() : 0);
+  key.value(input.targets.size());
+  key.value(input.given_targets.size());
+  SearchCache& cache = search_cache_;
+  if (cache.valid && cache.key == key.h && cache.normals.size() == input.targets.size()) {
+    for (std::size_t i = 0; i < input.targets.size(); ++i)
+      std::tie(input.targets[i].normal, input.targets[i].normal_from_pca) = cache.normals[i];
+    result.normals = cache.normal_stats;
+    result.search = cache.stats;
+  } else {
+    cache.valid = false;
+    std::vector<SearchTarget>& st = cache.targets;
+    st.clear();
+    if (!input.given_targets.empty()) {
+      st.assign(input.given_targets.begin(), input.given_targets.end());
+    } else {
+      const auto tn = Clock::now();
+      const PointIndex model({input.model_points.begin(), input.model_points.end()});
+      result.normals = estimate_normals(input.targets, model, settings_.normals);
+      result.normals_ms = ms_since(tn);
+      st.reserve(input.targets.size());
+      for (const Target& t : input.targets) st.push_back({t.position_m, t.normal});
+    }
+    const OcclusionGrid* grid = grid_for(input.map, result.grid_ms);
+    auto stats = search_->run(st, grid, counts_);
+    if (!stats) return std::unexpected(stats.error());
+    result.search = *stats;
+    cache.normals.clear();
+    for (const Target& t : input.targets) cache.normals.emplace_back(t.normal, t.normal_from_pca);
+    cache.normal_stats = result.normals;
+    cache.stats = *stats;
+    cache.key = key.h;
+    cache.valid = true;
+  }
+  std::vector<Eigen::Vector3d> target_points;
+  for (const SearchTarget& t : cache.targets) target_points.push_back(t.position_m);
+  result.targets_used = cache.targets.size();
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
   result.candidates = select_top(*space_, counts_, input.model_points.empty() ? nullptr : &overlap, settings_.overlap,
                                  settings_.selection, &result.selection, input.near);

@@ -83,8 +83,12 @@ class NbvPlanner {
   /// Disable positions outside `box` (e.g. the workspace, or above the table only).
   /// Candidates returned per plan (>= 1).
   void set_top_k(int top_k) { settings_.selection.top_k = top_k; }
-  void restrict_positions(const Eigen::AlignedBox3d& box) { space_->restrict_positions(box); }
+  void restrict_positions(const Eigen::AlignedBox3d& box) {
+    space_->restrict_positions(box);
+    search_cache_.valid = false;
+  }
   std::uint32_t restrict_positions(const std::function<bool(const geometry::Pose&)>& keep) {
+    search_cache_.valid = false;
     return space_->restrict_positions(keep);
   }
 
@@ -113,6 +117,16 @@ class NbvPlanner {
   const map::OccupancyMap* grid_map_ = nullptr;
   bool grid_valid_ = false;
   std::vector<std::uint32_t> counts_;
+  // The last target-cone search, for a request on the same inputs (the coordinator's near-view
+  // request, which differs only in the selection): counts_ then still holds its result.
+  struct SearchCache {
+    bool valid = false;
+    std::uint64_t key = 0;                 // hash of targets, given targets, model points, map version
+    std::vector<SearchTarget> targets;     // with their estimated normals
+    std::vector<std::pair<Eigen::Vector3d, bool>> normals;  // per input target: normal, from PCA
+    NormalStats normal_stats;
+    SearchStats stats;
+  } search_cache_;
 };
 
 }  // namespace vantage::nbv
