@@ -202,8 +202,9 @@ void MotionNode::answer(const msg::PlanRequest& request) {
   motion::Plan plan;
   {
     auto timer = status_.time("plan");
-    plan = request.mode() == msg::kPlanExplore ? planner_.plan_exploration(start, goals)
-                                                : planner_.plan_to_views(start, goals);
+    // The request's budget caps the planner's own (a second-choice request may get less).
+    plan = request.mode() == msg::kPlanExplore ? planner_.plan_exploration(start, goals, request.time_budget_s())
+                                                : planner_.plan_to_views(start, goals, request.time_budget_s());
   }
   msg::PlanResult result;
   result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));

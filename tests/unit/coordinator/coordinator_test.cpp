@@ -22,6 +22,7 @@ class ScriptedPipeline : public Pipeline {
   std::deque<MotionOutcome> motions;
   int scans = 0, scan_timeouts = 0, explore_calls = 0;
   std::vector<std::size_t> candidates_offered;  // per plan_to_views call
+  std::vector<double> plan_budgets_s;           // per plan_to_views call
   bool stop = false;
 
   Expected<Joints> joints(Seconds) override { return Joints{}; }
@@ -50,8 +51,10 @@ class ScriptedPipeline : public Pipeline {
     views.pop_front();
     return v;
   }
-  Expected<MotionPlan> plan_to_views(const Joints&, const std::vector<ViewCandidate>& c, std::uint64_t, Seconds) override {
+  Expected<MotionPlan> plan_to_views(const Joints&, const std::vector<ViewCandidate>& c, std::uint64_t,
+                                     Seconds budget) override {
     candidates_offered.push_back(c.size());
+    plan_budgets_s.push_back(budget.count());
     if (c.empty()) return fail(ErrorCode::kFailed, "no candidates");
     auto p = model_plans.front();
     model_plans.pop_front();
@@ -153,6 +156,10 @@ TEST(Coordinator, TriesViewsNearTheSensorBeforeExploring) {
   EXPECT_TRUE(run.iterations[0].T_world_view.isApprox(near_view));
   EXPECT_NE(run.iterations[0].note.find("best views unreachable: a view within 0.25 m"), std::string::npos)
       << run.iterations[0].note;
+  // The second-choice request gets its own, smaller planning budget.
+  ASSERT_EQ(p.plan_budgets_s.size(), 2u);
+  EXPECT_EQ(p.plan_budgets_s[0], CoordinatorSettings{}.plan_timeout_s);
+  EXPECT_EQ(p.plan_budgets_s[1], CoordinatorSettings{}.near_plan_budget_s);
   // Off: straight to exploration.
   ScriptedPipeline q;
   q.views = {view_plan(50, 0.3), view_plan(0, 0.9)};

@@ -168,12 +168,10 @@ RunRecord Coordinator::run() {
     // Modelling phase: the first reachable candidate; else exploration.
     state_ = State::kPlanModelling;
     // Path search is every plan request of the iteration: a failed modelling attempt counts too.
-    const auto plan_modelling = [&](const std::vector<ViewCandidate>& candidates) {
+    const auto plan_modelling = [&](const std::vector<ViewCandidate>& candidates, Seconds budget) {
       Expected<MotionPlan> p = fail(ErrorCode::kFailed, "no view candidates");
       if (candidates.empty()) return p;
-      p = with_retries<MotionPlan>([&] {
-        return pipeline_.plan_to_views(current, candidates, scan->map_version, Seconds(settings_.plan_timeout_s));
-      });
+      p = with_retries<MotionPlan>([&] { return pipeline_.plan_to_views(current, candidates, scan->map_version, budget); });
       if (p) {
         rec.path_search_s += p->path_search_s;
         for (const int i : p->infeasible_candidates)
@@ -182,7 +180,7 @@ RunRecord Coordinator::run() {
       }
       return p;
     };
-    Expected<MotionPlan> plan = plan_modelling(views->candidates);
+    Expected<MotionPlan> plan = plan_modelling(views->candidates, Seconds(settings_.plan_timeout_s));
     if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0) {
       // None of the best views is reachable: the best of those a short sensor motion reaches
       // (they see targets too) before exploring. The best views lie far from the sensor early
@@ -198,7 +196,7 @@ RunRecord Coordinator::run() {
         std::erase_if(near->candidates, [&](const ViewCandidate& c) {
           return c.score < settings_.near_min_score_fraction * best;
         });
-        auto near_plan = plan_modelling(near->candidates);
+        auto near_plan = plan_modelling(near->candidates, Seconds(settings_.near_plan_budget_s));
         if (near_plan && near_plan->status == PlanStatus::kOk) {
           rec.note += fmt::format("{}best views unreachable: a view within {:.2f} m", rec.note.empty() ? "" : "; ",
                                   settings_.near_radius_m);

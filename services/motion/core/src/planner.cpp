@@ -456,10 +456,15 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
   return local;
 }
 
-Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const ViewGoal> views) {
+namespace {
+double capped(double settings_s, double request_s) { return request_s > 0.0 ? std::min(settings_s, request_s) : settings_s; }
+}  // namespace
+
+Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_budget_s));
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(capped(settings_.time_budget_s, budget_s)));
   Plan plan;
   plan.map_version = checker_.map().version();
   auto done = [&](Plan& p) -> Plan& {
@@ -629,12 +634,12 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   return done(plan);
 }
 
-Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views) {
+Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const double budget = capped(settings_.explore_time_budget_s, budget_s);
   const auto after = [&](double fraction) {
-    return t0 + std::chrono::duration_cast<Clock::duration>(
-                    std::chrono::duration<double>(fraction * settings_.explore_time_budget_s));
+    return t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(fraction * budget));
   };
   // Each phase has its share of the budget, so that a slow one (ranking many views for a large
   // arm) cannot leave nothing for scoring and reaching the best view: ranking a quarter, candidates

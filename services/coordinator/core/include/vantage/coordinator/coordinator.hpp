@@ -22,6 +22,9 @@ struct CoordinatorSettings {
   /// sensor are tried before exploring, m (0: off).
   double near_radius_m = 0.25;
   double near_min_score_fraction = 0.5;  ///< of the best candidate's score (targets seen)
+  /// Planning budget of that second-choice request, s (the motion planner's own budget, 0.5 s,
+  /// goes to the best views; most of it is spent when none of them is reachable).
+  double near_plan_budget_s = 0.2;
   int plateau_views = 6;               ///< stop when the estimate grew < plateau_gain over this many modelling views
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this

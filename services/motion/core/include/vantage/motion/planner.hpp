@@ -132,10 +132,12 @@ class MotionPlanner {
 
   /// Algorithm 2: the first view (in the given order) with a known-free path from `start`.
   /// `start` is the measured configuration (see start_tolerance_rad).
-  Plan plan_to_views(const Joints& start, std::span<const ViewGoal> views);
+  /// `budget_s` > 0 caps this request's time below settings' time_budget_s.
+  Plan plan_to_views(const Joints& start, std::span<const ViewGoal> views, double budget_s = 0.0);
   /// An exploration view reachable from `start`; `views` are the modelling views it should unlock
   /// (their unknown IK goals weigh goal_weight each).
-  Plan plan_exploration(const Joints& start, std::span<const ViewGoal> views);
+  /// `budget_s` > 0 caps this request's time below settings' explore_time_budget_s.
+  Plan plan_exploration(const Joints& start, std::span<const ViewGoal> views, double budget_s = 0.0);
 
   /// Every segment of `path` is a known-free, self-collision-free motion in the current map.
   bool path_is_free(std::span<const Joints> path) const;
