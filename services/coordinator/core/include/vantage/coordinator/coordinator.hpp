@@ -25,7 +25,7 @@ struct CoordinatorSettings {
   /// Planning budget of that second-choice request, s (the motion planner's own budget, 0.5 s,
   /// goes to the best views; most of it is spent when none of them is reachable).
   double near_plan_budget_s = 0.2;
-  int plateau_views = 6;               ///< stop when the estimate grew < plateau_gain over this many modelling views
+  int plateau_views = 10;              ///< stop when the estimate grew < plateau_gain over this many modelling views (6 ended bunny runs at 92-94 % still growing)
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
