@@ -239,5 +239,21 @@ TEST(MotionPlanner, ViewThroughTheArmsOwnBaseIsNoGoal) {
   EXPECT_GT(again.candidates[0].free_goals, 0);
 }
 
+// A request's own budget caps the planner's: with none left, every candidate reports kTimeout and
+// the plan says so; without one (0) the settings' budget holds and the start's own view plans.
+TEST(MotionPlanner, ARequestsBudgetCapsThePlannersOwn) {
+  SimHarness h("bunny");
+  h.scan_at(h.q_initial);
+  const std::vector<ViewGoal> views(3, ViewGoal{h.arm.forward(h.q_initial), false});
+  const Plan none_left = h.planner.plan_to_views(h.q_initial, views, 1e-9);
+  ASSERT_EQ(none_left.candidates.size(), views.size());
+  for (const auto& c : none_left.candidates) EXPECT_EQ(c.status, PlanStatus::kTimeout) << c.reason;
+  EXPECT_EQ(none_left.status, PlanStatus::kTimeout) << none_left.reason;
+  const Plan own = h.planner.plan_to_views(h.q_initial, views, 0.0);
+  EXPECT_EQ(own.status, PlanStatus::kOk) << own.reason;
+  const Plan explore = h.planner.plan_exploration(h.q_initial, views, 1e-9);
+  EXPECT_EQ(explore.status, PlanStatus::kTimeout) << explore.reason;
+}
+
 }  // namespace
 }  // namespace vantage::motion::test
