@@ -13,7 +13,7 @@ add_library(registration_core
 add_library(vantage::registration_core ALIAS registration_core)
 target_include_directories(registration_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(registration_core
-  PUBLIC vantage::core vantage::geometry vantage::sensor_model Eigen3::Eigen
+  PUBLIC vantage::core vantage::geometry vantage::sensor_model vantage::kinematics Eigen3::Eigen
   PRIVATE nanoflann::nanoflann OpenMP::OpenMP_CXX fmt::fmt vantage::warnings)
 set_target_properties(registration_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

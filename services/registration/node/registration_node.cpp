@@ -91,7 +91,13 @@ void RegistrationNode::on_image(const msg::RangeImage& m) {
   auto& rays = rays_[{image->spec.width, image->spec.height, image->spec.fov_rad}];
   if (!rays) rays = std::make_unique<sensor_model::RayTable>(image->spec);
   status_.set_state(msg::kStateBusy, fmt::format("registering scan {}", image->sequence));
-  const ScanInput scan = scan_from_image(*image, *rays, node_.filter);
+  ScanInput scan = scan_from_image(*image, *rays, node_.filter);
+  if (node_.robot_spheres) {
+    robot_.clear();
+    node_.robot_spheres(image->joints_rad, robot_);
+    if (const std::size_t dropped = drop_robot_points(scan, robot_); dropped > 0)
+      log->info("scan {}: {} returns from the robot itself dropped", image->sequence, dropped);
+  }
   const ProcessOutcome out = registrar_.process(scan);
   publish(out);
   if (!out.updates.empty()) checkpoint();

@@ -3,7 +3,9 @@
 // own thread, publishes RegisteredScan (corrected pose, fitness, status, reason, model version)
 // and ModelUpdate, checkpoints the model after every fused scan (so a restart loses nothing that
 // was fused), and writes the cloud and mesh at shutdown and on SIGUSR1.
+#include <array>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -22,6 +24,9 @@ struct NodeSettings {
   std::filesystem::path out_dir;       ///< <out>/model/: checkpoint, cloud.ply, cloud.pcd, mesh.ply ("" = none)
   ImageFilterSettings filter;          ///< range-image denoising
   MeshSettings mesh;                   ///< surface reconstruction for mesh.ply
+  /// The robot's padded spheres (world) at the scan's measured joints: returns inside them are
+  /// dropped before registration (empty function: none).
+  std::function<void(const std::array<double, 6>& joints_rad, std::vector<kinematics::Sphere>& out)> robot_spheres;
 };
 
 class RegistrationNode {
@@ -43,6 +48,7 @@ class RegistrationNode {
 
   NodeSettings node_;
   Registrar registrar_;
+  std::vector<kinematics::Sphere> robot_;  // scratch: the robot's spheres at the current scan
   std::map<std::tuple<int, int, double>, std::unique_ptr<sensor_model::RayTable>> rays_;  // by (w, h, fov)
   dds::Reader<msg::RangeImage> images_;
   dds::Writer<msg::RegisteredScan> registered_;

@@ -153,6 +153,24 @@ TEST(Checks, APlaneRegistersInTheDirectionsItConstrains) {
   EXPECT_EQ(reg.model().version(), 2u);
 }
 
+// Returns of the robot's own links are dropped before registration: exactly the points inside a
+// sphere at the reported pose (world frame), whatever the sensor's pose.
+TEST(Checks, ReturnsInsideTheRobotsSpheresAreDropped) {
+  ScanInput scan;
+  scan.T_world_sensor_reported = Eigen::Isometry3d::Identity();
+  scan.T_world_sensor_reported.translation() = Eigen::Vector3d(0.1, -0.2, 0.5);
+  scan.T_world_sensor_reported.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  // A line of points along the sensor's z axis, 1 cm apart, from 0.10 to 0.59 m.
+  for (int i = 0; i < 50; ++i) scan.points_sensor.emplace_back(0.0f, 0.0f, 0.10f + 0.01f * static_cast<float>(i));
+  // A sphere of 0.045 m around the point at 0.30 m holds 9 of them (0.26 .. 0.34).
+  const Eigen::Vector3d c = scan.T_world_sensor_reported * Eigen::Vector3d(0.0, 0.0, 0.30);
+  const std::vector<kinematics::Sphere> robot{{c, 0.045}, {Eigen::Vector3d(5, 5, 5), 1.0}};
+  EXPECT_EQ(drop_robot_points(scan, robot), 9u);
+  EXPECT_EQ(scan.points_sensor.size(), 41u);
+  for (const auto& p : scan.points_sensor) EXPECT_GT(std::abs(p.z() - 0.30f), 0.045f);
+  EXPECT_EQ(drop_robot_points(scan, {}), 0u);
+}
+
 TEST(Checks, InvalidPoseAndEmptyScanAreRefused) {
   testing::BunnyWorld world;
   RegistrarSettings s;

@@ -235,6 +235,7 @@ RunRecord Coordinator::run() {
     }
 
     state_ = State::kMove;
+    rec.trajectory = plan->trajectory;  // recorded whatever happens: a collision's motion can be replayed
     auto moved = pipeline_.execute(plan->trajectory, Seconds(settings_.motion_timeout_s));
     if (!moved) {
       finish("arm did not answer: " + moved.error().describe(), true);
@@ -263,7 +264,6 @@ RunRecord Coordinator::run() {
     if (rec.phase == Phase::kModelling) taken_views.push_back(rec.T_world_view);
     rec.joint_path_rad = plan->joint_path_rad;
     rec.cartesian_path_m = plan->cartesian_path_m;
-    rec.trajectory = plan->trajectory;
     end_iteration();
   }
   run.total_s = seconds_since(run_start);

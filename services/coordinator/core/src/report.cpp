@@ -163,6 +163,8 @@ std::string report_json(const ReportInput& in) {
       const Eigen::Vector3d p = r.T_world_view.translation();
       const Eigen::Quaterniond q(r.T_world_view.linear());
       it["view_pose"] = {{"xyz", {p.x(), p.y(), p.z()}}, {"quat_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
+    }
+    if (!r.trajectory.points.empty()) {  // also the motion that collided or was rejected
       json traj = json::array();
       for (std::size_t k = 0; k < r.trajectory.points.size(); ++k) {
         const auto& q6 = r.trajectory.points[k];

@@ -1,5 +1,6 @@
 #include "vantage/registration/registrar.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <unordered_map>
@@ -101,6 +102,18 @@ Expected<void> RegistrarSettings::validate() const {
     return bad("icp correspondence gates: need 0 < final <= start");
   if (!(icp.robust_scale_m > 0.0)) return bad("icp.robust_scale_m must be > 0");
   return {};
+}
+
+std::size_t drop_robot_points(ScanInput& scan, std::span<const kinematics::Sphere> robot) {
+  if (robot.empty()) return 0;
+  const Eigen::Isometry3d& T = scan.T_world_sensor_reported;
+  const std::size_t before = scan.points_sensor.size();
+  std::erase_if(scan.points_sensor, [&](const Eigen::Vector3f& p) {
+    const Eigen::Vector3d w = T * p.cast<double>();
+    return std::any_of(robot.begin(), robot.end(),
+                       [&](const kinematics::Sphere& s) { return (w - s.center_m).squaredNorm() <= s.radius_m * s.radius_m; });
+  });
+  return before - scan.points_sensor.size();
 }
 
 ScanInput scan_from_image(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,

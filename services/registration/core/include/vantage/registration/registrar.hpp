@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "vantage/kinematics/collision_model.hpp"
 #include "vantage/registration/icp.hpp"
 #include "vantage/registration/object_model.hpp"
 
@@ -100,6 +101,12 @@ struct ImageFilterSettings {
 /// the filter.
 ScanInput scan_from_image(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
                           const ImageFilterSettings& filter = {});
+
+/// Drops the scan's points that lie inside any of `robot` (world frame, at the reported pose): the
+/// scanner also sees the robot's own links when a view looks past the arm, and inside the ROI they
+/// were fused as object (a bunny run's model had 461 such points, 3 cm and more off the object).
+/// Returns how many were dropped.
+std::size_t drop_robot_points(ScanInput& scan, std::span<const kinematics::Sphere> robot);
 
 struct ScanResult {
   std::uint64_t sequence = 0;
