@@ -122,6 +122,7 @@ MapChecker::MapChecker(const map::OccupancyMap& map, const kinematics::RobotColl
     : map_(map), robot_(robot), id_(g_next_checker_id.fetch_add(1)) {
   const auto& spec = map_.spec();
   step_m_ = settings.step_m > 0.0 ? settings.step_m : spec.voxel_m;
+  self_step_m_ = settings.self_step_m > 0.0 ? std::min(settings.self_step_m, step_m_) : step_m_;
   brick_dims_ = (spec.dims.array() + kBrick - 1) / kBrick;
   brick_count_ = static_cast<std::size_t>(brick_dims_.x()) * static_cast<std::size_t>(brick_dims_.y()) *
                  static_cast<std::size_t>(brick_dims_.z());
@@ -518,7 +519,7 @@ bool MapChecker::motion_touches(const Joints& a, const Joints& b, std::span<cons
 bool MapChecker::self_collision(const Joints& q) const { return robot_.self_collision(q); }
 
 bool MapChecker::motion_self_collision(const Joints& a, const Joints& b) const {
-  const int n = motion_samples(a, b) - 1;
+  const int n = std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_)));
   if (robot_.self_collision(a) || robot_.self_collision(b)) return true;
   for (int i = 1; i < n; ++i)
     if (robot_.self_collision(a + (b - a) * (static_cast<double>(i) / n))) return true;

@@ -19,6 +19,9 @@ namespace vantage::motion {
 
 struct MapCheckerSettings {
   double step_m = 0.0;  ///< max link travel between checked configurations of a motion, m; <= 0: the voxel size
+  /// The same for self-collision, m: finer than the arm's own 4 mm check, so that a motion grazing
+  /// two links between voxel-step samples is caught (one planned in a bunny run collided).
+  double self_step_m = 0.003;
 };
 
 /// Const calls may run concurrently (per-thread scratch); summarize/refresh must not overlap them.
@@ -49,6 +52,7 @@ class MapChecker final : public WorkspaceChecker {
   const map::OccupancyMap& map() const { return map_; }
   const kinematics::RobotCollisionModel& robot() const { return robot_; }
   double step_m() const { return step_m_; }
+  double self_step_m() const { return self_step_m_; }
   /// Number of checked motion samples for a -> b (>= 2: both ends).
   int motion_samples(const Joints& a, const Joints& b) const;
   /// Why q is not known free, for failure reasons: per frame (1 .. 7 = sensor) the number of its
@@ -102,6 +106,7 @@ class MapChecker final : public WorkspaceChecker {
   std::vector<std::uint32_t> brick_sum_;  // 3D prefix sums of any_nonfree_, (dims + 1)^3
   const kinematics::RobotCollisionModel& robot_;
   double step_m_;
+  double self_step_m_;
   Eigen::Vector3i brick_dims_;
   std::size_t brick_count_;
   std::uint64_t id_;
