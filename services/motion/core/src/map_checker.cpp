@@ -518,12 +518,19 @@ bool MapChecker::motion_touches(const Joints& a, const Joints& b, std::span<cons
 
 bool MapChecker::self_collision(const Joints& q) const { return robot_.self_collision(q); }
 
-bool MapChecker::motion_self_collision(const Joints& a, const Joints& b) const {
-  const int n = std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_)));
+bool MapChecker::self_collision_along(const Joints& a, const Joints& b, int n) const {
   if (robot_.self_collision(a) || robot_.self_collision(b)) return true;
   for (int i = 1; i < n; ++i)
     if (robot_.self_collision(a + (b - a) * (static_cast<double>(i) / n))) return true;
   return false;
+}
+
+bool MapChecker::motion_self_collision(const Joints& a, const Joints& b) const {
+  return self_collision_along(a, b, motion_samples(a, b) - 1);
+}
+
+bool MapChecker::motion_self_collision_fine(const Joints& a, const Joints& b) const {
+  return self_collision_along(a, b, std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_))));
 }
 
 BrickChange MapChecker::summarize(const map::MapDelta& delta) const {

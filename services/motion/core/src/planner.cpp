@@ -345,7 +345,7 @@ bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
   if (path.empty()) return false;
   if (!config_free(checker_, path.front())) return false;
   for (std::size_t i = 1; i < path.size(); ++i)
-    if (!motion_free(checker_, path[i - 1], path[i])) return false;
+    if (!motion_free(checker_, path[i - 1], path[i]) || checker_.motion_self_collision_fine(path[i - 1], path[i])) return false;
   return true;
 }
 

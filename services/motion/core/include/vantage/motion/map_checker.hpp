@@ -19,8 +19,9 @@ namespace vantage::motion {
 
 struct MapCheckerSettings {
   double step_m = 0.0;  ///< max link travel between checked configurations of a motion, m; <= 0: the voxel size
-  /// The same for self-collision, m: finer than the arm's own 4 mm check, so that a motion grazing
-  /// two links between voxel-step samples is caught (one planned in a bunny run collided).
+  /// Self-collision sampling of a path about to be executed (motion_self_collision_fine), m: finer
+  /// than the arm's own 4 mm check, so that a motion grazing two links between voxel-step samples
+  /// is caught (one planned in a bunny run collided). Roadmap edges keep step_m.
   double self_step_m = 0.003;
 };
 
@@ -38,6 +39,8 @@ class MapChecker final : public WorkspaceChecker {
   bool motion_touches(const Joints& a, const Joints& b, std::span<const Eigen::Vector3f> voxels) const override;
   bool self_collision(const Joints& q) const override;
   bool motion_self_collision(const Joints& a, const Joints& b) const override;
+  /// motion_self_collision sampled every self_step_m: the final check of a path to execute.
+  bool motion_self_collision_fine(const Joints& a, const Joints& b) const;
   std::size_t brick_count() const override { return brick_count_; }
   bool concurrent() const override { return true; }
 
@@ -81,6 +84,8 @@ class MapChecker final : public WorkspaceChecker {
   Scratch& scratch() const;
 
   BrickId brick_of(const Eigen::Vector3i& key) const;
+  // Self-collision at a, b and n - 1 evenly spaced configurations between them.
+  bool self_collision_along(const Joints& a, const Joints& b, int n) const;
   // Map status of the robot at q; adds bricks to `touched` per the WorkspaceChecker contract.
   CheckResult check_spheres(Scratch& sc, const Joints& q, std::vector<BrickId>* touched) const;
   void add_overlapped(Scratch& sc, const map::Sphere& s, std::vector<BrickId>& out) const;
