@@ -155,7 +155,7 @@ Expected<geometry::TriangleMesh> build_mesh(std::span<const ModelPoint> points, 
     poisson.setDepth(s.poisson_depth);
     poisson.setSamplesPerNode(static_cast<float>(s.poisson_samples_per_node));
     poisson.setManifold(true);
-    poisson.setThreads(0);  // all cores (it runs at shutdown, when the pipeline is idle): 3.0 -> 1.6 s for the chair
+    poisson.setThreads(0);  // all cores (it runs at shutdown, when the pipeline is idle): 3.0 -> 2.5 s for the chair's model
     poisson.setInputCloud(cloud);
     poisson.reconstruct(pm);
   } else {
