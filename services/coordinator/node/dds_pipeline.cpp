@@ -304,9 +304,9 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   request.map_version(map_version);
   request.time_budget_s(timeout.count());
   if (auto ok = s.plan_requests.write(request); !ok) return std::unexpected(ok.error());
-  // The budget is the planner's; the reply may also wait behind the roadmap's update to the map
-  // version (up to a second or two for a scan that opens much new space).
-  if (!wait_until([&] { return s.plans_by_request.contains(id); }, timeout + Seconds(10.0))) {
+  // The budget is the planner's; the reply may also wait for the map version (the motion
+  // service's max_version_wait_s, 10 s) and behind the roadmap's update to it.
+  if (!wait_until([&] { return s.plans_by_request.contains(id); }, timeout + Seconds(15.0))) {
     return fail(ErrorCode::kTimeout, fmt::format("no plan result for request {}", id));
   }
   const msg::PlanResult reply = s.plans_by_request.at(id);

@@ -35,6 +35,10 @@ int main(int argc, char** argv) {
                  "when no best view is reachable, try views this close to the sensor first, m (0: off)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  app.add_option("--compute-budget", settings.compute_budget_s,
+                 "planning compute an iteration may spend, shared out among its motion requests, s (0: no limit)")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (max_views > 0) settings.max_views = max_views;
   auto log = logging::get("coordinator");

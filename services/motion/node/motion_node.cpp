@@ -109,9 +109,10 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     status_.record("roadmap_update", seconds);
     const auto rs = roadmap_.stats();
-    log->info("map {}: roadmap updated in {:.1f} ms ({} nodes added, {} lost, {} samples dropped; {} checked)",
+    log->info("map {}: roadmap updated in {:.1f} ms ({} nodes added, {} lost, {} samples dropped; {} samples, {} edges "
+              "checked, {} edge self-collision checks, {} free items tested)",
               replica_.version(), 1e3 * seconds, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
-              stats.samples_checked);
+              stats.samples_checked, stats.edges_checked, stats.self_checked, stats.free_items_tested);
     (void)rs;
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {
     log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
@@ -143,7 +144,9 @@ void MotionNode::on_request(msg::PlanRequest&& request) {
     reply_status(request, msg::kPlanBadRequest, "mode to_views with no goals");
     return;
   }
-  const double wait = std::min(settings_.max_version_wait_s, request.time_budget_s());
+  // The budget is the planner's: a short one (what the iteration has left) must not give up on a
+  // map version that is still on its way.
+  const double wait = settings_.max_version_wait_s;
   pending_.push_back({std::move(request), Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                               std::chrono::duration<double>(wait))});
   serve_pending();
@@ -253,6 +256,16 @@ void MotionNode::answer(const msg::PlanRequest& request) {
   }
   (void)results_.write(result);
   status_.count_processed();
+  // Exploration views come in runs: while the arm moves to this one, densify the roadmap where
+  // it will be, ahead of the next request from there (not in that iteration's planning time).
+  if (plan.status == motion::PlanStatus::kOk && plan.exploration) {
+    const auto start = Clock::now();
+    planner_.prepare_exploration_from(plan.path.back());
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    status_.record("roadmap_prepare", seconds);
+    log->info("request {}: roadmap densified around the exploration view in {:.3f} s (while the arm moves)",
+              request.request_id(), seconds);
+  }
   status_.set_state(msg::kStateReady);
 }
 

@@ -23,6 +23,8 @@ class ScriptedPipeline : public Pipeline {
   int scans = 0, scan_timeouts = 0, explore_calls = 0;
   std::vector<std::size_t> candidates_offered;  // per plan_to_views call
   std::vector<double> plan_budgets_s;           // per plan_to_views call
+  std::vector<double> explore_budgets_s;        // per plan_exploration call
+  double registration_s = 0.0, nbv_s = 0.0;     // what each scan's registration and view plan report
   bool stop = false;
 
   Expected<Joints> joints(Seconds) override { return Joints{}; }
@@ -36,6 +38,7 @@ class ScriptedPipeline : public Pipeline {
     out.sequence = sequence;
     out.map_version = sequence;
     out.registered = true;
+    out.registration_s = registration_s;
     return out;
   }
   Expected<ViewPlan> plan_views(const ScanOutcome&, int, double near_radius_m, Seconds) override {
@@ -49,6 +52,7 @@ class ScriptedPipeline : public Pipeline {
     if (views.empty()) return fail(ErrorCode::kFailed, "script ran out of views");
     auto v = views.front();
     views.pop_front();
+    v.nbv_s = nbv_s;
     return v;
   }
   Expected<MotionPlan> plan_to_views(const Joints&, const std::vector<ViewCandidate>& c, std::uint64_t,
@@ -61,8 +65,9 @@ class ScriptedPipeline : public Pipeline {
     return p;
   }
   Expected<MotionPlan> plan_exploration(const Joints&, const std::vector<ViewCandidate>&, std::uint64_t,
-                                        Seconds) override {
+                                        Seconds budget) override {
     ++explore_calls;
+    explore_budgets_s.push_back(budget.count());
     auto p = explore_plans.front();
     explore_plans.pop_front();
     return p;
@@ -156,10 +161,12 @@ TEST(Coordinator, TriesViewsNearTheSensorBeforeExploring) {
   EXPECT_TRUE(run.iterations[0].T_world_view.isApprox(near_view));
   EXPECT_NE(run.iterations[0].note.find("best views unreachable: a view within 0.25 m"), std::string::npos)
       << run.iterations[0].note;
-  // The second-choice request gets its own, smaller planning budget.
+  // Nothing spent yet: the best views get the budget less the exploration's reserve, the
+  // second-choice request its own, smaller budget.
+  const CoordinatorSettings defaults;
   ASSERT_EQ(p.plan_budgets_s.size(), 2u);
-  EXPECT_EQ(p.plan_budgets_s[0], CoordinatorSettings{}.plan_timeout_s);
-  EXPECT_EQ(p.plan_budgets_s[1], CoordinatorSettings{}.near_plan_budget_s);
+  EXPECT_DOUBLE_EQ(p.plan_budgets_s[0], defaults.compute_budget_s - defaults.explore_reserve_s);
+  EXPECT_DOUBLE_EQ(p.plan_budgets_s[1], defaults.near_plan_budget_s);
   // Off: straight to exploration.
   ScriptedPipeline q;
   q.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
@@ -171,6 +178,62 @@ TEST(Coordinator, TriesViewsNearTheSensorBeforeExploring) {
   off.near_radius_m = 0.0;
   EXPECT_EQ(Coordinator(q, off).run().exploration_views, 1);
   EXPECT_EQ(q.near_requests, 0);
+}
+
+// The iteration's compute budget is shared out: each motion request gets what the stages before
+// it left (the modelling ones keeping the exploration's reserve), and the second-choice request is
+// skipped when nothing would be left for it.
+TEST(Coordinator, SharesTheIterationsComputeBudgetAmongItsPlanRequests) {
+  ScriptedPipeline p;
+  p.registration_s = 0.1;
+  p.nbv_s = 0.2;
+  p.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+  p.near_views = {view_plan(50, 0.3)};
+  MotionPlan unreachable;
+  unreachable.status = PlanStatus::kUnreachable;
+  unreachable.path_search_s = 0.2;
+  unreachable.roadmap_update_s = 0.05;
+  p.model_plans = {unreachable};
+  p.explore_plans = {ok_plan()};
+  p.motions = {reached()};
+  const CoordinatorSettings s;  // 1 s, 0.45 s kept for exploring, at least 0.1 s a request
+  const RunRecord run = Coordinator(p, s).run();
+  ASSERT_EQ(p.plan_budgets_s.size(), 1u);
+  EXPECT_NEAR(p.plan_budgets_s[0], s.compute_budget_s - 0.3 - s.explore_reserve_s, 1e-12);  // registration and NBV spent 0.3 s
+  EXPECT_EQ(p.near_requests, 0);  // 0.55 s spent: 0.45 s left, less than the reserve and a request
+  ASSERT_EQ(p.explore_budgets_s.size(), 1u);
+  EXPECT_NEAR(p.explore_budgets_s[0], s.compute_budget_s - 0.3 - 0.2 - 0.05, 1e-12);
+  ASSERT_GE(run.iterations.size(), 1u);
+  EXPECT_EQ(run.iterations[0].phase, Phase::kExploration);
+  EXPECT_NE(run.iterations[0].note.find("no budget left for views within"), std::string::npos) << run.iterations[0].note;
+
+  // Stages that spent the whole budget still leave each request its minimum.
+  ScriptedPipeline q;
+  q.registration_s = 0.9;
+  q.nbv_s = 0.3;
+  q.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+  q.model_plans = {unreachable};
+  q.explore_plans = {ok_plan()};
+  q.motions = {reached()};
+  (void)Coordinator(q, s).run();
+  ASSERT_EQ(q.plan_budgets_s.size(), 1u);
+  EXPECT_DOUBLE_EQ(q.plan_budgets_s[0], s.min_plan_budget_s);
+  ASSERT_EQ(q.explore_budgets_s.size(), 1u);
+  EXPECT_DOUBLE_EQ(q.explore_budgets_s[0], s.min_plan_budget_s);
+
+  // No budget: every request gets the full timeout (the planner's own budget applies).
+  ScriptedPipeline r;
+  r.registration_s = 0.9;
+  r.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+  r.model_plans = {unreachable};
+  r.explore_plans = {ok_plan()};
+  r.motions = {reached()};
+  CoordinatorSettings off = s;
+  off.compute_budget_s = 0.0;
+  (void)Coordinator(r, off).run();
+  ASSERT_EQ(r.plan_budgets_s.size(), 1u);
+  EXPECT_EQ(r.plan_budgets_s[0], off.plan_timeout_s);
+  EXPECT_EQ(r.explore_budgets_s.at(0), off.plan_timeout_s);
 }
 
 // A view the arm reached is not offered again (the planner would propose it over and over when

@@ -255,5 +255,21 @@ TEST(MotionPlanner, ARequestsBudgetCapsThePlannersOwn) {
   EXPECT_EQ(explore.status, PlanStatus::kTimeout) << explore.reason;
 }
 
+// The motion service densifies the roadmap around an exploration view while the arm moves there;
+// the next exploration request from that place then skips it (and only that one does).
+TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
+  SimHarness h("bunny");
+  h.scan_at(h.q_initial);
+  const std::vector<ViewGoal> views(3, ViewGoal{h.arm.forward(h.q_initial), false});
+  const std::size_t before = h.roadmap.sample_count();
+  h.planner.prepare_exploration_from(h.q_initial);
+  const std::size_t prepared = h.roadmap.sample_count();
+  EXPECT_EQ(prepared, before + h.planner.settings().local_samples + 1);  // the place itself too
+  (void)h.planner.plan_exploration(h.q_initial, views);
+  EXPECT_EQ(h.roadmap.sample_count(), prepared);
+  (void)h.planner.plan_exploration(h.q_initial, views);
+  EXPECT_EQ(h.roadmap.sample_count(), prepared + h.planner.settings().local_samples + 1);
+}
+
 }  // namespace
 }  // namespace vantage::motion::test

@@ -167,6 +167,12 @@ RunRecord Coordinator::run() {
 
     // Modelling phase: the first reachable candidate; else exploration.
     state_ = State::kPlanModelling;
+    // The iteration's compute budget: what the stages so far left of it (when there is one).
+    const bool budgeted = settings_.compute_budget_s > 0.0;
+    const auto left_s = [&] { return settings_.compute_budget_s - rec.planning_compute_s(); };
+    const auto modelling_budget = [&](double cap) {
+      return budgeted ? std::clamp(left_s() - settings_.explore_reserve_s, settings_.min_plan_budget_s, cap) : cap;
+    };
     // Path search is every plan request of the iteration: a failed modelling attempt counts too.
     const auto plan_modelling = [&](const std::vector<ViewCandidate>& candidates, Seconds budget) {
       Expected<MotionPlan> p = fail(ErrorCode::kFailed, "no view candidates");
@@ -174,14 +180,16 @@ RunRecord Coordinator::run() {
       p = with_retries<MotionPlan>([&] { return pipeline_.plan_to_views(current, candidates, scan->map_version, budget); });
       if (p) {
         rec.path_search_s += p->path_search_s;
+        if (p->roadmap_update_s > 0.0) rec.roadmap_update_s = p->roadmap_update_s;  // it counts towards the budget
         for (const int i : p->infeasible_candidates)
           if (i >= 0 && static_cast<std::size_t>(i) < candidates.size())
             infeasible_views.push_back(candidates[static_cast<std::size_t>(i)].T_world_sensor);
       }
       return p;
     };
-    Expected<MotionPlan> plan = plan_modelling(views->candidates, Seconds(settings_.plan_timeout_s));
-    if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0) {
+    Expected<MotionPlan> plan = plan_modelling(views->candidates, Seconds(modelling_budget(settings_.plan_timeout_s)));
+    const bool near_affordable = !budgeted || left_s() - settings_.explore_reserve_s >= settings_.min_plan_budget_s;
+    if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0 && near_affordable) {
       // None of the best views is reachable: the best of those a short sensor motion reaches
       // (they see targets too) before exploring. The best views lie far from the sensor early
       // on, behind space the arm has not seen.
@@ -196,7 +204,7 @@ RunRecord Coordinator::run() {
         std::erase_if(near->candidates, [&](const ViewCandidate& c) {
           return c.score < settings_.near_min_score_fraction * best;
         });
-        auto near_plan = plan_modelling(near->candidates, Seconds(settings_.near_plan_budget_s));
+        auto near_plan = plan_modelling(near->candidates, Seconds(modelling_budget(settings_.near_plan_budget_s)));
         if (near_plan && near_plan->status == PlanStatus::kOk) {
           rec.note += fmt::format("{}best views unreachable: a view within {:.2f} m", rec.note.empty() ? "" : "; ",
                                   settings_.near_radius_m);
@@ -204,6 +212,10 @@ RunRecord Coordinator::run() {
           views->candidates = std::move(near->candidates);
         }
       }
+    }
+    if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0 && !near_affordable) {
+      rec.note += fmt::format("{}no budget left for views within {:.2f} m", rec.note.empty() ? "" : "; ",
+                              settings_.near_radius_m);
     }
     if (plan && plan->status == PlanStatus::kOk) {
       rec.phase = Phase::kModelling;
@@ -215,11 +227,12 @@ RunRecord Coordinator::run() {
       state_ = State::kPlanExploration;
       rec.phase = Phase::kExploration;
       ++run.exploration_views;
+      // All that is left of the budget; at least min_plan_budget_s, even when the stages before
+      // spent it all (an iteration without a motion would cost a scan).
+      const double explore_budget =
+          budgeted ? std::max(left_s(), settings_.min_plan_budget_s) : settings_.plan_timeout_s;
       plan = with_retries<MotionPlan>(
-          [&] {
-            return pipeline_.plan_exploration(current, views->candidates, scan->map_version,
-                                              Seconds(settings_.plan_timeout_s));
-          });
+          [&] { return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(explore_budget)); });
       if (plan) rec.path_search_s += plan->path_search_s;
     }
     if (plan && plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;

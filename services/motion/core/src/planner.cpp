@@ -214,7 +214,7 @@ class OptimisticRoutes {
 // arm: 0.3-0.7 s for 10^7 voxels).
 class VoxelSet {
  public:
-  explicit VoxelSet(std::size_t voxel_count) : bits_((voxel_count + 63) / 64, 0) {}
+  explicit VoxelSet(std::size_t voxel_count) : count_(voxel_count), bits_((voxel_count + 63) / 64, 0) {}
   /// Keeps those of `indices` that were not in the set (in order, each once) and adds them.
   void insert_new(std::vector<std::uint32_t>& indices) {
     std::size_t kept = 0;
@@ -230,8 +230,10 @@ class VoxelSet {
   void erase(std::span<const std::uint32_t> indices) {
     for (const std::uint32_t i : indices) bits_[i >> 6] &= ~(std::uint64_t{1} << (i & 63));
   }
+  std::size_t voxel_count() const { return count_; }
 
  private:
+  std::size_t count_;
   std::vector<std::uint64_t> bits_;
 };
 
@@ -638,13 +640,16 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const double budget = capped(settings_.explore_time_budget_s, budget_s);
-  const auto after = [&](double fraction) {
-    return t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(fraction * budget));
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(budget));
+  // Each phase has its share of what is left when it starts, so that a slow one (ranking many
+  // views for a large arm) cannot leave nothing for those after it, and a short budget (what the
+  // iteration has left) still reaches every phase: ranking 30 %, weights 35 % of the rest, aiming
+  // 40 % and scoring 80 % of what is left then, the path to the chosen view the rest. Each phase
+  // does its first item whatever the time.
+  const auto share_of_rest = [&](double fraction) {
+    const auto now = Clock::now();
+    return now + std::chrono::duration_cast<Clock::duration>(fraction * std::max(deadline - now, Clock::duration::zero()));
   };
-  // Each phase has its share of the budget, so that a slow one (ranking many views for a large
-  // arm) cannot leave nothing for scoring and reaching the best view: ranking a quarter, candidates
-  // and scoring up to three quarters, the path to the chosen view the rest (weights by 0.45).
-  const auto deadline = after(1.0), rank_deadline = after(0.25), score_deadline = after(0.75);
   Plan plan;
   plan.exploration = true;
   plan.map_version = checker_.map().version();
@@ -663,7 +668,11 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
 
   // Where the map is known first is around the robot: densify the roadmap there (SBIC-PRM's
   // samples near the sensed free space), so that reachable candidates exist from the first scan.
-  if (settings_.local_samples > 0) {
+  // Done already when the arm came here by a planned motion (see prepare_exploration_from).
+  // (The measured start may differ a little from the planned goal; the samples spread far wider.)
+  const bool prepared = prepared_from_ && (*prepared_from_ - start).norm() < 0.05;
+  prepared_from_.reset();
+  if (settings_.local_samples > 0 && !prepared) {
     std::vector<Joints> local = local_samples(start, settings_.local_samples);
     roadmap_.add_samples(local);
   }
@@ -714,9 +723,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // with few unknown voxels left weigh most: up to focus_voxels they get their whole share, beyond
   // that proportionally less.
   const std::size_t view_limit = std::min(views.size(), settings_.explore_views);
-  std::vector<kinematics::Sphere> spheres;
-  std::vector<std::uint32_t> goal_voxels;
-  VoxelSet goal_voxel_set(spec.voxel_count());
+  const auto t_prepared = Clock::now();
+  const auto rank_deadline = share_of_rest(0.3);
   // Where the sensor should look: per goal and link, the centre of the link's spheres that touch
   // unknown space. Exploration views aimed at them join the candidates below: the roadmap's
   // reachable nodes rarely look at the space the arm is about to need (beside and behind the sensor).
@@ -735,7 +743,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   const bool two_threads = settings_.threads > 1 && checker_.concurrent();
   std::vector<std::optional<ExploreView>> rank_slots(std::min(views.size(), settings_.explore_views_ranked));
   detail::parallel_for(rank_slots.size(), two_threads, [&](std::size_t v) {
-    if (Clock::now() > rank_deadline) return;
+    if (v > 0 && Clock::now() > rank_deadline) return;
     if (!geometry::is_finite(views[v].T_world_sensor)) return;
     thread_local std::vector<kinematics::Sphere> sp;
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
@@ -765,49 +773,72 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
   if (ranked.size() > view_limit) ranked.resize(view_limit);
   const auto t_ranked = Clock::now();
-  const auto weigh_deadline = after(0.45);
-  for (std::size_t r = 0; r < ranked.size() && Clock::now() < weigh_deadline; ++r) {
-    const auto& goals = ranked[r].goals;
-    const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(r));  // best first
-    for (const auto& g : goals) {
-      goal_voxels.clear();
-      checker_.robot().spheres(g.second, spheres);
-      add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
-      // What holds back the way there: the first unknown places on the goal's cheapest route
-      // through the roadmap read optimistically (else on the straight motion from the start).
-      std::vector<Joints> on_route = routes.unknown_on_route(g.second, roadmap_.settings().max_edge_rad,
-                                                             settings_.explore_path_samples, settings_.explore_route_configs);
-      if (on_route.empty()) {
-        const int n = settings_.explore_path_samples;
-        for (int k = 1; k <= n; ++k) on_route.push_back(start + (g.second - start) * (static_cast<double>(k) / (n + 1)));
-      }
-      for (const Joints& q : on_route) {
-        checker_.robot().spheres(q, spheres);
-        add_unknown(checker_.map(), spheres, link_spheres, goal_voxels, look_targets);
-      }
-      goal_voxel_set.insert_new(goal_voxels);
-      goal_voxel_set.erase(goal_voxels);
-      if (goal_voxels.empty()) continue;
-      const double u = static_cast<double>(goal_voxels.size());
-      const double w = view_w * std::min(1.0, settings_.focus_voxels / u) / (static_cast<double>(goals.size()) * u);
-      for (const auto& k : goal_voxels) weighted.emplace_back(k, static_cast<float>(w));
+  const auto weigh_deadline = share_of_rest(0.35);
+  // Goals are independent: each one's unknown voxels (de-duplicated) and look targets are found on
+  // two threads into its own slot, then merged in rank order (the same result either way).
+  struct GoalUnknown {
+    bool done = false;
+    std::vector<std::uint32_t> voxels;
+    std::vector<Eigen::Vector3d> look_targets;
+  };
+  std::vector<std::pair<std::size_t, std::size_t>> goal_refs;  // (rank, goal)
+  for (std::size_t r = 0; r < ranked.size(); ++r)
+    for (std::size_t g = 0; g < ranked[r].goals.size(); ++g) goal_refs.emplace_back(r, g);
+  std::vector<GoalUnknown> goal_unknown(goal_refs.size());
+  detail::parallel_for(goal_refs.size(), two_threads, [&](std::size_t k) {
+    if (k > 0 && Clock::now() > weigh_deadline) return;
+    thread_local std::vector<kinematics::Sphere> sp;
+    thread_local std::optional<VoxelSet> seen;
+    if (!seen || seen->voxel_count() != spec.voxel_count()) seen.emplace(spec.voxel_count());
+    const Joints& q_goal = ranked[goal_refs[k].first].goals[goal_refs[k].second].second;
+    GoalUnknown& out = goal_unknown[k];
+    checker_.robot().spheres(q_goal, sp);
+    add_unknown(checker_.map(), sp, link_spheres, out.voxels, out.look_targets);
+    // What holds back the way there: the first unknown places on the goal's cheapest route
+    // through the roadmap read optimistically (else on the straight motion from the start).
+    std::vector<Joints> on_route = routes.unknown_on_route(q_goal, roadmap_.settings().max_edge_rad,
+                                                           settings_.explore_path_samples, settings_.explore_route_configs);
+    if (on_route.empty()) {
+      const int n = settings_.explore_path_samples;
+      for (int i = 1; i <= n; ++i) on_route.push_back(start + (q_goal - start) * (static_cast<double>(i) / (n + 1)));
     }
+    for (const Joints& q : on_route) {
+      checker_.robot().spheres(q, sp);
+      add_unknown(checker_.map(), sp, link_spheres, out.voxels, out.look_targets);
+    }
+    seen->insert_new(out.voxels);
+    seen->erase(out.voxels);
+    out.done = true;
+  });
+  for (std::size_t k = 0; k < goal_refs.size(); ++k) {
+    const GoalUnknown& gu = goal_unknown[k];
+    if (!gu.done) continue;
+    look_targets.insert(look_targets.end(), gu.look_targets.begin(), gu.look_targets.end());
+    if (gu.voxels.empty()) continue;
+    const std::size_t r = goal_refs[k].first;
+    const double view_w = settings_.view_weight / (1.0 + 0.25 * static_cast<double>(r));  // best first
+    const double u = static_cast<double>(gu.voxels.size());
+    const double w = view_w * std::min(1.0, settings_.focus_voxels / u) /
+                     (static_cast<double>(ranked[r].goals.size()) * u);
+    for (const auto& i : gu.voxels) weighted.emplace_back(i, static_cast<float>(w));
   }
   map::VoxelWeights weights;
   if (!weighted.empty()) {
-    Eigen::Vector3i lo = spec.key(weighted.front().first), hi = lo;
-    for (const auto& [i, w] : weighted) {
-      const Eigen::Vector3i k = spec.key(i);
+    std::vector<Eigen::Vector3i> keys(weighted.size());
+    for (std::size_t i = 0; i < weighted.size(); ++i) keys[i] = spec.key(weighted[i].first);
+    Eigen::Vector3i lo = keys.front(), hi = lo;
+    for (const auto& k : keys) {
       lo = lo.cwiseMin(k);
       hi = hi.cwiseMax(k);
     }
     weights.lo = lo;
     weights.dims = hi - lo + Eigen::Vector3i::Ones();
     weights.weight.assign(static_cast<std::size_t>(weights.dims.prod()), 0.0f);
-    for (const auto& [i, w] : weighted) weights.weight[weights.offset(spec.key(i))] += w;
+    for (std::size_t i = 0; i < weighted.size(); ++i) weights.weight[weights.offset(keys[i])] += weighted[i].second;
   }
 
   const auto t_weighed = Clock::now();
+  const auto aim_deadline = share_of_rest(0.4), score_deadline = share_of_rest(0.8);
   // Candidate configurations: reachable nodes (a seeded subset when many), and views from the
   // sensor's place aimed at the look targets that a straight known-free motion reaches.
   std::vector<std::size_t> reach_subset = reach;
@@ -823,8 +854,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     Joints q;
     std::optional<std::size_t> node;  // a roadmap node; else reached by the straight motion from start
   };
-  std::vector<Candidate> cand;
-  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n});
+  std::vector<Candidate> cand;  // the aimed views first: when time runs short they are scored first
   // Aimed views turn only the wrist (joints 4-6; the arm's large links stay where they are known
   // free): over a grid of wrist angles, the free one whose viewing axis points closest to a target.
   if (look_targets.size() > settings_.explore_look_targets) look_targets.resize(settings_.explore_look_targets);
@@ -842,8 +872,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
           wrist.emplace_back(q, arm_.forward(q));
         }
     std::vector<char> tried(wrist.size(), 0), usable(wrist.size(), 0);
-    for (const auto& target : look_targets) {
-      if (Clock::now() > score_deadline) break;
+    for (std::size_t t = 0; t < look_targets.size(); ++t) {
+      if (t > 0 && Clock::now() > aim_deadline) break;
+      const Eigen::Vector3d& target = look_targets[t];
       // Well aimed (within a quarter of the field of view) nearest in joint space first, then the
       // rest of the field of view best aligned first; the first that is free and reached by a
       // straight free motion joins.
@@ -871,6 +902,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       }
     }
   }
+  for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n});
   const auto t_aimed = Clock::now();
   const geometry::Pose T_start = arm_.forward(start);
   struct Scored {
@@ -882,7 +914,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   std::vector<std::optional<Scored>> score_slots(cand.size());
   std::atomic<bool> scoring_timed_out{false};
   detail::parallel_for(cand.size(), two_threads, [&](std::size_t ci) {
-    if (Clock::now() > score_deadline) {
+    if (ci > 0 && Clock::now() > score_deadline) {
       scoring_timed_out = true;
       return;
     }
@@ -914,8 +946,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // Where the time went, for the log: the phases' shares of the budget are tuned from it.
   const auto phases = [&] {
     const auto s = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-    return fmt::format("ranked {} views {:.2f} s, weights {:.2f} s, aimed {:.2f} s, scored {:.2f} s, path {:.2f} s",
-                       ranked.size(), s(t0, t_ranked), s(t_ranked, t_weighed), s(t_weighed, t_aimed),
+    return fmt::format("prepared {:.2f} s, ranked {} views {:.2f} s, weights {:.2f} s, aimed {:.2f} s, scored {:.2f} s, "
+                       "path {:.2f} s",
+                       s(t0, t_prepared), ranked.size(), s(t_prepared, t_ranked), s(t_ranked, t_weighed), s(t_weighed, t_aimed),
                        s(t_aimed, t_scored), s(t_scored, Clock::now()));
   };
   for (const auto& s : scored) {
@@ -953,6 +986,13 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   plan.reason = "no reachable configuration sees unknown C-space (" + std::to_string(cand.size()) +
                 " candidates, " + std::to_string(weighted.size()) + " weighted unknown voxels)";
   return done(plan);
+}
+
+void MotionPlanner::prepare_exploration_from(const Joints& q) {
+  if (settings_.local_samples == 0) return;
+  std::vector<Joints> local = local_samples(q, settings_.local_samples);
+  roadmap_.add_samples(local);
+  prepared_from_ = q;
 }
 
 RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLimits& limits, const Joints& start,

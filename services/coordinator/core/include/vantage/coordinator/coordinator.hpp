@@ -25,6 +25,13 @@ struct CoordinatorSettings {
   /// Planning budget of that second-choice request, s (the motion planner's own budget, 0.5 s,
   /// goes to the best views; most of it is spent when none of them is reachable).
   double near_plan_budget_s = 0.2;
+  /// Planning compute one iteration may spend, s (0: no limit). The motion requests get what the
+  /// stages before them left: the modelling ones all but explore_reserve_s, kept for the
+  /// exploration request that follows when none of their views is reachable; the second-choice
+  /// request is skipped when less than min_plan_budget_s would be left for it.
+  double compute_budget_s = 1.0;
+  double explore_reserve_s = 0.45;
+  double min_plan_budget_s = 0.1;
   int plateau_views = 10;              ///< stop when the estimate grew < plateau_gain over this many modelling views (6 ended bunny runs at 92-94 % still growing)
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this

@@ -139,6 +139,11 @@ class MotionPlanner {
   /// `budget_s` > 0 caps this request's time below settings' explore_time_budget_s.
   Plan plan_exploration(const Joints& start, std::span<const ViewGoal> views, double budget_s = 0.0);
 
+  /// Densifies the roadmap around `q` (local_samples of them) ahead of an exploration request
+  /// from there, which then skips that step: the motion service calls it while the arm moves to
+  /// the view it planned, so the next iteration does not wait for it.
+  void prepare_exploration_from(const Joints& q);
+
   /// Every segment of `path` is a known-free, self-collision-free motion in the current map.
   bool path_is_free(std::span<const Joints> path) const;
   /// IK goals of one view over the configured rolls (within limits), with the roll of each.
@@ -171,6 +176,7 @@ class MotionPlanner {
   struct Simplifier;
   std::unique_ptr<Simplifier> simplifier_;
   std::uint32_t explore_round_ = 0;
+  std::optional<Joints> prepared_from_;  // where the roadmap was last densified ahead of a request
   std::unique_ptr<sensor_model::RayTable> rays_;
 };
 
