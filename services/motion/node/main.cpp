@@ -18,6 +18,13 @@ int main(int argc, char** argv) {
   app.add_option("--run-id", run_id, "run id for message headers");
   app.add_option("--seed", seed, "roadmap sampling seed");
   app.add_option("--samples", settings.roadmap.sample_count, "roadmap samples")->capture_default_str();
+  // The coordinator's iteration budget is 1 s: a scan that opens much space (up to 4000 edge
+  // checks, 1.1 s on the chair) leaves the rest for while the arm moves.
+  settings.roadmap.update_budget_s = 0.2;
+  app.add_option("--roadmap-update-budget", settings.roadmap.update_budget_s,
+                 "time a roadmap update may spend on edges that are not free, s (0: no limit)")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   settings.run_id = run_id;
   settings.roadmap.seed = seed;

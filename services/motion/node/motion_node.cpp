@@ -110,9 +110,10 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     status_.record("roadmap_update", seconds);
     const auto rs = roadmap_.stats();
     log->info("map {}: roadmap updated in {:.1f} ms ({} nodes added, {} lost, {} samples dropped; {} samples, {} edges "
-              "checked, {} edge self-collision checks, {} free items tested)",
+              "checked, {} deferred, {} edge self-collision checks, {} free items tested)",
               replica_.version(), 1e3 * seconds, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
-              stats.samples_checked, stats.edges_checked, stats.self_checked, stats.free_items_tested);
+              stats.samples_checked, stats.edges_checked, stats.edges_deferred, stats.self_checked,
+              stats.free_items_tested);
     (void)rs;
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {
     log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
@@ -189,6 +190,27 @@ void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus s
   (void)results_.write(result);
 }
 
+void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan& plan, double motion_s) {
+  // Nothing arrives for this service until the arm has moved and scanned: what fits in the motion
+  // is off the next iteration's critical path. Exploration views come in runs, so the roadmap is
+  // densified where the arm will be, ahead of the next request from there; then the edge checks
+  // that roadmap updates had no time for.
+  const auto start = Clock::now();
+  const auto until = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(motion_s));
+  if (plan.exploration) planner_.prepare_exploration_from(plan.path.back());
+  const auto densified = Clock::now();
+  const std::size_t deferred = roadmap_.deferred_edges();
+  const auto stats = roadmap_.work_deferred(until);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  status_.record("roadmap_while_moving", seconds);
+  if (plan.exploration || deferred > 0) {
+    logging::get("motion")->info(
+        "request {}: while the arm moves ({:.2f} s): roadmap densified in {:.3f} s, {} of {} deferred edges checked in "
+        "{:.3f} s", request_id, motion_s, std::chrono::duration<double>(densified - start).count(),
+        stats.edges_checked, deferred, stats.seconds);
+  }
+}
+
 void MotionNode::answer(const msg::PlanRequest& request) {
   auto log = logging::get("motion");
   status_.set_state(msg::kStateBusy);
@@ -230,8 +252,10 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     }
     result.goal_results().push_back(g);
   }
+  double motion_s = 0.0;  // how long the arm will take: time for work the next iteration needs
   if (plan.status == motion::PlanStatus::kOk) {
     const auto trajectory = motion::time_parametrize(plan.path, arm_.limits(), settings_.speed_scale);
+    if (!trajectory.time_from_start_s.empty()) motion_s = trajectory.time_from_start_s.back();
     if (trajectory.positions_rad.size() > msg::kMaxTrajectoryPoints) {
       reply_status(request, msg::kPlanFailed, "path has more points than a trajectory message holds");
       return;
@@ -244,7 +268,7 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     }
     result.goal_T_world_sensor(dds::to_msg(arm_.forward(plan.path.back())));
     log->info("request {}: {} in {:.3f} s, {} waypoints, {:.2f} rad{}", request.request_id(),
-              plan.exploration ? "exploration view" : fmt::format("view {}", plan.view_index), plan.seconds,
+              plan.exploration ? "exploration view" : plan.reason, plan.seconds,
               plan.path.size(), plan.length_rad,
               plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items); {}", plan.gain, plan.gain_items, plan.reason) : "");
   } else {
@@ -256,16 +280,7 @@ void MotionNode::answer(const msg::PlanRequest& request) {
   }
   (void)results_.write(result);
   status_.count_processed();
-  // Exploration views come in runs: while the arm moves to this one, densify the roadmap where
-  // it will be, ahead of the next request from there (not in that iteration's planning time).
-  if (plan.status == motion::PlanStatus::kOk && plan.exploration) {
-    const auto start = Clock::now();
-    planner_.prepare_exploration_from(plan.path.back());
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    status_.record("roadmap_prepare", seconds);
-    log->info("request {}: roadmap densified around the exploration view in {:.3f} s (while the arm moves)",
-              request.request_id(), seconds);
-  }
+  if (plan.status == motion::PlanStatus::kOk) work_while_moving(request.request_id(), plan, motion_s);
   status_.set_state(msg::kStateReady);
 }
 

@@ -46,6 +46,7 @@ class MotionNode {
   void on_request(msg::PlanRequest&& request);
   void serve_pending();
   void answer(const msg::PlanRequest& request);
+  void work_while_moving(std::uint64_t request_id, const motion::Plan& plan, double motion_s);
   void reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason);
 
   NodeSettings settings_;

@@ -221,6 +221,21 @@ TEST(Coordinator, SharesTheIterationsComputeBudgetAmongItsPlanRequests) {
   ASSERT_EQ(q.explore_budgets_s.size(), 1u);
   EXPECT_DOUBLE_EQ(q.explore_budgets_s[0], s.min_plan_budget_s);
 
+  // An exploration out of time is retried once over the budget rather than losing the iteration.
+  ScriptedPipeline t;
+  t.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+  t.model_plans = {unreachable};
+  MotionPlan out_of_time;
+  out_of_time.status = PlanStatus::kTimeout;
+  t.explore_plans = {out_of_time, ok_plan()};
+  t.motions = {reached()};
+  const RunRecord retried = Coordinator(t, s).run();
+  ASSERT_EQ(t.explore_budgets_s.size(), 2u);
+  EXPECT_EQ(t.explore_budgets_s[1], s.plan_timeout_s);
+  ASSERT_GE(retried.iterations.size(), 1u);
+  EXPECT_TRUE(retried.iterations[0].moved);
+  EXPECT_NE(retried.iterations[0].note.find("exploration retried over the budget"), std::string::npos);
+
   // No budget: every request gets the full timeout (the planner's own budget applies).
   ScriptedPipeline r;
   r.registration_s = 0.9;

@@ -116,6 +116,45 @@ TEST_P(RoadmapSeeds, IncrementalEqualsRebuildAndPathsAreFree) {
   EXPECT_GE(ok, same);
 }
 
+// With an update budget too short for all edges (one chunk each), an update leaves edges for
+// later: the nodes are still exactly the rebuild's, every free edge is free in the rebuild too
+// (a deferred edge is never usable), and once the deferred work is done the roadmap equals it.
+TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
+  const std::uint32_t seed = GetParam();
+  FakeWorld world;
+  std::mt19937 rng(seed);
+  world.set(reveal_ball(world, {20, 32, 32}, 8));
+  RoadmapSettings budgeted = small_settings(seed);
+  budgeted.update_budget_s = 1e-9;
+  Roadmap inc(world, kLower, kUpper, budgeted);
+  inc.initialize();
+  std::size_t deferred = 0;
+  for (int step = 0; step < 8; ++step) {
+    std::uniform_int_distribution<int> pos(6, 57);
+    auto changes = reveal_ball(world, {pos(rng), pos(rng), pos(rng)}, 12);
+    if (step % 4 == 3) {
+      for (int k = 0; k < 40; ++k) {
+        const int i = std::uniform_int_distribution<int>(0, int(world.cells.size()) - 1)(rng);
+        if (world.cells[i] == Cell::kFree) changes.emplace_back(i, Cell::kOccupied);
+      }
+    }
+    deferred += inc.update(world.set(changes)).edges_deferred;
+    Roadmap fresh(world, kLower, kUpper, small_settings(seed));
+    fresh.initialize();
+    for (std::size_t i = 0; i < inc.sample_count(); ++i)
+      ASSERT_EQ(inc.sample_state(i) == SampleState::kNode, fresh.sample_state(i) == SampleState::kNode) << "sample " << i;
+    for (std::size_t e = 0; e < inc.edge_count(); ++e)
+      if (inc.edge_state(e) == EdgeState::kFree) ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
+    if (step % 2 == 1) {  // the arm moved: the backlog is worked off
+      inc.work_deferred();
+      EXPECT_EQ(inc.deferred_edges(), 0u);
+      expect_same_usable(inc, fresh);
+      if (HasFatalFailure()) return;
+    }
+  }
+  EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
+}
+
 INSTANTIATE_TEST_SUITE_P(Seeds, RoadmapSeeds, ::testing::Values(1u, 2u, 3u, 4u, 5u));
 
 TEST(Roadmap, StartInUnknownIsRejected) {

@@ -231,9 +231,19 @@ RunRecord Coordinator::run() {
       // spent it all (an iteration without a motion would cost a scan).
       const double explore_budget =
           budgeted ? std::max(left_s(), settings_.min_plan_budget_s) : settings_.plan_timeout_s;
-      plan = with_retries<MotionPlan>(
-          [&] { return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(explore_budget)); });
-      if (plan) rec.path_search_s += plan->path_search_s;
+      const auto explore = [&](double budget_s) {
+        auto p = with_retries<MotionPlan>(
+            [&] { return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(budget_s)); });
+        if (p) rec.path_search_s += p->path_search_s;
+        return p;
+      };
+      plan = explore(explore_budget);
+      if (budgeted && plan && plan->status == PlanStatus::kTimeout) {
+        // Out of time is no reason to lose the iteration (a scan from where the arm stands adds
+        // little): once more with the planner's own budget, over the iteration's.
+        rec.note += "; exploration retried over the budget";
+        plan = explore(settings_.plan_timeout_s);
+      }
     }
     if (plan && plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;
     if (!plan || plan->status != PlanStatus::kOk) {

@@ -615,7 +615,10 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       QueryResult q;
       q.path = std::move(rrt.path);
       q.goal_index = g;
-      if (auto p = succeed(u.v, u.report, u.free_goals, std::move(q))) return *p;
+      if (auto p = succeed(u.v, u.report, u.free_goals, std::move(q))) {
+        p->reason += " (RRTConnect)";
+        return *p;
+      }
     }
     plan.candidates[u.report].reason += "; RRTConnect found no path either";
   }
@@ -952,7 +955,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
                        s(t_aimed, t_scored), s(t_scored, Clock::now()));
   };
   for (const auto& s : scored) {
-    if (Clock::now() > deadline) {
+    if (&s != &scored.front() && Clock::now() > deadline) {  // the best one whatever the time
       plan.status = PlanStatus::kTimeout;
       plan.reason = "time budget spent while planning to the exploration view; " + phases();
       return done(plan);

@@ -256,6 +256,7 @@ struct Roadmap::Impl {
     std::vector<BrickId> touched;
   };
   std::vector<Checked> checked;  // per queue slot; capacity reused across rounds
+  std::vector<std::uint32_t> deferred;  // edges an update had no time for (update_budget_s)
 
   // Runs fn(slot) for slot in [0, n), on two threads when allowed (the checks cost 0.05-1 ms each;
   // a thread start ~0.05 ms). fn must only touch its own slot.
@@ -352,7 +353,7 @@ struct Roadmap::Impl {
   // run in parallel; their results are applied in queue order (the outcome does not depend on
   // the threads).
   void process(std::vector<std::uint32_t>& sample_queue, std::vector<std::uint32_t>& edge_queue,
-               UpdateStats& st) {
+               UpdateStats& st, Clock::time_point deadline = Clock::time_point::max(), bool with_deferred = false) {
     absorb_self();
     std::vector<std::uint32_t> live;
     for (std::uint32_t i : sample_queue)
@@ -371,16 +372,40 @@ struct Roadmap::Impl {
         }
       }
     }
+    // Then what earlier rounds had no time for (after this round's own: nearer the sensor).
+    if (with_deferred) take_deferred(edge_queue);
+    // Edges: those no longer checkable become inactive, free ones (a change may have blocked
+    // them) are checked whatever the time, the rest in chunks until the deadline; what is left
+    // keeps its state (not free: unused) and waits in `deferred`.
     live.clear();
-    std::vector<std::int32_t> slot(edge_queue.size(), -1);
-    for (std::size_t q = 0; q < edge_queue.size(); ++q)
-      if (edge_checkable(edge_queue[q])) {
-        slot[q] = static_cast<std::int32_t>(live.size());
-        live.push_back(edge_queue[q]);
-      }
+    std::vector<std::uint32_t> rest;
+    for (const std::uint32_t e : edge_queue) {
+      if (!edge_checkable(e)) apply_edge(e, nullptr, st);
+      else if (edges[e].state == EdgeState::kFree) live.push_back(e);
+      else rest.push_back(e);
+    }
     run_parallel(live.size(), [&](std::size_t k) { compute_edge(live[k], checked[k]); });
-    for (std::size_t q = 0; q < edge_queue.size(); ++q)
-      apply_edge(edge_queue[q], slot[q] >= 0 ? &checked[static_cast<std::size_t>(slot[q])] : nullptr, st);
+    for (std::size_t k = 0; k < live.size(); ++k) apply_edge(live[k], &checked[k], st);
+    constexpr std::size_t kChunk = 16;  // ~5 ms of checks: the deadline overruns by little
+    std::size_t done = 0;
+    for (; done < rest.size() && (done == 0 || Clock::now() < deadline); done += kChunk) {
+      const std::size_t n = std::min(kChunk, rest.size() - done);
+      run_parallel(n, [&](std::size_t k) { compute_edge(rest[done + k], checked[k]); });
+      for (std::size_t k = 0; k < n; ++k) apply_edge(rest[done + k], &checked[k], st);
+    }
+    done = std::min(done, rest.size());
+    deferred.insert(deferred.end(), rest.begin() + static_cast<std::ptrdiff_t>(done), rest.end());
+    st.edges_deferred = rest.size() - done;
+  }
+
+  // Moves the deferred edges not queued yet this round to the end of `edge_queue`.
+  void take_deferred(std::vector<std::uint32_t>& edge_queue) {
+    for (const std::uint32_t e : deferred) {
+      if (edge_stamp[e] == stamp) continue;
+      edge_stamp[e] = stamp;
+      edge_queue.push_back(e);
+    }
+    deferred.clear();
   }
 
   void begin_round() {
@@ -485,6 +510,7 @@ UpdateStats Roadmap::rebuild() {
   UpdateStats st;
   for (auto& w : m.watchers) w.clear();
   m.watch_count = 0;
+  m.deferred.clear();  // every edge is queued below
   m.begin_round();
   std::vector<std::uint32_t> sq(m.samples.size());
   for (std::uint32_t i = 0; i < sq.size(); ++i) sq[i] = i;
@@ -603,11 +629,32 @@ UpdateStats Roadmap::update(const BrickChange& change) {
       sq.push_back(id);
     }
   }
-  m.process(sq, eq, st);
+  const auto deadline = m.settings.update_budget_s > 0.0
+                            ? t0 + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(m.settings.update_budget_s))
+                            : Clock::time_point::max();
+  m.process(sq, eq, st, deadline, true);
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
 }
+
+UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
+  auto& m = *impl_;
+  const auto t0 = Clock::now();
+  UpdateStats st;
+  if (m.deferred.empty()) return st;
+  if (m.worker) m.worker->pause(true);
+  m.absorb_self();
+  m.begin_round();
+  std::vector<std::uint32_t> sq, eq;
+  m.process(sq, eq, st, deadline, true);
+  if (m.worker) m.worker->pause(false);
+  st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return st;
+}
+
+std::size_t Roadmap::deferred_edges() const { return impl_->deferred.size(); }
 
 std::size_t Roadmap::add_sample(const Joints& q) { return add_samples(std::span<const Joints>(&q, 1)).first; }
 

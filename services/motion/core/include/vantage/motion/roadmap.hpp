@@ -32,6 +32,10 @@ struct RoadmapSettings {
   /// Threads for the re-check loop of update/rebuild/add_samples (1 or 2): with 2 and a concurrent
   /// checker the checks of one round run on two threads and are applied in queue order.
   std::size_t threads = 2;
+  /// Time an update() may spend on edges that are not free (0: no limit). Those it has no time
+  /// for keep their state (waiting or inactive: a query never uses them) and are checked by
+  /// work_deferred() or the next update. Free edges a change may have blocked are always checked.
+  double update_budget_s = 0.0;
 };
 
 enum class SampleState : std::uint8_t { kNode, kWaiting, kDropped };
@@ -63,6 +67,7 @@ struct UpdateStats {
   std::size_t samples_checked = 0, edges_checked = 0;
   std::size_t free_items_tested = 0;  ///< free nodes/edges tested against lost-free voxels only
   std::size_t self_checked = 0;       ///< edge self-collision checks done in this call (not precomputed)
+  std::size_t edges_deferred = 0;     ///< edge checks left for later (update_budget_s)
   std::size_t nodes_added = 0, nodes_lost = 0, samples_dropped = 0;
   std::size_t edges_freed = 0, edges_lost = 0;
   double seconds = 0.0;
@@ -101,6 +106,10 @@ class Roadmap {
   UpdateStats update(const BrickChange& change);
   /// Re-checks everything (after a snapshot resynchronisation).
   UpdateStats rebuild();
+  /// Checks edges an update left for later (update_budget_s), until `deadline`: the motion
+  /// service calls it while the arm moves.
+  UpdateStats work_deferred(Clock::time_point deadline = Clock::time_point::max());
+  std::size_t deferred_edges() const;
   /// Adds a persistent sample (e.g. an executed goal, Algorithm 2's "Add q_g to the Roadmap").
   std::size_t add_sample(const Joints& q);
   /// Adds persistent samples in one round (e.g. local samples around the robot, where the map
