@@ -3,7 +3,7 @@
 add_library(mapping_core core/src/mapping_core.cpp core/src/start_seed.cpp)
 add_library(vantage::mapping_core ALIAS mapping_core)
 target_include_directories(mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_link_libraries(mapping_core PUBLIC vantage::map vantage::core PRIVATE vantage::kinematics vantage::config fmt::fmt vantage::warnings)
+target_link_libraries(mapping_core PUBLIC vantage::map vantage::core vantage::kinematics PRIVATE vantage::config fmt::fmt vantage::warnings)
 
 # The node needs the DDS runtime and the messages; built when those exist in the tree. The node's
 # code is a library so that the DDS test runs it in-process.

@@ -78,10 +78,18 @@ int main(int argc, char** argv) {
       input->ground_truth.push_back(
           evaluate(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence)));
     }
-    // The final model (the registration service's) is what the last entry reports, when present.
+    // The final model (the registration service's) is what the last entry reports, when present;
+    // it is also measured after registration to the object (the protocol's accuracy).
     for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
       if (auto g = evaluate(final_cloud); g && !input->ground_truth.empty()) {
         input->ground_truth.back() = g;
+        if (auto cloud = evaluator::read_cloud(final_cloud)) {
+          const auto [a, r] = evaluator.evaluate_registered(*cloud);
+          input->registered = coordinator::RegisteredModel{
+              {r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage, r.accuracy.mean_m,
+               r.accuracy.p95_m, r.underside_points, r.underside_coverage},
+              a.translation_m, a.rotation_rad};
+        }
         break;
       }
     }
@@ -137,6 +145,14 @@ int main(int argc, char** argv) {
       if (g.underside_points > 0)
         std::printf("ground truth: %.1f %% of the %d scannable surface points facing down (seen only from below)\n",
                     100 * g.underside_coverage, g.underside_points);
+    }
+    if (input->registered) {
+      const auto& g = input->registered->quality;
+      std::printf("ground truth, the model registered to the object (%.1f mm, %.2f deg off as a whole): coverage %.1f %%, "
+                  "%.1f %% of the scannable surface, %.1f %% facing down; accuracy mean %.2f mm, p95 %.2f mm\n",
+                  1000 * input->registered->offset_m, input->registered->offset_rad * 180.0 / 3.14159265358979,
+                  100 * g.coverage, 100 * g.scannable_coverage, 100 * g.underside_coverage, 1000 * g.accuracy_mean_m,
+                  1000 * g.accuracy_p95_m);
     }
     std::printf("report: %s\n", (dir / "report.html").c_str());
     return 0;

@@ -43,14 +43,14 @@ int main(int argc, char** argv) {
     if (auto ok = settings.validate(); !ok) throw ConfigError(setup.file.string() + ": registration settings: " + ok.error().message);
     registration::node::NodeSettings node;
     node.run_id = run_id;
-    // The robot's sphere cover with its base, padded as the mapping's self-filter pads it: the
-    // scanner sees the arm's own links when a view looks past them.
+    // The robot's sphere cover with its base, padded as the mapping's self-filter pads it by
+    // default: the scanner sees the arm's own links when a view looks past them.
     kinematics::SphereModelSettings with_base;
     with_base.include_base = true;
     const auto robot_model = std::make_shared<kinematics::RobotCollisionModel>(robot::make_arm(setup.robot, setup.file), with_base);
     node.robot_spheres = [robot_model](const std::array<double, 6>& q, std::vector<kinematics::Sphere>& out) {
       robot_model->spheres(Eigen::Map<const kinematics::Joints>(q.data()), out);
-      for (auto& s : out) s.radius_m += 0.02;
+      for (auto& s : out) s.radius_m += kinematics::kSelfFilterPaddingM;
     };
     if (!out_dir.empty()) node.out_dir = out_dir;
 

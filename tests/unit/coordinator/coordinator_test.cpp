@@ -165,7 +165,7 @@ TEST(Coordinator, TriesViewsNearTheSensorBeforeExploring) {
   // second-choice request its own, smaller budget.
   const CoordinatorSettings defaults;
   ASSERT_EQ(p.plan_budgets_s.size(), 2u);
-  EXPECT_DOUBLE_EQ(p.plan_budgets_s[0], defaults.compute_budget_s - defaults.explore_reserve_s);
+  EXPECT_DOUBLE_EQ(p.plan_budgets_s[0], defaults.compute_budget_s - defaults.budget_margin_s - defaults.explore_reserve_s);
   EXPECT_DOUBLE_EQ(p.plan_budgets_s[1], defaults.near_plan_budget_s);
   // Off: straight to exploration.
   ScriptedPipeline q;
@@ -199,10 +199,10 @@ TEST(Coordinator, SharesTheIterationsComputeBudgetAmongItsPlanRequests) {
   const CoordinatorSettings s;  // 1 s, 0.45 s kept for exploring, at least 0.1 s a request
   const RunRecord run = Coordinator(p, s).run();
   ASSERT_EQ(p.plan_budgets_s.size(), 1u);
-  EXPECT_NEAR(p.plan_budgets_s[0], s.compute_budget_s - 0.3 - s.explore_reserve_s, 1e-12);  // registration and NBV spent 0.3 s
-  EXPECT_EQ(p.near_requests, 0);  // 0.55 s spent: 0.45 s left, less than the reserve and a request
+  EXPECT_NEAR(p.plan_budgets_s[0], s.compute_budget_s - s.budget_margin_s - 0.3 - s.explore_reserve_s, 1e-12);  // registration and NBV spent 0.3 s
+  EXPECT_EQ(p.near_requests, 0);  // 0.55 s spent: 0.4 s left after the margin, less than the reserve
   ASSERT_EQ(p.explore_budgets_s.size(), 1u);
-  EXPECT_NEAR(p.explore_budgets_s[0], s.compute_budget_s - 0.3 - 0.2 - 0.05, 1e-12);
+  EXPECT_NEAR(p.explore_budgets_s[0], s.compute_budget_s - s.budget_margin_s - 0.3 - 0.2 - 0.05, 1e-12);
   ASSERT_GE(run.iterations.size(), 1u);
   EXPECT_EQ(run.iterations[0].phase, Phase::kExploration);
   EXPECT_NE(run.iterations[0].note.find("no budget left for views within"), std::string::npos) << run.iterations[0].note;

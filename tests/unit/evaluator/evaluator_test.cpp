@@ -230,6 +230,36 @@ TEST(Evaluator, BunnySceneReport) {
   EXPECT_EQ(empty.accuracy.count, 0u);
 }
 
+// A model moved as a whole (the arm's calibration error at the first scan) scores low in the world
+// frame; registered to the object it scores as before, and the alignment recovers the motion.
+TEST(Evaluator, RegistrationRecoversAWholeModelOffset) {
+  const auto s = scene::load_scene(kScenes / "bunny.yaml");
+  EvaluatorSettings settings;
+  settings.compute_scannable = false;
+  Evaluator ev(s, settings);
+  const auto cloud = sample_surface(s.world.object.mesh_world, 50000, 9);
+  geometry::Pose off = geometry::Pose::Identity();
+  const Eigen::Vector3d c = s.world.object.mesh_world.bounds().center().cast<double>();
+  off.translate(Eigen::Vector3d(0.005, -0.004, 0.003));  // 7.1 mm
+  off.translate(c);
+  off.rotate(Eigen::AngleAxisd(0.01, Eigen::Vector3d(0.3, 1, 0.2).normalized()));  // 0.57 degrees about the centre
+  off.translate(-c);
+  std::vector<Eigen::Vector3f> moved;
+  for (const auto& p : cloud.points) moved.push_back((off * p.cast<double>()).cast<float>());
+  const Report raw = ev.evaluate(moved);
+  const auto [alignment, registered] = ev.evaluate_registered(moved);
+  EXPECT_LT(raw.coverage, 0.9);  // 0.78: surfaces along the offset stay within 5 mm
+  EXPECT_GT(registered.coverage, 0.995);
+  EXPECT_LT(registered.accuracy.mean_m, 2e-4);
+  const geometry::Pose residual = alignment.T_truth_model * off;
+  EXPECT_LT(residual.translation().norm(), 5e-4);
+  EXPECT_LT(Eigen::AngleAxisd(residual.linear()).angle(), 2e-3);
+  EXPECT_NEAR(alignment.rotation_rad, 0.01, 2e-3);
+  // Already in place: it stays there.
+  const Alignment none = align_to_surface(SurfaceDistance(s.world.object.mesh_world), cloud.points);
+  EXPECT_LT(none.translation_m, 1e-4);
+}
+
 // The surface facing down that a view can see (the chair seat's underside, the stretcher's and the
 // backrest's lower faces; not the leg ends on the floor): covered by the whole chair, and barely once
 // the seat's underside (z = 0.41) is left out.

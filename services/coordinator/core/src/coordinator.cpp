@@ -169,7 +169,7 @@ RunRecord Coordinator::run() {
     state_ = State::kPlanModelling;
     // The iteration's compute budget: what the stages so far left of it (when there is one).
     const bool budgeted = settings_.compute_budget_s > 0.0;
-    const auto left_s = [&] { return settings_.compute_budget_s - rec.planning_compute_s(); };
+    const auto left_s = [&] { return settings_.compute_budget_s - settings_.budget_margin_s - rec.planning_compute_s(); };
     const auto modelling_budget = [&](double cap) {
       return budgeted ? std::clamp(left_s() - settings_.explore_reserve_s, settings_.min_plan_budget_s, cap) : cap;
     };

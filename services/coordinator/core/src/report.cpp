@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <numbers>
+
 #include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -188,6 +190,17 @@ std::string report_json(const ReportInput& in) {
   j["joint_path_rad"] = joint_path;
   j["cartesian_path_m"] = cartesian_path;
   j["max_planning_compute_s"] = max_planning;
+  if (in.registered) {
+    const auto& g = in.registered->quality;
+    j["final_registered"] = {{"coverage", g.coverage},
+                             {"scannable_coverage", g.scannable_coverage},
+                             {"accuracy_mean_m", g.accuracy_mean_m},
+                             {"accuracy_p95_m", g.accuracy_p95_m},
+                             {"underside_points", g.underside_points},
+                             {"underside_coverage", g.underside_coverage},
+                             {"offset_m", in.registered->offset_m},
+                             {"offset_rad", in.registered->offset_rad}};
+  }
   json processes = json::array();
   for (const auto& p : in.processes) processes.push_back({{"name", p.name}, {"exit_code", p.exit_code}, {"clean", p.clean}});
   j["processes"] = processes;
@@ -257,6 +270,14 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
       }
       in.run.iterations.push_back(r);
     }
+    if (j.contains("final_registered")) {
+      const auto& g = j["final_registered"];
+      in.registered = RegisteredModel{
+          GroundTruthSample{g.at("coverage").get<double>(), g.at("scannable_coverage").get<double>(),
+                            g.at("accuracy_mean_m").get<double>(), g.at("accuracy_p95_m").get<double>(),
+                            g.value("underside_points", 0), g.value("underside_coverage", 0.0)},
+          g.at("offset_m").get<double>(), g.at("offset_rad").get<double>()};
+    }
     const json processes = j.value("processes", json::array());
     for (const auto& p : processes) {
       in.processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(), p.at("clean").get<bool>()});
@@ -304,6 +325,17 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
       html += fmt::format("<p>Surface facing down (seen only from below, e.g. a chair seat's underside): {:.1f} % of {} "
                           "scannable ground-truth points covered.</p>",
                           100 * last_gt->underside_coverage, last_gt->underside_points);
+  }
+  if (in.registered) {
+    const auto& g = in.registered->quality;
+    html += fmt::format(
+        "<p>The final model registered to the object (it was {:.1f} mm and {:.2f}&deg; off as a whole: the first "
+        "scan's measured pose anchors it): coverage {:.1f} %, of the scannable surface {:.1f} %{}; accuracy mean "
+        "{:.2f} mm, 95th percentile {:.2f} mm.</p>",
+        1000 * in.registered->offset_m, in.registered->offset_rad * 180.0 / std::numbers::pi, 100 * g.coverage,
+        100 * g.scannable_coverage,
+        g.underside_points > 0 ? fmt::format(", facing down {:.1f} %", 100 * g.underside_coverage) : std::string(),
+        1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m);
   }
 
   html += "<h2>Table I: time per iteration</h2><table><tr><th>stage</th><th>this run, mean s</th>"

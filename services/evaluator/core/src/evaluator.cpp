@@ -1,5 +1,7 @@
 #include "vantage/evaluator/evaluator.hpp"
 
+#include <Eigen/Geometry>
+
 #include <embree3/rtcore.h>
 #include <nanoflann.hpp>
 
@@ -117,6 +119,7 @@ struct SurfaceDistance::Impl {
   struct Query {
     const Impl* self;
     double best2;
+    Eigen::Vector3d best = Eigen::Vector3d::Zero();
   };
 
   static bool callback(RTCPointQueryFunctionArguments* args) {
@@ -130,6 +133,7 @@ struct SurfaceDistance::Impl {
     const double d2 = (c - p).squaredNorm();
     if (d2 < q->best2) {
       q->best2 = d2;
+      q->best = c;
       args->query->radius = static_cast<float>(std::sqrt(d2));
       return true;  // the search radius shrank
     }
@@ -182,6 +186,54 @@ double SurfaceDistance::distance(const Eigen::Vector3f& p) const {
   Impl::Query q{impl_.get(), std::numeric_limits<double>::infinity()};
   rtcPointQuery(impl_->scene, &query, &context, &Impl::callback, &q);
   return std::sqrt(q.best2);
+}
+
+Eigen::Vector3f SurfaceDistance::closest(const Eigen::Vector3f& p) const {
+  if (impl_->mesh.empty()) return p;
+  RTCPointQuery query;
+  query.x = p.x();
+  query.y = p.y();
+  query.z = p.z();
+  query.time = 0.0f;
+  query.radius = std::numeric_limits<float>::infinity();
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  Impl::Query q{impl_.get(), std::numeric_limits<double>::infinity()};
+  rtcPointQuery(impl_->scene, &query, &context, &Impl::callback, &q);
+  return q.best.cast<float>();
+}
+
+Alignment align_to_surface(const SurfaceDistance& surface, std::span<const Eigen::Vector3f> cloud,
+                           const AlignSettings& settings) {
+  Alignment out;
+  if (cloud.empty()) return out;
+  const std::size_t stride = std::max<std::size_t>(1, cloud.size() / std::max<std::size_t>(1, settings.max_points));
+  std::vector<Eigen::Vector3d> points;
+  for (std::size_t i = 0; i < cloud.size(); i += stride) points.push_back(cloud[i].cast<double>());
+  geometry::Pose T = geometry::Pose::Identity();
+  Eigen::Matrix3Xd src(3, static_cast<Eigen::Index>(points.size())), dst(3, static_cast<Eigen::Index>(points.size()));
+  for (int it = 0; it < settings.max_iterations; ++it) {
+    Eigen::Index n = 0;
+    for (const auto& p : points) {
+      const Eigen::Vector3d q = T * p;
+      const Eigen::Vector3d c = surface.closest(q.cast<float>()).cast<double>();
+      if ((c - q).norm() > settings.inlier_m) continue;
+      src.col(n) = q;
+      dst.col(n) = c;
+      ++n;
+    }
+    out.iterations = it + 1;
+    out.inliers = static_cast<std::size_t>(n);
+    if (n < 3) break;
+    const Eigen::Matrix4d step = Eigen::umeyama(src.leftCols(n), dst.leftCols(n), false);
+    geometry::Pose S(step);
+    T = S * T;
+    if (S.translation().norm() + Eigen::AngleAxisd(S.linear()).angle() * settings.inlier_m < settings.tolerance_m) break;
+  }
+  out.T_truth_model = T;
+  out.translation_m = T.translation().norm();
+  out.rotation_rad = Eigen::AngleAxisd(T.linear()).angle();
+  return out;
 }
 
 Accuracy accuracy(const SurfaceDistance& surface, std::span<const Eigen::Vector3f> cloud) {
@@ -312,6 +364,15 @@ Evaluator::Evaluator(const scene::Scene& scene, const EvaluatorSettings& setting
 }
 
 Evaluator::~Evaluator() = default;
+
+std::pair<Alignment, Report> Evaluator::evaluate_registered(std::span<const Eigen::Vector3f> cloud) const {
+  const Alignment a = align_to_surface(surface_, cloud);
+  std::vector<Eigen::Vector3f> moved;
+  moved.reserve(cloud.size());
+  const Eigen::Isometry3f T = a.T_truth_model.cast<float>();
+  for (const auto& p : cloud) moved.push_back(T * p);
+  return {a, evaluate(moved)};
+}
 
 Report Evaluator::evaluate(std::span<const Eigen::Vector3f> cloud) const {
   Report r;

@@ -22,6 +22,10 @@ struct Sphere {
   double radius_m = 0.0;
 };
 
+/// Padding of the robot's sphere cover when a scan's returns on the robot itself are dropped
+/// (mapping's self-filter, registration's robot filter: both must drop the same returns).
+inline constexpr double kSelfFilterPaddingM = 0.02;
+
 struct SphereModelSettings {
   double padding_m = 0.01;            ///< added to every radius beyond the exact cover of the mesh
   double max_sphere_radius_m = 0.08;  ///< links are split along their long axis until spheres are this small (approx.)

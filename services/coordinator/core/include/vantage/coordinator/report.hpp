@@ -23,6 +23,14 @@ struct GroundTruthSample {
   double underside_coverage = 0.0;
 };
 
+/// The final model registered to the object (the protocol's accuracy "after registration"): the
+/// model is anchored at the first scan's measured pose, which the arm's calibration error moves.
+struct RegisteredModel {
+  GroundTruthSample quality;
+  double offset_m = 0.0;             ///< how far the model was off as a whole
+  double offset_rad = 0.0;
+};
+
 struct ProcessExit {
   std::string name;
   int exit_code = 0;
@@ -35,6 +43,7 @@ struct ReportInput {
   std::string method = "paper";
   RunRecord run;
   std::vector<std::optional<GroundTruthSample>> ground_truth;  ///< per iteration, if evaluated
+  std::optional<RegisteredModel> registered;                   ///< the final model, if evaluated
   std::vector<std::pair<std::string, Image>> pictures;         ///< caption, image
   std::vector<ProcessExit> processes;
   std::vector<std::pair<std::string, std::string>> outputs;    ///< label, relative path

@@ -42,6 +42,8 @@ class SurfaceDistance {
   SurfaceDistance& operator=(SurfaceDistance&&) noexcept;
   /// Distance from `p` to the nearest point of the mesh (+inf for an empty mesh).
   double distance(const Eigen::Vector3f& p) const;
+  /// The nearest point of the mesh to `p` (`p` itself for an empty mesh).
+  Eigen::Vector3f closest(const Eigen::Vector3f& p) const;
 
  private:
   struct Impl;
@@ -55,6 +57,26 @@ struct Accuracy {
   double max_m = 0.0;
 };
 Accuracy accuracy(const SurfaceDistance& surface, std::span<const Eigen::Vector3f> cloud);
+
+/// The model lives in the robot's measured frame: an error of the arm's calibration (the
+/// encoders' offsets at the first scan, to which the model is anchored) moves it as a whole. The
+/// protocol measures accuracy after registering the model to the object; this is that
+/// registration: point-to-surface ICP (nearest surface points, Umeyama), trimmed at inlier_m.
+struct AlignSettings {
+  std::size_t max_points = 4000;  ///< cloud points used (evenly strided)
+  int max_iterations = 50;
+  double inlier_m = 0.02;         ///< pairs farther apart are left out
+  double tolerance_m = 1e-6;      ///< stop when an iteration moves the cloud less than this
+};
+struct Alignment {
+  geometry::Pose T_truth_model = geometry::Pose::Identity();  ///< applied to the model
+  double translation_m = 0.0;     ///< how far the model was off
+  double rotation_rad = 0.0;
+  int iterations = 0;
+  std::size_t inliers = 0;        ///< pairs in the last iteration
+};
+Alignment align_to_surface(const SurfaceDistance& surface, std::span<const Eigen::Vector3f> cloud,
+                           const AlignSettings& settings = {});
 
 /// Is the arm able to put the sensor at this pose (IK within limits, no self collision, ...)?
 /// Called once per candidate viewpoint, from one thread.
@@ -119,6 +141,8 @@ class Evaluator {
   const std::vector<std::uint8_t>& scannable() const { return scannable_.mask; }
   const ScannableResult& scannable_result() const { return scannable_; }
   Report evaluate(std::span<const Eigen::Vector3f> cloud) const;
+  /// The same after registering the cloud to the object (align_to_surface).
+  std::pair<Alignment, Report> evaluate_registered(std::span<const Eigen::Vector3f> cloud) const;
 
  private:
   EvaluatorSettings settings_;

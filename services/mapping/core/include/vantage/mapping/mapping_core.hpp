@@ -15,6 +15,7 @@
 
 #include "vantage/core/error.hpp"
 #include "vantage/geometry/geometry.hpp"
+#include "vantage/kinematics/collision_model.hpp"
 #include "vantage/map/map_delta.hpp"
 #include "vantage/map/probabilistic_map.hpp"
 #include "vantage/map/scan_integrator.hpp"
@@ -33,7 +34,7 @@ namespace vantage::mapping {
 struct MappingSettings {
   map::IntegratorSettings integrator;      ///< ray casting (max range, bundling, threads)
   map::LogOddsSettings log_odds;           ///< hit/miss/clamping (OctoMap defaults)
-  double self_filter_padding_m = 0.02;     ///< added to the robot's spheres when filtering returns, m
+  double self_filter_padding_m = kinematics::kSelfFilterPaddingM;  ///< added to the robot's spheres when filtering returns, m
   bool use_registered_pose = false;        ///< integrate at registration's corrected pose (waits for it)
   double registered_pose_timeout_s = 3.0;  ///< then integrate at the measured pose, s
   int snapshot_every_scans = 5;            ///< a snapshot after every N integrations (0: never by count)
