@@ -604,9 +604,11 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   }
   // OMPL's RRTConnect in the same known free space, candidates in order, their two nearest goals;
   // its vertices join the roadmap so that the next query finds the way directly.
+  const auto rrt_deadline = std::min(deadline, Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                                   std::chrono::duration<double>(settings_.rrt_fallback_total_s)));
   for (const auto& u : unreached) {
     for (std::size_t g = 0; g < std::min<std::size_t>(u.free_goals.size(), 2); ++g) {
-      const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+      const double left = std::chrono::duration<double>(rrt_deadline - Clock::now()).count();
       if (settings_.rrt_fallback_s <= 0.0 || left <= 0.05) break;
       RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, u.free_goals[g].first,
                                   std::min(settings_.rrt_fallback_s, left), false);

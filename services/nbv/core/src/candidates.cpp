@@ -6,6 +6,8 @@
 #include <limits>
 #include <unordered_set>
 
+#include "parallel.hpp"
+
 namespace vantage::nbv {
 
 OverlapEvaluator::OverlapEvaluator(std::span<const Eigen::Vector3f> model_points,
@@ -123,22 +125,40 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
   }
   std::sort(pool.begin(), pool.end(), better);
   const std::size_t examine = std::min<std::size_t>(pool.size(), static_cast<std::size_t>(std::max(settings.pool, settings.top_k)));
-  for (std::size_t i = 0; i < examine && static_cast<int>(out.size()) < settings.top_k; ++i) {
-    ViewCandidate c = make_candidate(space, pool[i].viewpoint);
-    c.count = pool[i].count;
-    c.score = pool[i].count;
-    if (overlap) {
-      ++st.examined;
-      c.overlap_fraction = overlap->fraction(c.T_world_sensor);
-      c.overlap_ok = c.overlap_fraction >= overlap_settings.min_fraction;
-      if (!c.overlap_ok && settings.require_overlap) {
-        ++st.rejected_overlap;
-        continue;
-      }
-    } else {
-      c.overlap_ok = !settings.require_overlap;
+  // The overlap of the next candidates in chunks on all cores (1 ms each late in a chair run, the
+  // model's points projected into the sensor's image); accepted in order, as one by one would.
+  const int threads = detail::thread_count(settings.threads);
+  std::vector<ViewCandidate> chunk;
+  for (std::size_t i = 0; i < examine && static_cast<int>(out.size()) < settings.top_k;) {
+    const std::size_t need = static_cast<std::size_t>(settings.top_k) - out.size();
+    const std::size_t n = std::min(examine - i, std::max<std::size_t>(need + need / 2, 16));
+    chunk.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+      ViewCandidate c = make_candidate(space, pool[i + k].viewpoint);
+      c.count = pool[i + k].count;
+      c.score = pool[i + k].count;
+      chunk.push_back(c);
     }
-    out.push_back(c);
+    if (overlap) {
+      detail::parallel_for(threads, n, [&](int, std::size_t k) {
+        chunk[k].overlap_fraction = overlap->fraction(chunk[k].T_world_sensor);
+        chunk[k].overlap_ok = chunk[k].overlap_fraction >= overlap_settings.min_fraction;
+      });
+    }
+    for (std::size_t k = 0; k < n && static_cast<int>(out.size()) < settings.top_k; ++k) {
+      ViewCandidate& c = chunk[k];
+      if (overlap) {
+        ++st.examined;
+        if (!c.overlap_ok && settings.require_overlap) {
+          ++st.rejected_overlap;
+          continue;
+        }
+      } else {
+        c.overlap_ok = !settings.require_overlap;
+      }
+      out.push_back(c);
+    }
+    i += n;
   }
   st.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -7,6 +7,7 @@
 #include <string>
 #include <thread>
 
+#include "parallel.hpp"
 #include "visibility.hpp"
 
 namespace vantage::nbv {
@@ -17,27 +18,6 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-int thread_count(int requested) {
-  if (requested > 0) return requested;
-  const unsigned hc = std::thread::hardware_concurrency();
-  return hc == 0 ? 1 : static_cast<int>(hc);
-}
-
-/// Runs body(worker, item) for items [0, n) on `threads` workers pulling items from a counter.
-template <typename Body>
-void parallel_for(int threads, std::size_t n, Body&& body) {
-  std::atomic<std::size_t> next{0};
-  auto work = [&](int worker) {
-    for (std::size_t item; (item = next.fetch_add(1, std::memory_order_relaxed)) < n;) body(worker, item);
-  };
-  if (threads <= 1 || n <= 1) {
-    work(0);
-    return;
-  }
-  std::vector<std::jthread> pool;
-  for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
-  work(0);
-}
 
 struct Local {
   std::uint64_t cap_positions = 0, rays = 0, occluded = 0, increments = 0, tests = 0;
@@ -306,7 +286,7 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
     return stats;
   }
   const int S = space_.sphere_count(), np = space_.n_phi();
-  const int threads = thread_count(settings_.threads);
+  const int threads = detail::thread_count(settings_.threads);
 
   counts.resize(space_.size());  // cleared per work unit below
 
@@ -314,7 +294,7 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
   const auto t_caps = Clock::now();
   std::vector<Interval> caps(targets.size() * static_cast<std::size_t>(S) * static_cast<std::size_t>(np) *
                              kIntervalsPerColumn);
-  parallel_for(threads, targets.size(), [&](int, std::size_t t) {
+  detail::parallel_for(threads, targets.size(), [&](int, std::size_t t) {
     for (int s = 0; s < S; ++s)
       fill_cap(targets[t], s, caps.data() + (t * static_cast<std::size_t>(S) + static_cast<std::size_t>(s)) *
                                                 static_cast<std::size_t>(np) * kIntervalsPerColumn);
@@ -331,7 +311,7 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
   const float cos_fov = cos_half_fov_;
   const double clearance = settings_.occlusion.target_clearance_m;
   const std::size_t units = static_cast<std::size_t>(S) * static_cast<std::size_t>(np);
-  parallel_for(threads, units, [&](int worker, std::size_t unit) {
+  detail::parallel_for(threads, units, [&](int worker, std::size_t unit) {
     Local& L = local[static_cast<std::size_t>(worker)];
     const int s = static_cast<int>(unit / static_cast<std::size_t>(np));
     const int j = static_cast<int>(unit % static_cast<std::size_t>(np));

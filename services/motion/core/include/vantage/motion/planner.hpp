@@ -60,6 +60,9 @@ struct PlannerSettings {
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
   double rrt_fallback_s = 0.2;       ///< when no candidate's roadmap query succeeds: RRTConnect per unreached candidate (nearest goal) in order, s; 0: off
+  /// ... at most this long per request in all: in full runs it found 1 path in about 120
+  /// unreachable requests, and spent what the exploration that followed needed.
+  double rrt_fallback_total_s = 0.1;
   /// A goal whose view is more than max_self_occlusion blocked by the arm's own links within this
   /// range (rays in the central cone) is no goal: the scan would see the robot, not the object.
   /// Below the views' standoff (nbv: 0.35 m and more), so links beyond the object never count.

@@ -45,6 +45,7 @@ struct SelectionSettings {
   int pool = 2000;            ///< at most this many best viewpoints examined for overlap
   int max_per_position = 1;   ///< at most this many candidates share a viewpoint position
   bool require_overlap = true;///< drop candidates below OverlapSettings::min_fraction (else only report)
+  int threads = 0;            ///< for the overlap of the candidates (0: all cores; the choice is the same)
 };
 
 /// One candidate view. The sensor cone is symmetric about its axis: the roll is free, and the
