@@ -134,6 +134,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"paper", "volumetric", "random"}))
       ->capture_default_str();
   app.add_option("--max-views", max_views, "view budget (0: the scene's or coordinator's default)");
+  std::optional<double> compute_budget;
+  app.add_option("--compute-budget", compute_budget,
+                 "planning compute per iteration shared out among the motion requests, s (0: no limit; default 1)")
+      ->check(CLI::Range(0.0, 60.0));
   app.add_option("--domain", domain, "DDS domain id (default: derived from this process id)");
   app.add_option("--seed", seed, "seed for noise and sampling")->capture_default_str();
   app.add_option("--only", only, "start only these services (others run elsewhere)");
@@ -191,6 +195,7 @@ int main(int argc, char** argv) {
     args.insert(args.end(), common.begin(), common.end());
     args.insert(args.end(), {"--method", method});
     if (max_views > 0) args.insert(args.end(), {"--max-views", std::to_string(max_views)});
+    if (compute_budget) args.insert(args.end(), {"--compute-budget", fmt::format("{}", *compute_budget)});
     coordinator = children.size();
     children.push_back({"coordinator", spawn(args, out_dir / "logs" / "coordinator.log", true)});
   }

@@ -161,7 +161,7 @@ void tight_centers(const RobotCollisionModel::Impl& m, const ArmModel::FramePose
   for (std::size_t i = 0; i < m.tight.size(); ++i) out[i] = T[static_cast<std::size_t>(m.tight[i].frame)] * m.tight[i].center_link_m;
 }
 
-bool table_proves_apart(const RobotCollisionModel::Impl::PairTable& t, const Joints& q) {
+bool table_proves_apart(const RobotCollisionModel::Impl::PairTable& t, const Joints& q, double margin_m = 0.0) {
   if (t.joint < 0) return false;
   const double x = std::remainder(q[t.joint], 2.0 * std::numbers::pi);
   const auto n = static_cast<double>(t.distance_m.size());
@@ -169,20 +169,22 @@ bool table_proves_apart(const RobotCollisionModel::Impl::PairTable& t, const Joi
   const double u = (x + std::numbers::pi) / step;
   const double k = std::round(u);
   const auto idx = static_cast<std::size_t>(k >= n ? k - n : k);
-  return t.distance_m[idx] > t.lever_m * std::abs(u - k) * step + 1e-6;
+  return t.distance_m[idx] > t.lever_m * std::abs(u - k) * step + margin_m + 1e-6;
 }
 
+// Frames a and b intersect, or (margin_m > 0) come closer than margin_m.
 bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePoses& T, const TightCenters& c, int a, int b,
-                   const RobotCollisionModel::Impl::PairTable* table = nullptr, const Joints* q = nullptr) {
+                   const RobotCollisionModel::Impl::PairTable* table = nullptr, const Joints* q = nullptr,
+                   double margin_m = 0.0) {
   const auto ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b);
   const double d = (T[ia] * m.bound_center[ia] - T[ib] * m.bound_center[ib]).norm();
-  if (d > m.bound_radius[ia] + m.bound_radius[ib]) return false;
-  if (table && q && table_proves_apart(*table, *q)) return false;
+  if (d > m.bound_radius[ia] + m.bound_radius[ib] + margin_m) return false;
+  if (table && q && table_proves_apart(*table, *q, margin_m)) return false;
   // The tight spheres cover each mesh: when no sphere of a meets one of b, the meshes are apart.
   bool overlap = false;
   for (std::size_t i = m.tight_first[ia]; i < m.tight_first[ia] + m.tight_count[ia] && !overlap; ++i) {
     for (std::size_t j = m.tight_first[ib]; j < m.tight_first[ib] + m.tight_count[ib]; ++j) {
-      const double r = m.tight[i].radius_m + m.tight[j].radius_m;
+      const double r = m.tight[i].radius_m + m.tight[j].radius_m + margin_m;
       if ((c[i] - c[j]).squaredNorm() <= r * r) {
         overlap = true;
         break;
@@ -192,8 +194,13 @@ bool pair_collides(const RobotCollisionModel::Impl& m, const ArmModel::FramePose
   if (!overlap) return false;
   fcl::CollisionRequestd req;
   fcl::CollisionResultd res;
-  fcl::collide(m.bvh[ia].get(), fcl::Transform3d(T[ia].matrix()), m.bvh[ib].get(), fcl::Transform3d(T[ib].matrix()), req, res);
-  return res.isCollision();
+  const fcl::Transform3d Ta(T[ia].matrix()), Tb(T[ib].matrix());
+  fcl::collide(m.bvh[ia].get(), Ta, m.bvh[ib].get(), Tb, req, res);
+  if (res.isCollision() || margin_m <= 0.0) return res.isCollision();
+  fcl::DistanceRequestd dreq;
+  fcl::DistanceResultd dres;
+  fcl::distance(m.bvh[ia].get(), Ta, m.bvh[ib].get(), Tb, dreq, dres);
+  return dres.min_distance < margin_m;
 }
 
 // Body b (frame c's coordinates) revolved about the axis `u` through frame c's origin: stacked
@@ -409,14 +416,14 @@ std::vector<Sphere> RobotCollisionModel::base_sweep(const Joints& q, double step
   return out;
 }
 
-bool RobotCollisionModel::self_collision(const Joints& q) const {
+bool RobotCollisionModel::self_collision(const Joints& q, double margin_m) const {
   ArmModel::FramePoses T;
   impl_->arm.link_poses(q, T);
   thread_local TightCenters centers;
   tight_centers(*impl_, T, centers);
   for (std::size_t i = 0; i < impl_->checked.size(); ++i) {
     const auto& p = impl_->checked[i];
-    if (pair_collides(*impl_, T, centers, p.a, p.b, &impl_->tables[i], &q)) return true;
+    if (pair_collides(*impl_, T, centers, p.a, p.b, &impl_->tables[i], &q, margin_m)) return true;
   }
   return false;
 }

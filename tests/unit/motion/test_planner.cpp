@@ -3,6 +3,8 @@
 // ground truth. Seeded; prints the figures the issue asks for.
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include <cstdio>
 #include <map>
 #include <random>
@@ -269,6 +271,33 @@ TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
   EXPECT_EQ(h.roadmap.sample_count(), prepared);
   (void)h.planner.plan_exploration(h.q_initial, views);
   EXPECT_EQ(h.roadmap.sample_count(), prepared + h.planner.settings().local_samples + 1);
+}
+
+// A real self-collision (bunny, seed 1: forearm against the palm near this waypoint) that the
+// planner's exact check passed: the arm's true joints differ from the measured ones by the
+// encoders' offsets (up to 0.15 degrees a joint, arm_sim), enough to close a gap of a fraction of
+// a millimetre. A margin in the final check of a path covers that.
+TEST(MotionPlanner, SelfCollisionMarginCoversTheEncodersOffsets) {
+  SimHarness h("bunny");
+  const Joints q = (Joints() << -1.419304449652841, -1.4770993949475963, 0.1814669145435106, 1.1735381491497674,
+                    1.7352530016182803, 3.5328104416453403).finished();
+  EXPECT_FALSE(h.robot.self_collision(q));
+  // Some offsets within arm_sim's bound put the true configuration in contact.
+  const double off = 0.15 * std::numbers::pi / 180.0;
+  int colliding = 0;
+  for (int signs = 0; signs < 64; ++signs) {
+    Joints t = q;
+    for (int j = 0; j < 6; ++j) t[j] -= ((signs >> j) & 1 ? off : -off);
+    colliding += h.robot.self_collision(t) ? 1 : 0;
+  }
+  std::printf("offset sign patterns in contact: %d of 64\n", colliding);
+  // The final check keeps a clearance that rules the waypoint out, and the start stays usable.
+  const double margin = MapCheckerSettings{}.self_margin_m;
+  EXPECT_TRUE(h.robot.self_collision(q, margin));
+  EXPECT_FALSE(h.robot.self_collision(h.q_initial, margin));
+  EXPECT_TRUE(h.checker.motion_self_collision_fine(h.q_initial, q));
+  EXPECT_FALSE(h.checker.motion_self_collision_fine(h.q_initial, h.q_initial));
+  EXPECT_GT(colliding, 0);
 }
 
 }  // namespace

@@ -123,6 +123,7 @@ MapChecker::MapChecker(const map::OccupancyMap& map, const kinematics::RobotColl
   const auto& spec = map_.spec();
   step_m_ = settings.step_m > 0.0 ? settings.step_m : spec.voxel_m;
   self_step_m_ = settings.self_step_m > 0.0 ? std::min(settings.self_step_m, step_m_) : step_m_;
+  self_margin_m_ = std::max(0.0, settings.self_margin_m);
   brick_dims_ = (spec.dims.array() + kBrick - 1) / kBrick;
   brick_count_ = static_cast<std::size_t>(brick_dims_.x()) * static_cast<std::size_t>(brick_dims_.y()) *
                  static_cast<std::size_t>(brick_dims_.z());
@@ -518,10 +519,10 @@ bool MapChecker::motion_touches(const Joints& a, const Joints& b, std::span<cons
 
 bool MapChecker::self_collision(const Joints& q) const { return robot_.self_collision(q); }
 
-bool MapChecker::self_collision_along(const Joints& a, const Joints& b, int n) const {
-  if (robot_.self_collision(a) || robot_.self_collision(b)) return true;
+bool MapChecker::self_collision_along(const Joints& a, const Joints& b, int n, double margin_m) const {
+  if (robot_.self_collision(a, margin_m) || robot_.self_collision(b, margin_m)) return true;
   for (int i = 1; i < n; ++i)
-    if (robot_.self_collision(a + (b - a) * (static_cast<double>(i) / n))) return true;
+    if (robot_.self_collision(a + (b - a) * (static_cast<double>(i) / n), margin_m)) return true;
   return false;
 }
 
@@ -530,7 +531,9 @@ bool MapChecker::motion_self_collision(const Joints& a, const Joints& b) const {
 }
 
 bool MapChecker::motion_self_collision_fine(const Joints& a, const Joints& b) const {
-  return self_collision_along(a, b, std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_))));
+  const int n = std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_)));
+  const double margin = robot_.self_collision(a, self_margin_m_) ? 0.0 : self_margin_m_;
+  return self_collision_along(a, b, n, margin);
 }
 
 BrickChange MapChecker::summarize(const map::MapDelta& delta) const {

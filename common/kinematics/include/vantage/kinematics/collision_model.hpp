@@ -76,7 +76,9 @@ class RobotCollisionModel {
 
   /// True when two non-adjacent frames intersect (pairs in contact in the home configuration are
   /// permanently allowed: they touch by construction, see allowed_pairs()).
-  bool self_collision(const Joints& q) const;
+  /// With `margin_m` > 0, also when two of them come closer than that (FCL distance): a planned
+  /// configuration must stay clear by what the arm's calibration error can move its links.
+  bool self_collision(const Joints& q, double margin_m = 0.0) const;
   /// The colliding frame pairs at q (empty when free).
   std::vector<FramePair> self_collision_pairs(const Joints& q) const;
   /// Frame pairs checked by self_collision, and those excluded (adjacent or touching at home).

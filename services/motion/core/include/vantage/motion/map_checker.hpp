@@ -23,6 +23,11 @@ struct MapCheckerSettings {
   /// than the arm's own 4 mm check, so that a motion grazing two links between voxel-step samples
   /// is caught (one planned in a bunny run collided). Roadmap edges keep step_m.
   double self_step_m = 0.003;
+  /// ... and the clearance it keeps between the arm's own links, m: the arm moves to its true
+  /// joints, which the encoders' offsets (up to 0.15 degrees a joint in arm_sim) put a fraction of
+  /// a millimetre from the measured ones; a bunny run's forearm met the palm that way. A segment
+  /// that starts inside the clearance is checked without it (it can only leave).
+  double self_margin_m = 0.001;
 };
 
 /// Const calls may run concurrently (per-thread scratch); summarize/refresh must not overlap them.
@@ -85,7 +90,7 @@ class MapChecker final : public WorkspaceChecker {
 
   BrickId brick_of(const Eigen::Vector3i& key) const;
   // Self-collision at a, b and n - 1 evenly spaced configurations between them.
-  bool self_collision_along(const Joints& a, const Joints& b, int n) const;
+  bool self_collision_along(const Joints& a, const Joints& b, int n, double margin_m = 0.0) const;
   // Map status of the robot at q; adds bricks to `touched` per the WorkspaceChecker contract.
   CheckResult check_spheres(Scratch& sc, const Joints& q, std::vector<BrickId>* touched) const;
   void add_overlapped(Scratch& sc, const map::Sphere& s, std::vector<BrickId>& out) const;
@@ -112,6 +117,7 @@ class MapChecker final : public WorkspaceChecker {
   const kinematics::RobotCollisionModel& robot_;
   double step_m_;
   double self_step_m_;
+  double self_margin_m_;
   Eigen::Vector3i brick_dims_;
   std::size_t brick_count_;
   std::uint64_t id_;
