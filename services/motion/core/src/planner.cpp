@@ -753,10 +753,10 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     thread_local std::vector<kinematics::Sphere> sp;
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
     for (const auto& [q, roll] : goals_for_view(views[v], start)) {
-      if (checker_.self_collision(q)) continue;
+      // The map test first: it is cheaper than the self-collision test and rules out more goals.
       checker_.robot().spheres(q, sp);
       const auto n = checker_.count_spheres(sp);
-      if (n.occupied > 0 || self_occluded(q, sp)) continue;
+      if (n.occupied > 0 || checker_.self_collision(q) || self_occluded(q, sp)) continue;
       ev.goals.emplace_back(n.unknown + 0.1 * (q - start).norm(), q);
     }
     if (ev.goals.empty()) return;
