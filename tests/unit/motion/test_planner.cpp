@@ -295,8 +295,8 @@ TEST(MotionPlanner, SelfCollisionMarginCoversTheEncodersOffsets) {
   const double margin = MapCheckerSettings{}.self_margin_m;
   EXPECT_TRUE(h.robot.self_collision(q, margin));
   EXPECT_FALSE(h.robot.self_collision(h.q_initial, margin));
-  EXPECT_TRUE(h.checker.motion_self_collision_fine(h.q_initial, q));
-  EXPECT_FALSE(h.checker.motion_self_collision_fine(h.q_initial, h.q_initial));
+  EXPECT_TRUE(h.checker.self_clearance_violated(q));
+  EXPECT_FALSE(h.checker.self_clearance_violated(h.q_initial));
   EXPECT_GT(colliding, 0);
 }
 

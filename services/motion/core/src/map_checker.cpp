@@ -519,10 +519,10 @@ bool MapChecker::motion_touches(const Joints& a, const Joints& b, std::span<cons
 
 bool MapChecker::self_collision(const Joints& q) const { return robot_.self_collision(q); }
 
-bool MapChecker::self_collision_along(const Joints& a, const Joints& b, int n, double margin_m) const {
-  if (robot_.self_collision(a, margin_m) || robot_.self_collision(b, margin_m)) return true;
+bool MapChecker::self_collision_along(const Joints& a, const Joints& b, int n) const {
+  if (robot_.self_collision(a) || robot_.self_collision(b)) return true;
   for (int i = 1; i < n; ++i)
-    if (robot_.self_collision(a + (b - a) * (static_cast<double>(i) / n), margin_m)) return true;
+    if (robot_.self_collision(a + (b - a) * (static_cast<double>(i) / n))) return true;
   return false;
 }
 
@@ -531,10 +531,10 @@ bool MapChecker::motion_self_collision(const Joints& a, const Joints& b) const {
 }
 
 bool MapChecker::motion_self_collision_fine(const Joints& a, const Joints& b) const {
-  const int n = std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_)));
-  const double margin = robot_.self_collision(a, self_margin_m_) ? 0.0 : self_margin_m_;
-  return self_collision_along(a, b, n, margin);
+  return self_collision_along(a, b, std::max(1, static_cast<int>(std::ceil(robot_.max_displacement_m(a, b) / self_step_m_))));
 }
+
+bool MapChecker::self_clearance_violated(const Joints& q) const { return robot_.self_collision(q, self_margin_m_); }
 
 BrickChange MapChecker::summarize(const map::MapDelta& delta) const {
   BrickChange out;

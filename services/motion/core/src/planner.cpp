@@ -346,8 +346,12 @@ MotionPlanner::~MotionPlanner() = default;
 bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
   if (path.empty()) return false;
   if (!config_free(checker_, path.front())) return false;
-  for (std::size_t i = 1; i < path.size(); ++i)
+  for (std::size_t i = 1; i < path.size(); ++i) {
     if (!motion_free(checker_, path[i - 1], path[i]) || checker_.motion_self_collision_fine(path[i - 1], path[i])) return false;
+    // The waypoints keep a clearance between the links (MapCheckerSettings::self_margin_m); the
+    // start has none to keep: the arm is there.
+    if (checker_.self_clearance_violated(path[i])) return false;
+  }
   return true;
 }
 

@@ -23,10 +23,10 @@ struct MapCheckerSettings {
   /// than the arm's own 4 mm check, so that a motion grazing two links between voxel-step samples
   /// is caught (one planned in a bunny run collided). Roadmap edges keep step_m.
   double self_step_m = 0.003;
-  /// ... and the clearance it keeps between the arm's own links, m: the arm moves to its true
-  /// joints, which the encoders' offsets (up to 0.15 degrees a joint in arm_sim) put a fraction of
-  /// a millimetre from the measured ones; a bunny run's forearm met the palm that way. A segment
-  /// that starts inside the clearance is checked without it (it can only leave).
+  /// Clearance kept between the arm's own links at the waypoints of a path to execute, m: the arm
+  /// moves to its true joints, which the encoders' offsets (up to 0.15 degrees a joint in arm_sim)
+  /// put a fraction of a millimetre from the measured ones; a bunny run's forearm met the palm so,
+  /// at a waypoint. (At every sample of a motion its FCL distance queries took a second a path.)
   double self_margin_m = 0.001;
 };
 
@@ -46,6 +46,8 @@ class MapChecker final : public WorkspaceChecker {
   bool motion_self_collision(const Joints& a, const Joints& b) const override;
   /// motion_self_collision sampled every self_step_m: the final check of a path to execute.
   bool motion_self_collision_fine(const Joints& a, const Joints& b) const;
+  /// Two of the arm's own links are closer than self_margin_m at q (or touch).
+  bool self_clearance_violated(const Joints& q) const;
   std::size_t brick_count() const override { return brick_count_; }
   bool concurrent() const override { return true; }
 
@@ -90,7 +92,7 @@ class MapChecker final : public WorkspaceChecker {
 
   BrickId brick_of(const Eigen::Vector3i& key) const;
   // Self-collision at a, b and n - 1 evenly spaced configurations between them.
-  bool self_collision_along(const Joints& a, const Joints& b, int n, double margin_m = 0.0) const;
+  bool self_collision_along(const Joints& a, const Joints& b, int n) const;
   // Map status of the robot at q; adds bricks to `touched` per the WorkspaceChecker contract.
   CheckResult check_spheres(Scratch& sc, const Joints& q, std::vector<BrickId>* touched) const;
   void add_overlapped(Scratch& sc, const map::Sphere& s, std::vector<BrickId>& out) const;
