@@ -103,7 +103,10 @@ void run_scene(const std::string& name, std::uint32_t seed, Tally& tally) {
   rs.seed = seed;
   PlannerSettings ps;
   ps.time_budget_s = 5.0;
-  ps.rrt_fallback_s = 1.0;  // as long as the reference RRTConnect that decides "reachable" (the run's 0.2 s fits its 1 s iteration)
+  // As long as the reference RRTConnect that decides "reachable" (the service's 0.2 s a goal and
+  // 0.1 s a request fit its 1 s iteration; with them 87 of 96 reachable goals were planned).
+  ps.rrt_fallback_s = 1.0;
+  ps.rrt_fallback_total_s = ps.time_budget_s;
   SimHarness h(name, rs, ps);
   std::vector<std::string> names;
   auto meshes = ground_truth(h.scene, names);
