@@ -79,8 +79,16 @@ std::vector<double> run_profile(const std::string& profile, int domain, int samp
       return {};
     }
     bool back = false;
+    int resent = 0;
     while (!back) {
-      auto reply = pong.wait_take(5s);
+      // Discovery is not symmetric: the echo's pong writer may not know this reader yet when the
+      // first pings arrive (VOLATILE: its replies are then not kept). A warm-up ping is sent again.
+      auto reply = pong.wait_take(i <= warmup ? 1s : 5s);
+      if (!reply && i <= warmup && resent < 5) {
+        ++resent;
+        if (!ping.write(image)) return {};
+        continue;
+      }
       if (!reply) {
         std::printf("%s: no echo for sample %d within 5 s (echo matched %zu, pongs taken %llu)\n%s\n", profile.c_str(), i,
                     ping.matched(), static_cast<unsigned long long>(pong.accepted_count()), echo.output().c_str());
