@@ -139,6 +139,7 @@ struct SurfaceDistance::Impl {
     }
     return false;
   }
+  Query nearest(const Eigen::Vector3f& p) const;  // the nearest surface point (needs a mesh)
 };
 
 SurfaceDistance::SurfaceDistance(const geometry::TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
@@ -173,8 +174,7 @@ SurfaceDistance::~SurfaceDistance() {
 SurfaceDistance::SurfaceDistance(SurfaceDistance&&) noexcept = default;
 SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&&) noexcept = default;
 
-double SurfaceDistance::distance(const Eigen::Vector3f& p) const {
-  if (impl_->mesh.empty()) return std::numeric_limits<double>::infinity();
+SurfaceDistance::Impl::Query SurfaceDistance::Impl::nearest(const Eigen::Vector3f& p) const {
   RTCPointQuery query;
   query.x = p.x();
   query.y = p.y();
@@ -183,24 +183,19 @@ double SurfaceDistance::distance(const Eigen::Vector3f& p) const {
   query.radius = std::numeric_limits<float>::infinity();
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
-  Impl::Query q{impl_.get(), std::numeric_limits<double>::infinity()};
-  rtcPointQuery(impl_->scene, &query, &context, &Impl::callback, &q);
-  return std::sqrt(q.best2);
+  Query q{this, std::numeric_limits<double>::infinity()};
+  rtcPointQuery(scene, &query, &context, &Impl::callback, &q);
+  return q;
+}
+
+double SurfaceDistance::distance(const Eigen::Vector3f& p) const {
+  if (impl_->mesh.empty()) return std::numeric_limits<double>::infinity();
+  return std::sqrt(impl_->nearest(p).best2);
 }
 
 Eigen::Vector3f SurfaceDistance::closest(const Eigen::Vector3f& p) const {
   if (impl_->mesh.empty()) return p;
-  RTCPointQuery query;
-  query.x = p.x();
-  query.y = p.y();
-  query.z = p.z();
-  query.time = 0.0f;
-  query.radius = std::numeric_limits<float>::infinity();
-  RTCPointQueryContext context;
-  rtcInitPointQueryContext(&context);
-  Impl::Query q{impl_.get(), std::numeric_limits<double>::infinity()};
-  rtcPointQuery(impl_->scene, &query, &context, &Impl::callback, &q);
-  return q.best.cast<float>();
+  return impl_->nearest(p).best.cast<float>();
 }
 
 Alignment align_to_surface(const SurfaceDistance& surface, std::span<const Eigen::Vector3f> cloud,
