@@ -60,7 +60,7 @@ struct PlannerSettings {
   double simplify_time_s = 0.05;     ///< bound on simplification, s
   bool add_goal_to_roadmap = true;   ///< Algorithm 2: "Add q_g to the Roadmap" on success
   double rrt_fallback_s = 0.2;       ///< when no candidate's roadmap query succeeds: RRTConnect per unreached candidate (nearest goal) in order, s; 0: off
-  /// ... at most this long per request in all: in full runs it found 1 path in about 120
+  /// ... at most this long per request in all: in five full runs it found 1 path in 62
   /// unreachable requests, and spent what the exploration that followed needed.
   double rrt_fallback_total_s = 0.1;
   /// A goal whose view is more than max_self_occlusion blocked by the arm's own links within this
