@@ -174,13 +174,19 @@ RunRecord Coordinator::run() {
       return budgeted ? std::clamp(left_s() - settings_.explore_reserve_s, settings_.min_plan_budget_s, cap) : cap;
     };
     // Path search is every plan request of the iteration: a failed modelling attempt counts too.
+    // The roadmap update the motion service made for this map version counts as soon as a reply
+    // reports it: it is part of what the budget has left.
+    const auto account = [&](const Expected<MotionPlan>& p) {
+      if (!p) return;
+      rec.path_search_s += p->path_search_s;
+      if (p->roadmap_update_s > 0.0) rec.roadmap_update_s = p->roadmap_update_s;
+    };
     const auto plan_modelling = [&](const std::vector<ViewCandidate>& candidates, Seconds budget) {
       Expected<MotionPlan> p = fail(ErrorCode::kFailed, "no view candidates");
       if (candidates.empty()) return p;
       p = with_retries<MotionPlan>([&] { return pipeline_.plan_to_views(current, candidates, scan->map_version, budget); });
+      account(p);
       if (p) {
-        rec.path_search_s += p->path_search_s;
-        if (p->roadmap_update_s > 0.0) rec.roadmap_update_s = p->roadmap_update_s;  // it counts towards the budget
         for (const int i : p->infeasible_candidates)
           if (i >= 0 && static_cast<std::size_t>(i) < candidates.size())
             infeasible_views.push_back(candidates[static_cast<std::size_t>(i)].T_world_sensor);
@@ -189,7 +195,11 @@ RunRecord Coordinator::run() {
     };
     Expected<MotionPlan> plan = plan_modelling(views->candidates, Seconds(modelling_budget(settings_.plan_timeout_s)));
     const bool near_affordable = !budgeted || left_s() - settings_.explore_reserve_s >= settings_.min_plan_budget_s;
-    if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0 && near_affordable) {
+    const bool try_near = (!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0;
+    if (try_near && !near_affordable) {
+      rec.note += fmt::format("{}no budget left for views within {:.2f} m", rec.note.empty() ? "" : "; ",
+                              settings_.near_radius_m);
+    } else if (try_near) {
       // None of the best views is reachable: the best of those a short sensor motion reaches
       // (they see targets too) before exploring. The best views lie far from the sensor early
       // on, behind space the arm has not seen.
@@ -213,10 +223,6 @@ RunRecord Coordinator::run() {
         }
       }
     }
-    if ((!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0 && !near_affordable) {
-      rec.note += fmt::format("{}no budget left for views within {:.2f} m", rec.note.empty() ? "" : "; ",
-                              settings_.near_radius_m);
-    }
     if (plan && plan->status == PlanStatus::kOk) {
       rec.phase = Phase::kModelling;
       rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
@@ -234,7 +240,7 @@ RunRecord Coordinator::run() {
       const auto explore = [&](double budget_s) {
         auto p = with_retries<MotionPlan>(
             [&] { return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(budget_s)); });
-        if (p) rec.path_search_s += p->path_search_s;
+        account(p);
         return p;
       };
       plan = explore(explore_budget);
@@ -245,7 +251,6 @@ RunRecord Coordinator::run() {
         plan = explore(settings_.plan_timeout_s);
       }
     }
-    if (plan && plan->roadmap_update_s > 0.0) rec.roadmap_update_s = plan->roadmap_update_s;
     if (!plan || plan->status != PlanStatus::kOk) {
       const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
                                    : plan.error().describe();

@@ -645,10 +645,9 @@ UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
   UpdateStats st;
   if (m.deferred.empty()) return st;
   if (m.worker) m.worker->pause(true);
-  m.absorb_self();
   m.begin_round();
   std::vector<std::uint32_t> sq, eq;
-  m.process(sq, eq, st, deadline, true);
+  m.process(sq, eq, st, deadline, true);  // (absorbs the background self-checks first)
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
