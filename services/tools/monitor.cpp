@@ -74,8 +74,9 @@ int main(int argc, char** argv) {
     for (const auto& [name, s] : services) {
       std::string stages;
       for (const auto& t : s.stages()) stages += fmt::format("{}={:.3f}/{:.3f} ", t.stage().to_string(), t.last_s(), t.mean_s());
-      std::printf("%-14s %-10s %8llu %8llu %8llu %10llu %9llu  %s%s\n", name.c_str(),
-                  std::string(dds::to_string(s.state())).c_str(), static_cast<unsigned long long>(s.last_sequence()),
+      std::string state(dds::to_string(s.state()));
+      if (s.unmatched_inputs() > 0) state += fmt::format("({} unconnected)", s.unmatched_inputs());
+      std::printf("%-14s %-10s %8llu %8llu %8llu %10llu %9llu  %s%s\n", name.c_str(), state.c_str(), static_cast<unsigned long long>(s.last_sequence()),
                   static_cast<unsigned long long>(s.map_version()), static_cast<unsigned long long>(s.model_version()),
                   static_cast<unsigned long long>(s.processed_count()), static_cast<unsigned long long>(s.rejected_count()),
                   stages.c_str(), s.detail().to_string().empty() ? "" : (" | " + s.detail().to_string()).c_str());

@@ -232,5 +232,32 @@ TEST(Status, HeartbeatCarriesStateTimingAndLiveliness) {
   EXPECT_EQ(reader.alive_writers(), 0u);
 }
 
+TEST(Status, CountsInputsNoWriterIsMatchedToUntilOneIs) {
+  Participant monitor(options("monitor"));
+  auto statuses = monitor.reader(topics::kStatus);
+  Participant service(options("service"));
+  auto input = service.reader(topics::kRangeImage);
+  StatusPublisher status(service, "mapping");
+  status.watch(input);
+  WaitLoop loop(service);
+  status.attach(loop);
+  // Spins the service's loop until the monitor's latest status counts `unmatched` (10 s at most).
+  std::optional<msg::ServiceStatus> latest;
+  const auto spin_until = [&](std::uint32_t unmatched) {
+    const auto start = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - start < 10s) {
+      loop.spin_once(20ms);
+      while (auto s = statuses.take()) latest = s;
+      if (latest && latest->unmatched_inputs() == unmatched) return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(spin_until(1u));
+  Participant sensor(options("sensor"));
+  auto writer = sensor.writer(topics::kRangeImage);
+  EXPECT_TRUE(spin_until(0u));  // published on the change, not a heartbeat later
+  EXPECT_EQ(input.matched(), 1u);
+}
+
 }  // namespace
 }  // namespace vantage::dds

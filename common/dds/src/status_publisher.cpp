@@ -58,8 +58,10 @@ void StatusPublisher::publish() {
   m.model_version(model_version_);
   m.processed_count(processed_);
   std::uint64_t rejected = 0;
-  for (const auto& source : rejected_sources_) rejected += source();
+  for (const auto& input : inputs_) rejected += input.rejected();
   m.rejected_count(rejected);
+  published_unmatched_ = unmatched_inputs();
+  m.unmatched_inputs(published_unmatched_);
   for (const auto& s : stages_) {
     msg::StageTiming t;
     t.stage(s.name);
@@ -72,8 +74,16 @@ void StatusPublisher::publish() {
   if (auto ok = writer_.write(m); !ok) logging::get("dds")->warn("status of {}: {}", service_, ok.error().message);
 }
 
+std::uint32_t StatusPublisher::unmatched_inputs() const {
+  return static_cast<std::uint32_t>(std::count_if(inputs_.begin(), inputs_.end(), [](const Input& i) { return !i.matched(); }));
+}
+
 void StatusPublisher::attach(WaitLoop& loop, std::chrono::nanoseconds period) {
   loop.every(period, [this] { publish(); }, "status:" + service_);
+  // Matching is what a coordinator waits for at start: tell it without waiting for the heartbeat.
+  loop.every(std::chrono::milliseconds(50), [this] {
+    if (unmatched_inputs() != published_unmatched_) publish();
+  }, "status-matching:" + service_);
 }
 
 }  // namespace vantage::dds

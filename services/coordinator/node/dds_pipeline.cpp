@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <unordered_map>
@@ -134,16 +135,16 @@ bool DdsPipeline::wait_until(Done&& done, Seconds timeout) {
 
 Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   auto& s = *state_;
-  // A service reports ready once its loop runs (its readers exist): then only matching is left.
+  // A service is ready once its loop runs and a writer is matched to each of its inputs (a scan
+  // published before mapping's reader matched the sensor would be lost to it).
   static constexpr const char* kServices[] = {"arm", "sensor", "mapping", "registration", "nbv", "motion"};
-  const auto every_service_ready = [&] {
-    for (const char* name : kServices) {
-      const auto it = s.status_by_service.find(name);
-      if (it == s.status_by_service.end() || (it->second.state() != msg::kStateReady && it->second.state() != msg::kStateBusy))
-        return false;
-    }
-    return true;
+  const auto service_ready = [&](const char* name) {
+    const auto it = s.status_by_service.find(name);
+    return it != s.status_by_service.end() &&
+           (it->second.state() == msg::kStateReady || it->second.state() == msg::kStateBusy) &&
+           it->second.unmatched_inputs() == 0;
   };
+  const auto every_service_ready = [&] { return std::all_of(std::begin(kServices), std::end(kServices), service_ready); };
   const auto all_matched = [&] {
     return s.scan_requests.matched() > 0 && s.view_requests.matched() > 0 && s.plan_requests.matched() > 0 &&
            s.trajectories.matched() > 0 && s.range_images.matched() > 0 && s.map_deltas.matched() > 0 &&
@@ -151,10 +152,9 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
            s.motion_results.matched() > 0 && s.joints.has_value() && every_service_ready();
   };
   if (wait_until(all_matched, timeout)) {
-    // Matching is pairwise and asynchronous: the coordinator seeing every service does not mean
-    // the services see each other yet (a first range image published before mapping's reader has
-    // matched the sensor is lost, and the first scan then waits for its timeout). Let the other
-    // pairs settle.
+    // Matching is asynchronous on both ends of a pair: a reader that sees its writer may not be
+    // seen by that writer yet (what the writer publishes until then is not sent to it). Let the
+    // writers' side settle too.
     wait_until([] { return false; }, Seconds(options_.discovery_settle_s));
     return {};
   }
@@ -168,8 +168,12 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   note(s.view_requests.matched() > 0 && s.view_candidates.matched() > 0, "nbv");
   note(s.plan_requests.matched() > 0 && s.plan_results.matched() > 0, "motion");
   note(s.trajectories.matched() > 0 && s.motion_results.matched() > 0 && s.joints.has_value(), "arm");
-  for (const char* name : kServices)
-    if (!s.status_by_service.contains(name)) note(false, (std::string(name) + " status").c_str());
+  for (const char* name : kServices) {
+    const auto it = s.status_by_service.find(name);
+    if (it == s.status_by_service.end()) note(false, (std::string(name) + " status").c_str());
+    else if (!service_ready(name))
+      note(false, fmt::format("{} not ready ({} of its inputs unconnected)", name, it->second.unmatched_inputs()).c_str());
+  }
   return fail(stop_requested() ? ErrorCode::kFailed : ErrorCode::kTimeout,
               "services not found on the domain: " + missing);
 }

@@ -20,7 +20,7 @@ struct DdsPipelineOptions {
   std::string method = "paper";        ///< view planner: paper, volumetric, random
   std::filesystem::path out_dir;       ///< per-view model clouds go to <out>/model/views/
   double discovery_timeout_s = 20.0;   ///< wait for every service to be matched at start
-  double discovery_settle_s = 1.0;     ///< then this long for the services to match each other
+  double discovery_settle_s = 1.0;     ///< once every input is connected, this long for the writers to see their readers
 };
 
 class DdsPipeline : public Pipeline {

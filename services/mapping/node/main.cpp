@@ -85,8 +85,8 @@ int main(int argc, char** argv) {
     mapping::node::MappingNode node(participant, core, node_settings);
     node.publish_snapshot();  // version of the empty map: replicas start from it
     if (settings.seed_start_free) {
-      const auto seed = mapping::start_seed(robot_model, setup.robot.initial_joints_rad, settings, grid.voxel_m);
-      node.seed(setup.robot.initial_joints_rad, seed.extra, seed.above);
+      const auto start_free = mapping::start_seed(robot_model, setup.robot.initial_joints_rad, settings, grid.voxel_m);
+      node.seed(setup.robot.initial_joints_rad, start_free.extra, start_free.above);
     }
     log->info("scene {}: grid {}x{}x{} at {} m, domain {}, versions from {}; ready", setup.name, grid.dims.x(), grid.dims.y(),
               grid.dims.z(), grid.voxel_m, participant.domain_id(), core.version());

@@ -8,6 +8,8 @@
 //   status.set_state(msg::kStateReady);
 
 #include <chrono>
+#include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,10 +32,13 @@ class StatusPublisher {
   void set_last_sequence(std::uint64_t sequence) { last_sequence_ = sequence; }
   void set_versions(std::uint64_t map_version, std::uint64_t model_version);
   void count_processed(std::uint64_t n = 1) { processed_ += n; }
-  /// Readers whose rejected_count() is added to the published rejected count.
+  /// An input of the service: its rejected_count() is added to the published rejected count, and
+  /// until a writer is matched to it the status counts it in unmatched_inputs (a sample published
+  /// before then is lost to this service, so a coordinator starts the run once every input is
+  /// connected).
   template <typename T>
   void watch(const Reader<T>& reader) {
-    rejected_sources_.push_back([&reader] { return reader.rejected_count(); });
+    inputs_.push_back({[&reader] { return reader.rejected_count(); }, [&reader] { return reader.matched() > 0; }});
   }
   /// Adds one timing sample of `stage` (created on first use; at most msg::kMaxStages stages).
   void record(const std::string& stage, double seconds);
@@ -58,7 +63,7 @@ class StatusPublisher {
 
   /// Publishes now.
   void publish();
-  /// Publishes every `period` from `loop`.
+  /// Publishes every `period` from `loop`, and as soon as an input's matching changes.
   void attach(WaitLoop& loop, std::chrono::nanoseconds period = std::chrono::seconds(1));
   msg::ServiceState state() const { return state_; }
 
@@ -74,7 +79,13 @@ class StatusPublisher {
   msg::ServiceState state_ = msg::kStateStarting;
   std::string detail_;
   std::uint64_t last_sequence_ = 0, map_version_ = 0, model_version_ = 0, processed_ = 0;
-  std::vector<std::function<std::uint64_t()>> rejected_sources_;
+  struct Input {
+    std::function<std::uint64_t()> rejected;
+    std::function<bool()> matched;
+  };
+  std::uint32_t unmatched_inputs() const;
+  std::vector<Input> inputs_;
+  std::uint32_t published_unmatched_ = 0;
   std::vector<Stage> stages_;
 };
 
