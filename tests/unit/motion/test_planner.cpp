@@ -263,7 +263,9 @@ TEST(MotionPlanner, ARequestsBudgetCapsThePlannersOwn) {
 // The motion service densifies the roadmap around an exploration view while the arm moves there;
 // the next exploration request from that place then skips it (and only that one does).
 TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
-  SimHarness h("bunny");
+  PlannerSettings ps;
+  ps.explore_time_budget_s = 60.0;  // the unprepared densifying's share holds all its samples, on any load
+  SimHarness h("bunny", {}, ps);
   h.scan_at(h.q_initial);
   const std::vector<ViewGoal> views(3, ViewGoal{h.arm.forward(h.q_initial), false});
   const std::size_t before = h.roadmap.sample_count();
@@ -273,7 +275,13 @@ TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
   (void)h.planner.plan_exploration(h.q_initial, views);
   EXPECT_EQ(h.roadmap.sample_count(), prepared);
   (void)h.planner.plan_exploration(h.q_initial, views);
-  EXPECT_EQ(h.roadmap.sample_count(), prepared + h.planner.settings().local_samples + 1);
+  const std::size_t densified = h.roadmap.sample_count();
+  EXPECT_EQ(densified, prepared + h.planner.settings().local_samples + 1);
+  // Under a short budget the densifying has its share: a first chunk of 20 samples at least.
+  (void)h.planner.plan_exploration(h.q_initial, views, 0.001);
+  const std::size_t added = h.roadmap.sample_count() - densified;
+  EXPECT_GE(added, 20u);
+  EXPECT_LT(added, h.planner.settings().local_samples + 1);
 }
 
 // A real self-collision (bunny, seed 1: forearm against the palm near this waypoint) that the

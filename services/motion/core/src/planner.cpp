@@ -679,11 +679,16 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // samples near the sensed free space), so that reachable candidates exist from the first scan.
   // Done already when the arm came here by a planned motion (see prepare_exploration_from).
   // (The measured start may differ a little from the planned goal; the samples spread far wider.)
+  // Not prepared, it is the first phase and has its share too (25 %, in chunks; 120 samples took
+  // 0.25-0.34 s on the chair, most of what a modelling view's iteration leaves).
   const bool prepared = prepared_from_ && (*prepared_from_ - start).norm() < 0.05;
   prepared_from_.reset();
   if (settings_.local_samples > 0 && !prepared) {
-    std::vector<Joints> local = local_samples(start, settings_.local_samples);
-    roadmap_.add_samples(local);
+    const std::vector<Joints> local = local_samples(start, settings_.local_samples);
+    const auto densify_deadline = share_of_rest(0.25);
+    constexpr std::size_t kChunk = 20;
+    for (std::size_t i = 0; i < local.size() && (i == 0 || Clock::now() < densify_deadline); i += kChunk)
+      roadmap_.add_samples(std::span<const Joints>(local).subspan(i, std::min(kChunk, local.size() - i)));
   }
 
   // What the scan should resolve, as weights on unknown voxels (see the README): every unknown
@@ -921,9 +926,11 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   };
   // Candidates are independent too: scored on two threads, each into its own slot.
   std::vector<std::optional<Scored>> score_slots(cand.size());
-  std::atomic<bool> scoring_timed_out{false};
+  // Until one candidate sees something, scoring may use the path's share too: a view to plan is
+  // worth more than time left to plan it.
+  std::atomic<bool> scoring_timed_out{false}, any_gain{false};
   detail::parallel_for(cand.size(), two_threads, [&](std::size_t ci) {
-    if (ci > 0 && Clock::now() > score_deadline) {
+    if (ci > 0 && Clock::now() > (any_gain ? score_deadline : deadline)) {
       scoring_timed_out = true;
       return;
     }
@@ -945,7 +952,10 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     vis.occluders = occluders;
     const map::WeightedVisibility seen_from = checker_.map().weighted_unknown_visible(T, *rays_, vis, weights);
     const double gain = seen_from.gain + settings_.unknown_voxel_weight * static_cast<double>(seen_from.unknown_seen);
-    if (gain > 0.0) score_slots[ci] = Scored{ci, gain, seen_from.weighted_seen};
+    if (gain > 0.0) {
+      score_slots[ci] = Scored{ci, gain, seen_from.weighted_seen};
+      any_gain = true;
+    }
   });
   std::vector<Scored> scored;
   for (const auto& slot : score_slots)
