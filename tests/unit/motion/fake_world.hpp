@@ -96,7 +96,8 @@ class FakeWorld final : public WorkspaceChecker {
   }
   std::size_t brick_count() const override { return kNB * kNB * kNB; }
 
-  /// Sets cells and returns the brick change (computed from the old states, as MapChecker does).
+  /// Sets cells and returns the brick change (computed from the old states, as MapChecker does;
+  /// the touch tests stay the base class's conservative ones).
   BrickChange set(const std::vector<std::pair<int, Cell>>& changes) {
     BrickChange out;
     for (const auto& [i, s] : changes) {
@@ -105,9 +106,14 @@ class FakeWorld final : public WorkspaceChecker {
       const int x = i % kN, y = (i / kN) % kN, z = i / (kN * kN);
       const BrickId b = brick(x, y, z);
       out.changed.push_back(b);
-      if (old == Cell::kFree) out.lost_free.push_back(b);
+      if (old == Cell::kFree) {
+        out.lost_free.push_back(b);
+        out.lost_voxels.emplace_back(b, Eigen::Vector3f(x + 0.5f, y + 0.5f, z + 0.5f));
+      }
       cells[i] = s;
     }
+    std::stable_sort(out.lost_voxels.begin(), out.lost_voxels.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
     auto uniq = [](std::vector<BrickId>& v) {
       std::sort(v.begin(), v.end());
       v.erase(std::unique(v.begin(), v.end()), v.end());

@@ -128,7 +128,7 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
   budgeted.update_budget_s = 1e-9;
   Roadmap inc(world, kLower, kUpper, budgeted);
   inc.initialize();
-  std::size_t deferred = 0;
+  std::size_t deferred = 0, untested = 0;
   for (int step = 0; step < 8; ++step) {
     std::uniform_int_distribution<int> pos(6, 57);
     auto changes = reveal_ball(world, {pos(rng), pos(rng), pos(rng)}, 12);
@@ -138,13 +138,17 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
         if (world.cells[i] == Cell::kFree) changes.emplace_back(i, Cell::kOccupied);
       }
     }
-    deferred += inc.update(world.set(changes)).edges_deferred;
+    const UpdateStats st = inc.update(world.set(changes));
+    deferred += st.edges_deferred;
+    untested += st.free_edges_untested;
     Roadmap fresh(world, kLower, kUpper, small_settings(seed));
     fresh.initialize();
     for (std::size_t i = 0; i < inc.sample_count(); ++i)
       ASSERT_EQ(inc.sample_state(i) == SampleState::kNode, fresh.sample_state(i) == SampleState::kNode) << "sample " << i;
     for (std::size_t e = 0; e < inc.edge_count(); ++e)
-      if (inc.edge_state(e) == EdgeState::kFree) ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
+      if (inc.edge_state(e) == EdgeState::kFree) {
+        ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
+      }
     if (step % 2 == 1) {  // the arm moved: the backlog is worked off
       inc.work_deferred();
       EXPECT_EQ(inc.deferred_edges(), 0u);
@@ -153,6 +157,7 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
     }
   }
   EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
+  EXPECT_GT(untested, 0u) << "no free edge near a lost voxel was left untested: that path was not tested";
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RoadmapSeeds, ::testing::Values(1u, 2u, 3u, 4u, 5u));

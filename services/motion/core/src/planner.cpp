@@ -584,16 +584,19 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     for (const auto& g : free_goals) qs.push_back(g.first);
     auto res = roadmap_.query(start, qs, deadline);
     if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0 &&
-        densified < settings_.densify_candidates) {
+        densified < settings_.densify_candidates && Clock::now() < deadline) {
       // Densify where this query needs it (around the start and the nearest goals), then retry:
-      // the free goals themselves join the roadmap (Algorithm 2: "Add q_g to the Roadmap").
+      // the free goals themselves join the roadmap (Algorithm 2: "Add q_g to the Roadmap"). In
+      // chunks until the deadline (the ~100 samples took up to 0.2 s past it).
       ++densified;
       std::vector<Joints> local = local_samples(start, settings_.query_local_samples);
       for (std::size_t g = 0; g < std::min<std::size_t>(qs.size(), 3); ++g) {
         auto around = local_samples(qs[g], settings_.query_local_samples);
         local.insert(local.end(), around.begin(), around.end());
       }
-      roadmap_.add_samples(local);
+      constexpr std::size_t kChunk = 20;
+      for (std::size_t i = 0; i < local.size() && Clock::now() < deadline; i += kChunk)
+        roadmap_.add_samples(std::span<const Joints>(local).subspan(i, std::min(kChunk, local.size() - i)));
       res = roadmap_.query(start, qs, deadline);
     }
     if (!res) {

@@ -593,10 +593,22 @@ UpdateStats Roadmap::update(const BrickChange& change) {
     i = j;
   }
   st.free_items_tested = ranges.size();
-  std::vector<std::uint8_t> fire(ranges.size(), 1);
+  const auto deadline = m.settings.update_budget_s > 0.0
+                            ? t0 + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(m.settings.update_budget_s))
+                            : Clock::time_point::max();
+  // The tests take half the budget at most (up to 39,000 of them took 0.3 s late in a bunny run).
+  // A free edge left untested is unused until it is checked again (kNotTested below).
+  const auto test_deadline = m.settings.update_budget_s > 0.0 ? t0 + (deadline - t0) / 2 : deadline;
+  constexpr std::uint8_t kTouched = 1, kNotTested = 2;
+  std::vector<std::uint8_t> fire(ranges.size(), kTouched);
   // Without the voxel list (a change built by hand) every suspect is fully re-checked.
   if (!change.lost_voxels.empty()) {
     m.run_parallel(ranges.size(), [&](std::size_t k) {
+      if (Clock::now() > test_deadline) {
+        fire[k] = kNotTested;
+        return;
+      }
       thread_local std::vector<Eigen::Vector3f> voxels;
       voxels.clear();
       for (std::size_t i = ranges[k].first; i < ranges[k].second; ++i) {
@@ -619,7 +631,15 @@ UpdateStats Roadmap::update(const BrickChange& change) {
     if (!fire[k]) continue;
     const std::uint32_t item = suspects[ranges[k].first].first;
     const std::uint32_t id = item & ~kEdgeBit;
-    if ((item & kEdgeBit) != 0) {
+    if ((item & kEdgeBit) != 0 && fire[k] == kNotTested && m.edge_stamp[id] != m.stamp) {
+      // Not free until checked (a new epoch makes its watches stale): it waits with the deferred.
+      auto& ed = m.edges[id];
+      ++ed.epoch;
+      ed.state = EdgeState::kInactive;
+      ++st.edges_lost;
+      ++st.free_edges_untested;
+      m.deferred.push_back(id);
+    } else if ((item & kEdgeBit) != 0) {
       if (m.edge_stamp[id] != m.stamp) {
         m.edge_stamp[id] = m.stamp;
         eq.push_back(id);
@@ -629,11 +649,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
       sq.push_back(id);
     }
   }
-  const auto deadline = m.settings.update_budget_s > 0.0
-                            ? t0 + std::chrono::duration_cast<Clock::duration>(
-                                       std::chrono::duration<double>(m.settings.update_budget_s))
-                            : Clock::time_point::max();
-  m.process(sq, eq, st, deadline, true);
+  m.process(sq, eq, st, deadline, true);  // (the demoted edges are among its deferred)
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;

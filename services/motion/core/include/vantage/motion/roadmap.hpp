@@ -34,7 +34,10 @@ struct RoadmapSettings {
   std::size_t threads = 2;
   /// Time an update() may spend on edges that are not free (0: no limit). Those it has no time
   /// for keep their state (waiting or inactive: a query never uses them) and are checked by
-  /// work_deferred() or the next update. Free edges a change may have blocked are always checked.
+  /// work_deferred() or the next update. Free items near voxels a change
+  /// took from free space are tested against those voxels for half the budget; free edges left
+  /// untested then become inactive and wait with the deferred; those the change touches are
+  /// always checked.
   double update_budget_s = 0.0;
 };
 
@@ -66,6 +69,7 @@ struct BrickChange {
 struct UpdateStats {
   std::size_t samples_checked = 0, edges_checked = 0;
   std::size_t free_items_tested = 0;  ///< free nodes/edges tested against lost-free voxels only
+  std::size_t free_edges_untested = 0;  ///< of those, free edges left untested (update_budget_s): unused until checked
   std::size_t self_checked = 0;       ///< edge self-collision checks done in this call (not precomputed)
   std::size_t edges_deferred = 0;     ///< edge checks left for later (update_budget_s)
   std::size_t nodes_added = 0, nodes_lost = 0, samples_dropped = 0;
