@@ -929,11 +929,11 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   };
   // Candidates are independent too: scored on two threads, each into its own slot.
   std::vector<std::optional<Scored>> score_slots(cand.size());
-  // Until one candidate sees something, scoring may use the path's share too: a view to plan is
-  // worth more than time left to plan it.
+  // Until one candidate sees something, scoring goes on whatever the time: all ~100 candidates
+  // take 0.1-0.16 s on the chair, a retry of the whole request over the budget up to 1.4 s.
   std::atomic<bool> scoring_timed_out{false}, any_gain{false};
   detail::parallel_for(cand.size(), two_threads, [&](std::size_t ci) {
-    if (ci > 0 && Clock::now() > (any_gain ? score_deadline : deadline)) {
+    if (any_gain && Clock::now() > score_deadline) {
       scoring_timed_out = true;
       return;
     }
