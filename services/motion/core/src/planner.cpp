@@ -973,8 +973,12 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
                        s(t0, t_prepared), ranked.size(), s(t_prepared, t_ranked), s(t_ranked, t_weighed), s(t_weighed, t_aimed),
                        s(t_aimed, t_scored), s(t_scored, Clock::now()));
   };
+  // The best three are planned whatever the time, each query given 50 ms past the deadline at
+  // least: a retry of the request over the budget costs 0.4-0.5 s (a path can fail its final check).
+  constexpr std::size_t kPlannedWhateverTheTime = 3;
   for (const auto& s : scored) {
-    if (&s != &scored.front() && Clock::now() > deadline) {  // the best one whatever the time
+    const bool whatever_the_time = static_cast<std::size_t>(&s - scored.data()) < kPlannedWhateverTheTime;
+    if (!whatever_the_time && Clock::now() > deadline) {
       plan.status = PlanStatus::kTimeout;
       plan.reason = "time budget spent while planning to the exploration view; " + phases();
       return done(plan);
@@ -982,7 +986,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     const Candidate& c = cand[s.index];
     std::vector<Joints> path{start, c.q};
     if (c.node) {
-      auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), deadline);
+      const auto query_deadline =
+          whatever_the_time ? std::max(deadline, Clock::now() + std::chrono::milliseconds(50)) : deadline;
+      auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), query_deadline);
       if (!res) continue;
       path = finish_path(std::move(res->path));
     }
