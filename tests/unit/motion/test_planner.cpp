@@ -256,8 +256,11 @@ TEST(MotionPlanner, ARequestsBudgetCapsThePlannersOwn) {
   EXPECT_EQ(none_left.status, PlanStatus::kTimeout) << none_left.reason;
   const Plan own = h.planner.plan_to_views(h.q_initial, views, 0.0);
   EXPECT_EQ(own.status, PlanStatus::kOk) << own.reason;
+  // An exploration does the first item of each phase and plans its best views whatever the time:
+  // with no budget left it still returns a view (a retry over the budget would cost more).
   const Plan explore = h.planner.plan_exploration(h.q_initial, views, 1e-9);
-  EXPECT_EQ(explore.status, PlanStatus::kTimeout) << explore.reason;
+  EXPECT_EQ(explore.status, PlanStatus::kOk) << explore.reason;
+  EXPECT_FALSE(explore.path.empty());
 }
 
 // The motion service densifies the roadmap around an exploration view while the arm moves there;
