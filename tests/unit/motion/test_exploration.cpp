@@ -50,7 +50,14 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
   std::printf("%zu of %zu views behind unknown space after the first scan\n", hidden.size(), views.size());
   ASSERT_GE(hidden.size(), views.size() * 3 / 4);
   views = hidden;
+  // Every request densifies the roadmap and tries RRTConnect (randomised), so all of them together
+  // can reach one that none reached alone: such a view is left out too, until none is reachable.
   Plan plan = h.planner.plan_to_views(q, views);
+  while (plan.status == PlanStatus::kOk && views.size() > 1) {
+    views.erase(views.begin() + static_cast<std::ptrdiff_t>(plan.view_index));
+    plan = h.planner.plan_to_views(q, views);
+  }
+  ASSERT_GE(views.size(), hidden.size() / 2);
   ASSERT_NE(plan.status, PlanStatus::kOk) << "the views must start behind unknown space";
   const std::size_t nodes_after_first_scan = h.roadmap.stats().nodes;
   int scans = 0;
