@@ -53,13 +53,13 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
   // Every request densifies the roadmap and tries RRTConnect (randomised), so all of them together
   // can reach one that none reached alone: such a view is left out too, until none is reachable.
   Plan plan = h.planner.plan_to_views(q, views);
-  const std::size_t nodes_after_first_scan = h.roadmap.stats().nodes;  // before the leaving out densifies more
   while (plan.status == PlanStatus::kOk && views.size() > 1) {
     views.erase(views.begin() + static_cast<std::ptrdiff_t>(plan.view_index));
     plan = h.planner.plan_to_views(q, views);
   }
   ASSERT_GE(views.size(), hidden.size() / 2);
   ASSERT_NE(plan.status, PlanStatus::kOk) << "the views must start behind unknown space";
+  const std::size_t nodes_after_first_scan = h.roadmap.stats().nodes;
   int scans = 0;
   for (; scans < max_scans; ++scans) {
     const Plan e = h.planner.plan_exploration(q, views);
