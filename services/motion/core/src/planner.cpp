@@ -905,8 +905,6 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       }
       std::sort(order.begin(), order.end());
       for (const auto& [c, w] : order) {
-        // Inside a target too: one whose views mostly fail took 0.3 s past the share.
-        if (t > 0 && Clock::now() > aim_deadline) break;
         if (!tried[w]) {
           tried[w] = 1;
           const Joints& q = wrist[w].first;
