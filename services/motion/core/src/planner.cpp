@@ -462,6 +462,15 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
   return local;
 }
 
+void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
+                                     bool first_chunk_always) {
+  constexpr std::size_t kChunk = 20;
+  for (std::size_t i = 0; i < samples.size(); i += kChunk) {
+    if (!(i == 0 && first_chunk_always) && std::chrono::steady_clock::now() >= deadline) return;
+    roadmap_.add_samples(samples.subspan(i, std::min(kChunk, samples.size() - i)));
+  }
+}
+
 namespace {
 double capped(double settings_s, double request_s) { return request_s > 0.0 ? std::min(settings_s, request_s) : settings_s; }
 }  // namespace
@@ -594,9 +603,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
         auto around = local_samples(qs[g], settings_.query_local_samples);
         local.insert(local.end(), around.begin(), around.end());
       }
-      constexpr std::size_t kChunk = 20;
-      for (std::size_t i = 0; i < local.size() && Clock::now() < deadline; i += kChunk)
-        roadmap_.add_samples(std::span<const Joints>(local).subspan(i, std::min(kChunk, local.size() - i)));
+      add_samples_until(local, deadline, false);
       res = roadmap_.query(start, qs, deadline);
     }
     if (!res) {
@@ -688,10 +695,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   prepared_from_.reset();
   if (settings_.local_samples > 0 && !prepared) {
     const std::vector<Joints> local = local_samples(start, settings_.local_samples);
-    const auto densify_deadline = share_of_rest(0.25);
-    constexpr std::size_t kChunk = 20;
-    for (std::size_t i = 0; i < local.size() && (i == 0 || Clock::now() < densify_deadline); i += kChunk)
-      roadmap_.add_samples(std::span<const Joints>(local).subspan(i, std::min(kChunk, local.size() - i)));
+    add_samples_until(local, share_of_rest(0.25), true);
   }
 
   // What the scan should resolve, as weights on unknown voxels (see the README): every unknown
@@ -905,6 +909,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       }
       std::sort(order.begin(), order.end());
       for (const auto& [c, w] : order) {
+        // Inside a target too: one whose wrist views mostly failed their checks took 0.3 s past
+        // the share (six iterations in a row of a bunny run).
+        if (t > 0 && Clock::now() > aim_deadline) break;
         if (!tried[w]) {
           tried[w] = 1;
           const Joints& q = wrist[w].first;
