@@ -109,10 +109,10 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     status_.record("roadmap_update", seconds);
     log->info("map {}: roadmap updated in {:.1f} ms ({} nodes added, {} lost, {} samples dropped; {} samples, {} edges "
-              "checked, {} deferred, {} edge self-collision checks, {} free items tested, {} free edges left untested)",
+              "checked, {} deferred, {} edge self-collision checks, {} free items suspect, {} free edges of them left untested)",
               replica_.version(), 1e3 * seconds, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
               stats.samples_checked, stats.edges_checked, stats.edges_deferred, stats.self_checked,
-              stats.free_items_tested, stats.free_edges_untested);
+              stats.free_items_suspect, stats.free_edges_untested);
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {
     log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
               message.base_version());

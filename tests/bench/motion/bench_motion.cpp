@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
     upd_ms.push_back(h.last_update_s * 1e3);
     std::printf("%-6d %10zu %11.2f %9zu %9zu %9zu %9zu %9zu\n", s, stats.changed, h.last_update_s * 1e3,
                 h.last_update.samples_checked, h.last_update.edges_checked, h.last_update.self_checked,
-                h.last_update.free_items_tested, h.roadmap.stats().nodes);
+                h.last_update.free_items_suspect, h.roadmap.stats().nodes);
   }
   st = h.roadmap.stats();
   if (updates_only) {

@@ -12,7 +12,7 @@
 #include <system_error>
 #include <thread>
 
-#include "parallel.hpp"
+#include "vantage/core/parallel.hpp"
 
 namespace vantage::motion {
 
@@ -263,7 +263,7 @@ struct Roadmap::Impl {
   template <class Fn>
   void run_parallel(std::size_t n, Fn&& fn) {
     if (checked.size() < n) checked.resize(n);
-    detail::parallel_for(n, settings.threads > 1 && checker.concurrent(), fn);
+    parallel_for(settings.threads > 1 && checker.concurrent() ? 2 : 1, n, [&](int, std::size_t slot) { fn(slot); });
   }
 
   void compute_sample(std::uint32_t i, Checked& c) const {
@@ -592,7 +592,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
     ranges.emplace_back(i, j);
     i = j;
   }
-  st.free_items_tested = ranges.size();
+  st.free_items_suspect = ranges.size();
   const auto deadline = m.settings.update_budget_s > 0.0
                             ? t0 + std::chrono::duration_cast<Clock::duration>(
                                        std::chrono::duration<double>(m.settings.update_budget_s))

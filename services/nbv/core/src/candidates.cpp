@@ -6,7 +6,7 @@
 #include <limits>
 #include <unordered_set>
 
-#include "parallel.hpp"
+#include "vantage/core/parallel.hpp"
 
 namespace vantage::nbv {
 
@@ -127,7 +127,7 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
   const std::size_t examine = std::min<std::size_t>(pool.size(), static_cast<std::size_t>(std::max(settings.pool, settings.top_k)));
   // The overlap of the next candidates in chunks on all cores (1 ms each late in a chair run, the
   // model's points projected into the sensor's image); accepted in order, as one by one would.
-  const int threads = detail::thread_count(settings.threads);
+  const int threads = thread_count(settings.threads);
   std::vector<ViewCandidate> chunk;
   for (std::size_t i = 0; i < examine && static_cast<int>(out.size()) < settings.top_k;) {
     const std::size_t need = static_cast<std::size_t>(settings.top_k) - out.size();
@@ -140,7 +140,7 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
       chunk.push_back(c);
     }
     if (overlap) {
-      detail::parallel_for(threads, n, [&](int, std::size_t k) {
+      parallel_for(threads, n, [&](int, std::size_t k) {
         chunk[k].overlap_fraction = overlap->fraction(chunk[k].T_world_sensor);
         chunk[k].overlap_ok = chunk[k].overlap_fraction >= overlap_settings.min_fraction;
       });

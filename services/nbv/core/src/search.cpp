@@ -7,7 +7,7 @@
 #include <string>
 #include <thread>
 
-#include "parallel.hpp"
+#include "vantage/core/parallel.hpp"
 #include "visibility.hpp"
 
 namespace vantage::nbv {
@@ -286,7 +286,7 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
     return stats;
   }
   const int S = space_.sphere_count(), np = space_.n_phi();
-  const int threads = detail::thread_count(settings_.threads);
+  const int threads = thread_count(settings_.threads);
 
   counts.resize(space_.size());  // cleared per work unit below
 
@@ -294,7 +294,7 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
   const auto t_caps = Clock::now();
   std::vector<Interval> caps(targets.size() * static_cast<std::size_t>(S) * static_cast<std::size_t>(np) *
                              kIntervalsPerColumn);
-  detail::parallel_for(threads, targets.size(), [&](int, std::size_t t) {
+  parallel_for(threads, targets.size(), [&](int, std::size_t t) {
     for (int s = 0; s < S; ++s)
       fill_cap(targets[t], s, caps.data() + (t * static_cast<std::size_t>(S) + static_cast<std::size_t>(s)) *
                                                 static_cast<std::size_t>(np) * kIntervalsPerColumn);
@@ -311,7 +311,7 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
   const float cos_fov = cos_half_fov_;
   const double clearance = settings_.occlusion.target_clearance_m;
   const std::size_t units = static_cast<std::size_t>(S) * static_cast<std::size_t>(np);
-  detail::parallel_for(threads, units, [&](int worker, std::size_t unit) {
+  parallel_for(threads, units, [&](int worker, std::size_t unit) {
     Local& L = local[static_cast<std::size_t>(worker)];
     const int s = static_cast<int>(unit / static_cast<std::size_t>(np));
     const int j = static_cast<int>(unit % static_cast<std::size_t>(np));

@@ -68,7 +68,7 @@ struct BrickChange {
 
 struct UpdateStats {
   std::size_t samples_checked = 0, edges_checked = 0;
-  std::size_t free_items_tested = 0;  ///< free nodes/edges tested against lost-free voxels only
+  std::size_t free_items_suspect = 0;  ///< free nodes/edges in bricks that lost free voxels: tested against those voxels only, or left
   std::size_t free_edges_untested = 0;  ///< of those, free edges left untested (update_budget_s): unused until checked
   std::size_t self_checked = 0;       ///< edge self-collision checks done in this call (not precomputed)
   std::size_t edges_deferred = 0;     ///< edge checks left for later (update_budget_s)
