@@ -368,7 +368,7 @@ bool MotionPlanner::self_occluded(const Joints& goal, std::span<const kinematics
                                 settings_.self_occlusion_range_m) > settings_.max_self_occlusion;
 }
 
-std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
+std::optional<std::vector<Joints>> MotionPlanner::finish_path(std::vector<Joints> path) const {
   // Drop repeated points (a goal equal to a node, a start equal to the goal).
   path.erase(std::unique(path.begin(), path.end(), [](const Joints& a, const Joints& b) { return (a - b).norm() < 1e-12; }),
              path.end());
@@ -388,6 +388,7 @@ std::vector<Joints> MotionPlanner::finish_path(std::vector<Joints> path) const {
         path_is_free(s))
       return s;
   }
+  if (!path_is_free(path)) return std::nullopt;
   return path;
 }
 
@@ -502,13 +503,14 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   // A found path for view v (its report: plan.candidates[report]) -> the plan.
   auto succeed = [&](std::size_t v, std::size_t report, const std::vector<std::pair<Joints, double>>& free_goals,
                      QueryResult res) -> std::optional<Plan> {
-    std::vector<Joints> path = finish_path(std::move(res.path));
+    auto finished = finish_path(std::move(res.path));
     CandidateReport& rep = plan.candidates[report];
-    if (!path_is_free(path)) {  // never expected: the roadmap checked every edge
+    if (!finished) {  // never expected: the roadmap checked every edge
       rep.status = PlanStatus::kUnreachable;
       rep.reason = "path failed the final known-free validation";
       return std::nullopt;
     }
+    std::vector<Joints> path = std::move(*finished);
     rep.status = PlanStatus::kOk;
     rep.reason = "ok";
     plan.status = PlanStatus::kOk;
@@ -991,15 +993,18 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       return done(plan);
     }
     const Candidate& c = cand[s.index];
-    std::vector<Joints> path{start, c.q};
+    std::optional<std::vector<Joints>> finished;
     if (c.node) {
       const auto query_deadline =
           whatever_the_time ? std::max(deadline, Clock::now() + std::chrono::milliseconds(50)) : deadline;
       auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), query_deadline);
       if (!res) continue;
-      path = finish_path(std::move(res->path));
+      finished = finish_path(std::move(res->path));
+    } else if (std::vector<Joints> straight{start, c.q}; path_is_free(straight)) {
+      finished = std::move(straight);
     }
-    if (!path_is_free(path)) continue;
+    if (!finished) continue;
+    std::vector<Joints> path = std::move(*finished);
     plan.status = PlanStatus::kOk;
     plan.reason = fmt::format("exploration view, gain {:.1f}: {} of {} candidates aimed at {} unknown places{}", s.gain,
                               cand.size() - reach_subset.size(), cand.size(), look_targets.size(),

@@ -156,7 +156,10 @@ class MotionPlanner {
   const PlannerSettings& settings() const { return settings_; }
 
  private:
-  std::vector<Joints> finish_path(std::vector<Joints> path) const;
+  // The path without repeated points, simplified when the simplified one checks free (the
+  // original checked otherwise); nullopt when neither passes the final known-free validation.
+  // One full check of a long path took up to 0.4 s: it is done once.
+  std::optional<std::vector<Joints>> finish_path(std::vector<Joints> path) const;
   // The arm's own links block the view from `goal` (see self_occlusion_range_m); `spheres` are
   // the robot's at goal when the caller has them.
   bool self_occluded(const Joints& goal) const;
