@@ -79,8 +79,8 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
     if (plan.status == PlanStatus::kOk) break;
   }
   // Known C-space must grow with the exploration scans (the criterion's purpose): by half at least
-  // (measured 2.2x after two scans, 1.9x when a view opened after one; the roadmap's nodes come
-  // from the requests' densifying in what the scans made known) ...
+  // (measured 4x after two scans; a CI run where a view opened after one scan had under 2x). The
+  // roadmap's nodes come from the requests' densifying in what the scans made known ...
   EXPECT_GT(h.roadmap.stats().nodes, nodes_after_first_scan * 3 / 2);
   // ... and a modelling view opens up within the bound.
   ASSERT_EQ(plan.status, PlanStatus::kOk) << "no modelling view after " << max_scans << " exploration scans: " << plan.reason;
