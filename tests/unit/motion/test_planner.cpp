@@ -262,7 +262,9 @@ TEST(MotionPlanner, ARequestsBudgetCapsThePlannersOwn) {
   // (Each of its three best queries gets 50 ms: under load they can still time out.)
   const Plan explore = h.planner.plan_exploration(h.q_initial, views, 1e-9);
   EXPECT_TRUE(explore.status == PlanStatus::kOk || explore.status == PlanStatus::kTimeout) << explore.reason;
-  if (explore.status == PlanStatus::kOk) EXPECT_FALSE(explore.path.empty());
+  if (explore.status == PlanStatus::kOk) {
+    EXPECT_FALSE(explore.path.empty());
+  }
 }
 
 // The motion service densifies the roadmap around an exploration view while the arm moves there;

@@ -763,9 +763,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     std::vector<std::pair<double, Joints>> goals;  // (rank, q), best first
   };
   // Views are independent: ranked on two threads, each into its own slot (same result either way).
-  const bool two_threads = settings_.threads > 1 && checker_.concurrent();
+  const int workers = settings_.threads > 1 && checker_.concurrent() ? 2 : 1;
   std::vector<std::optional<ExploreView>> rank_slots(std::min(views.size(), settings_.explore_views_ranked));
-  parallel_for(two_threads ? 2 : 1, rank_slots.size(), [&](int, std::size_t v) {
+  parallel_for(workers, rank_slots.size(), [&](int, std::size_t v) {
     if (v > 0 && Clock::now() > rank_deadline) return;
     if (!geometry::is_finite(views[v].T_world_sensor)) return;
     thread_local std::vector<kinematics::Sphere> sp;
@@ -808,7 +808,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   for (std::size_t r = 0; r < ranked.size(); ++r)
     for (std::size_t g = 0; g < ranked[r].goals.size(); ++g) goal_refs.emplace_back(r, g);
   std::vector<GoalUnknown> goal_unknown(goal_refs.size());
-  parallel_for(two_threads ? 2 : 1, goal_refs.size(), [&](int, std::size_t k) {
+  parallel_for(workers, goal_refs.size(), [&](int, std::size_t k) {
     if (k > 0 && Clock::now() > weigh_deadline) return;
     thread_local std::vector<kinematics::Sphere> sp;
     thread_local std::optional<VoxelSet> seen;
@@ -941,7 +941,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // Until one candidate sees something, scoring goes on whatever the time: all ~100 candidates
   // take 0.1-0.16 s on the chair, a retry of the whole request over the budget up to 1.4 s.
   std::atomic<bool> scoring_timed_out{false}, any_gain{false};
-  parallel_for(two_threads ? 2 : 1, cand.size(), [&](int, std::size_t ci) {
+  parallel_for(workers, cand.size(), [&](int, std::size_t ci) {
     if (any_gain && Clock::now() > score_deadline) {
       scoring_timed_out = true;
       return;

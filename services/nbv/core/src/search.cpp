@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <string>
-#include <thread>
 
 #include "vantage/core/parallel.hpp"
 #include "visibility.hpp"

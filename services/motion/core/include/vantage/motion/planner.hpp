@@ -158,7 +158,7 @@ class MotionPlanner {
  private:
   // The path without repeated points, simplified when the simplified one checks free (the
   // original checked otherwise); nullopt when neither passes the final known-free validation.
-  // One full check of a long path took up to 0.4 s: it is done once.
+  // Callers use the result as it is: a long path's check (fine self-collision included) is costly.
   std::optional<std::vector<Joints>> finish_path(std::vector<Joints> path) const;
   // The arm's own links block the view from `goal` (see self_occlusion_range_m); `spheres` are
   // the robot's at goal when the caller has them.
