@@ -50,7 +50,7 @@ struct PlannerFixture : ::testing::Test {
 TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
   NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
   planner.restrict_positions(Eigen::AlignedBox3d(Eigen::Vector3d(-2, -2, 0.05), Eigen::Vector3d(2, 2, 2)));
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
   auto r = planner.plan(in);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   ASSERT_EQ(r->candidates.size(), 8U);
@@ -79,13 +79,13 @@ TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
   const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
   for (const Method m : {Method::kTargetCones, Method::kRandom, Method::kInformationGain}) {
     NbvPlanner planner(center(), spec, settings(m));
-    PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
+    PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
     in.near = NearFilter{sensor, 0.3};
     auto r = planner.plan(in);
     ASSERT_TRUE(r.has_value()) << r.error().message;
     ASSERT_FALSE(r->candidates.empty()) << to_string(m);
     for (const auto& c : r->candidates) EXPECT_LE((c.position_m - sensor).norm(), 0.3 + 1e-9) << to_string(m);
-    if (m == Method::kTargetCones) EXPECT_GT(r->candidates.front().count, 0U);
+    if (m == Method::kTargetCones) { EXPECT_GT(r->candidates.front().count, 0U); }
     in.near = NearFilter{Eigen::Vector3d(5, 5, 5), 0.3};
     auto none = planner.plan(in);
     ASSERT_TRUE(none.has_value()) << none.error().message;
@@ -98,7 +98,7 @@ TEST_F(PlannerFixture, ASecondRequestOnTheSameInputsReusesTheSearchWithTheSameAn
   // reused (no normals estimated again), and the answer equals a fresh planner's.
   const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
   NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
   auto full = planner.plan(in);
   ASSERT_TRUE(full.has_value()) << full.error().message;
   EXPECT_GT(full->normals.pca + full->normals.fallback, 0U);
@@ -125,7 +125,7 @@ TEST_F(PlannerFixture, ASecondRequestOnTheSameInputsReusesTheSearchWithTheSameAn
 
 TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   NbvPlanner random(center(), spec, settings(Method::kRandom));
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3, {}};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 3, {}, {}};
   auto r = random.plan(in);
   ASSERT_TRUE(r.has_value());
   ASSERT_EQ(r->candidates.size(), 8U);
@@ -152,7 +152,7 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   EXPECT_GT(best_baseline, 0U);
   EXPECT_LE(best_baseline, p->candidates.front().count);
   // no map: information gain refuses with a reason
-  PlanInput no_map{set.mutable_targets(), nullptr, model, 3, {}};
+  PlanInput no_map{set.mutable_targets(), nullptr, model, 3, {}, {}};
   auto bad = gain.plan(no_map);
   ASSERT_FALSE(bad.has_value());
   EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
@@ -161,7 +161,7 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
 TEST_F(PlannerFixture, NonFiniteInputIsRejected) {
   NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
   set.mutable_targets()[2].position_m.x() = std::numeric_limits<double>::infinity();
-  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}};
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
   auto r = planner.plan(in);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("target 2"), std::string::npos);

@@ -102,7 +102,7 @@ TEST(Scene, BunnyLoads) {
   EXPECT_EQ(s.world.obstacles[2].kind, BodyKind::kObstacle);
   // The bunny lies in the ROI (which starts 4 mm above the pedestal), about 0.42 m from the base.
   for (const auto& v : s.world.object.mesh_world.vertices)
-    if (v.z() > 0.204f) EXPECT_TRUE(s.setup.roi.contains(v.cast<double>()));
+    if (v.z() > 0.204f) { EXPECT_TRUE(s.setup.roi.contains(v.cast<double>())); }
   EXPECT_FALSE(s.setup.roi.contains(Eigen::Vector3d(0.42 + 0.08, 0.0, 0.2)));  // the pedestal top beside it
   EXPECT_NEAR(b.center().head<2>().norm(), 0.42, 0.03);
   EXPECT_EQ(s.world.merged().size(), 3674u + 12 + 128 + 12 + 12 + 1280);
