@@ -159,11 +159,9 @@ class OptimisticRoutes {
     }
   }
 
-  /// Up to `max_configs` configurations where the cheapest optimistic route to `q` (through a
-  /// sample within `connect_rad`) first leaves the known free space, in route order: waiting
-  /// samples, and `per_edge` configurations inside edges that are not known free (the last
-  /// straight motion to q counts as one). Empty when no sample reaches.
-  std::vector<Joints> unknown_on_route(const Joints& q, double connect_rad, int per_edge, std::size_t max_configs) const {
+  /// The sample within `connect_rad` of `q` through which the cheapest optimistic route reaches
+  /// it, or kNone. A linear scan over the samples: callers that ask twice for one goal keep it.
+  std::size_t route_end(const Joints& q, double connect_rad) const {
     std::size_t best = kNone;
     double best_cost = kInf;
     for (std::size_t i = 0; i < dist_.size(); ++i) {
@@ -176,6 +174,14 @@ class OptimisticRoutes {
         best = i;
       }
     }
+    return best;
+  }
+
+  /// Up to `max_configs` configurations where the cheapest optimistic route to `q`, ending at
+  /// sample `best` (route_end's answer), first leaves the known free space, in route order:
+  /// waiting samples, and `per_edge` configurations inside edges that are not known free (the
+  /// last straight motion to q counts as one). Empty when no sample reaches (best is kNone).
+  std::vector<Joints> unknown_on_route(std::size_t best, const Joints& q, int per_edge, std::size_t max_configs) const {
     std::vector<Joints> out;
     if (best == kNone) return out;
     std::vector<std::size_t> chain;
@@ -193,9 +199,10 @@ class OptimisticRoutes {
     return out;
   }
 
+ static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+
  private:
   static constexpr double kInf = std::numeric_limits<double>::infinity();
-  static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
   bool edge_free(std::size_t a, std::size_t b) const {
     for (std::uint32_t e : rm_.sample_edges(a)) {
       const auto [x, y] = rm_.edge_ends(e);
@@ -347,7 +354,11 @@ bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
   if (path.empty()) return false;
   if (!config_free(checker_, path.front())) return false;
   for (std::size_t i = 1; i < path.size(); ++i) {
-    if (!motion_free(checker_, path[i - 1], path[i]) || checker_.motion_self_collision_fine(path[i - 1], path[i])) return false;
+    // The map at the map's step, the links against each other at the finer self step (the coarse
+    // self check motion_free would add is the same test, sampled more sparsely).
+    if (checker_.check_motion(path[i - 1], path[i], nullptr).status != Status::kFree ||
+        checker_.motion_self_collision_fine(path[i - 1], path[i]))
+      return false;
     // The waypoints keep a clearance between the links (MapCheckerSettings::self_margin_m); the
     // start has none to keep: the arm is there.
     if (checker_.self_clearance_violated(path[i])) return false;
@@ -760,7 +771,12 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   struct ExploreView {
     double rank;
     std::size_t v;
-    std::vector<std::pair<double, Joints>> goals;  // (rank, q), best first
+    struct Goal {
+      double rank;
+      Joints q;
+      std::size_t route_end;  // OptimisticRoutes::route_end(q)
+    };
+    std::vector<Goal> goals;  // best first
   };
   // Views are independent: ranked on two threads, each into its own slot (same result either way).
   const int workers = settings_.threads > 1 && checker_.concurrent() ? 2 : 1;
@@ -775,19 +791,22 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       checker_.robot().spheres(q, sp);
       const auto n = checker_.count_spheres(sp);
       if (n.occupied > 0 || checker_.self_collision(q) || self_occluded(q, sp)) continue;
-      ev.goals.emplace_back(n.unknown + 0.1 * (q - start).norm(), q);
+      ev.goals.push_back({n.unknown + 0.1 * (q - start).norm(), q, OptimisticRoutes::kNone});
     }
     if (ev.goals.empty()) return;
-    std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    auto by_rank = [](const auto& x, const auto& y) { return x.rank < y.rank; };
+    std::sort(ev.goals.begin(), ev.goals.end(), by_rank);
     if (ev.goals.size() > settings_.explore_goals_per_view) ev.goals.resize(settings_.explore_goals_per_view);
     // The way there counts too: unknown spheres at the unknown configurations of its route.
-    for (auto& [rank, q] : ev.goals)
-      for (const Joints& c : routes.unknown_on_route(q, roadmap_.settings().max_edge_rad, 1, settings_.explore_route_configs)) {
+    for (auto& g : ev.goals) {
+      g.route_end = routes.route_end(g.q, roadmap_.settings().max_edge_rad);
+      for (const Joints& c : routes.unknown_on_route(g.route_end, g.q, 1, settings_.explore_route_configs)) {
         checker_.robot().spheres(c, sp);
-        rank += checker_.count_spheres(sp).unknown;
+        g.rank += checker_.count_spheres(sp).unknown;
       }
-    std::sort(ev.goals.begin(), ev.goals.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    ev.rank = ev.goals.front().first + settings_.explore_view_order_weight * static_cast<double>(v);
+    }
+    std::sort(ev.goals.begin(), ev.goals.end(), by_rank);
+    ev.rank = ev.goals.front().rank + settings_.explore_view_order_weight * static_cast<double>(v);
     rank_slots[v] = std::move(ev);
   });
   std::vector<ExploreView> ranked;
@@ -813,14 +832,15 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     thread_local std::vector<kinematics::Sphere> sp;
     thread_local std::optional<VoxelSet> seen;
     if (!seen || seen->voxel_count() != spec.voxel_count()) seen.emplace(spec.voxel_count());
-    const Joints& q_goal = ranked[goal_refs[k].first].goals[goal_refs[k].second].second;
+    const auto& goal = ranked[goal_refs[k].first].goals[goal_refs[k].second];
+    const Joints& q_goal = goal.q;
     GoalUnknown& out = goal_unknown[k];
     checker_.robot().spheres(q_goal, sp);
     add_unknown(checker_.map(), sp, link_spheres, out.voxels, out.look_targets);
     // What holds back the way there: the first unknown places on the goal's cheapest route
     // through the roadmap read optimistically (else on the straight motion from the start).
-    std::vector<Joints> on_route = routes.unknown_on_route(q_goal, roadmap_.settings().max_edge_rad,
-                                                           settings_.explore_path_samples, settings_.explore_route_configs);
+    std::vector<Joints> on_route = routes.unknown_on_route(goal.route_end, q_goal, settings_.explore_path_samples,
+                                                           settings_.explore_route_configs);
     if (on_route.empty()) {
       const int n = settings_.explore_path_samples;
       for (int i = 1; i <= n; ++i) on_route.push_back(start + (q_goal - start) * (static_cast<double>(i) / (n + 1)));
