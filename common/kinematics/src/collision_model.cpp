@@ -1,6 +1,5 @@
 #include "vantage/kinematics/collision_model.hpp"
 
-#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
@@ -12,11 +11,28 @@
 #include <stdexcept>
 
 #include "shapes.hpp"
+#include "vantage/kinematics/fcl_mesh.hpp"
 
 namespace vantage::kinematics {
 
 using geometry::Pose;
-using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
+using Bvh = FclMesh;
+
+std::shared_ptr<FclMesh> make_fcl_mesh(const geometry::TriangleMesh& mesh) {
+  auto m = std::make_shared<FclMesh>();
+  std::vector<fcl::Vector3d> v;
+  v.reserve(mesh.vertices.size());
+  for (const auto& p : mesh.vertices) v.emplace_back(p.cast<double>());
+  std::vector<fcl::Triangle> t;
+  t.reserve(mesh.triangles.size());
+  for (const auto& f : mesh.triangles) {
+    t.emplace_back(static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2]));
+  }
+  m->beginModel(static_cast<int>(t.size()), static_cast<int>(v.size()));
+  m->addSubModel(v, t);
+  m->endModel();
+  return m;
+}
 
 struct RobotCollisionModel::Impl {
   ArmModel arm;
@@ -44,22 +60,6 @@ struct RobotCollisionModel::Impl {
 };
 
 namespace {
-
-std::shared_ptr<Bvh> make_bvh(const geometry::TriangleMesh& mesh) {
-  auto m = std::make_shared<Bvh>();
-  std::vector<fcl::Vector3d> v;
-  v.reserve(mesh.vertices.size());
-  for (const auto& p : mesh.vertices) v.emplace_back(p.cast<double>());
-  std::vector<fcl::Triangle> t;
-  t.reserve(mesh.triangles.size());
-  for (const auto& f : mesh.triangles) {
-    t.emplace_back(static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2]));
-  }
-  m->beginModel(static_cast<int>(t.size()), static_cast<int>(v.size()));
-  m->addSubModel(v, t);
-  m->endModel();
-  return m;
-}
 
 // Points such that every point of every triangle lies within `spacing` of one of them.
 std::vector<Eigen::Vector3d> surface_samples(const geometry::TriangleMesh& mesh, double spacing) {
@@ -277,7 +277,7 @@ void build_pair_tables(RobotCollisionModel::Impl& m) {
     double lever = 0.0;
     for (const auto& v : body.vertices) lever = std::max(lever, static_cast<double>(v.norm()));
     if (between == 2) lever += arm.T_parent_joint(c - 1).translation().norm();
-    const auto moving = make_bvh(body);
+    const auto moving = make_fcl_mesh(body);
     PairTable t;
     t.joint = a;
     t.lever_m = lever;
@@ -307,7 +307,7 @@ RobotCollisionModel::RobotCollisionModel(const ArmModel& arm, const SphereModelS
     const auto fi = static_cast<std::size_t>(f);
     const auto& mesh = arm.shape(f).mesh;
     if (mesh.empty()) continue;
-    m.bvh[fi] = make_bvh(mesh);
+    m.bvh[fi] = make_fcl_mesh(mesh);
     const Eigen::AlignedBox3f bb = mesh.bounds();
     m.bound_center[fi] = bb.center().cast<double>();
     double r = 0.0;

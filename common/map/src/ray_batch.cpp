@@ -23,19 +23,18 @@ std::size_t mark_scalar(std::span<const Segment> segments, const Eigen::Vector3i
 
 #ifdef VANTAGE_MAP_AVX2
 
-using V4 = long long __attribute__((vector_size(32)));
-
-/// Four walks side by side, one segment per lane; a lane that has marked its last voxel takes the
-/// next segment. A lane left without segments stops stepping and keeps re-marking its last voxel
-/// (a no-op). Needs at least 4 segments.
-/// Each lane runs exactly traverse_fields' integer steps.
-__attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> segments, const Eigen::Vector3i& dims,
-                                                      const BitFields& f, std::uint64_t* words) {
-  // Lane state in memory, used to (re)load lanes; the loop keeps it in registers.
-  alignas(32) long long tx[4], ty[4], tz[4], dx[4], dy[4], dz[4], pos[4], flip[4], live[4], left[4];
+/// The lanes of a SIMD walk in memory, where they are (re)loaded; the loops keep them in registers.
+/// A lane that has marked its last voxel takes the next segment. A lane left without segments
+/// stops stepping and keeps re-marking its last voxel (a no-op): its pos and flip stay.
+template <int N>
+struct Lanes {
+  alignas(64) long long tx[N], ty[N], tz[N], dx[N], dy[N], dz[N], pos[N], flip[N], live[N], left[N];
+  std::span<const Segment> segments;
   std::size_t next = 0, visited = 0;
-  int active = 0;
-  auto load = [&](int k) {
+
+  explicit Lanes(std::span<const Segment> s) : segments(s) {}  // every lane is loaded before use
+
+  bool load(int k, const Eigen::Vector3i& dims, const BitFields& f) {
     if (next < segments.size()) {
       const Segment& s = segments[next++];
       const FieldWalk w = field_walk(Eigen::Vector3d(s.a[0], s.a[1], s.a[2]), Eigen::Vector3d(s.b[0], s.b[1], s.b[2]), dims, f);
@@ -54,10 +53,21 @@ __attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> s
     }
     tx[k] = ty[k] = tz[k] = kFieldWalkFar;
     dx[k] = dy[k] = dz[k] = 0;
-    live[k] = 0;  // pos and flip stay: the last voxel, marked again
+    live[k] = 0;
     left[k] = -1;  // never reaches 0 again
     return false;
-  };
+  }
+};
+
+using V4 = long long __attribute__((vector_size(32)));
+
+/// Four walks side by side, one segment per lane (see Lanes). Needs at least 4 segments.
+/// Each lane runs exactly traverse_fields' integer steps.
+__attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> segments, const Eigen::Vector3i& dims,
+                                                      const BitFields& f, std::uint64_t* words) {
+  Lanes<4> l(segments);
+  auto load = [&](int k) { return l.load(k, dims, f); };
+  int active = 0;
   for (int k = 0; k < 4; ++k) active += load(k) ? 1 : 0;
   // Vector <-> lane arrays, as intrinsics on values: a helper function taking V4 would cross the
   // non-AVX ABI, and memcpy into a vector takes its address (GCC then keeps it in memory).
@@ -67,8 +77,8 @@ __attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> s
   const auto mxs = static_cast<long long>(f.mask[0]), mys = static_cast<long long>(f.mask[1]), mzs = static_cast<long long>(f.mask[2]);
   const V4 MX = {mxs, mxs, mxs, mxs}, MY = {mys, mys, mys, mys}, MZ = {mzs, mzs, mzs, mzs};
 #define VANTAGE_GET_ALL()                                                                                              \
-  VANTAGE_GET(TX, tx), VANTAGE_GET(TY, ty), VANTAGE_GET(TZ, tz), VANTAGE_GET(DX, dx), VANTAGE_GET(DY, dy), VANTAGE_GET(DZ, dz); \
-  VANTAGE_GET(P, pos), VANTAGE_GET(F, flip), VANTAGE_GET(LIVE, live), VANTAGE_GET(L, left)
+  VANTAGE_GET(TX, l.tx), VANTAGE_GET(TY, l.ty), VANTAGE_GET(TZ, l.tz), VANTAGE_GET(DX, l.dx), VANTAGE_GET(DY, l.dy), VANTAGE_GET(DZ, l.dz); \
+  VANTAGE_GET(P, l.pos), VANTAGE_GET(F, l.flip), VANTAGE_GET(LIVE, l.live), VANTAGE_GET(L, l.left)
   VANTAGE_GET_ALL();
   const V4 zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
   while (active > 0) {
@@ -91,12 +101,12 @@ __attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> s
     L -= one;
     const int dm = _mm256_movemask_pd(reinterpret_cast<__m256d>(done));
     if (dm != 0) [[unlikely]] {
-      VANTAGE_PUT(tx, TX), VANTAGE_PUT(ty, TY), VANTAGE_PUT(tz, TZ), VANTAGE_PUT(dx, DX), VANTAGE_PUT(dy, DY), VANTAGE_PUT(dz, DZ);
-      VANTAGE_PUT(pos, P), VANTAGE_PUT(flip, F), VANTAGE_PUT(live, LIVE), VANTAGE_PUT(left, L);
+      VANTAGE_PUT(l.tx, TX), VANTAGE_PUT(l.ty, TY), VANTAGE_PUT(l.tz, TZ), VANTAGE_PUT(l.dx, DX), VANTAGE_PUT(l.dy, DY), VANTAGE_PUT(l.dz, DZ);
+      VANTAGE_PUT(l.pos, P), VANTAGE_PUT(l.flip, F), VANTAGE_PUT(l.live, LIVE), VANTAGE_PUT(l.left, L);
       for (int k = 0; k < 4; ++k)
         if ((dm >> k) & 1 && !load(k)) {
           --active;
-          pos[k] = out[k] ^ flip[k];  // back from the step past its end: the voxel just marked
+          l.pos[k] = out[k] ^ l.flip[k];  // back from the step past its end: the voxel just marked
         }
       VANTAGE_GET_ALL();
     }
@@ -104,39 +114,16 @@ __attribute__((target("avx2"))) std::size_t mark_avx2(std::span<const Segment> s
 #undef VANTAGE_GET_ALL
 #undef VANTAGE_GET
 #undef VANTAGE_PUT
-  return visited;
+  return l.visited;
 }
 
 /// As mark_avx2 with eight lanes (AVX-512F: 32 vector registers, no spills). Needs 8 segments.
 __attribute__((target("avx512f"))) std::size_t mark_avx512(std::span<const Segment> segments, const Eigen::Vector3i& dims,
                                                           const BitFields& f, std::uint64_t* words) {
   using V8 = long long __attribute__((vector_size(64)));
-  alignas(64) long long tx[8], ty[8], tz[8], dx[8], dy[8], dz[8], pos[8], flip[8], live[8], left[8];
-  std::size_t next = 0, visited = 0;
+  Lanes<8> l(segments);
+  auto load = [&](int k) { return l.load(k, dims, f); };
   int active = 0;
-  auto load = [&](int k) {
-    if (next < segments.size()) {
-      const Segment& s = segments[next++];
-      const FieldWalk w = field_walk(Eigen::Vector3d(s.a[0], s.a[1], s.a[2]), Eigen::Vector3d(s.b[0], s.b[1], s.b[2]), dims, f);
-      tx[k] = w.t[0];
-      ty[k] = w.t[1];
-      tz[k] = w.t[2];
-      dx[k] = w.dt[0];
-      dy[k] = w.dt[1];
-      dz[k] = w.dt[2];
-      pos[k] = w.pos;
-      flip[k] = w.flip;
-      live[k] = -1;
-      left[k] = w.n;
-      visited += static_cast<std::size_t>(w.n) + 1;
-      return true;
-    }
-    tx[k] = ty[k] = tz[k] = kFieldWalkFar;
-    dx[k] = dy[k] = dz[k] = 0;
-    live[k] = 0;
-    left[k] = -1;
-    return false;
-  };
   for (int k = 0; k < 8; ++k) active += load(k) ? 1 : 0;
 #define VANTAGE_GET(v, a) (v) = reinterpret_cast<V8>(_mm512_load_si512(static_cast<const void*>(a)))
 #define VANTAGE_PUT(a, v) _mm512_store_si512(static_cast<void*>(a), reinterpret_cast<__m512i>(v))
@@ -145,8 +132,8 @@ __attribute__((target("avx512f"))) std::size_t mark_avx512(std::span<const Segme
   const V8 MX = {mxs, mxs, mxs, mxs, mxs, mxs, mxs, mxs}, MY = {mys, mys, mys, mys, mys, mys, mys, mys},
            MZ = {mzs, mzs, mzs, mzs, mzs, mzs, mzs, mzs};
 #define VANTAGE_GET_ALL()                                                                                              \
-  VANTAGE_GET(TX, tx), VANTAGE_GET(TY, ty), VANTAGE_GET(TZ, tz), VANTAGE_GET(DX, dx), VANTAGE_GET(DY, dy), VANTAGE_GET(DZ, dz); \
-  VANTAGE_GET(P, pos), VANTAGE_GET(F, flip), VANTAGE_GET(LIVE, live), VANTAGE_GET(L, left)
+  VANTAGE_GET(TX, l.tx), VANTAGE_GET(TY, l.ty), VANTAGE_GET(TZ, l.tz), VANTAGE_GET(DX, l.dx), VANTAGE_GET(DY, l.dy), VANTAGE_GET(DZ, l.dz); \
+  VANTAGE_GET(P, l.pos), VANTAGE_GET(F, l.flip), VANTAGE_GET(LIVE, l.live), VANTAGE_GET(L, l.left)
   VANTAGE_GET_ALL();
   const V8 one = {1, 1, 1, 1, 1, 1, 1, 1};
   while (active > 0) {
@@ -168,12 +155,12 @@ __attribute__((target("avx512f"))) std::size_t mark_avx512(std::span<const Segme
     P = (((P | ~m) + one) & m) | (P & ~m);
     L -= one;
     if (dm != 0) [[unlikely]] {
-      VANTAGE_PUT(tx, TX), VANTAGE_PUT(ty, TY), VANTAGE_PUT(tz, TZ), VANTAGE_PUT(dx, DX), VANTAGE_PUT(dy, DY), VANTAGE_PUT(dz, DZ);
-      VANTAGE_PUT(pos, P), VANTAGE_PUT(flip, F), VANTAGE_PUT(live, LIVE), VANTAGE_PUT(left, L);
+      VANTAGE_PUT(l.tx, TX), VANTAGE_PUT(l.ty, TY), VANTAGE_PUT(l.tz, TZ), VANTAGE_PUT(l.dx, DX), VANTAGE_PUT(l.dy, DY), VANTAGE_PUT(l.dz, DZ);
+      VANTAGE_PUT(l.pos, P), VANTAGE_PUT(l.flip, F), VANTAGE_PUT(l.live, LIVE), VANTAGE_PUT(l.left, L);
       for (int k = 0; k < 8; ++k)
         if ((dm >> k) & 1u && !load(k)) {
           --active;
-          pos[k] = out[k] ^ flip[k];
+          l.pos[k] = out[k] ^ l.flip[k];
         }
       VANTAGE_GET_ALL();
     }
@@ -181,7 +168,7 @@ __attribute__((target("avx512f"))) std::size_t mark_avx512(std::span<const Segme
 #undef VANTAGE_GET_ALL
 #undef VANTAGE_GET
 #undef VANTAGE_PUT
-  return visited;
+  return l.visited;
 }
 
 bool have_avx512() {

@@ -1,34 +1,15 @@
 #include "vantage/arm_sim/world_collision.hpp"
 
-#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/narrowphase/collision.h>
 
 #include <algorithm>
 
+#include "vantage/kinematics/fcl_mesh.hpp"
+
 namespace vantage::arm_sim {
 
 using geometry::Pose;
-using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
-
-namespace {
-
-std::shared_ptr<Bvh> make_bvh(const geometry::TriangleMesh& mesh) {
-  auto m = std::make_shared<Bvh>();
-  std::vector<fcl::Vector3d> v;
-  v.reserve(mesh.vertices.size());
-  for (const auto& p : mesh.vertices) v.emplace_back(p.cast<double>());
-  std::vector<fcl::Triangle> t;
-  t.reserve(mesh.triangles.size());
-  for (const auto& f : mesh.triangles) {
-    t.emplace_back(static_cast<std::size_t>(f[0]), static_cast<std::size_t>(f[1]), static_cast<std::size_t>(f[2]));
-  }
-  m->beginModel(static_cast<int>(t.size()), static_cast<int>(v.size()));
-  m->addSubModel(v, t);
-  m->endModel();
-  return m;
-}
-
-}  // namespace
+using Bvh = kinematics::FclMesh;
 
 struct WorldCollision::Impl {
   kinematics::ArmModel arm;
@@ -74,7 +55,7 @@ WorldCollision::WorldCollision(const kinematics::ArmModel& arm, std::vector<geom
   Impl& m = *impl_;
   for (std::size_t w = 0; w < meshes.size(); ++w) {
     if (meshes[w].empty()) continue;
-    m.world.push_back(make_bvh(meshes[w]));
+    m.world.push_back(kinematics::make_fcl_mesh(meshes[w]));
     const Eigen::AlignedBox3f b = meshes[w].bounds();
     m.world_box.emplace_back(b.min().cast<double>(), b.max().cast<double>());
     m.names.push_back(w < names.size() ? names[w] : "obstacle " + std::to_string(w));
@@ -83,7 +64,7 @@ WorldCollision::WorldCollision(const kinematics::ArmModel& arm, std::vector<geom
     const auto& mesh = arm.shape(f).mesh;
     if (mesh.empty()) continue;
     const auto fi = static_cast<std::size_t>(f);
-    m.link[fi] = make_bvh(mesh);
+    m.link[fi] = kinematics::make_fcl_mesh(mesh);
     m.link_center[fi] = mesh.bounds().center().cast<double>();
     double r = 0.0;
     for (const auto& v : mesh.vertices) r = std::max(r, (v.cast<double>() - m.link_center[fi]).norm());
