@@ -476,10 +476,22 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
 
 void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
                                      bool first_chunk_always) {
+  using Clock = std::chrono::steady_clock;
   constexpr std::size_t kChunk = 20;
-  for (std::size_t i = 0; i < samples.size(); i += kChunk) {
-    if (!(i == 0 && first_chunk_always) && std::chrono::steady_clock::now() >= deadline) return;
-    roadmap_.add_samples(samples.subspan(i, std::min(kChunk, samples.size() - i)));
+  double per_sample_s = 0.0;  // measured on the chunks so far
+  for (std::size_t i = 0; i < samples.size();) {
+    std::size_t n = std::min(kChunk, samples.size() - i);
+    if (!(i == 0 && first_chunk_always)) {
+      const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
+      // No chunk that would end past the deadline: as many samples as the time left holds.
+      if (per_sample_s > 0.0) n = std::min(n, static_cast<std::size_t>(std::max(0.0, left_s / per_sample_s)));
+      if (left_s <= 0.0 || n == 0) return;
+    }
+    const auto t = Clock::now();
+    roadmap_.add_samples(samples.subspan(i, n));
+    const double chunk_s = std::chrono::duration<double>(Clock::now() - t).count();
+    per_sample_s = std::max(per_sample_s, chunk_s / static_cast<double>(n));
+    i += n;
   }
 }
 
