@@ -199,7 +199,7 @@ class OptimisticRoutes {
     return out;
   }
 
- static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
 
  private:
   static constexpr double kInf = std::numeric_limits<double>::infinity();
