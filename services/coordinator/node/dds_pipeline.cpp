@@ -221,17 +221,14 @@ Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout)
   if (!out.registered) out.registration_note = registered.reason().to_string();
   if (auto pose = dds::to_pose(registered.T_world_sensor())) out.T_world_sensor = *pose;
   out.scan_s = std::chrono::duration<double>(image_at - start).count();
-  // Service-reported compute times when the service publishes them; arrival gaps otherwise.
+  // The map update as the mapping service reports it (its integration alone) when it does, else
+  // the arrival gap. Registration is timed by the arrival gap: from the image to its result, the
+  // filtering, ICP and fusion together (the service reports only the last two).
   const auto mapping = s.status_by_service.find("mapping");
-  const auto registration = s.status_by_service.find("registration");
   out.map_update_s = mapping != s.status_by_service.end()
-                         ? stage_last(mapping->second, {"integrate", "integration", "map_update"})
-                               .value_or(std::chrono::duration<double>(map_at - image_at).count())
+                         ? stage_last(mapping->second, {"integrate"}).value_or(std::chrono::duration<double>(map_at - image_at).count())
                          : std::chrono::duration<double>(map_at - image_at).count();
-  out.registration_s = registration != s.status_by_service.end()
-                           ? stage_last(registration->second, {"register_and_fuse", "registration", "icp"})
-                                 .value_or(std::chrono::duration<double>(reg_at - image_at).count())
-                           : std::chrono::duration<double>(reg_at - image_at).count();
+  out.registration_s = std::chrono::duration<double>(reg_at - image_at).count();
   if (!options_.out_dir.empty()) {
     (void)save_model_cloud(options_.out_dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", sequence));
   }
