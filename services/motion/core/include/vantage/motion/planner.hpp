@@ -84,7 +84,7 @@ struct PlannerSettings {
   /// at this extra cost each (rad); its first explore_route_configs unknown configurations weigh in.
   double explore_unknown_cost_rad = 1.0;
   std::size_t explore_route_configs = 6;
-  int explore_wrist_steps = 12;             ///< aimed views: wrist grid per joint (4, 5, 6) over its range
+  int explore_wrist_steps = 12;             ///< aimed views: wrist grid per joint (4, 5, 6): one turn about the start, or its range if less
   /// Exploration ranks views and scores candidates on this many threads (1 or 2) when the
   /// checker allows concurrent calls.
   std::size_t threads = 2;
