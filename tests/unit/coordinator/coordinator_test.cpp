@@ -313,6 +313,19 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
   const RunRecord run = Coordinator(flat, three).run();
   EXPECT_NE(run.termination.find("grew less than"), std::string::npos);
   EXPECT_EQ(run.iterations.size(), 6u);  // estimates 0, .3, .6, .6, .6, .6: no gain over the last 3 views at the 6th
+
+  // A dip is no plateau: what counts is the best estimate, now against 3 views ago.
+  ScriptedPipeline dip;
+  for (const double e : {0.0, 0.3, 0.6, 0.62, 0.64, 0.58, 0.66, 0.66, 0.66, 0.66, 0.66, 0.66}) dip.views.push_back(view_plan(30, e));
+  for (int i = 0; i < 12; ++i) {
+    dip.model_plans.push_back(ok_plan());
+    dip.motions.push_back(reached());
+  }
+  const RunRecord dipped = Coordinator(dip, three).run();
+  EXPECT_NE(dipped.termination.find("grew less than"), std::string::npos);
+  // The last estimate minus the one 3 views before would have ended it at the 6th (.58 - .6);
+  // the best (.66 since the 7th) is no better than 3 views before only at the 10th.
+  EXPECT_EQ(dipped.iterations.size(), 10u);
 }
 
 TEST(Coordinator, RetriesATimedOutScanOnceThenGivesUpWithAReason) {

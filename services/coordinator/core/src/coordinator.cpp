@@ -57,7 +57,13 @@ bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
     if (i == 0 || (done[i - 1].moved && done[i - 1].phase == Phase::kModelling)) estimates.push_back(done[i].coverage_estimate);
   }
   if (estimates.size() <= n) return false;
-  return estimates.back() - estimates[estimates.size() - 1 - n] < settings_.plateau_gain;
+  // The best estimate now against the best n views ago: the estimate dips when scans reveal new
+  // surface (a bunny run ended at 90.7 % of its scannable surface, 74 targets left, on a dip of
+  // 2.5 % in its last view), so a dip alone must not end the run.
+  const auto before_end = estimates.end() - static_cast<std::ptrdiff_t>(n);
+  const double best_before = *std::max_element(estimates.begin(), before_end);
+  const double best_now = std::max(best_before, *std::max_element(before_end, estimates.end()));
+  return best_now - best_before < settings_.plateau_gain;
 }
 
 RunRecord Coordinator::run() {
