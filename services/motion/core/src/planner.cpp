@@ -922,22 +922,22 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
         for (int c = 0; c < steps; ++c) {
           Joints q = start;
           const std::array<int, 3> k{a, b, c};
-          bool inside = true;
           for (int j = 0; j < 3; ++j) {
             const int i = 3 + j;
             const double lo = lim.lower_rad[i], hi = lim.upper_rad[i];
             if (hi - lo >= 2 * std::numbers::pi) {
               // A joint that turns all the way round: one full turn about where it is, so that
               // every angle is reached by the shortest turn (a sweep through less unknown space).
+              // The start is within the limits (resolve_start), so one shift of 2 pi brings an
+              // angle beyond a limit back within the range.
               q[i] = start[i] - std::numbers::pi + 2 * std::numbers::pi * (k[j] + 0.5) / steps;
               if (q[i] < lo) q[i] += 2 * std::numbers::pi;
               if (q[i] > hi) q[i] -= 2 * std::numbers::pi;
-              inside = inside && q[i] >= lo && q[i] <= hi;
             } else {
               q[i] = lo + (hi - lo) * (k[j] + 0.5) / steps;
             }
           }
-          if (inside) wrist.emplace_back(q, arm_.forward(q));
+          wrist.emplace_back(q, arm_.forward(q));
         }
     std::vector<char> tried(wrist.size(), 0), usable(wrist.size(), 0);
     for (std::size_t t = 0; t < look_targets.size(); ++t) {
