@@ -326,6 +326,18 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
   // The last estimate minus the one 3 views before would have ended it at the 6th (.58 - .6);
   // the best (.66 since the 7th) is no better than 3 views before only at the 10th.
   EXPECT_EQ(dipped.iterations.size(), 10u);
+
+  // Nor while the targets grow: the estimate is flat, but the targets left rise until the 7th
+  // view; they fall from the 8th, and at the 9th they are no more than 3 views before (36, 36).
+  ScriptedPipeline finding;
+  for (const int t : {30, 30, 30, 32, 34, 36, 40, 38, 36, 34, 30, 30}) finding.views.push_back(view_plan(t, 0.6));
+  for (int i = 0; i < 12; ++i) {
+    finding.model_plans.push_back(ok_plan());
+    finding.motions.push_back(reached());
+  }
+  const RunRecord found = Coordinator(finding, three).run();
+  EXPECT_NE(found.termination.find("grew less than"), std::string::npos);
+  EXPECT_EQ(found.iterations.size(), 9u);
 }
 
 TEST(Coordinator, RetriesATimedOutScanOnceThenGivesUpWithAReason) {

@@ -52,18 +52,25 @@ bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
   // Over the last plateau_views scans taken from modelling views: exploration views are meant to
   // open up the C-space, not to grow the model, so they do not count towards a plateau.
   const auto n = static_cast<std::size_t>(settings_.plateau_views);
-  std::vector<double> estimates;  // the estimate after each scan that followed a modelling move
+  std::vector<const IterationRecord*> scans;  // each scan that followed a modelling move
   for (std::size_t i = 0; i < done.size(); ++i) {
-    if (i == 0 || (done[i - 1].moved && done[i - 1].phase == Phase::kModelling)) estimates.push_back(done[i].coverage_estimate);
+    if (i == 0 || (done[i - 1].moved && done[i - 1].phase == Phase::kModelling)) scans.push_back(&done[i]);
   }
-  if (estimates.size() <= n) return false;
+  if (scans.size() <= n) return false;
   // The best estimate now against the best n views ago: the estimate dips when scans reveal new
   // surface (a bunny run ended at 90.7 % of its scannable surface, 74 targets left, on a dip of
   // 2.5 % in its last view), so a dip alone must not end the run.
-  const auto before_end = estimates.end() - static_cast<std::ptrdiff_t>(n);
-  const double best_before = *std::max_element(estimates.begin(), before_end);
-  const double best_now = std::max(best_before, *std::max_element(before_end, estimates.end()));
-  return best_now - best_before < settings_.plateau_gain;
+  const auto by_estimate = [](const IterationRecord* a, const IterationRecord* b) {
+    return a->coverage_estimate < b->coverage_estimate;
+  };
+  const auto window = scans.end() - static_cast<std::ptrdiff_t>(n);
+  const double best_before = (*std::max_element(scans.begin(), window, by_estimate))->coverage_estimate;
+  const double best_now = std::max(best_before, (*std::max_element(window, scans.end(), by_estimate))->coverage_estimate);
+  // Nor while the scans keep finding surface to see: more targets left than n views ago (a
+  // fresh-clone bunny run ended at 94.5 % of its scannable surface, its targets up from 44 to 75
+  // over those 10 views).
+  const bool targets_grew = scans.back()->targets > (*(window - 1))->targets;
+  return best_now - best_before < settings_.plateau_gain && !targets_grew;
 }
 
 RunRecord Coordinator::run() {
