@@ -1,7 +1,8 @@
 // vantage_compare: the comparison harness. Runs the whole system (vantage_launch, every service
 // its own process) for each scene x view planner x seed with the same view budget, then prints one
 // table from the run reports: views to reach 80/90/95 % ground-truth coverage of the scannable
-// surface, final coverage, path length and planning time per view.
+// surface, final coverage (also with the model registered to the object), path length and planning
+// time per view.
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -63,9 +64,10 @@ int main(int argc, char** argv) {
   const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
   fs::create_directories(out);
   std::vector<std::string> rows;
-  const std::string header = fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10}  {}",
+  const std::string header = fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>10} {:>9} {:>9} {:>8} {:>8} {:>10}  {}",
                                          "scene", "method", "seed", "views", "explore", "->80%", "->90%", "->95%", "coverage",
-                                         "scannable", "underside", "joint_rad", "sensor_m", "plan_s/view", "ended");
+                                         "scannable", "registered", "offset_mm", "underside", "joint_rad", "sensor_m",
+                                         "plan_s/view", "ended");
   for (const auto& scene : scenes) {
     for (const auto& method : methods) {
       for (unsigned seed : seeds) {
@@ -92,15 +94,23 @@ int main(int argc, char** argv) {
           planning += it.at("planning_compute_s").get<double>();
           exploration += it.value("phase", std::string()) == "exploration";
         }
+        // The final model registered to the object: the arm's calibration error anchors the model
+        // a few mm off (the first scan's pose), which the 5 mm coverage test counts against it.
+        double registered = 0.0, offset_mm = 0.0;
+        if (r.contains("final_registered")) {
+          registered = r["final_registered"].at("scannable_coverage").get<double>();
+          offset_mm = 1e3 * r["final_registered"].at("offset_m").get<double>();
+        }
         if (!its.empty() && its.back().contains("ground_truth")) {
           coverage = its.back()["ground_truth"].at("coverage").get<double>();
           scannable = its.back()["ground_truth"].at("scannable_coverage").get<double>();
           underside = its.back()["ground_truth"].value("underside_coverage", 0.0);
         }
         rows.push_back(fmt::format(
-            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}",
+            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>9.1f}% {:>9.1f} {:>8.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}",
             r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
-            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, 100 * underside,
+            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, 100 * registered, offset_mm,
+            100 * underside,
             r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
             its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.at("termination").get<std::string>()));
       }
