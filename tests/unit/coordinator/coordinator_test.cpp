@@ -291,37 +291,36 @@ TEST(Coordinator, DropsInfeasibleViews) {
   EXPECT_EQ(run.exploration_views, 2);
 }
 
-TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
+// A run in which every view is a reachable modelling view, with these NBV plans in turn.
+RunRecord modelling_run(const std::vector<ViewPlan>& views, const CoordinatorSettings& settings) {
   ScriptedPipeline p;
-  for (int i = 0; i < 10; ++i) p.views.push_back(view_plan(30, 0.1 * i));
-  for (int i = 0; i < 10; ++i) {
+  p.views.assign(views.begin(), views.end());
+  for (std::size_t i = 0; i < views.size(); ++i) {
     p.model_plans.push_back(ok_plan());
     p.motions.push_back(reached());
   }
+  return Coordinator(p, settings).run();
+}
+
+TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
+  std::vector<ViewPlan> growing;
+  for (int i = 0; i < 10; ++i) growing.push_back(view_plan(30, 0.1 * i));
   CoordinatorSettings s;
   s.max_views = 4;
-  EXPECT_EQ(Coordinator(p, s).run().iterations.size(), 4u);
+  EXPECT_EQ(modelling_run(growing, s).iterations.size(), 4u);
 
-  ScriptedPipeline flat;
-  for (int i = 0; i < 10; ++i) flat.views.push_back(view_plan(30, i < 2 ? 0.3 * i : 0.6));
-  for (int i = 0; i < 10; ++i) {
-    flat.model_plans.push_back(ok_plan());
-    flat.motions.push_back(reached());
-  }
   CoordinatorSettings three;
   three.plateau_views = 3;
-  const RunRecord run = Coordinator(flat, three).run();
+  std::vector<ViewPlan> flat;
+  for (int i = 0; i < 10; ++i) flat.push_back(view_plan(30, i < 2 ? 0.3 * i : 0.6));
+  const RunRecord run = modelling_run(flat, three);
   EXPECT_NE(run.termination.find("grew less than"), std::string::npos);
   EXPECT_EQ(run.iterations.size(), 6u);  // estimates 0, .3, .6, .6, .6, .6: no gain over the last 3 views at the 6th
 
   // A dip is no plateau: what counts is the best estimate, now against 3 views ago.
-  ScriptedPipeline dip;
-  for (const double e : {0.0, 0.3, 0.6, 0.62, 0.64, 0.58, 0.66, 0.66, 0.66, 0.66, 0.66, 0.66}) dip.views.push_back(view_plan(30, e));
-  for (int i = 0; i < 12; ++i) {
-    dip.model_plans.push_back(ok_plan());
-    dip.motions.push_back(reached());
-  }
-  const RunRecord dipped = Coordinator(dip, three).run();
+  std::vector<ViewPlan> dip;
+  for (const double e : {0.0, 0.3, 0.6, 0.62, 0.64, 0.58, 0.66, 0.66, 0.66, 0.66, 0.66, 0.66}) dip.push_back(view_plan(30, e));
+  const RunRecord dipped = modelling_run(dip, three);
   EXPECT_NE(dipped.termination.find("grew less than"), std::string::npos);
   // The last estimate minus the one 3 views before would have ended it at the 6th (.58 - .6);
   // the best (.66 since the 7th) is no better than 3 views before only at the 10th.
@@ -329,13 +328,9 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
 
   // Nor while the targets grow: the estimate is flat, but the targets left rise until the 7th
   // view; they fall from the 8th, and at the 9th they are no more than 3 views before (36, 36).
-  ScriptedPipeline finding;
-  for (const int t : {30, 30, 30, 32, 34, 36, 40, 38, 36, 34, 30, 30}) finding.views.push_back(view_plan(t, 0.6));
-  for (int i = 0; i < 12; ++i) {
-    finding.model_plans.push_back(ok_plan());
-    finding.motions.push_back(reached());
-  }
-  const RunRecord found = Coordinator(finding, three).run();
+  std::vector<ViewPlan> finding;
+  for (const int t : {30, 30, 30, 32, 34, 36, 40, 38, 36, 34, 30, 30}) finding.push_back(view_plan(t, 0.6));
+  const RunRecord found = modelling_run(finding, three);
   EXPECT_NE(found.termination.find("grew less than"), std::string::npos);
   EXPECT_EQ(found.iterations.size(), 9u);
 }
