@@ -33,7 +33,10 @@ struct CoordinatorSettings {
   double explore_reserve_s = 0.45;
   double min_plan_budget_s = 0.1;
   double budget_margin_s = 0.1;   ///< kept back for the stages' overrun of their deadlines (up to one check each)
-  int plateau_views = 10;              ///< stop when the estimate grew < plateau_gain over this many modelling views and the targets did not grow (6 ended bunny runs at 92-94 % still growing)
+  /// Stop when the estimate grew < plateau_gain over this many modelling views and the targets
+  /// did not grow. 6 ended bunny runs at 92-94 % still growing; 10 ended one at 94.1 % (the
+  /// estimate can stay flat while the ground truth grows: 94.7 -> 97.2 % over 12 views of another).
+  int plateau_views = 15;
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
