@@ -65,12 +65,12 @@ bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
   };
   const auto window = scans.end() - static_cast<std::ptrdiff_t>(n);
   const double best_before = (*std::max_element(scans.begin(), window, by_estimate))->coverage_estimate;
-  const double best_now = std::max(best_before, (*std::max_element(window, scans.end(), by_estimate))->coverage_estimate);
+  const double best_since = (*std::max_element(window, scans.end(), by_estimate))->coverage_estimate;
   // Nor while the scans keep finding surface to see: more targets left than n views ago (a
   // fresh-clone bunny run ended at 94.5 % of its scannable surface, its targets up from 44 to 75
   // over those 10 views).
   const bool targets_grew = scans.back()->targets > (*(window - 1))->targets;
-  return best_now - best_before < settings_.plateau_gain && !targets_grew;
+  return best_since - best_before < settings_.plateau_gain && !targets_grew;
 }
 
 RunRecord Coordinator::run() {
