@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "vantage/config/yaml.hpp"
+#include "vantage/dds/domain.hpp"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -138,7 +139,7 @@ int main(int argc, char** argv) {
   app.add_option("--compute-budget", compute_budget,
                  "planning compute per iteration shared out among the motion requests, s (0: no limit; default 1)")
       ->check(CLI::Range(0.0, 60.0));
-  app.add_option("--domain", domain, "DDS domain id (default: derived from this process id)");
+  app.add_option("--domain", domain, "DDS domain id (default: one in 20..232 no other run or test on this host holds)");
   app.add_option("--seed", seed, "seed for noise and sampling")->capture_default_str();
   app.add_option("--only", only, "start only these services (others run elsewhere)");
   app.add_option("--skip", skip, "do not start these services (they run elsewhere)");
@@ -157,7 +158,7 @@ int main(int argc, char** argv) {
   fs::path out_dir = out.empty() ? fs::path("runs") / run_id : fs::path(out);
   fs::create_directories(out_dir / "logs");
   out_dir = fs::canonical(out_dir);
-  if (domain < 0) domain = static_cast<int>(getpid() % 200) + 20;  // away from the default domain 0
+  if (domain < 0) domain = vantage::dds::reserve_domain_id(20, 213);  // away from the default domain 0, and from other runs and tests
 
   const fs::path bin = executable_dir();
   const std::vector<std::string> services = {"arm_sim", "sensor_sim", "mapping", "registration", "nbv", "motion"};

@@ -2,7 +2,12 @@
 // durable snapshots for late joiners, the wait loop (handlers off the DDS threads, timers, a
 // throwing handler), status heartbeats with liveliness, and test domain ids.
 
+#include <filesystem>
 #include <thread>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -109,6 +114,28 @@ TEST(Domain, TestDomainIdIsUsable) {
   EXPECT_GE(id, 0);
   EXPECT_LE(id, 232);
   EXPECT_EQ(id, test_domain_id());
+}
+
+// Two test processes (or a run and a test) that shared a domain would see each other's samples.
+TEST(Domain, AReservedIdIsLockedAndNotHandedOutAgain) {
+  auto held_elsewhere = [](int id) {  // a second open file description cannot take the lock
+    const auto path = std::filesystem::temp_directory_path() / ("vantage-dds-domain-" + std::to_string(id) + ".lock");
+    const int fd = ::open(path.c_str(), O_RDWR);
+    if (fd < 0) return false;
+    const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+    ::close(fd);
+    return locked;
+  };
+  const int a = reserve_domain_id(100, 130), b = reserve_domain_id(100, 130);
+  EXPECT_NE(a, b);
+  for (int id : {a, b, test_domain_id()}) {
+    EXPECT_GE(id, 100);
+    EXPECT_LT(id, 230);
+    EXPECT_TRUE(held_elsewhere(id)) << id;
+  }
+  const int clamped = reserve_domain_id(230, 50);  // Fast DDS's ports overflow above 232
+  EXPECT_GE(clamped, 230);
+  EXPECT_LE(clamped, 232);
 }
 
 TEST(Durability, LateReaderGetsTheLatestSnapshot) {

@@ -18,7 +18,7 @@ using namespace vantage;
 
 int main(int argc, char** argv) {
   CLI::App app{"Ground-truth coverage and accuracy of a point cloud model (simulation only)"};
-  std::string scene_arg, cloud_path, json_path, gt_path;
+  std::string scene_arg, cloud_path, json_path, gt_path, missed_path;
   evaluator::EvaluatorSettings settings;
   double radius_mm = 5.0;
   bool no_scannable = false, reachable = false, crop_roi = false;
@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
                "scannable only from poses the arm reaches (IK within limits, no self or scene collision)");
   app.add_flag("--crop-roi", crop_roi, "drop cloud points outside the region of interest (raw scans)");
   app.add_option("--json", json_path, "also write the figures as JSON");
+  app.add_option("--write-missed", missed_path,
+                 "write the scannable ground-truth points the cloud does not cover (PLY): where the model has holes");
   app.add_option("--write-ground-truth", gt_path, "write the ground-truth samples (PLY) and exit unless --cloud");
   CLI11_PARSE(app, argc, argv);
   settings.seed = static_cast<std::uint64_t>(seed);
@@ -86,6 +88,19 @@ int main(int argc, char** argv) {
     }
     std::printf("underside coverage  %.2f %% (%d %spoints facing down: seen only from below)\n", 100.0 * r.underside_coverage,
                 r.underside_points, settings.compute_scannable ? "scannable " : "");
+    if (!missed_path.empty()) {
+      const std::vector<std::uint8_t> covered = evaluator::covered_mask(ev.ground_truth().points, *cloud, settings.coverage_radius_m);
+      std::vector<Eigen::Vector3f> missed;
+      for (std::size_t i = 0; i < covered.size(); ++i) {
+        const bool scannable = !settings.compute_scannable || ev.scannable()[i];
+        if (scannable && !covered[i]) missed.push_back(ev.ground_truth().points[i]);
+      }
+      if (auto ok = evaluator::write_ply(missed_path, missed); !ok) {
+        std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
+        return 1;
+      }
+      std::printf("missed              %zu scannable points not covered -> %s\n", missed.size(), missed_path.c_str());
+    }
     std::printf("accuracy            mean %.2f mm, p95 %.2f mm, max %.2f mm (%zu points)\n", 1000 * r.accuracy.mean_m,
                 1000 * r.accuracy.p95_m, 1000 * r.accuracy.max_m, r.accuracy.count);
     if (!json_path.empty()) {

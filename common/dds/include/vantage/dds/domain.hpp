@@ -1,10 +1,19 @@
 #pragma once
-// Domain ids for tests: unique per process so tests running in parallel never see each other.
+// Domain ids that no two processes on this host share, so that runs and tests running side by side
+// never see each other.
 
 namespace vantage::dds {
 
-/// A domain id in 100..229 derived from the process id (or $VANTAGE_DDS_DOMAIN when set). A test
-/// that spawns helper processes passes its id to them.
+/// Reserves a domain id in [first, first + count) for the rest of this process's life: the first id,
+/// from one derived from the process id on, whose lock file (<tmp>/vantage-dds-domain-<id>.lock)
+/// this process can lock (flock, released by the kernel when the process ends, however it ends).
+/// When every id is held or no lock file can be made, the derived id, unreserved. Fast DDS derives
+/// its UDP ports from the id (7400 + 250 * id + ...), so ids above 232 are refused (first + count
+/// is clamped to 233).
+int reserve_domain_id(int first, int count);
+
+/// $VANTAGE_DDS_DOMAIN when set, else an id in 100..229 reserved once per process. A test that
+/// spawns helper processes passes its id to them.
 int test_domain_id();
 
 }  // namespace vantage::dds
