@@ -16,7 +16,6 @@
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
-#include "vantage/scene/mesh_io.hpp"
 #include "vantage/scene/scene.hpp"
 
 using namespace vantage;
@@ -94,7 +93,7 @@ int main(int argc, char** argv) {
       }
     }
     if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
-      if (auto mesh = scene::load_mesh(mesh_file)) {
+      if (auto mesh = evaluator::read_ply_mesh(mesh_file)) {
         // Mesh coverage: sample the mesh's triangles like the ground truth and measure the same way.
         const auto on_mesh = evaluator::sample_surface(*mesh, 20000, 7);
         const auto r = evaluator.evaluate(on_mesh.points);
@@ -105,6 +104,8 @@ int main(int argc, char** argv) {
           input->pictures.emplace_back(fmt::format("model mesh, {} view", name),
                                        coordinator::render_mesh(*mesh, dir3, 360, 300));
         }
+      } else {
+        std::fprintf(stderr, "vantage_report: the mesh is left out: %s\n", mesh.error().message.c_str());
       }
     }
     if (input->pictures.empty()) {

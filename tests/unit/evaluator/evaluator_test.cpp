@@ -11,6 +11,7 @@
 #include "vantage/evaluator/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
+#include "vantage/scene/mesh_io.hpp"
 #include "vantage/scene/primitives.hpp"
 #include "vantage/scene/scene.hpp"
 
@@ -333,6 +334,53 @@ TEST(CloudIo, RoundTripsAndErrors) {
     f << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary_compressed\n";
   }
   EXPECT_EQ(read_cloud(dir / "c.pcd").error().code, ErrorCode::kIoError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CloudIo, PlyMeshFacesAreReadWithPolygonsAsFans) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vantage_ply_mesh_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  // The bunny's own mesh: the same triangles assimp reads for the scene.
+  const auto shipped = read_ply_mesh(kScenes / "meshes/bunny.ply");
+  ASSERT_TRUE(shipped) << shipped.error().message;
+  const auto by_assimp = scene::load_mesh(kScenes / "meshes/bunny.ply");
+  ASSERT_TRUE(by_assimp);
+  EXPECT_EQ(shipped->size(), by_assimp->size());
+  EXPECT_NEAR(shipped->area(), by_assimp->area(), 1e-9 * by_assimp->area());
+  // Binary little endian: a unit square as one quad (two triangles), a two-index face (no area,
+  // dropped), a triangle, and a triangle on a NaN vertex (dropped); uint face counts, int indices.
+  auto write = [&](const std::filesystem::path& file, int bad_index) {
+    std::ofstream f(file, std::ios::binary);
+    f << "ply\nformat binary_little_endian 1.0\nelement vertex 6\nproperty float x\nproperty float y\n"
+         "property float z\nelement face 4\nproperty list uint int vertex_indices\nend_header\n";
+    const float v[6][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {NAN, 0, 0}};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+    auto face = [&](std::initializer_list<std::int32_t> idx) {
+      const auto n = static_cast<std::uint32_t>(idx.size());
+      f.write(reinterpret_cast<const char*>(&n), 4);
+      for (std::int32_t i : idx) f.write(reinterpret_cast<const char*>(&i), 4);
+    };
+    face({0, 1, 2, 3});
+    face({0, 1});
+    face({0, 1, bad_index});
+    face({0, 4, 5});
+  };
+  write(dir / "m.ply", 4);
+  const auto m = read_ply_mesh(dir / "m.ply");
+  ASSERT_TRUE(m) << m.error().message;
+  ASSERT_EQ(m->size(), 3u);
+  EXPECT_EQ(m->triangles[0], Eigen::Vector3i(0, 1, 2));
+  EXPECT_EQ(m->triangles[1], Eigen::Vector3i(0, 2, 3));
+  EXPECT_EQ(m->triangles[2], Eigen::Vector3i(0, 1, 4));
+  EXPECT_NEAR(m->area(), 1.5, 1e-6);
+  write(dir / "bad.ply", 6);  // one past the last vertex
+  const auto bad = read_ply_mesh(dir / "bad.ply");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kIoError);
+  EXPECT_NE(bad.error().message.find("face 2"), std::string::npos) << bad.error().message;
+  // A point cloud has no faces: no mesh.
+  ASSERT_TRUE(write_ply(dir / "cloud.ply", std::vector<Eigen::Vector3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
+  EXPECT_EQ(read_ply_mesh(dir / "cloud.ply").error().code, ErrorCode::kIoError);
   std::filesystem::remove_all(dir);
 }
 

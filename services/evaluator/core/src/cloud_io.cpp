@@ -102,7 +102,12 @@ void keep(std::vector<Eigen::Vector3f>& out, double x, double y, double z) {
 
 }  // namespace
 
-Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& path) {
+namespace {
+
+// The vertices (x, y, z; all of them, non-finite ones too, so that face indices stay valid) and,
+// when `faces` is given, the face element's index lists.
+Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::Vector3d>& vertices,
+                         std::vector<std::vector<std::int64_t>>* faces) {
   auto file = open(path);
   if (!file) return std::unexpected(file.error());
   std::ifstream& in = *file;
@@ -148,17 +153,22 @@ Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& pat
   if (!ascii && !big && format != "binary_little_endian") return bad("unknown format '" + format + "'");
   const bool swap = (std::endian::native == std::endian::little) == big;
 
-  std::vector<Eigen::Vector3f> out;
+  bool have_vertices = false;
   for (const auto& e : elements) {
-    int ix = -1, iy = -1, iz = -1;
+    int ix = -1, iy = -1, iz = -1, ilist = -1;
     for (std::size_t k = 0; k < e.props.size(); ++k) {
-      if (e.props[k].name == "x") ix = static_cast<int>(k);
-      if (e.props[k].name == "y") iy = static_cast<int>(k);
-      if (e.props[k].name == "z") iz = static_cast<int>(k);
+      const auto& name = e.props[k].name;
+      if (name == "x") ix = static_cast<int>(k);
+      if (name == "y") iy = static_cast<int>(k);
+      if (name == "z") iz = static_cast<int>(k);
+      if (e.props[k].list && (name == "vertex_indices" || name == "vertex_index")) ilist = static_cast<int>(k);
     }
     const bool is_vertex = e.name == "vertex" && ix >= 0 && iy >= 0 && iz >= 0;
-    if (is_vertex) out.reserve(e.count);
+    const bool is_face = faces != nullptr && e.name == "face" && ilist >= 0;
+    if (is_vertex) vertices.reserve(e.count);
+    if (is_face) faces->reserve(e.count);
     std::vector<double> values(e.props.size());
+    std::vector<std::int64_t> list;
     for (std::size_t r = 0; r < e.count; ++r) {
       if (ascii) {
         if (!std::getline(in, line)) return bad("file ends inside element " + e.name);
@@ -167,8 +177,12 @@ Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& pat
           if (e.props[k].list) {
             std::size_t n = 0;
             ss >> n;
-            double skip;
-            for (std::size_t j = 0; j < n; ++j) ss >> skip;
+            if (static_cast<int>(k) == ilist) list.assign(n, -1);
+            double v;
+            for (std::size_t j = 0; j < n; ++j) {
+              ss >> v;
+              if (static_cast<int>(k) == ilist) list[j] = static_cast<std::int64_t>(v);
+            }
           } else {
             ss >> values[k];
           }
@@ -180,20 +194,71 @@ Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& pat
           if (p.list) {
             double n = 0;
             if (!read_binary(in, p.count_type, swap, n)) return bad("file ends inside element " + e.name);
-            in.ignore(static_cast<std::streamsize>(static_cast<std::size_t>(n) * scalar_size(p.type)));
+            const auto count = static_cast<std::size_t>(n);
+            if (static_cast<int>(k) == ilist && is_face) {
+              list.assign(count, -1);
+              double v = 0;
+              for (std::size_t j = 0; j < count; ++j) {
+                if (!read_binary(in, p.type, swap, v)) return bad("file ends inside element " + e.name);
+                list[j] = static_cast<std::int64_t>(v);
+              }
+            } else {
+              in.ignore(static_cast<std::streamsize>(count * scalar_size(p.type)));
+            }
           } else if (!read_binary(in, p.type, swap, values[k])) {
             return bad("file ends inside element " + e.name);
           }
         }
       }
       if (is_vertex) {
-        keep(out, values[static_cast<std::size_t>(ix)], values[static_cast<std::size_t>(iy)],
-             values[static_cast<std::size_t>(iz)]);
+        vertices.emplace_back(values[static_cast<std::size_t>(ix)], values[static_cast<std::size_t>(iy)],
+                              values[static_cast<std::size_t>(iz)]);
+      }
+      if (is_face) faces->push_back(list);
+    }
+    have_vertices = have_vertices || is_vertex;
+    if (have_vertices && (faces == nullptr || is_face)) return {};  // nothing after them is needed
+  }
+  if (!have_vertices) return bad("no vertex element with x, y, z");
+  return {};
+}
+
+}  // namespace
+
+Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& path) {
+  std::vector<Eigen::Vector3d> vertices;
+  if (auto ok = parse_ply(path, vertices, nullptr); !ok) return std::unexpected(ok.error());
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(vertices.size());
+  for (const auto& v : vertices) keep(out, v.x(), v.y(), v.z());
+  return out;
+}
+
+Expected<geometry::TriangleMesh> read_ply_mesh(const std::filesystem::path& path) {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::vector<std::int64_t>> faces;
+  if (auto ok = parse_ply(path, vertices, &faces); !ok) return std::unexpected(ok.error());
+  geometry::TriangleMesh mesh;
+  mesh.vertices.reserve(vertices.size());
+  for (const auto& v : vertices) mesh.vertices.push_back(v.cast<float>());
+  const auto n = static_cast<std::int64_t>(vertices.size());
+  auto usable = [&](std::int64_t i) { return i >= 0 && i < n && vertices[static_cast<std::size_t>(i)].allFinite(); };
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const auto& face = faces[f];
+    for (std::int64_t i : face)
+      if (i < 0 || i >= n) {
+        return fail(ErrorCode::kIoError, path.string() + ": face " + std::to_string(f) + " has vertex index " +
+                                             std::to_string(i) + " (" + std::to_string(n) + " vertices)");
+      }
+    // A polygon becomes a fan; points, lines and triangles on non-finite vertices carry no area.
+    for (std::size_t j = 2; j < face.size(); ++j) {
+      if (usable(face[0]) && usable(face[j - 1]) && usable(face[j])) {
+        mesh.triangles.emplace_back(static_cast<int>(face[0]), static_cast<int>(face[j - 1]), static_cast<int>(face[j]));
       }
     }
-    if (is_vertex) return out;  // nothing after the vertices is needed
   }
-  return bad("no vertex element with x, y, z");
+  if (mesh.empty()) return fail(ErrorCode::kIoError, path.string() + ": no triangles");
+  return mesh;
 }
 
 Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& path) {

@@ -1,6 +1,7 @@
 #pragma once
 // Minimal point cloud files without PCL: PLY (ascii, binary little/big endian) and PCD (ascii,
-// binary; not binary_compressed). Only x, y, z are read; other properties are skipped.
+// binary; not binary_compressed). Only x, y, z (and a PLY's faces) are read; other properties are
+// skipped.
 
 #include <filesystem>
 #include <span>
@@ -9,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "vantage/core/error.hpp"
+#include "vantage/geometry/geometry.hpp"
 
 namespace vantage::evaluator {
 
@@ -17,6 +19,11 @@ namespace vantage::evaluator {
 Expected<std::vector<Eigen::Vector3f>> read_cloud(const std::filesystem::path& path);
 Expected<std::vector<Eigen::Vector3f>> read_ply(const std::filesystem::path& path);
 Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& path);
+/// A PLY mesh: its vertices and its faces' `vertex_indices` (polygons as fans; faces of fewer than
+/// three vertices and triangles on non-finite vertices dropped). kIoError for an index out of range
+/// or no triangle at all. Our own reader, not assimp's: assimp 5.2.5 misreads some large binary PLY
+/// meshes (faces of 0 or 1 index) and then aborts in its triangulation.
+Expected<geometry::TriangleMesh> read_ply_mesh(const std::filesystem::path& path);
 
 /// Writes x, y, z as float: binary little endian or ascii.
 Expected<void> write_ply(const std::filesystem::path& path, std::span<const Eigen::Vector3f> points,
