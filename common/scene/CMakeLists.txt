@@ -2,6 +2,7 @@
 add_library(vantage_scene
   src/primitives.cpp
   src/mesh_io.cpp
+  src/cloud_io.cpp
   src/scene.cpp
 )
 add_library(vantage::scene ALIAS vantage_scene)

@@ -1,7 +1,6 @@
 # Ground-truth evaluation (simulation only): coverage, scannable coverage, accuracy; and its CLI.
 add_library(evaluator_core
   core/src/evaluator.cpp
-  core/src/cloud_io.cpp
   core/src/reachability.cpp
 )
 add_library(vantage::evaluator_core ALIAS evaluator_core)

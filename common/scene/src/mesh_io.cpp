@@ -1,9 +1,12 @@
 #include "vantage/scene/mesh_io.hpp"
 
+#include "vantage/scene/cloud_io.hpp"
+
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <string>
 #include <system_error>
 
 namespace vantage::scene {
@@ -35,6 +38,9 @@ Expected<geometry::TriangleMesh> load_mesh(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) {
     return fail(ErrorCode::kNotFound, "mesh file " + path.string() + " does not exist");
   }
+  // PLY through our own reader: assimp 5.2.5 misreads some binary PLY meshes (faces of 0 or 1
+  // index) and then aborts the process in its triangulation.
+  if (std::string ext = path.extension().string(); ext == ".ply" || ext == ".PLY") return read_ply_mesh(path);
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(
       path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "vantage/coordinator/report.hpp"
-#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/scene/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
     const evaluator::Evaluator evaluator(scene, settings, reachable);
 
     const auto evaluate = [&](const fs::path& cloud_file) -> std::optional<coordinator::GroundTruthSample> {
-      auto cloud = evaluator::read_cloud(cloud_file);
+      auto cloud = scene::read_cloud(cloud_file);
       if (!cloud) return std::nullopt;
       const auto r = evaluator.evaluate(*cloud);
       return coordinator::GroundTruthSample{r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage,
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
     for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
       if (auto g = evaluate(final_cloud); g && !input->ground_truth.empty()) {
         input->ground_truth.back() = g;
-        if (auto cloud = evaluator::read_cloud(final_cloud)) {
+        if (auto cloud = scene::read_cloud(final_cloud)) {
           const auto [a, r] = evaluator.evaluate_registered(*cloud);
           input->registered = coordinator::RegisteredModel{
               {r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage, r.accuracy.mean_m,
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
       }
     }
     if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
-      if (auto mesh = evaluator::read_ply_mesh(mesh_file)) {
+      if (auto mesh = scene::read_ply_mesh(mesh_file)) {
         // Mesh coverage: sample the mesh's triangles like the ground truth and measure the same way.
         const auto on_mesh = evaluator::sample_surface(*mesh, 20000, 7);
         const auto r = evaluator.evaluate(on_mesh.points);
@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
     }
     if (input->pictures.empty()) {
       for (const fs::path& cloud_file : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
-        if (auto cloud = evaluator::read_cloud(cloud_file)) {
+        if (auto cloud = scene::read_cloud(cloud_file)) {
           input->pictures.emplace_back("model point cloud", coordinator::render_points(*cloud, {1, 0.3, -0.4}, 360, 300));
           break;
         }

@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/scene/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/robot/robot.hpp"
@@ -56,14 +56,14 @@ int main(int argc, char** argv) {
     evaluator::Evaluator ev(scene, settings, reach);
     const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!gt_path.empty()) {
-      if (auto ok = evaluator::write_ply(gt_path, ev.ground_truth().points); !ok) {
+      if (auto ok = scene::write_ply(gt_path, ev.ground_truth().points); !ok) {
         std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
         return 1;
       }
       std::printf("ground truth: %zu points -> %s\n", ev.ground_truth().points.size(), gt_path.c_str());
       if (cloud_path.empty()) return 0;
     }
-    auto cloud = evaluator::read_cloud(cloud_path);
+    auto cloud = scene::read_cloud(cloud_path);
     if (!cloud) {
       std::fprintf(stderr, "vantage_evaluate: %s\n", cloud.error().message.c_str());
       return 1;
@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
         const bool scannable = !settings.compute_scannable || ev.scannable()[i];
         if (scannable && !covered[i]) missed.push_back(ev.ground_truth().points[i]);
       }
-      if (auto ok = evaluator::write_ply(missed_path, missed); !ok) {
+      if (auto ok = scene::write_ply(missed_path, missed); !ok) {
         std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
         return 1;
       }

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "bunny_fixture.hpp"
-#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/scene/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/registration/surface_output.hpp"
 
@@ -49,7 +49,7 @@ TEST(Output, CloudAndMeshFilesParseAndTheMeshCoversWhatTheCloudCovers) {
     ASSERT_EQ(ours->size(), points.size());
     EXPECT_EQ((*ours)[10].position_m, points[10].position_m);
     EXPECT_EQ((*ours)[10].observations, points[10].observations);
-    auto theirs = evaluator::read_cloud(dir / name);  // the evaluator's own reader
+    auto theirs = scene::read_cloud(dir / name);  // the evaluator's own reader (scene/cloud_io)
     ASSERT_TRUE(theirs.has_value()) << theirs.error().describe();
     EXPECT_EQ(theirs->size(), points.size());
   }

@@ -1,5 +1,6 @@
 #pragma once
-// Loading triangle meshes from files (PLY, STL, OBJ and the other formats assimp reads).
+// Loading triangle meshes from files: PLY with our own reader (cloud_io.hpp), STL, OBJ and the other
+// formats through assimp.
 
 #include <filesystem>
 
@@ -9,8 +10,8 @@
 namespace vantage::scene {
 
 /// All triangles of all meshes in the file, in the file's own units and frame (node transforms
-/// applied), duplicate vertices joined. kNotFound for a missing file, kIoError for one assimp
-/// cannot read or that holds no triangles.
+/// applied; assimp's formats with duplicate vertices joined). kNotFound for a missing file, kIoError
+/// for one that cannot be read or holds no triangles.
 Expected<geometry::TriangleMesh> load_mesh(const std::filesystem::path& path);
 
 }  // namespace vantage::scene

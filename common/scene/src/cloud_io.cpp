@@ -1,4 +1,4 @@
-#include "vantage/evaluator/cloud_io.hpp"
+#include "vantage/scene/cloud_io.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-namespace vantage::evaluator {
+namespace vantage::scene {
 namespace {
 
 enum class Scalar : std::uint8_t { kI8, kU8, kI16, kU16, kI32, kU32, kF32, kF64 };
@@ -87,7 +87,7 @@ std::string lower(std::string s) {
 Expected<std::ifstream> open(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
-    return fail(ErrorCode::kNotFound, "cloud file " + path.string() + " does not exist");
+    return fail(ErrorCode::kNotFound, "file " + path.string() + " does not exist");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail(ErrorCode::kIoError, "cannot open " + path.string());
@@ -411,4 +411,4 @@ Expected<void> write_pcd(const std::filesystem::path& path, std::span<const Eige
   return {};
 }
 
-}  // namespace vantage::evaluator
+}  // namespace vantage::scene

@@ -1,5 +1,5 @@
 #pragma once
-// Minimal point cloud files without PCL: PLY (ascii, binary little/big endian) and PCD (ascii,
+// Point cloud and PLY mesh files without PCL or assimp: PLY (ascii, binary little/big endian) and PCD (ascii,
 // binary; not binary_compressed). Only x, y, z (and a PLY's faces) are read; other properties are
 // skipped.
 
@@ -12,7 +12,7 @@
 #include "vantage/core/error.hpp"
 #include "vantage/geometry/geometry.hpp"
 
-namespace vantage::evaluator {
+namespace vantage::scene {
 
 /// Reads the vertices of a .ply or the points of a .pcd (by extension, case-insensitive).
 /// Non-finite points are dropped. kNotFound, kIoError (malformed, unsupported encoding).
@@ -31,4 +31,4 @@ Expected<void> write_ply(const std::filesystem::path& path, std::span<const Eige
 Expected<void> write_pcd(const std::filesystem::path& path, std::span<const Eigen::Vector3f> points,
                          bool binary = true);
 
-}  // namespace vantage::evaluator
+}  // namespace vantage::scene
