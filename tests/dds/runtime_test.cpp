@@ -120,7 +120,7 @@ TEST(Domain, TestDomainIdIsUsable) {
 TEST(Domain, AReservedIdIsLockedAndNotHandedOutAgain) {
   auto held_elsewhere = [](int id) {  // a second open file description cannot take the lock
     const auto path = std::filesystem::temp_directory_path() / ("vantage-dds-domain-" + std::to_string(id) + ".lock");
-    const int fd = ::open(path.c_str(), O_RDWR);
+    const int fd = ::open(path.c_str(), O_RDONLY);
     if (fd < 0) return false;
     const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
     ::close(fd);

@@ -22,8 +22,9 @@ int reserve_domain_id(int first, int count) {
   for (int i = 0; i < count; ++i) {
     const int id = first + (start + i) % count;
     const std::string lock = (dir / ("vantage-dds-domain-" + std::to_string(id) + ".lock")).string();
-    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-    if (fd < 0) return first + start;
+    // Read-only is enough for flock, and opens another user's lock file too.
+    const int fd = ::open(lock.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
     if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return id;  // fd stays open: the lock lasts the process
     ::close(fd);
   }

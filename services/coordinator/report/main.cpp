@@ -11,11 +11,11 @@
 #include <sstream>
 
 #include "vantage/coordinator/report.hpp"
-#include "vantage/scene/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
+#include "vantage/scene/cloud_io.hpp"
 #include "vantage/scene/scene.hpp"
 
 using namespace vantage;

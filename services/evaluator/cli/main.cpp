@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <fstream>
 
-#include "vantage/scene/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/robot/robot.hpp"
+#include "vantage/scene/cloud_io.hpp"
 #include "vantage/scene/scene.hpp"
 
 using namespace vantage;

@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "bunny_fixture.hpp"
-#include "vantage/scene/cloud_io.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/registration/surface_output.hpp"
+#include "vantage/scene/cloud_io.hpp"
 
 namespace vantage::registration {
 namespace {
