@@ -29,6 +29,12 @@ class MappingNode {
   void run();
   void shutdown();
   dds::WaitLoop& loop() { return loop_; }
+  /// Waits (each up to `timeout`) until every output writer of this node has matched at least
+  /// `count` readers. A reader that has matched a writer may not yet be matched by it, and a volatile
+  /// sample written before that never reaches the reader: tests wait on this before expecting output.
+  bool wait_for_subscribers(std::size_t count, std::chrono::nanoseconds timeout) const {
+    return deltas_.wait_for_matched(count, timeout) && snapshots_.wait_for_matched(count, timeout);
+  }
   std::uint64_t scans_integrated() const { return integrated_; }
 
   /// Seeds the robot's volume at `joints_rad` (and `extra`, above `above`: see start_seed) as

@@ -71,6 +71,7 @@ TEST_F(NodeTest, ReplicaFromSnapshotsAndDeltasEqualsTheNodesMap) {
   MappingNode node(node_participant, core, settings);
   ASSERT_TRUE(images.wait_for_matched(1, 10s));
   ASSERT_TRUE(deltas.wait_for_matched(1, 10s));
+  ASSERT_TRUE(node.wait_for_subscribers(1, 10s));
   ASSERT_TRUE(snapshots.wait_for_matched(1, 10s));
   node.publish_snapshot();
   ASSERT_TRUE(spin(node, [&] { return snapshots_seen >= 1; }));
@@ -111,6 +112,7 @@ TEST_F(NodeTest, IntegratesAtTheRegisteredPoseWhenConfigured) {
   ASSERT_TRUE(images.wait_for_matched(1, 10s));
   ASSERT_TRUE(registrations.wait_for_matched(1, 10s));
   ASSERT_TRUE(deltas.wait_for_matched(1, 10s));
+  ASSERT_TRUE(node.wait_for_subscribers(1, 10s));
 
   // The arm reports a pose 5 cm off; registration corrects it to the true one.
   auto m = image(0, 1);

@@ -40,6 +40,7 @@ struct NodeTest : ::testing::Test {
     thread = std::thread([this] { node->run(); });
     ASSERT_TRUE(requests.wait_for_matched(1, 10s));
     ASSERT_TRUE(answers.wait_for_matched(1, 10s));
+    ASSERT_TRUE(node->wait_for_subscribers(1, 10s));
   }
   void TearDown() override {
     dds::request_stop();

@@ -48,6 +48,7 @@ TEST(NodeDds, RegistersPublishesCheckpointsAndReloads) {
     ASSERT_TRUE(images.wait_for_matched(1, 5s));
     ASSERT_TRUE(registered.wait_for_matched(1, 5s));
     ASSERT_TRUE(updates.wait_for_matched(1, 5s));
+    ASSERT_TRUE(n.wait_for_subscribers(1, 5s));
     for (std::size_t i = 0; i < views.size(); ++i) {
       auto msg = dds::to_msg(world.scan({views[i], views[i]}, i + 1), "test");
       ASSERT_TRUE(msg.has_value()) << msg.error().describe();

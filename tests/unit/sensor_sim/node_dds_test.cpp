@@ -47,6 +47,7 @@ struct Harness {
     EXPECT_TRUE(images.wait_for_matched(1, 5s));
     EXPECT_TRUE(truth.wait_for_matched(1, 5s));
     EXPECT_TRUE(reported.wait_for_matched(1, 5s));
+    EXPECT_TRUE(node->wait_for_subscribers(1, 5s));
   }
   ~Harness() {
     stop = true;
