@@ -100,10 +100,6 @@ void keep(std::vector<Eigen::Vector3f>& out, double x, double y, double z) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // The vertices (x, y, z; all of them, non-finite ones too, so that face indices stay valid) and,
 // when `faces` is given, the face element's index lists.
 Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::Vector3d>& vertices,
@@ -165,6 +161,7 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
     }
     const bool is_vertex = e.name == "vertex" && ix >= 0 && iy >= 0 && iz >= 0;
     const bool is_face = faces != nullptr && e.name == "face" && ilist >= 0;
+    const int face_list = is_face ? ilist : -1;  // the property whose indices are kept
     if (is_vertex) vertices.reserve(e.count);
     if (is_face) faces->reserve(e.count);
     std::vector<double> values(e.props.size());
@@ -177,11 +174,12 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
           if (e.props[k].list) {
             std::size_t n = 0;
             ss >> n;
-            if (static_cast<int>(k) == ilist) list.assign(n, -1);
-            double v;
+            const bool keep_list = static_cast<int>(k) == face_list;
+            if (keep_list) list.assign(n, -1);
             for (std::size_t j = 0; j < n; ++j) {
+              double v = -1;  // a row that ends early leaves -1: an index out of range, not a guess
               ss >> v;
-              if (static_cast<int>(k) == ilist) list[j] = static_cast<std::int64_t>(v);
+              if (keep_list) list[j] = static_cast<std::int64_t>(v);
             }
           } else {
             ss >> values[k];
@@ -195,7 +193,7 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
             double n = 0;
             if (!read_binary(in, p.count_type, swap, n)) return bad("file ends inside element " + e.name);
             const auto count = static_cast<std::size_t>(n);
-            if (static_cast<int>(k) == ilist && is_face) {
+            if (static_cast<int>(k) == face_list) {
               list.assign(count, -1);
               double v = 0;
               for (std::size_t j = 0; j < count; ++j) {

@@ -6,6 +6,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <cctype>
 #include <string>
 #include <system_error>
 
@@ -40,7 +41,9 @@ Expected<geometry::TriangleMesh> load_mesh(const std::filesystem::path& path) {
   }
   // PLY through our own reader: assimp 5.2.5 misreads some binary PLY meshes (faces of 0 or 1
   // index) and then aborts the process in its triangulation.
-  if (std::string ext = path.extension().string(); ext == ".ply" || ext == ".PLY") return read_ply_mesh(path);
+  std::string ext = path.extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));  // like read_cloud
+  if (ext == ".ply") return read_ply_mesh(path);
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(
       path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);

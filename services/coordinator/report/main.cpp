@@ -64,33 +64,25 @@ int main(int argc, char** argv) {
               settings.compute_scannable ? " and its scannable part" : "");
     const evaluator::Evaluator evaluator(scene, settings, reachable);
 
-    const auto evaluate = [&](const fs::path& cloud_file) -> std::optional<coordinator::GroundTruthSample> {
-      auto cloud = scene::read_cloud(cloud_file);
-      if (!cloud) return std::nullopt;
-      const auto r = evaluator.evaluate(*cloud);
+    const auto sample = [&](const evaluator::Report& r) {
       return coordinator::GroundTruthSample{r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage,
                                             r.accuracy.mean_m, r.accuracy.p95_m, r.underside_points,
                                             r.underside_coverage};
     };
     input->ground_truth.clear();
     for (const auto& it : input->run.iterations) {
-      input->ground_truth.push_back(
-          evaluate(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence)));
+      auto cloud = scene::read_cloud(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence));
+      input->ground_truth.push_back(cloud ? std::optional(sample(evaluator.evaluate(*cloud))) : std::nullopt);
     }
     // The final model (the registration service's) is what the last entry reports, when present;
     // it is also measured after registration to the object (the protocol's accuracy).
     for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
-      if (auto g = evaluate(final_cloud); g && !input->ground_truth.empty()) {
-        input->ground_truth.back() = g;
-        if (auto cloud = scene::read_cloud(final_cloud)) {
-          const auto [a, r] = evaluator.evaluate_registered(*cloud);
-          input->registered = coordinator::RegisteredModel{
-              {r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage, r.accuracy.mean_m,
-               r.accuracy.p95_m, r.underside_points, r.underside_coverage},
-              a.translation_m, a.rotation_rad};
-        }
-        break;
-      }
+      auto cloud = scene::read_cloud(final_cloud);
+      if (!cloud || input->ground_truth.empty()) continue;
+      input->ground_truth.back() = sample(evaluator.evaluate(*cloud));
+      const auto [a, r] = evaluator.evaluate_registered(*cloud);
+      input->registered = coordinator::RegisteredModel{sample(r), a.translation_m, a.rotation_rad};
+      break;
     }
     if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
       if (auto mesh = scene::read_ply_mesh(mesh_file)) {

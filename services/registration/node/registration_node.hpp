@@ -40,8 +40,7 @@ class RegistrationNode {
   const Registrar& registrar() const { return registrar_; }
   dds::WaitLoop& loop() { return loop_; }
   /// Waits (each up to `timeout`) until every output writer of this node has matched at least
-  /// `count` readers. A reader that has matched a writer may not yet be matched by it, and a volatile
-  /// sample written before that never reaches the reader: tests wait on this before expecting output.
+  /// `count` readers: matching is one-sided (docs/architecture.md), so tests wait on this too.
   bool wait_for_subscribers(std::size_t count, std::chrono::nanoseconds timeout) const {
     return registered_.wait_for_matched(count, timeout) && updates_.wait_for_matched(count, timeout);
   }

@@ -116,6 +116,13 @@ TEST(CloudIo, PlyMeshFacesAreReadWithPolygonsAsFans) {
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().code, ErrorCode::kIoError);
   EXPECT_NE(bad.error().message.find("face 2"), std::string::npos) << bad.error().message;
+  // An ascii face row that ends early is an error, not a triangle on a guessed vertex.
+  {
+    std::ofstream f(dir / "short.ply");
+    f << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+         "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n";
+  }
+  EXPECT_EQ(read_ply_mesh(dir / "short.ply").error().code, ErrorCode::kIoError);
   // A point cloud has no faces: no mesh.
   ASSERT_TRUE(write_ply(dir / "cloud.ply", std::vector<Eigen::Vector3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
   EXPECT_EQ(read_ply_mesh(dir / "cloud.ply").error().code, ErrorCode::kIoError);
