@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <map>
+#include <string_view>
+
 #include "vantage/dds/convert.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
@@ -43,6 +46,18 @@ msg::GoalFailure goal_failure(motion::PlanStatus s) {
     case motion::PlanStatus::kUnreachable: return msg::kGoalUnreachable;
     default: return msg::kGoalNotTried;
   }
+}
+
+// "<lead>12 no IK, 30 goals unknown, 5 in collision" over the candidates that failed: what kept
+// the first views out of reach (empty when none failed).
+std::string tally_failures(const std::vector<motion::CandidateReport>& candidates, std::string_view lead) {
+  std::map<motion::PlanStatus, int> n;
+  for (const auto& c : candidates)
+    if (c.status != motion::PlanStatus::kOk) ++n[c.status];
+  std::string out;
+  for (const auto& [status, count] : n)
+    out += fmt::format("{}{} {}", out.empty() ? lead : ", ", count, motion::to_string(status));
+  return out;
 }
 
 }  // namespace
@@ -268,10 +283,11 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     log->info("request {}: {} in {:.3f} s, {} waypoints, {:.2f} rad{}", request.request_id(),
               plan.exploration ? "exploration view" : plan.reason, plan.seconds,
               plan.path.size(), plan.length_rad,
-              plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items); {}", plan.gain, plan.gain_items, plan.reason) : "");
+              plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items); {}", plan.gain, plan.gain_items, plan.reason)
+                               : tally_failures(plan.candidates, "; the views before it: "));
   } else {
-    log->info("request {}: {} after {:.3f} s, {} candidates: {}", request.request_id(), motion::to_string(plan.status),
-              plan.seconds, request.goals().size(), plan.reason);
+    log->info("request {}: {} after {:.3f} s, {} candidates: {}{}", request.request_id(), motion::to_string(plan.status),
+              plan.seconds, request.goals().size(), plan.reason, tally_failures(plan.candidates, "; "));
     // The reply's reasons are cut to fit the message: the log keeps the first candidates' whole.
     for (std::size_t c = 0; c < plan.candidates.size() && c < 3; ++c)
       log->info("  view {}: {}", plan.candidates[c].view_index, plan.candidates[c].reason);

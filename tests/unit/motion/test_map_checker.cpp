@@ -3,6 +3,7 @@
 // it in step with deltas. Its hierarchical motion check (inflated spheres over blocks of samples)
 // answers exactly as testing every sample with the map's own query, its touched bricks cover
 // every brick any sample's spheres overlap, and motion_touches equals the per-sample test.
+// config_status gives the map's exact three-state answer (occupied over unknown).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -25,7 +26,7 @@ TEST(MapChecker, AgreesWithTheMapOnRandomMapsAndConfigurations) {
   MapChecker checker(m, robot);
   std::mt19937 rng(3);
   const auto& lim = arm.limits();
-  int free_count = 0, nonfree = 0;
+  int free_count = 0, nonfree = 0, mixed = 0;
   for (int round = 0; round < 6; ++round) {
     // Random boxes of free / occupied / unknown, as one delta.
     map::MapDelta d;
@@ -60,11 +61,16 @@ TEST(MapChecker, AgreesWithTheMapOnRandomMapsAndConfigurations) {
       if (got == Status::kOccupied) {
         ASSERT_EQ(expect, map::VolumeStatus::kOccupied);
       }
+      // config_status is the map's exact answer: occupied whenever any voxel touched is.
+      const Status exact = checker.config_status(q);
+      ASSERT_EQ(static_cast<int>(exact), static_cast<int>(expect)) << "round " << round << " k " << k;
+      mixed += got == Status::kUnknown && exact == Status::kOccupied;
       ++(got == Status::kFree ? free_count : nonfree);
     }
   }
   EXPECT_GT(free_count, 50);
   EXPECT_GT(nonfree, 50);
+  EXPECT_GT(mixed, 0);  // configurations check_config calls unknown that collide: the case config_status is for
 }
 
 // Random boxes of free / occupied / unknown over a free map, as one delta.

@@ -151,14 +151,19 @@ void MapChecker::refresh_brick(BrickId b) {
         if (st == map::Occupancy::kOccupied) m.occupied[z] |= bit;
       }
   masks_[b] = m;
-  std::uint64_t any = 0;
-  for (int z = 0; z < kBrick; ++z) any |= m.nonfree[z];
+  std::uint64_t any = 0, occupied = 0;
+  for (int z = 0; z < kBrick; ++z) {
+    any |= m.nonfree[z];
+    occupied |= m.occupied[z];
+  }
   any_nonfree_[b] = any != 0;
+  any_occupied_[b] = occupied != 0;
 }
 
 void MapChecker::refresh_all() {
   masks_.assign(brick_count_, BrickMask{});
   any_nonfree_.assign(brick_count_, 1);
+  any_occupied_.assign(brick_count_, 0);
   for (BrickId b = 0; b < brick_count_; ++b) refresh_brick(b);
   refresh_sums();
 }
@@ -170,32 +175,39 @@ void MapChecker::refresh(const BrickChange& change) {
 }
 
 void MapChecker::refresh_sums() {
+  prefix_sums(any_nonfree_, brick_sum_);
+  prefix_sums(any_occupied_, occupied_sum_);
+}
+
+void MapChecker::prefix_sums(const std::vector<std::uint8_t>& flags, std::vector<std::uint32_t>& sum) const {
   const int X = brick_dims_.x(), Y = brick_dims_.y(), Z = brick_dims_.z();
   const auto at = [&](int x, int y, int z) {
     return static_cast<std::size_t>(x) + static_cast<std::size_t>(X + 1) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(Y + 1) * static_cast<std::size_t>(z));
   };
-  brick_sum_.assign(static_cast<std::size_t>(X + 1) * static_cast<std::size_t>(Y + 1) * static_cast<std::size_t>(Z + 1), 0);
+  sum.assign(static_cast<std::size_t>(X + 1) * static_cast<std::size_t>(Y + 1) * static_cast<std::size_t>(Z + 1), 0);
   for (int z = 1; z <= Z; ++z)
     for (int y = 1; y <= Y; ++y)
       for (int x = 1; x <= X; ++x) {
-        const std::uint32_t v = any_nonfree_[static_cast<std::size_t>((x - 1) + X * ((y - 1) + Y * (z - 1)))];
-        brick_sum_[at(x, y, z)] = v + brick_sum_[at(x - 1, y, z)] + brick_sum_[at(x, y - 1, z)] + brick_sum_[at(x, y, z - 1)] -
-                                  brick_sum_[at(x - 1, y - 1, z)] - brick_sum_[at(x - 1, y, z - 1)] -
-                                  brick_sum_[at(x, y - 1, z - 1)] + brick_sum_[at(x - 1, y - 1, z - 1)];
+        const std::uint32_t v = flags[static_cast<std::size_t>((x - 1) + X * ((y - 1) + Y * (z - 1)))];
+        sum[at(x, y, z)] = v + sum[at(x - 1, y, z)] + sum[at(x, y - 1, z)] + sum[at(x, y, z - 1)] -
+                           sum[at(x - 1, y - 1, z)] - sum[at(x - 1, y, z - 1)] - sum[at(x, y - 1, z - 1)] +
+                           sum[at(x - 1, y - 1, z - 1)];
       }
 }
 
-std::uint32_t MapChecker::nonfree_bricks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+std::uint32_t MapChecker::bricks_in_box(const std::vector<std::uint32_t>& sum, const Eigen::Vector3i& lo,
+                                        const Eigen::Vector3i& hi) const {
   const std::size_t X = static_cast<std::size_t>(brick_dims_.x()) + 1, Y = static_cast<std::size_t>(brick_dims_.y()) + 1;
   const auto at = [&](int x, int y, int z) {
-    return brick_sum_[static_cast<std::size_t>(x) + X * (static_cast<std::size_t>(y) + Y * static_cast<std::size_t>(z))];
+    return sum[static_cast<std::size_t>(x) + X * (static_cast<std::size_t>(y) + Y * static_cast<std::size_t>(z))];
   };
   const int x0 = lo.x(), y0 = lo.y(), z0 = lo.z(), x1 = hi.x() + 1, y1 = hi.y() + 1, z1 = hi.z() + 1;
   return at(x1, y1, z1) - at(x0, y1, z1) - at(x1, y0, z1) - at(x1, y1, z0) + at(x0, y0, z1) + at(x0, y1, z0) +
          at(x1, y0, z0) - at(x0, y0, z0);
 }
 
-Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point) const {
+Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point,
+                                 bool occupied_first) const {
   const auto& spec = map_.spec();
   const double v = spec.voxel_m;
   const double r = s.radius_m;
@@ -208,7 +220,10 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
     return Status::kUnknown;  // leaves the workspace: unknown for good
   }
   const Eigen::Vector3i blo = lo / kBrick, bhi = hi / kBrick;
-  if (nonfree_bricks(blo, bhi) == 0) return Status::kFree;
+  if (bricks_in_box(brick_sum_, blo, bhi) == 0) return Status::kFree;
+  // No occupied brick around: the first non-free voxel answers, as without occupied_first.
+  if (occupied_first && bricks_in_box(occupied_sum_, blo, bhi) == 0) occupied_first = false;
+  bool unknown = false;  // occupied_first: an unknown voxel was met, the scan goes on for occupied ones
   // Distance from c along one axis to the slab of voxel k (0 inside).
   auto slab = [&](int axis, int k) {
     const double a = spec.origin_m[axis] + k * v, b = a + v;
@@ -219,7 +234,7 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
     for (int by = blo.y(); by <= bhi.y(); ++by)
       for (int bx = blo.x(); bx <= bhi.x(); ++bx) {
         const auto b = static_cast<BrickId>(bx + brick_dims_.x() * (by + brick_dims_.y() * bz));
-        if (!any_nonfree_[b]) continue;
+        if (!any_nonfree_[b] || (unknown && !any_occupied_[b])) continue;
         const BrickMask& m = masks_[b];
         const int z0 = std::max(lo.z(), bz * kBrick), z1 = std::min(hi.z(), bz * kBrick + kBrick - 1);
         const int y0 = std::max(lo.y(), by * kBrick), y1 = std::min(hi.y(), by * kBrick + kBrick - 1);
@@ -259,14 +274,16 @@ Status MapChecker::sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::
             if (!hit) continue;
             const std::uint64_t occ = (m.occupied[z - bz * kBrick] >> (kBrick * yl)) & range;
             if (occ) return Status::kOccupied;
+            if (unknown) continue;
             const int xl = std::countr_zero(hit);
             blocker = b;
             point = spec.center(Eigen::Vector3i(bx * kBrick + xl, y, z)).cast<float>();
-            return Status::kUnknown;
+            if (!occupied_first) return Status::kUnknown;
+            unknown = true;
           }
         }
       }
-  return Status::kFree;
+  return unknown ? Status::kUnknown : Status::kFree;
 }
 
 MapChecker::SphereCounts MapChecker::count_spheres(std::span<const kinematics::Sphere> spheres) const {
@@ -274,11 +291,18 @@ MapChecker::SphereCounts MapChecker::count_spheres(std::span<const kinematics::S
   for (const auto& s : spheres) {
     BrickId brick = kNoBrick;
     Eigen::Vector3f point;
-    const Status st = sphere_status(map::Sphere{s.center_m, s.radius_m}, brick, point);
+    const Status st = sphere_status(map::Sphere{s.center_m, s.radius_m}, brick, point, true);
     n.unknown += st == Status::kUnknown;
     n.occupied += st == Status::kOccupied;
   }
   return n;
+}
+
+Status MapChecker::config_status(const Joints& q) const {
+  Scratch& sc = scratch();
+  robot_.spheres(q, sc.spheres);
+  const SphereCounts n = count_spheres(sc.spheres);
+  return n.occupied > 0 ? Status::kOccupied : n.unknown > 0 ? Status::kUnknown : Status::kFree;
 }
 
 std::string MapChecker::explain_config(const Joints& q) const {
@@ -293,7 +317,7 @@ std::string MapChecker::explain_config(const Joints& q) const {
   for (std::size_t i = 0; i < spheres.size(); ++i) {
     BrickId brick = kNoBrick;
     Eigen::Vector3f point = spheres[i].center_m.cast<float>();
-    const Status st = sphere_status(map::Sphere{spheres[i].center_m, spheres[i].radius_m}, brick, point);
+    const Status st = sphere_status(map::Sphere{spheres[i].center_m, spheres[i].radius_m}, brick, point, true);
     if (st == Status::kFree) continue;
     FrameBlock& f = frames[link[i].frame];
     if (f.unknown + f.occupied == 0) f.point = st == Status::kOccupied ? spheres[i].center_m.cast<float>() : point;

@@ -585,7 +585,10 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
         ++rep.colliding_goals;
         continue;
       }
-      switch (checker_.check_config(g.first, nullptr).status) {
+      // Occupied over unknown: a goal that touches both can never be reached, and the coordinator
+      // drops a view whose goals all collide (more than half of the "unknown" goals of the bunny's
+      // unreachable views collided too, so they came back every iteration).
+      switch (checker_.config_status(g.first)) {
         case Status::kFree:
           if (self_occluded(g.first)) {
             ++rep.occluded_goals;

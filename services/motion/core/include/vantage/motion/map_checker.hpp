@@ -69,8 +69,14 @@ class MapChecker final : public WorkspaceChecker {
   /// spheres that touch unknown / occupied space and one blocking voxel, e.g.
   /// "frame 3: 2 unknown at (0.12 0.30 0.41); frame 5: 1 occupied at (...)"; "free" when none.
   std::string explain_config(const Joints& q) const;
+  /// The status of q with occupied over unknown: kOccupied when any of its spheres touches an
+  /// occupied voxel (it collides whatever later scans show), else kUnknown when any touches
+  /// unknown space. check_config stops at the first non-free voxel, so it calls a configuration
+  /// that touches both unknown or occupied by the order it meets them: enough to plan, not to
+  /// tell a goal that waits for scans from one that never becomes free.
+  Status config_status(const Joints& q) const;
   /// How many of the robot's spheres at `spheres` (from robot().spheres) touch unknown space and
-  /// how many occupied space: every sphere tested (check_config stops at the first non-free).
+  /// how many occupied space (a sphere touching both counts as occupied): every sphere tested.
   struct SphereCounts {
     int unknown = 0, occupied = 0;
   };
@@ -107,15 +113,22 @@ class MapChecker final : public WorkspaceChecker {
   };
   void refresh_brick(BrickId b);
   void refresh_sums();
-  // Number of bricks holding a non-free voxel in the inclusive brick box [lo, hi] (O(1)).
-  std::uint32_t nonfree_bricks(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
-  // Map status of one sphere; on unknown, the blocker voxel's brick and centre.
-  Status sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point) const;
+  void prefix_sums(const std::vector<std::uint8_t>& flags, std::vector<std::uint32_t>& sum) const;
+  // Number of flagged bricks in the inclusive brick box [lo, hi] (O(1)), from brick_sum_ (a
+  // non-free voxel) or occupied_sum_ (an occupied one).
+  std::uint32_t bricks_in_box(const std::vector<std::uint32_t>& sum, const Eigen::Vector3i& lo,
+                              const Eigen::Vector3i& hi) const;
+  // Map status of one sphere; on unknown, the blocker voxel's brick and centre. It stops at the
+  // first non-free voxel (what the planner's checks need: not free), unless `occupied_first`: then
+  // a sphere touching both unknown and occupied space is occupied.
+  Status sphere_status(const map::Sphere& s, BrickId& blocker, Eigen::Vector3f& point,
+                       bool occupied_first = false) const;
 
   const map::OccupancyMap& map_;
   std::vector<BrickMask> masks_;
-  std::vector<std::uint8_t> any_nonfree_;
-  std::vector<std::uint32_t> brick_sum_;  // 3D prefix sums of any_nonfree_, (dims + 1)^3
+  std::vector<std::uint8_t> any_nonfree_, any_occupied_;
+  std::vector<std::uint32_t> brick_sum_;     // 3D prefix sums of any_nonfree_, (dims + 1)^3
+  std::vector<std::uint32_t> occupied_sum_;  // and of any_occupied_
   const kinematics::RobotCollisionModel& robot_;
   double step_m_;
   double self_step_m_;
