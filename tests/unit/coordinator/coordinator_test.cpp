@@ -302,6 +302,66 @@ RunRecord modelling_run(const std::vector<ViewPlan>& views, const CoordinatorSet
   return Coordinator(p, settings).run();
 }
 
+// Modelling stalls (the estimate flat over stall_views modelling views) while the reachable
+// view is far down the list: the iteration explores towards the better ones instead, every other
+// iteration at most; an exploration that fails leaves the modelling view, and a reachable view
+// among the first stall_min_rank is taken as it is.
+TEST(Coordinator, ExploresTowardsBetterViewsWhenModellingStalls) {
+  CoordinatorSettings s;
+  s.stall_views = 2;
+  s.stall_gain = 0.01;
+  s.stall_min_rank = 5;
+  const auto eight_views = [](int targets, double coverage) {
+    ViewPlan v = view_plan(targets, coverage);
+    for (int k = 1; k < 8; ++k) {
+      geometry::Pose T = v.candidates.front().T_world_sensor;
+      T.translation().y() = 0.1 * k;
+      v.candidates.push_back({T, 10 - k, 0.5});
+    }
+    return v;
+  };
+  const auto chosen = [](int rank) {
+    MotionPlan m = ok_plan();
+    m.chosen_candidate = rank;
+    return m;
+  };
+  MotionPlan no_view;
+  no_view.status = PlanStatus::kNoExplorationView;
+  {
+    ScriptedPipeline p;
+    for (const double e : {0.3, 0.5, 0.5, 0.5, 0.5, 0.5}) p.views.push_back(eight_views(30, e));
+    p.views.push_back(eight_views(0, 0.5));
+    for (int i = 0; i < 6; ++i) {
+      p.model_plans.push_back(chosen(7));
+      p.motions.push_back(reached());
+    }
+    p.explore_plans = {ok_plan(), ok_plan()};
+    const RunRecord run = Coordinator(p, s).run();
+    ASSERT_EQ(run.iterations.size(), 7u);
+    // Estimates .3 .5 .5 | .5: flat over the 3rd and 4th modelling scans -> explore; the 5th
+    // follows an exploration -> model; the 6th is flat again over modelling scans 4 and 6.
+    const std::vector<Phase> expect = {Phase::kModelling, Phase::kModelling, Phase::kModelling, Phase::kExploration,
+                                       Phase::kModelling, Phase::kExploration};
+    for (std::size_t i = 0; i < expect.size(); ++i) EXPECT_EQ(run.iterations[i].phase, expect[i]) << "iteration " << i + 1;
+    EXPECT_EQ(p.explore_calls, 2);
+    EXPECT_EQ(run.exploration_views, 2);
+    EXPECT_NE(run.iterations[3].note.find("modelling stalled"), std::string::npos) << run.iterations[3].note;
+  }
+  {
+    ScriptedPipeline p;  // the same stall; the first exploration finds nothing, then ranks 4
+    for (const double e : {0.3, 0.5, 0.5, 0.5, 0.5}) p.views.push_back(eight_views(30, e));
+    p.views.push_back(eight_views(0, 0.5));
+    p.model_plans = {chosen(7), chosen(7), chosen(7), chosen(7), chosen(4)};
+    for (int i = 0; i < 5; ++i) p.motions.push_back(reached());
+    p.explore_plans = {no_view};
+    const RunRecord run = Coordinator(p, s).run();
+    ASSERT_EQ(run.iterations.size(), 6u);
+    EXPECT_EQ(p.explore_calls, 1);  // at the 4th; the 5th's view is the 5th best: taken
+    EXPECT_EQ(run.exploration_views, 0);
+    for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(run.iterations[i].phase, Phase::kModelling) << "iteration " << i + 1;
+  }
+}
+
 TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
   std::vector<ViewPlan> growing;
   for (int i = 0; i < 10; ++i) growing.push_back(view_plan(30, 0.1 * i));

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace vantage::coordinator {
 
@@ -48,29 +49,44 @@ Expected<T> Coordinator::with_retries(F&& step) {
   return result;
 }
 
-bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
-  // Over the last plateau_views scans taken from modelling views: exploration views are meant to
-  // open up the C-space, not to grow the model, so they do not count towards a plateau.
-  const auto n = static_cast<std::size_t>(settings_.plateau_views);
-  std::vector<const IterationRecord*> scans;  // each scan that followed a modelling move
+namespace {
+
+// The scans taken from modelling views (and the first): exploration views are meant to open up
+// the C-space, not to grow the model, so they count towards neither a stall nor a plateau.
+std::vector<const IterationRecord*> modelling_scans(const std::vector<IterationRecord>& done) {
+  std::vector<const IterationRecord*> scans;
   for (std::size_t i = 0; i < done.size(); ++i) {
     if (i == 0 || (done[i - 1].moved && done[i - 1].phase == Phase::kModelling)) scans.push_back(&done[i]);
   }
-  if (scans.size() <= n) return false;
-  // The best estimate now against the best n views ago: the estimate dips when scans reveal new
-  // surface (a bunny run ended at 90.7 % of its scannable surface, 74 targets left, on a dip of
-  // 2.5 % in its last view), so a dip alone must not end the run.
+  return scans;
+}
+
+// The best estimate over the last n scans against the best before them; nullopt with fewer than
+// n + 1. The best, not the last: the estimate dips when scans reveal new surface (a bunny run
+// ended at 90.7 % of its scannable surface, 74 targets left, on a dip of 2.5 % in its last view).
+std::optional<double> best_estimate_gain(const std::vector<const IterationRecord*>& scans, int views) {
+  const auto n = static_cast<std::size_t>(views);
+  if (n == 0 || scans.size() <= n) return std::nullopt;
   const auto by_estimate = [](const IterationRecord* a, const IterationRecord* b) {
     return a->coverage_estimate < b->coverage_estimate;
   };
   const auto window = scans.end() - static_cast<std::ptrdiff_t>(n);
   const double best_before = (*std::max_element(scans.begin(), window, by_estimate))->coverage_estimate;
   const double best_since = (*std::max_element(window, scans.end(), by_estimate))->coverage_estimate;
-  // Nor while the scans keep finding surface to see: more targets left than n views ago (a
-  // fresh-clone bunny run ended at 94.5 % of its scannable surface, its targets up from 44 to 75
-  // over those 10 views).
-  const bool targets_grew = scans.back()->targets > (*(window - 1))->targets;
-  return best_since - best_before < settings_.plateau_gain && !targets_grew;
+  return best_since - best_before;
+}
+
+}  // namespace
+
+bool Coordinator::plateaued(const std::vector<IterationRecord>& done) const {
+  const auto scans = modelling_scans(done);
+  const auto gain = best_estimate_gain(scans, settings_.plateau_views);
+  if (!gain || *gain >= settings_.plateau_gain) return false;
+  // Nor while the scans keep finding surface to see: more targets left than plateau_views views
+  // ago (a fresh-clone bunny run ended at 94.5 % of its scannable surface, its targets up from 44
+  // to 75 over those 10 views).
+  const auto n = static_cast<std::size_t>(settings_.plateau_views);
+  return scans.back()->targets <= scans[scans.size() - n - 1]->targets;
 }
 
 RunRecord Coordinator::run() {
@@ -207,6 +223,7 @@ RunRecord Coordinator::run() {
       return p;
     };
     Expected<MotionPlan> plan = plan_modelling(views->candidates, Seconds(modelling_budget(settings_.plan_timeout_s)));
+    bool near_taken = false;  // the plan is to a view near the sensor: the best views are all out of reach
     const bool near_affordable = !budgeted || left_s() - settings_.explore_reserve_s >= settings_.min_plan_budget_s;
     const bool try_near = (!plan || plan->status != PlanStatus::kOk) && settings_.near_radius_m > 0.0;
     if (try_near && !near_affordable) {
@@ -233,10 +250,41 @@ RunRecord Coordinator::run() {
                                   settings_.near_radius_m);
           plan = std::move(near_plan);
           views->candidates = std::move(near->candidates);
+          near_taken = true;
         }
       }
     }
-    if (plan && plan->status == PlanStatus::kOk) {
+    // Modelling has stalled and the best views are out of reach: explore towards them instead
+    // (late in bunny runs 70 % of the modelling views added < 0.05 % of the surface, while the
+    // views that would see its rear underside waited on unknown space beside the arm). Every
+    // other iteration at most, so that the plateau, which counts modelling views, still comes.
+    const bool reachable_is_poor = plan && plan->status == PlanStatus::kOk && !near_taken &&
+                                   plan->chosen_candidate >= settings_.stall_min_rank;
+    const bool after_modelling = run.iterations.size() < 2 || run.iterations[run.iterations.size() - 2].phase == Phase::kModelling;
+    bool stall_exploration = false;
+    if (reachable_is_poor && after_modelling && settings_.stall_views > 0) {
+      const auto gain = best_estimate_gain(modelling_scans(run.iterations), settings_.stall_views);
+      if (gain && *gain < settings_.stall_gain && (!budgeted || left_s() >= settings_.min_plan_budget_s)) {
+        auto explore = with_retries<MotionPlan>([&] {
+          return pipeline_.plan_exploration(current, views->candidates, scan->map_version,
+                                            Seconds(budgeted ? left_s() : settings_.plan_timeout_s));
+        });
+        account(explore);
+        if (explore && explore->status == PlanStatus::kOk) {
+          rec.note += fmt::format("{}modelling stalled ({:+.2f} % over {} views), {} better views out of reach: exploring",
+                                  rec.note.empty() ? "" : "; ", 100.0 * *gain, settings_.stall_views,
+                                  plan->chosen_candidate);
+          state_ = State::kPlanExploration;
+          rec.phase = Phase::kExploration;
+          ++run.exploration_views;
+          plan = std::move(explore);
+          stall_exploration = true;
+        }
+      }
+    }
+    if (stall_exploration) {
+      // the exploration plan above replaces the modelling one
+    } else if (plan && plan->status == PlanStatus::kOk) {
       rec.phase = Phase::kModelling;
       rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
     } else {

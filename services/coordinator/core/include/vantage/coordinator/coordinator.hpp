@@ -39,6 +39,13 @@ struct CoordinatorSettings {
   int plateau_views = 15;
   double plateau_gain = 0.005;         ///< fraction of coverage estimate
   double target_coverage = 0.995;      ///< stop when the estimate reaches this
+  /// Modelling has stalled when the best estimate grew less than stall_gain over the last
+  /// stall_views modelling views. Then, when the reachable view is not among the first
+  /// stall_min_rank candidates (better views are out of reach), the iteration explores towards
+  /// them instead, every other iteration at most (0 views: never).
+  int stall_views = 3;
+  double stall_gain = 0.002;
+  int stall_min_rank = 5;
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
   int retries = 1;                     ///< retries of a step that timed out
   double scan_timeout_s = 8.0;         ///< scan + map + registration (~0.2 s; a first range image lost to discovery is retried after this)
