@@ -284,10 +284,11 @@ TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
   (void)h.planner.plan_exploration(h.q_initial, views);
   const std::size_t densified = h.roadmap.sample_count();
   EXPECT_EQ(densified, prepared + h.planner.settings().local_samples + 1);
-  // Under a short budget the densifying has its share: a first chunk of 20 samples at least.
+  // Under a short budget the densifying has its share: a first chunk of 5 samples (which measures
+  // the cost per sample), whatever the time.
   (void)h.planner.plan_exploration(h.q_initial, views, 0.001);
   const std::size_t added = h.roadmap.sample_count() - densified;
-  EXPECT_GE(added, 20u);
+  EXPECT_GE(added, 5u);
   EXPECT_LT(added, h.planner.settings().local_samples + 1);
 }
 

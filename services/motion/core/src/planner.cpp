@@ -477,10 +477,12 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
 void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
                                      bool first_chunk_always) {
   using Clock = std::chrono::steady_clock;
-  constexpr std::size_t kChunk = 20;
+  // A small first chunk measures the cost per sample: in open space a first chunk of 20 took
+  // 0.19 s of an exploration's 0.25 s budget (its phase's share was 0.06 s).
+  constexpr std::size_t kChunk = 20, kFirstChunk = 5;
   double per_sample_s = 0.0;  // measured on the chunks so far
   for (std::size_t i = 0; i < samples.size();) {
-    std::size_t n = std::min(kChunk, samples.size() - i);
+    std::size_t n = std::min(i == 0 ? kFirstChunk : kChunk, samples.size() - i);
     if (!(i == 0 && first_chunk_always)) {
       const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
       // No chunk that would end past the deadline: as many samples as the time left holds.
