@@ -96,10 +96,11 @@ int main(int argc, char** argv) {
         }
         // The final model registered to the object: the arm's calibration error anchors the model
         // a few mm off (the first scan's pose), which the 5 mm coverage test counts against it.
-        double registered = 0.0, offset_mm = 0.0;
+        // "-" when the report has none (the evaluator could not register it): 0 % would read as a figure.
+        std::string registered = "-", offset_mm = "-";
         if (r.contains("final_registered")) {
-          registered = r["final_registered"].at("scannable_coverage").get<double>();
-          offset_mm = 1e3 * r["final_registered"].at("offset_m").get<double>();
+          registered = fmt::format("{:.1f}%", 100 * r["final_registered"].at("scannable_coverage").get<double>());
+          offset_mm = fmt::format("{:.1f}", 1e3 * r["final_registered"].at("offset_m").get<double>());
         }
         if (!its.empty() && its.back().contains("ground_truth")) {
           coverage = its.back()["ground_truth"].at("coverage").get<double>();
@@ -107,9 +108,9 @@ int main(int argc, char** argv) {
           underside = its.back()["ground_truth"].value("underside_coverage", 0.0);
         }
         rows.push_back(fmt::format(
-            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>9.1f}% {:>9.1f} {:>8.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}",
+            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>10} {:>9} {:>8.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}",
             r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
-            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, 100 * registered, offset_mm,
+            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, registered, offset_mm,
             100 * underside,
             r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
             its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.at("termination").get<std::string>()));
