@@ -379,7 +379,8 @@ bool MotionPlanner::self_occluded(const Joints& goal, std::span<const kinematics
                                 settings_.self_occlusion_range_m) > settings_.max_self_occlusion;
 }
 
-std::optional<std::vector<Joints>> MotionPlanner::finish_path(std::vector<Joints> path) const {
+std::optional<std::vector<Joints>> MotionPlanner::finish_path(std::vector<Joints> path,
+                                                             std::chrono::steady_clock::time_point deadline) const {
   // Drop repeated points (a goal equal to a node, a start equal to the goal).
   path.erase(std::unique(path.begin(), path.end(), [](const Joints& a, const Joints& b) { return (a - b).norm() < 1e-12; }),
              path.end());
@@ -389,7 +390,8 @@ std::optional<std::vector<Joints>> MotionPlanner::finish_path(std::vector<Joints
     auto& ps = simplifier_->simplifier;
     const auto t0 = std::chrono::steady_clock::now();
     ps.reduceVertices(p);
-    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < settings_.simplify_time_s) {
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < settings_.simplify_time_s &&
+           std::chrono::steady_clock::now() < deadline) {
       if (!ps.shortcutPath(p, 20, 10)) break;
     }
     ps.collapseCloseVertices(p);
@@ -528,7 +530,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   // A found path for view v (its report: plan.candidates[report]) -> the plan.
   auto succeed = [&](std::size_t v, std::size_t report, const std::vector<std::pair<Joints, double>>& free_goals,
                      QueryResult res) -> std::optional<Plan> {
-    auto finished = finish_path(std::move(res.path));
+    auto finished = finish_path(std::move(res.path), deadline);
     CandidateReport& rep = plan.candidates[report];
     if (!finished) {  // never expected: the roadmap checked every edge
       rep.status = PlanStatus::kUnreachable;
@@ -1049,7 +1051,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
           whatever_the_time ? std::max(deadline, Clock::now() + std::chrono::milliseconds(50)) : deadline;
       auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), query_deadline);
       if (!res) continue;
-      finished = finish_path(std::move(res->path));
+      finished = finish_path(std::move(res->path), whatever_the_time ? Clock::time_point::max() : deadline);
     } else if (std::vector<Joints> straight{start, c.q}; path_is_free(straight)) {
       finished = std::move(straight);
     }

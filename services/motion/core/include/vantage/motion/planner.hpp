@@ -159,7 +159,11 @@ class MotionPlanner {
   // The path without repeated points, simplified when the simplified one checks free (the
   // original checked otherwise); nullopt when neither passes the final known-free validation.
   // Callers use the result as it is: a long path's check (fine self-collision included) is costly.
-  std::optional<std::vector<Joints>> finish_path(std::vector<Joints> path) const;
+  // Shortcutting stops at `deadline` too: a path found near the end of a request's budget took it
+  // up to 0.07 s over, and two such overruns took a bunny iteration past its 1 s.
+  std::optional<std::vector<Joints>> finish_path(std::vector<Joints> path,
+                                                 std::chrono::steady_clock::time_point deadline =
+                                                     std::chrono::steady_clock::time_point::max()) const;
   // The arm's own links block the view from `goal` (see self_occlusion_range_m); `spheres` are
   // the robot's at goal when the caller has them.
   bool self_occluded(const Joints& goal) const;
