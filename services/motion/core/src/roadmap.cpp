@@ -712,8 +712,10 @@ std::expected<QueryResult, QueryFailure> Roadmap::query(const Joints& start, std
     return std::unexpected(QueryFailure::kStartNotFree);
   if (goals.empty()) return std::unexpected(QueryFailure::kGoalsNotConnected);
 
-  // A direct free motion needs no roadmap.
+  // A direct free motion needs no roadmap. Each test is a whole motion's check (up to 24 goals):
+  // the deadline is watched between them.
   for (std::size_t g = 0; g < goals.size(); ++g) {
+    if (g > 0 && Clock::now() > deadline) return std::unexpected(QueryFailure::kTimeout);
     if ((goals[g] - start).norm() <= m.settings.max_edge_rad && m.motion_free(start, goals[g])) {
       QueryResult r;
       r.path = {start, goals[g]};
