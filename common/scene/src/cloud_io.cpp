@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include "vantage/core/path.hpp"
+
 namespace vantage::scene {
 namespace {
 
@@ -364,7 +366,7 @@ Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& pat
 }
 
 Expected<std::vector<Eigen::Vector3f>> read_cloud(const std::filesystem::path& path) {
-  const std::string ext = lower(path.extension().string());
+  const std::string ext = lower_extension(path);
   if (ext == ".ply") return read_ply(path);
   if (ext == ".pcd") return read_pcd(path);
   return fail(ErrorCode::kInvalidArgument, path.string() + ": unknown cloud format (expected .ply or .pcd)");

@@ -1,12 +1,12 @@
 #include "vantage/scene/mesh_io.hpp"
 
 #include "vantage/scene/cloud_io.hpp"
+#include "vantage/core/path.hpp"
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
-#include <cctype>
 #include <string>
 #include <system_error>
 
@@ -41,9 +41,7 @@ Expected<geometry::TriangleMesh> load_mesh(const std::filesystem::path& path) {
   }
   // PLY through our own reader: assimp 5.2.5 misreads some binary PLY meshes (faces of 0 or 1
   // index) and then aborts the process in its triangulation.
-  std::string ext = path.extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));  // like read_cloud
-  if (ext == ".ply") return read_ply_mesh(path);
+  if (lower_extension(path) == ".ply") return read_ply_mesh(path);
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(
       path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);

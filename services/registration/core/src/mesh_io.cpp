@@ -4,17 +4,12 @@
 #include <fstream>
 
 #include "mesh_bridge.hpp"
+#include "vantage/core/path.hpp"
 #include "vantage/registration/surface_output.hpp"
 
 namespace vantage::registration {
 
 namespace {
-
-std::string lower_ext(const std::filesystem::path& file) {
-  std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
 
 Expected<void> check_mesh(const geometry::TriangleMesh& mesh) {
   if (mesh.empty()) return fail(ErrorCode::kInvalidArgument, "empty mesh");
@@ -35,7 +30,7 @@ void put(std::ofstream& out, const T& v) {
 
 Expected<void> save_mesh(const std::filesystem::path& file, const geometry::TriangleMesh& mesh) {
   if (auto ok = check_mesh(mesh); !ok) return ok;
-  const std::string ext = lower_ext(file);
+  const std::string ext = lower_extension(file);
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   if (!out) return fail(ErrorCode::kIoError, "cannot write " + file.string());
   if (ext == ".ply") {
@@ -73,7 +68,7 @@ Expected<void> save_mesh(const std::filesystem::path& file, const geometry::Tria
 }
 
 Expected<geometry::TriangleMesh> load_mesh(const std::filesystem::path& file) {
-  const std::string ext = lower_ext(file);
+  const std::string ext = lower_extension(file);
   if (ext == ".ply") return load_mesh_ply_pcl(file);
   if (ext != ".stl") return fail(ErrorCode::kInvalidArgument, file.string() + ": extension must be .ply or .stl");
   std::ifstream in(file, std::ios::binary);

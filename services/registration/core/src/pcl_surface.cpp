@@ -13,6 +13,7 @@
 
 #include "kd_index.hpp"
 #include "mesh_bridge.hpp"
+#include "vantage/core/path.hpp"
 #include "vantage/registration/surface_output.hpp"
 
 namespace vantage::registration {
@@ -41,12 +42,6 @@ Cloud::Ptr to_pcl(std::span<const ModelPoint> points, std::uint32_t min_observat
   cloud->height = 1;
   cloud->is_dense = true;
   return cloud;
-}
-
-std::string lower_ext(const std::filesystem::path& file) {
-  std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
 }
 
 geometry::TriangleMesh from_pcl(const pcl::PolygonMesh& pm) {
@@ -126,7 +121,7 @@ Expected<void> save_cloud_pcd(const std::filesystem::path& file, std::span<const
 
 Expected<std::vector<ModelPoint>> load_cloud(const std::filesystem::path& file) {
   Cloud cloud;
-  const std::string ext = lower_ext(file);
+  const std::string ext = lower_extension(file);
   int rc = -1;
   if (ext == ".ply") rc = pcl::io::loadPLYFile(file.string(), cloud);
   else if (ext == ".pcd") rc = pcl::io::loadPCDFile(file.string(), cloud);
