@@ -18,6 +18,8 @@ targets:
   spacing_m: 0.015
   seen_radius_m: 0.01
   max_targets: 20000
+  max_misses: 2                 # drop a target after this many scans that should have seen it did not (0: never)
+  near_occluder_m: 0.03         # a return this close in front of a target is a miss, not an occluder, m
 normals:
   radius_m: 0.025
   min_neighbors: 6

@@ -78,13 +78,16 @@ NodeSettings load_settings(const std::filesystem::path& file) {
     s.planner.search.silhouette_samples = v->get_or("silhouette_samples", s.planner.search.silhouette_samples);
   }
   if (auto v = root.get("targets")) {
-    v->expect_keys({"min_jump_m", "relative_jump", "offset_m", "spacing_m", "seen_radius_m", "max_targets"});
+    v->expect_keys({"min_jump_m", "relative_jump", "offset_m", "spacing_m", "seen_radius_m", "max_targets", "max_misses",
+                    "near_occluder_m"});
     s.targets.min_jump_m = v->get_or("min_jump_m", s.targets.min_jump_m, 1e-4, 1.0);
     s.targets.relative_jump = v->get_or("relative_jump", s.targets.relative_jump, 0.0, 1.0);
     s.targets.offset_m = v->get_or("offset_m", s.targets.offset_m, 1e-4, 0.2);
     s.targets.spacing_m = v->get_or("spacing_m", s.targets.spacing_m, 1e-3, 0.5);
     s.targets.seen_radius_m = v->get_or("seen_radius_m", s.targets.seen_radius_m, 0.0, 0.2);
     s.targets.max_targets = static_cast<std::size_t>(v->get_or("max_targets", static_cast<int>(s.targets.max_targets)));
+    s.targets.max_misses = v->get_or("max_misses", s.targets.max_misses);
+    s.targets.near_occluder_m = v->get_or("near_occluder_m", s.targets.near_occluder_m, 0.0, 0.2);
   }
   if (auto v = root.get("normals")) {
     v->expect_keys({"radius_m", "min_neighbors"});
@@ -220,8 +223,11 @@ void NbvNode::process_ready_scans() {
       if (!st) {
         logging::get("nbv")->warn("scan {}: targets not extracted: {}", it->first, st.error().describe());
       } else {
-        logging::get("nbv")->info("scan {}: {} discontinuities, {} targets added, {} seen and removed, {} held",
-                                  it->first, st->discontinuities, st->added, st->removed_seen, targets_->size());
+        logging::get("nbv")->info(
+            "scan {}: {} discontinuities, {} targets added, {} seen and removed; of {} in view: {} seen through, "
+            "{} missed ({} dropped after {} misses); {} held",
+            it->first, st->discontinuities, st->added, st->removed_seen, st->in_view, st->seen_through, st->missed,
+            st->removed_missed, settings_.targets.max_misses, targets_->size());
       }
     }
     targets_model_version_ = std::max(targets_model_version_, pending_model_version_[it->first]);

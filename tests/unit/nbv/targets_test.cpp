@@ -132,6 +132,64 @@ TEST_F(Fixture, PruneResolvedDropsTargetsWithNoUnknownAround) {
   ASSERT_GE(set.size(), 1U);
 }
 
+// Hand-placed targets against one exactly ray-cast scan: the scan's evidence on each, by case.
+TEST_F(Fixture, AScanThatShouldHaveSeenATargetRemovesItOrCountsAMiss) {
+  const Eigen::Vector3d face(-0.1, 0.0, 0.1);  // on the box's face towards the sensor
+  auto place = [&](std::uint64_t id, const Eigen::Vector3d& p, const Eigen::Vector3d& normal) {
+    Target t;
+    t.id = 1000 + id;  // clear of the ids the set gives its own
+    t.position_m = t.surface_m = t.other_end_m = p;
+    t.normal = normal.normalized();
+    return t;
+  };
+  auto facing = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(origin - p); };
+  const Eigen::Vector3d seen_through(-0.25, 0.05, 0.15);  // free space, the ray goes on to the box
+  const Eigen::Vector3d behind_face = face + 0.015 * (face - origin).normalized();  // 15 mm inside the box
+  const Eigen::Vector3d occluded(0.15, 0.05, 0.02);  // floor behind the box, 0.35 m behind its face
+  for (int max_misses : {2, 0}) {
+    TargetSettings ts;
+    ts.max_misses = max_misses;
+    TargetSet set(ts, roi);
+    auto& ts_ = set.mutable_targets();
+    ts_.push_back(place(1, seen_through, facing(seen_through)));
+    ts_.push_back(place(2, behind_face, facing(behind_face)));
+    ts_.push_back(place(3, occluded, Eigen::Vector3d::UnitZ()));
+    ts_.push_back(place(4, Eigen::Vector3d(-0.25, 0.0, 0.15), Eigen::Vector3d::UnitX()));  // faces away
+    ts_.push_back(place(5, Eigen::Vector3d(0.0, 0.29, 0.35), facing(Eigen::Vector3d(0.0, 0.29, 0.35))));  // outside the FOV
+    ts_.push_back(place(6, Eigen::Vector3d(-0.25, -0.05, 0.15), Eigen::Vector3d::UnitX()));
+    ts_.back().normal.setZero();  // not searched yet
+    auto ids = [&] {
+      std::vector<std::uint64_t> out;
+      for (const Target& t : set.targets())
+        if (t.id > 1000) out.push_back(t.id - 1000);
+      return out;
+    };
+    const auto img1 = scan(origin, rays, 1);
+    auto st = set.add_scan(img1, rays, img1.T_world_sensor);
+    ASSERT_TRUE(st.has_value());
+    EXPECT_EQ(st->removed_seen, 0U);
+    EXPECT_EQ(st->in_view, 3U);
+    EXPECT_EQ(st->seen_through, 1U);
+    EXPECT_EQ(st->missed, 1U);
+    EXPECT_EQ(st->removed_missed, 0U);
+    EXPECT_EQ(ids(), (std::vector<std::uint64_t>{2, 3, 4, 5, 6}));
+    EXPECT_EQ(set.targets()[0].misses, 1);  // the one behind the face
+    // the same view again: the target behind the face is missed a second time
+    const auto img2 = scan(origin + Eigen::Vector3d(0.0, 0.01, 0.0), rays, 2);
+    st = set.add_scan(img2, rays, img2.T_world_sensor);
+    ASSERT_TRUE(st.has_value());
+    EXPECT_EQ(st->in_view, 2U);
+    EXPECT_EQ(st->missed, 1U);
+    if (max_misses == 2) {
+      EXPECT_EQ(st->removed_missed, 1U);
+      EXPECT_EQ(ids(), (std::vector<std::uint64_t>{3, 4, 5, 6}));
+    } else {
+      EXPECT_EQ(st->removed_missed, 0U);
+      EXPECT_EQ(ids(), (std::vector<std::uint64_t>{2, 3, 4, 5, 6}));
+    }
+  }
+}
+
 TEST_F(Fixture, BadImageOrPoseIsRejectedWithAReason) {
   auto img = scan(origin, rays, 1);
   img.T_world_sensor.translation().x() = std::numeric_limits<double>::quiet_NaN();

@@ -35,6 +35,7 @@ struct Target {
   Eigen::Vector3d sensor_origin_m = Eigen::Vector3d::Zero();  ///< where the scan was taken from
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();           ///< unit, set by estimate_normals()
   bool normal_from_pca = false;      ///< false: fallback direction (too few neighbours)
+  std::uint8_t misses = 0;           ///< scans that should have seen it (by the search's predicates) and hit just in front of it or returned nothing
 };
 
 struct TargetSettings {
@@ -46,6 +47,8 @@ struct TargetSettings {
   double spacing_m = 0.015;          ///< at most one target of each kind per cell of this size, m
   double seen_radius_m = 0.01;       ///< a later scan's hit this close to a target means it has been seen, m
   std::size_t max_targets = 20000;   ///< the set keeps at most this many (new ones dropped beyond)
+  int max_misses = 2;                ///< a target is dropped after this many missed scans (0: never); see TargetSet::add_scan
+  double near_occluder_m = 0.03;     ///< a hit this far or less in front of a target counts as a miss, not as an occluder, m
 
   Expected<void> validate() const;
 };
@@ -56,6 +59,10 @@ struct ExtractionStats {
   std::size_t duplicates = 0;        ///< dropped: a target of the same kind already in its cell
   std::size_t added = 0;
   std::size_t removed_seen = 0;      ///< earlier targets this scan saw
+  std::size_t in_view = 0;           ///< earlier targets (with normals) the scan's pose should have seen
+  std::size_t seen_through = 0;      ///< ... removed: the ray through the target returned from beyond it
+  std::size_t missed = 0;            ///< ... a hit just in front (within near_occluder_m) or no return: a miss
+  std::size_t removed_missed = 0;    ///< ... removed after max_misses misses
   std::size_t over_capacity = 0;
 };
 
@@ -72,11 +79,21 @@ class TargetSet {
   TargetSet(const TargetSettings& settings, const Eigen::AlignedBox3d& roi);
 
   /// One new scan at T_world_sensor: removes the targets whose surface it saw (a hit within
-  /// seen_radius_m), then adds its own targets (one per kind and spacing cell).
+  /// seen_radius_m), then weighs the scan's evidence on the targets its pose should have seen
+  /// (see `weigh_evidence`), then adds its own targets (one per kind and spacing cell).
   Expected<ExtractionStats> add_scan(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
                                      const geometry::Pose& T_world_sensor);
   /// Removes targets within seen_radius_m of any of `hits` (world). Returns how many.
   std::size_t remove_seen(std::span<const Eigen::Vector3f> hits);
+  /// For each target with a normal whose observation cone, range and the image's cone hold the
+  /// scan (the search's predicates, so the search counted this view for it): the pixel on its ray
+  /// returned from beyond it -> removed (the space there is seen free); a return just in front of it
+  /// (within near_occluder_m: the target lies behind surface that is already modelled, which the
+  /// search's occlusion clearance ignores) or no return -> one miss, and removed at max_misses
+  /// (views that keep promising it never deliver it). A farther occluder is new geometry the map
+  /// now holds: no miss.
+  void weigh_evidence(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
+                      const geometry::Pose& T_world_sensor, ExtractionStats& stats);
   /// Removes targets with no unknown voxel left in their 3x3x3 voxel neighbourhood: the space they
   /// stand for has been observed (free or occupied). Returns how many.
   std::size_t prune_resolved(const map::OccupancyMap& map);
