@@ -123,9 +123,10 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     const auto stats = roadmap_.update(change);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     status_.record("roadmap_update", seconds);
-    log->info("map {}: roadmap updated in {:.1f} ms ({} nodes added, {} lost, {} samples dropped; {} samples, {} edges "
-              "checked, {} deferred, {} edge self-collision checks, {} free items suspect, {} free edges of them left untested)",
-              replica_.version(), 1e3 * seconds, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
+    log->info("map {}: roadmap updated in {:.1f} ms (map checker {:.1f} ms, triage {:.1f} ms; {} nodes added, {} lost, "
+              "{} samples dropped; {} samples, {} edges checked, {} deferred, {} edge self-collision checks, {} free items "
+              "suspect, {} free edges of them left untested)",
+              replica_.version(), 1e3 * seconds, 1e3 * (seconds - stats.seconds), 1e3 * stats.triage_s, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
               stats.samples_checked, stats.edges_checked, stats.edges_deferred, stats.self_checked,
               stats.free_items_suspect, stats.free_edges_untested);
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {

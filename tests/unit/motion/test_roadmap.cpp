@@ -121,43 +121,49 @@ TEST_P(RoadmapSeeds, IncrementalEqualsRebuildAndPathsAreFree) {
 // (a deferred edge is never usable), and once the deferred work is done the roadmap equals it.
 TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
   const std::uint32_t seed = GetParam();
-  FakeWorld world;
-  std::mt19937 rng(seed);
-  world.set(reveal_ball(world, {20, 32, 32}, 8));
-  RoadmapSettings budgeted = small_settings(seed);
-  budgeted.update_budget_s = 1e-9;
-  Roadmap inc(world, kLower, kUpper, budgeted);
-  inc.initialize();
-  std::size_t deferred = 0, untested = 0;
-  for (int step = 0; step < 8; ++step) {
-    std::uniform_int_distribution<int> pos(6, 57);
-    auto changes = reveal_ball(world, {pos(rng), pos(rng), pos(rng)}, 12);
-    if (step % 4 == 3) {
-      for (int k = 0; k < 40; ++k) {
-        const int i = std::uniform_int_distribution<int>(0, int(world.cells.size()) - 1)(rng);
-        if (world.cells[i] == Cell::kFree) changes.emplace_back(i, Cell::kOccupied);
+  // 1 ns: every update is cut short at once; 0.2 ms: some checks fit, so free edges the change
+  // touched are checked first and those left over are demoted (timing decides which: the
+  // invariants below hold either way).
+  for (const double budget : {1e-9, 2e-4}) {
+    FakeWorld world;
+    std::mt19937 rng(seed);
+    world.set(reveal_ball(world, {20, 32, 32}, 8));
+    RoadmapSettings budgeted = small_settings(seed);
+    budgeted.update_budget_s = budget;
+    Roadmap inc(world, kLower, kUpper, budgeted);
+    inc.initialize();
+    std::size_t deferred = 0, untested = 0;
+    for (int step = 0; step < 8; ++step) {
+      std::uniform_int_distribution<int> pos(6, 57);
+      auto changes = reveal_ball(world, {pos(rng), pos(rng), pos(rng)}, 12);
+      if (step % 4 == 3) {
+        for (int k = 0; k < 40; ++k) {
+          const int i = std::uniform_int_distribution<int>(0, int(world.cells.size()) - 1)(rng);
+          if (world.cells[i] == Cell::kFree) changes.emplace_back(i, Cell::kOccupied);
+        }
+      }
+      const UpdateStats st = inc.update(world.set(changes));
+      deferred += st.edges_deferred;
+      untested += st.free_edges_untested;
+      Roadmap fresh(world, kLower, kUpper, small_settings(seed));
+      fresh.initialize();
+      for (std::size_t i = 0; i < inc.sample_count(); ++i)
+        ASSERT_EQ(inc.sample_state(i) == SampleState::kNode, fresh.sample_state(i) == SampleState::kNode) << "sample " << i;
+      for (std::size_t e = 0; e < inc.edge_count(); ++e)
+        if (inc.edge_state(e) == EdgeState::kFree) {
+          ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
+        }
+      if (step % 2 == 1) {  // the arm moved: the backlog is worked off
+        inc.work_deferred();
+        EXPECT_EQ(inc.deferred_edges(), 0u);
+        expect_same_usable(inc, fresh);
+        if (HasFatalFailure()) return;
       }
     }
-    const UpdateStats st = inc.update(world.set(changes));
-    deferred += st.edges_deferred;
-    untested += st.free_edges_untested;
-    Roadmap fresh(world, kLower, kUpper, small_settings(seed));
-    fresh.initialize();
-    for (std::size_t i = 0; i < inc.sample_count(); ++i)
-      ASSERT_EQ(inc.sample_state(i) == SampleState::kNode, fresh.sample_state(i) == SampleState::kNode) << "sample " << i;
-    for (std::size_t e = 0; e < inc.edge_count(); ++e)
-      if (inc.edge_state(e) == EdgeState::kFree) {
-        ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
-      }
-    if (step % 2 == 1) {  // the arm moved: the backlog is worked off
-      inc.work_deferred();
-      EXPECT_EQ(inc.deferred_edges(), 0u);
-      expect_same_usable(inc, fresh);
-      if (HasFatalFailure()) return;
-    }
+    if (budget > 1e-6) continue;
+    EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
+    EXPECT_GT(untested, 0u) << "no free edge near a lost voxel was left untested: that path was not tested";
   }
-  EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
-  EXPECT_GT(untested, 0u) << "no free edge near a lost voxel was left untested: that path was not tested";
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RoadmapSeeds, ::testing::Values(1u, 2u, 3u, 4u, 5u));

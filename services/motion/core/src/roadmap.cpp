@@ -374,9 +374,9 @@ struct Roadmap::Impl {
     }
     // Then what earlier rounds had no time for (after this round's own: nearer the sensor).
     if (with_deferred) take_deferred(edge_queue);
-    // Edges: those no longer checkable become inactive, free ones (a change may have blocked
-    // them) are checked whatever the time, the rest in chunks until the deadline; what is left
-    // keeps its state (not free: unused) and waits in `deferred`.
+    // Edges: those no longer checkable become inactive; free ones (a change may have blocked
+    // them) are checked first, the rest after them, in chunks until the deadline. A free edge
+    // left is demoted (inactive: not free until checked); what is left waits in `deferred`.
     live.clear();
     std::vector<std::uint32_t> rest;
     for (const std::uint32_t e : edge_queue) {
@@ -384,18 +384,30 @@ struct Roadmap::Impl {
       else if (edges[e].state == EdgeState::kFree) live.push_back(e);
       else rest.push_back(e);
     }
-    run_parallel(live.size(), [&](std::size_t k) { compute_edge(live[k], checked[k]); });
-    for (std::size_t k = 0; k < live.size(); ++k) apply_edge(live[k], &checked[k], st);
-    constexpr std::size_t kChunk = 16;  // ~5 ms of checks: the deadline overruns by little
-    std::size_t done = 0;
-    for (; done < rest.size() && (done == 0 || Clock::now() < deadline); done += kChunk) {
-      const std::size_t n = std::min(kChunk, rest.size() - done);
-      run_parallel(n, [&](std::size_t k) { compute_edge(rest[done + k], checked[k]); });
-      for (std::size_t k = 0; k < n; ++k) apply_edge(rest[done + k], &checked[k], st);
+    const std::size_t free_done = check_until(live, deadline, st);
+    for (std::size_t k = free_done; k < live.size(); ++k) {
+      auto& ed = edges[live[k]];
+      ++ed.epoch;  // its watches go stale; the check re-registers them
+      ed.state = EdgeState::kInactive;
+      ++st.edges_lost;
+      ++st.free_edges_untested;
     }
-    done = std::min(done, rest.size());
+    const std::size_t done = free_done < live.size() ? 0 : check_until(rest, deadline, st);
+    deferred.insert(deferred.end(), live.begin() + static_cast<std::ptrdiff_t>(free_done), live.end());
     deferred.insert(deferred.end(), rest.begin() + static_cast<std::ptrdiff_t>(done), rest.end());
     st.edges_deferred = rest.size() - done;
+  }
+
+  // Checks edges[queue[0..]] in chunks until the deadline (at least one chunk); returns how many.
+  std::size_t check_until(const std::vector<std::uint32_t>& queue, Clock::time_point deadline, UpdateStats& st) {
+    constexpr std::size_t kChunk = 16;  // ~5 ms of checks: the deadline overruns by little
+    std::size_t done = 0;
+    for (; done < queue.size() && (done == 0 || Clock::now() < deadline); done += kChunk) {
+      const std::size_t n = std::min(kChunk, queue.size() - done);
+      run_parallel(n, [&](std::size_t k) { compute_edge(queue[done + k], checked[k]); });
+      for (std::size_t k = 0; k < n; ++k) apply_edge(queue[done + k], &checked[k], st);
+    }
+    return std::min(done, queue.size());
   }
 
   // Moves the deferred edges not queued yet this round to the end of `edge_queue`.
@@ -649,6 +661,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
       sq.push_back(id);
     }
   }
+  st.triage_s = std::chrono::duration<double>(Clock::now() - t0).count();
   m.process(sq, eq, st, deadline, true);  // (the demoted edges are among its deferred)
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -75,6 +75,7 @@ struct UpdateStats {
   std::size_t nodes_added = 0, nodes_lost = 0, samples_dropped = 0;
   std::size_t edges_freed = 0, edges_lost = 0;
   double seconds = 0.0;
+  double triage_s = 0.0;              ///< of `seconds`, before the checks: the watch lists fired and the suspects tested
 };
 
 enum class QueryFailure : std::uint8_t {
