@@ -123,12 +123,13 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     const auto stats = roadmap_.update(change);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     status_.record("roadmap_update", seconds);
-    log->info("map {}: roadmap updated in {:.1f} ms (map checker {:.1f} ms, triage {:.1f} ms; {} nodes added, {} lost, "
-              "{} samples dropped; {} samples, {} edges checked, {} deferred, {} edge self-collision checks, {} free items "
-              "suspect, {} free edges of them left untested)",
-              replica_.version(), 1e3 * seconds, 1e3 * (seconds - stats.seconds), 1e3 * stats.triage_s, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
-              stats.samples_checked, stats.edges_checked, stats.edges_deferred, stats.self_checked,
-              stats.free_items_suspect, stats.free_edges_untested);
+    log->info("map {}: roadmap updated in {:.1f} ms (map checker {:.1f} ms, triage {:.1f} ms over {} of {} watches; "
+              "{} nodes added, {} lost, {} samples dropped; {} samples, {} edges checked ({} free) in {:.1f} ms, {} deferred, {} edge "
+              "self-collision checks, {} free items suspect, {} free edges of them left untested)",
+              replica_.version(), 1e3 * seconds, 1e3 * (seconds - stats.seconds), 1e3 * stats.triage_s,
+              stats.watches_scanned, stats.watches, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
+              stats.samples_checked, stats.edges_checked, stats.free_edges_checked, 1e3 * stats.edge_checks_s,
+              stats.edges_deferred, stats.self_checked, stats.free_items_suspect, stats.free_edges_untested);
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {
     log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
               message.base_version());
@@ -220,8 +221,8 @@ void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan&
   if (plan.exploration || deferred > 0) {
     logging::get("motion")->info(
         "request {}: while the arm moves ({:.2f} s): roadmap densified in {:.3f} s, {} of {} deferred edges checked in "
-        "{:.3f} s", request_id, motion_s, std::chrono::duration<double>(densified - start).count(),
-        stats.edges_checked, deferred, stats.seconds);
+        "{:.3f} s; {} watches", request_id, motion_s, std::chrono::duration<double>(densified - start).count(),
+        stats.edges_checked, deferred, stats.seconds, stats.watches);
   }
 }
 

@@ -3,6 +3,8 @@
 // far fewer items than a rebuild, and every query path is free.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <limits>
 #include <random>
 
 #include "fake_world.hpp"
@@ -130,9 +132,14 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
     world.set(reveal_ball(world, {20, 32, 32}, 8));
     RoadmapSettings budgeted = small_settings(seed);
     budgeted.update_budget_s = budget;
+    budgeted.watch_compaction_slack = 0;  // every work_deferred() compacts the brick index
     Roadmap inc(world, kLower, kUpper, budgeted);
     inc.initialize();
-    std::size_t deferred = 0, untested = 0;
+    RoadmapSettings never_compacted = budgeted;
+    never_compacted.watch_compaction_slack = std::numeric_limits<std::size_t>::max() / 4;
+    Roadmap lazy(world, kLower, kUpper, never_compacted);
+    lazy.initialize();
+    std::size_t deferred = 0, untested = 0, compacted_away = 0;
     for (int step = 0; step < 8; ++step) {
       std::uniform_int_distribution<int> pos(6, 57);
       auto changes = reveal_ball(world, {pos(rng), pos(rng), pos(rng)}, 12);
@@ -142,7 +149,9 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
           if (world.cells[i] == Cell::kFree) changes.emplace_back(i, Cell::kOccupied);
         }
       }
-      const UpdateStats st = inc.update(world.set(changes));
+      const BrickChange change = world.set(changes);
+      const UpdateStats st = inc.update(change);
+      lazy.update(change);
       deferred += st.edges_deferred;
       untested += st.free_edges_untested;
       Roadmap fresh(world, kLower, kUpper, small_settings(seed));
@@ -154,12 +163,20 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
           ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
         }
       if (step % 2 == 1) {  // the arm moved: the backlog is worked off
-        inc.work_deferred();
+        const UpdateStats worked = inc.work_deferred();
         EXPECT_EQ(inc.deferred_edges(), 0u);
+        EXPECT_EQ(worked.watches, inc.stats().watches);
+        lazy.work_deferred();
+        expect_same_usable(lazy, fresh);
+        ASSERT_LE(inc.stats().watches, lazy.stats().watches);
+        compacted_away += lazy.stats().watches - inc.stats().watches;
         expect_same_usable(inc, fresh);
         if (HasFatalFailure()) return;
       }
     }
+    // The compacted index never held more entries and answered the same (expect_same_usable
+    // above); whether stale entries arise at all depends on the seed (3 of 5 here).
+    std::printf("seed %u, budget %g s: %zu stale watch entries compacted away\n", seed, budget, compacted_away);
     if (budget > 1e-6) continue;
     EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
     EXPECT_GT(untested, 0u) << "no free edge near a lost voxel was left untested: that path was not tested";

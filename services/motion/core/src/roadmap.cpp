@@ -161,6 +161,7 @@ struct Roadmap::Impl {
   std::vector<EdgeData> edges;
   std::vector<std::vector<Watch>> watchers;  // per brick
   std::size_t watch_count = 0;
+  std::size_t watches_live = 0;  // entries left by the last compact_watches_if_grown()
 
   mutable Joints scratch;
   ompl::NearestNeighborsGNAT<std::uint32_t> nn;
@@ -206,6 +207,32 @@ struct Roadmap::Impl {
   }
 
   const Joints& point(std::uint32_t id) const { return id == kQueryId ? scratch : samples[id].q; }
+
+  // An entry no longer fires anything once its item was re-checked (a new epoch), blocked,
+  // dropped or made inactive.
+  bool watch_stale(const Watch& w) const {
+    const std::uint32_t id = w.item & ~kEdgeBit;
+    if ((w.item & kEdgeBit) != 0) {
+      const auto& ed = edges[id];
+      return ed.epoch != w.epoch || ed.state == EdgeState::kBlocked || ed.state == EdgeState::kInactive;
+    }
+    const auto& s = samples[id];
+    return s.epoch != w.epoch || s.state == SampleState::kDropped;
+  }
+
+  // Stale entries are dropped when their brick changes, so they pile up in bricks that never do:
+  // 260 million entries (2 GB) after 70 s of a bunny run. Dropping them all once the count has
+  // doubled since the last pass keeps the lists at about twice what is live, at O(1) per entry.
+  void compact_watches_if_grown() {
+    if (watch_count <= 2 * watches_live + settings.watch_compaction_slack) return;
+    std::size_t kept = 0;
+    for (auto& list : watchers) {
+      std::erase_if(list, [&](const Watch& w) { return watch_stale(w); });
+      if (list.capacity() > 2 * list.size() + 16) list.shrink_to_fit();
+      kept += list.size();
+    }
+    watch_count = watches_live = kept;
+  }
 
   void watch(std::uint32_t item, std::uint32_t epoch, std::vector<BrickId>& bricks) {
     std::sort(bricks.begin(), bricks.end());
@@ -384,7 +411,9 @@ struct Roadmap::Impl {
       else if (edges[e].state == EdgeState::kFree) live.push_back(e);
       else rest.push_back(e);
     }
+    const auto checks_start = Clock::now();
     const std::size_t free_done = check_until(live, deadline, st);
+    st.free_edges_checked += free_done;
     for (std::size_t k = free_done; k < live.size(); ++k) {
       auto& ed = edges[live[k]];
       ++ed.epoch;  // its watches go stale; the check re-registers them
@@ -393,6 +422,7 @@ struct Roadmap::Impl {
       ++st.free_edges_untested;
     }
     const std::size_t done = free_done < live.size() ? 0 : check_until(rest, deadline, st);
+    st.edge_checks_s += std::chrono::duration<double>(Clock::now() - checks_start).count();
     deferred.insert(deferred.end(), live.begin() + static_cast<std::ptrdiff_t>(free_done), live.end());
     deferred.insert(deferred.end(), rest.begin() + static_cast<std::ptrdiff_t>(done), rest.end());
     st.edges_deferred = rest.size() - done;
@@ -553,14 +583,15 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   auto scan = [&](BrickId b, bool lost_free) {
     if (b >= m.watchers.size()) return;
     auto& list = m.watchers[b];
+    st.watches_scanned += list.size();
     std::size_t keep = 0;
     for (const Watch& w : list) {
       const bool is_edge = (w.item & kEdgeBit) != 0;
       const std::uint32_t id = w.item & ~kEdgeBit;
-      bool stale, fire;
+      const bool stale = m.watch_stale(w);
+      bool fire;
       if (is_edge) {
         const auto& ed = m.edges[id];
-        stale = ed.epoch != w.epoch || ed.state == EdgeState::kBlocked || ed.state == EdgeState::kInactive;
         if (!stale && lost_free && ed.state == EdgeState::kFree) {
           suspects.emplace_back(w.item, b);  // tested below; the entry stays
           list[keep++] = w;
@@ -573,7 +604,6 @@ UpdateStats Roadmap::update(const BrickChange& change) {
         }
       } else {
         const auto& s = m.samples[id];
-        stale = s.epoch != w.epoch || s.state == SampleState::kDropped;
         if (!stale && lost_free && s.state == SampleState::kNode) {
           suspects.emplace_back(w.item, b);
           list[keep++] = w;
@@ -663,6 +693,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   }
   st.triage_s = std::chrono::duration<double>(Clock::now() - t0).count();
   m.process(sq, eq, st, deadline, true);  // (the demoted edges are among its deferred)
+  st.watches = m.watch_count;
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
@@ -672,11 +703,16 @@ UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
   auto& m = *impl_;
   const auto t0 = Clock::now();
   UpdateStats st;
-  if (m.deferred.empty()) return st;
+  m.compact_watches_if_grown();  // off the critical path too (the arm is moving)
+  if (m.deferred.empty()) {
+    st.watches = m.watch_count;
+    return st;
+  }
   if (m.worker) m.worker->pause(true);
   m.begin_round();
   std::vector<std::uint32_t> sq, eq;
   m.process(sq, eq, st, deadline, true);  // (absorbs the background self-checks first)
+  st.watches = m.watch_count;
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;

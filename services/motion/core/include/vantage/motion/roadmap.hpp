@@ -32,13 +32,15 @@ struct RoadmapSettings {
   /// Threads for the re-check loop of update/rebuild/add_samples (1 or 2): with 2 and a concurrent
   /// checker the checks of one round run on two threads and are applied in queue order.
   std::size_t threads = 2;
-  /// Time an update() may spend on edges that are not free (0: no limit). Those it has no time
-  /// for keep their state (waiting or inactive: a query never uses them) and are checked by
-  /// work_deferred() or the next update. Free items near voxels a change
-  /// took from free space are tested against those voxels for half the budget; free edges left
-  /// untested then become inactive and wait with the deferred; those the change touches are
-  /// always checked.
+  /// Time an update() may spend on edge checks (0: no limit). Free edges the change touched are
+  /// checked first; those it has no time for become inactive, the others keep their state
+  /// (waiting or inactive: a query never uses them), and all are checked by work_deferred() or
+  /// the next update. Free items near voxels a change took from free space are tested against
+  /// those voxels for half the budget; free edges left untested then become inactive too.
   double update_budget_s = 0.0;
+  /// work_deferred() drops the brick index's stale entries once there are more than twice the
+  /// live ones of its last pass plus this many.
+  std::size_t watch_compaction_slack = std::size_t{1} << 20;
 };
 
 enum class SampleState : std::uint8_t { kNode, kWaiting, kDropped };
@@ -76,6 +78,10 @@ struct UpdateStats {
   std::size_t edges_freed = 0, edges_lost = 0;
   double seconds = 0.0;
   double triage_s = 0.0;              ///< of `seconds`, before the checks: the watch lists fired and the suspects tested
+  std::size_t watches_scanned = 0;    ///< watch-list entries of the changed bricks read by the triage
+  std::size_t watches = 0;            ///< watch-list entries held after the update
+  double edge_checks_s = 0.0;         ///< of `seconds`, the edge checks (free edges first, then the rest)
+  std::size_t free_edges_checked = 0; ///< of edges_checked, free edges the change touched
 };
 
 enum class QueryFailure : std::uint8_t {
