@@ -414,18 +414,22 @@ struct Roadmap::Impl {
     const auto checks_start = Clock::now();
     const std::size_t free_done = check_until(live, deadline, st);
     st.free_edges_checked += free_done;
-    for (std::size_t k = free_done; k < live.size(); ++k) {
-      auto& ed = edges[live[k]];
-      ++ed.epoch;  // its watches go stale; the check re-registers them
-      ed.state = EdgeState::kInactive;
-      ++st.edges_lost;
-      ++st.free_edges_untested;
-    }
+    for (std::size_t k = free_done; k < live.size(); ++k) demote_untested(live[k], st);
     const std::size_t done = free_done < live.size() ? 0 : check_until(rest, deadline, st);
     st.edge_checks_s += std::chrono::duration<double>(Clock::now() - checks_start).count();
-    deferred.insert(deferred.end(), live.begin() + static_cast<std::ptrdiff_t>(free_done), live.end());
     deferred.insert(deferred.end(), rest.begin() + static_cast<std::ptrdiff_t>(done), rest.end());
     st.edges_deferred = rest.size() - done;
+  }
+
+  // A free edge there was no time to check: not free until checked (a new epoch makes its watches
+  // stale; the check re-registers them). It waits with the deferred.
+  void demote_untested(std::uint32_t e, UpdateStats& st) {
+    auto& ed = edges[e];
+    ++ed.epoch;
+    ed.state = EdgeState::kInactive;
+    ++st.edges_lost;
+    ++st.free_edges_untested;
+    deferred.push_back(e);
   }
 
   // Checks edges[queue[0..]] in chunks until the deadline (at least one chunk); returns how many.
@@ -674,13 +678,7 @@ UpdateStats Roadmap::update(const BrickChange& change) {
     const std::uint32_t item = suspects[ranges[k].first].first;
     const std::uint32_t id = item & ~kEdgeBit;
     if ((item & kEdgeBit) != 0 && fire[k] == kNotTested && m.edge_stamp[id] != m.stamp) {
-      // Not free until checked (a new epoch makes its watches stale): it waits with the deferred.
-      auto& ed = m.edges[id];
-      ++ed.epoch;
-      ed.state = EdgeState::kInactive;
-      ++st.edges_lost;
-      ++st.free_edges_untested;
-      m.deferred.push_back(id);
+      m.demote_untested(id, st);
     } else if ((item & kEdgeBit) != 0) {
       if (m.edge_stamp[id] != m.stamp) {
         m.edge_stamp[id] = m.stamp;
@@ -704,16 +702,14 @@ UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
   const auto t0 = Clock::now();
   UpdateStats st;
   m.compact_watches_if_grown();  // off the critical path too (the arm is moving)
-  if (m.deferred.empty()) {
-    st.watches = m.watch_count;
-    return st;
+  if (!m.deferred.empty()) {
+    if (m.worker) m.worker->pause(true);
+    m.begin_round();
+    std::vector<std::uint32_t> sq, eq;
+    m.process(sq, eq, st, deadline, true);  // (absorbs the background self-checks first)
+    if (m.worker) m.worker->pause(false);
   }
-  if (m.worker) m.worker->pause(true);
-  m.begin_round();
-  std::vector<std::uint32_t> sq, eq;
-  m.process(sq, eq, st, deadline, true);  // (absorbs the background self-checks first)
   st.watches = m.watch_count;
-  if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return st;
 }
