@@ -1,5 +1,8 @@
 #include "vantage/sensor_model/range_image.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include <fmt/format.h>
 
 namespace vantage::sensor_model {
@@ -40,6 +43,16 @@ Eigen::Vector3d ray_direction(const SensorSpec& spec, int u, int v) {
 bool in_cone(const SensorSpec& spec, int u, int v) {
   const auto [ax, ay] = pixel_angles(spec, u, v);
   return std::hypot(ax, ay) <= 0.5 * spec.fov_rad;
+}
+
+std::optional<int> pixel_towards(const SensorSpec& spec, const Eigen::Vector3d& d_sensor) {
+  const double t = std::acos(std::clamp(d_sensor.z(), -1.0, 1.0));
+  if (t > 0.5 * spec.fov_rad) return std::nullopt;
+  const double s = t > 1e-12 ? t / std::sin(t) : 1.0;  // (ax, ay) = t * (x, y) / sin t
+  const int u = static_cast<int>(std::floor((s * d_sensor.x() / spec.fov_rad + 0.5) * spec.width));
+  const int v = static_cast<int>(std::floor((s * d_sensor.y() / spec.fov_rad + 0.5) * spec.height));
+  if (u < 0 || u >= spec.width || v < 0 || v >= spec.height || !in_cone(spec, u, v)) return std::nullopt;
+  return v * spec.width + u;
 }
 
 RayTable::RayTable(const SensorSpec& spec) : spec_(spec) {

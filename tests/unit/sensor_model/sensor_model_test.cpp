@@ -28,6 +28,26 @@ TEST(SensorModel, RaysAreUnitAndInsideTheConeExactlyWhenFlagged) {
   EXPECT_EQ(static_cast<int>(rays.cone_pixels().size()), inside);
 }
 
+TEST(SensorModel, PixelTowardsInvertsRayDirection) {
+  vs::SensorSpec spec;
+  spec.width = 96;
+  spec.height = 64;  // not square: u and v must not be swapped
+  int inside = 0;
+  for (int v = 0; v < spec.height; ++v)
+    for (int u = 0; u < spec.width; ++u) {
+      const auto pixel = vs::pixel_towards(spec, vs::ray_direction(spec, u, v));
+      if (!vs::in_cone(spec, u, v)) {
+        EXPECT_FALSE(pixel.has_value()) << u << " " << v;
+        continue;
+      }
+      ++inside;
+      ASSERT_TRUE(pixel.has_value()) << u << " " << v;
+      EXPECT_EQ(*pixel, v * spec.width + u);
+    }
+  EXPECT_GT(inside, 1000);
+  EXPECT_FALSE(vs::pixel_towards(spec, -Eigen::Vector3d::UnitZ()).has_value());  // behind the sensor
+}
+
 TEST(SensorModel, EquidistantModelAngleGrowsLinearlyFromTheAxis) {
   vs::SensorSpec spec;
   spec.width = 5;

@@ -159,8 +159,8 @@ std::size_t TargetSet::prune_resolved(const map::OccupancyMap& map) {
   return removed;
 }
 
-void TargetSet::weigh_evidence(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
-                               const geometry::Pose& T_world_sensor, ExtractionStats& st) {
+void TargetSet::weigh_evidence(const sensor_model::RangeImage& image, const geometry::Pose& T_world_sensor,
+                               ExtractionStats& st) {
   const auto& spec = image.spec;
   const Eigen::Vector3d origin = T_world_sensor.translation();
   const Eigen::Matrix3d R_sensor_world = T_world_sensor.linear().transpose();
@@ -171,16 +171,10 @@ void TargetSet::weigh_evidence(const sensor_model::RangeImage& image, const sens
     const Eigen::Vector3d v = origin - t.position_m;
     const double dist = v.norm();
     if (!(dist >= spec.min_range_m && dist <= spec.max_range_m) || v.dot(t.normal) < cos_breakdown * dist) return false;
-    // the pixel whose ray passes nearest the target (inverse of sensor_model::ray_direction)
-    const Eigen::Vector3d d = R_sensor_world * (-v / dist);
-    const double angle = std::acos(std::clamp(d.z(), -1.0, 1.0));
-    if (angle > 0.5 * spec.fov_rad) return false;
-    const double s = angle > 1e-12 ? angle / std::sin(angle) : 1.0;
-    const int u = static_cast<int>(std::floor((s * d.x() / spec.fov_rad + 0.5) * spec.width));
-    const int w = static_cast<int>(std::floor((s * d.y() / spec.fov_rad + 0.5) * spec.height));
-    if (u < 0 || u >= spec.width || w < 0 || w >= spec.height || !rays.in_cone(w * spec.width + u)) return false;
+    const auto pixel = sensor_model::pixel_towards(spec, R_sensor_world * (-v / dist));  // nearest the target
+    if (!pixel) return false;
     ++st.in_view;
-    const double r = image.at(u, w);
+    const double r = image.ranges_m[static_cast<std::size_t>(*pixel)];
     const double tolerance = std::max(settings_.seen_radius_m, 3.0 * spec.noise_sigma_m(dist));
     if (std::isfinite(r) && r >= dist - tolerance) {
       ++st.seen_through;  // returned at or beyond it: the space at the target has been seen
@@ -210,7 +204,7 @@ Expected<ExtractionStats> TargetSet::add_scan(const sensor_model::RangeImage& im
       hits.push_back((T_world_sensor * (rays.dir(i).cast<double>() * static_cast<double>(r))).cast<float>());
   }
   st.removed_seen = remove_seen(hits);
-  weigh_evidence(image, rays, T_world_sensor, st);
+  weigh_evidence(image, T_world_sensor, st);
   for (Target& t : *fresh) {
     auto& n = cells_[cell_key(t.position_m, t.kind)];
     if (n > 0) {

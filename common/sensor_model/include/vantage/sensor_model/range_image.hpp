@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -47,6 +48,9 @@ struct PixelAngles {
 PixelAngles pixel_angles(const SensorSpec& spec, int u, int v);
 Eigen::Vector3d ray_direction(const SensorSpec& spec, int u, int v);
 bool in_cone(const SensorSpec& spec, int u, int v);
+/// The inverse: the index v * width + u of the pixel whose ray is nearest the unit direction
+/// `d_sensor` (sensor frame), or nullopt when that pixel lies outside the cone.
+std::optional<int> pixel_towards(const SensorSpec& spec, const Eigen::Vector3d& d_sensor);
 
 /// Unit ray directions of every pixel, precomputed once per sensor.
 class RayTable {

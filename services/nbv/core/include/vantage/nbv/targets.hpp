@@ -92,8 +92,8 @@ class TargetSet {
   /// search's occlusion clearance ignores) or no return -> one miss, and removed at max_misses
   /// (views that keep promising it never deliver it). A farther occluder is new geometry the map
   /// now holds: no miss.
-  void weigh_evidence(const sensor_model::RangeImage& image, const sensor_model::RayTable& rays,
-                      const geometry::Pose& T_world_sensor, ExtractionStats& stats);
+  void weigh_evidence(const sensor_model::RangeImage& image, const geometry::Pose& T_world_sensor,
+                      ExtractionStats& stats);
   /// Removes targets with no unknown voxel left in their 3x3x3 voxel neighbourhood: the space they
   /// stand for has been observed (free or occupied). Returns how many.
   std::size_t prune_resolved(const map::OccupancyMap& map);
