@@ -89,11 +89,10 @@ int main(int argc, char** argv) {
     std::printf("underside coverage  %.2f %% (%d %spoints facing down: seen only from below)\n", 100.0 * r.underside_coverage,
                 r.underside_points, settings.compute_scannable ? "scannable " : "");
     if (!missed_path.empty()) {
-      const std::vector<std::uint8_t> covered = evaluator::covered_mask(ev.ground_truth().points, *cloud, settings.coverage_radius_m);
       std::vector<Eigen::Vector3f> missed;
-      for (std::size_t i = 0; i < covered.size(); ++i) {
+      for (std::size_t i = 0; i < r.covered.size(); ++i) {
         const bool scannable = !settings.compute_scannable || ev.scannable()[i];
-        if (scannable && !covered[i]) missed.push_back(ev.ground_truth().points[i]);
+        if (scannable && !r.covered[i]) missed.push_back(ev.ground_truth().points[i]);
       }
       if (auto ok = scene::write_ply(missed_path, missed); !ok) {
         std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());

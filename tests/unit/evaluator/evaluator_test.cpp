@@ -1,6 +1,7 @@
 // The evaluator against ground truth: samples on the mesh, exact distances, known coverages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -225,6 +226,10 @@ TEST(Evaluator, BunnySceneReport) {
   const Report h = ev.evaluate(half);
   EXPECT_GT(h.coverage, 0.3);
   EXPECT_LT(h.coverage, 0.7);
+  // the report's per-point mask is the one the coverage counts (what --write-missed writes)
+  ASSERT_EQ(h.covered.size(), ev.ground_truth().points.size());
+  EXPECT_EQ(h.covered, covered_mask(ev.ground_truth().points, half, settings.coverage_radius_m));
+  EXPECT_EQ(static_cast<double>(std::count(h.covered.begin(), h.covered.end(), 1)) / h.covered.size(), h.coverage);
   const Report empty = ev.evaluate({});
   EXPECT_EQ(empty.coverage, 0.0);
   EXPECT_EQ(empty.accuracy.count, 0u);

@@ -373,7 +373,8 @@ Report Evaluator::evaluate(std::span<const Eigen::Vector3f> cloud) const {
   Report r;
   r.cloud_points = cloud.size();
   r.ground_truth_points = static_cast<int>(samples_.points.size());
-  const auto covered = covered_mask(samples_.points, cloud, settings_.coverage_radius_m);
+  r.covered = covered_mask(samples_.points, cloud, settings_.coverage_radius_m);
+  const auto& covered = r.covered;
   int n_cov = 0, n_scan = 0, n_scan_cov = 0, n_under = 0, n_under_cov = 0;
   for (std::size_t i = 0; i < covered.size(); ++i) {
     n_cov += covered[i];

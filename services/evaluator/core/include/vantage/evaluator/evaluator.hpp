@@ -128,6 +128,7 @@ struct Report {
   int underside_points = 0;
   double underside_coverage = 0.0;   ///< covered / underside_points
   Accuracy accuracy;
+  std::vector<std::uint8_t> covered; ///< per ground-truth point: a cloud point within the radius
 };
 
 /// Samples the ground truth once, then scores any number of clouds.
