@@ -139,6 +139,18 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   ASSERT_FALSE(g->candidates.empty());
   for (std::size_t i = 1; i < g->candidates.size(); ++i) EXPECT_LE(g->candidates[i].score, g->candidates[i - 1].score);
   EXPECT_GT(g->candidates.front().score, 0.0);
+  // its samples are scored on the search's threads: one thread and four give the same answer
+  PlannerSettings one = settings(Method::kInformationGain), four = one;
+  one.search.threads = 1;
+  four.search.threads = 4;
+  auto g1 = NbvPlanner(center(), spec, one).plan(in);
+  auto g4 = NbvPlanner(center(), spec, four).plan(in);
+  ASSERT_TRUE(g1.has_value() && g4.has_value());
+  ASSERT_EQ(g1->candidates.size(), g4->candidates.size());
+  for (std::size_t i = 0; i < g1->candidates.size(); ++i) {
+    EXPECT_EQ(g1->candidates[i].viewpoint, g4->candidates[i].viewpoint);
+    EXPECT_EQ(g1->candidates[i].score, g4->candidates[i].score);
+  }
   // the baselines report the paper's score too (targets seen), for side-by-side comparison;
   // none can beat the paper's best view
   PlannerSettings ps = settings(Method::kTargetCones);

@@ -6,6 +6,7 @@
 #include <string>
 #include <tuple>
 
+#include "vantage/core/parallel.hpp"
 #include "vantage/map/occupancy_map.hpp"
 
 namespace vantage::nbv {
@@ -219,9 +220,13 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
   if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
+  const auto to = Clock::now();
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
+  result.overlap_ms = ms_since(to);
   map::VisibilityOptions vo;
   vo.ray_stride = std::max(1, settings_.baseline.ray_stride);
+  // Draw every sample first (one generator, so the set does not depend on the thread count), then
+  // score them on the search's threads: the ray casts are most of this method's time.
   std::vector<ViewCandidate> scored;
   for (int i = 0; i < settings_.baseline.sample_count; ++i) {
     const std::uint32_t pos = enabled[rng() % enabled.size()];
@@ -230,12 +235,17 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
     ViewCandidate c = make_candidate(*space_, views[rng() % views.size()]);
     // a viewpoint inside an obstacle or unknown space is not a view (it could not be reached)
     if (input.map->at(c.position_m) == map::Occupancy::kOccupied) continue;
-    c.score = static_cast<double>(input.map->count_unknown_visible(c.T_world_sensor, *rays_, vo));
     scored.push_back(c);
   }
+  const auto ts = Clock::now();
+  parallel_for(thread_count(settings_.search.threads), scored.size(), [&](int, std::size_t i) {
+    scored[i].score = static_cast<double>(input.map->count_unknown_visible(scored[i].T_world_sensor, *rays_, vo));
+  });
+  result.scoring_ms = ms_since(ts);
   std::sort(scored.begin(), scored.end(), [](const ViewCandidate& a, const ViewCandidate& b) {
     return a.score != b.score ? a.score > b.score : a.viewpoint < b.viewpoint;
   });
+  const auto tf = Clock::now();
   for (ViewCandidate& c : scored) {
     if (static_cast<int>(result.candidates.size()) >= settings_.selection.top_k) break;
     if (!input.model_points.empty()) {
@@ -249,6 +259,7 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
     }
     result.candidates.push_back(c);
   }
+  result.overlap_ms += ms_since(tf);
   count_targets(input, result.candidates, result);
   return result;
 }

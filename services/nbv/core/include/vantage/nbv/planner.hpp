@@ -69,6 +69,8 @@ struct PlanResult {
   SelectionStats selection;
   double normals_ms = 0.0;
   double grid_ms = 0.0;                    ///< occlusion grid rebuild (0 when cached)
+  double scoring_ms = 0.0;                 ///< information gain: the samples' ray casts
+  double overlap_ms = 0.0;                 ///< overlap: the evaluator's depth buffers and fractions
   double total_ms = 0.0;
 };
 
