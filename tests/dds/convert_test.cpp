@@ -171,7 +171,8 @@ TEST(Enums, KnownValuesOnly) {
   EXPECT_FALSE(is_known(static_cast<msg::GoalFailure>(6)));
   EXPECT_FALSE(is_known(static_cast<msg::RegistrationStatus>(6)));
   EXPECT_FALSE(is_known(static_cast<msg::MapEncoding>(1)));
-  EXPECT_FALSE(is_known(static_cast<msg::PlanMode>(2)));
+  EXPECT_TRUE(is_known(msg::kPlanExploreForViews));
+  EXPECT_FALSE(is_known(static_cast<msg::PlanMode>(3)));
   EXPECT_FALSE(is_known(static_cast<msg::ViewPlanMethod>(4)));
   EXPECT_EQ(to_string(msg::kPlanAllGoalsInCollision), "all_goals_in_collision");
 }
@@ -210,6 +211,12 @@ TEST(PlanMessages, RequestAndResultChecks) {
   r.goals()[1] = g;
   r.mode(static_cast<msg::PlanMode>(9));
   EXPECT_NE(validate(r).error().message.find("mode = 9"), std::string::npos);
+  r.mode(msg::kPlanExploreForViews);
+  EXPECT_TRUE(validate(r));
+  const auto goals = r.goals();
+  r.goals().clear();
+  EXPECT_NE(validate(r).error().message.find("mode explore_for_views with no goals"), std::string::npos);
+  r.goals(goals);
   r.mode(msg::kPlanExplore);
   r.time_budget_s(0.0);
   EXPECT_NE(validate(r).error().message.find("time_budget_s = 0 must be > 0"), std::string::npos);

@@ -131,7 +131,9 @@ bool is_known(msg::ViewPlanMethod value) {
 bool is_known(msg::ViewPlanStatus value) { return !to_string(value).empty(); }
 bool is_known(msg::PlanStatus value) { return !to_string(value).empty(); }
 
-bool is_known(msg::PlanMode value) { return value == msg::kPlanToViews || value == msg::kPlanExplore; }
+bool is_known(msg::PlanMode value) {
+  return value == msg::kPlanToViews || value == msg::kPlanExplore || value == msg::kPlanExploreForViews;
+}
 
 bool is_known(msg::GoalFailure value) {
   switch (value) {
@@ -389,6 +391,7 @@ Expected<void> validate(const msg::PlanRequest& m) {
   if (auto ok = known("mode", m.mode()); !ok) return ok;
   if (auto ok = max_size("goals", m.goals(), msg::kMaxPlanGoals); !ok) return ok;
   if (m.mode() == msg::kPlanToViews && m.goals().empty()) return invalid("mode to_views with no goals");
+  if (m.mode() == msg::kPlanExploreForViews && m.goals().empty()) return invalid("mode explore_for_views with no goals");
   for (std::size_t i = 0; i < m.goals().size(); ++i) {
     if (auto ok = in(fmt::format("goals[{}].T_world_sensor", i), validate(m.goals()[i].T_world_sensor())); !ok) return ok;
   }

@@ -279,15 +279,16 @@ Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, d
 
 Expected<MotionPlan> DdsPipeline::plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                                 std::uint64_t map_version, Seconds timeout) {
-  return plan(start, candidates, false, map_version, timeout);
+  return plan(start, candidates, std::nullopt, map_version, timeout);
 }
 
 Expected<MotionPlan> DdsPipeline::plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,
-                                                   std::uint64_t map_version, Seconds timeout) {
-  return plan(start, candidates, true, map_version, timeout);
+                                                   std::uint64_t map_version, Seconds timeout, ExploreWeights weights) {
+  return plan(start, candidates, weights, map_version, timeout);
 }
 
-Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<ViewCandidate>& candidates, bool explore,
+Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                                       std::optional<ExploreWeights> explore,
                                        std::uint64_t map_version, Seconds timeout) {
   auto& s = *state_;
   msg::PlanRequest request;
@@ -295,7 +296,9 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   request.header(dds::make_header(options_.run_id, 0, "world"));
   request.request_id(id);
   request.start_rad(start);
-  request.mode(explore ? msg::kPlanExplore : msg::kPlanToViews);
+  request.mode(!explore                                 ? msg::kPlanToViews
+               : *explore == ExploreWeights::kViewsOnly ? msg::kPlanExploreForViews
+                                                         : msg::kPlanExplore);
   for (std::size_t i = 0; i < candidates.size() && i < msg::kMaxPlanGoals; ++i) {
     msg::PlanGoal goal;
     goal.T_world_sensor(dds::to_msg(candidates[i].T_world_sensor));

@@ -37,7 +37,7 @@ class DdsPipeline : public Pipeline {
   Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                      std::uint64_t map_version, Seconds timeout) override;
   Expected<MotionPlan> plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,
-                                        std::uint64_t map_version, Seconds timeout) override;
+                                        std::uint64_t map_version, Seconds timeout, ExploreWeights weights) override;
   Expected<MotionOutcome> execute(const Trajectory& trajectory, Seconds timeout) override;
   bool stop_requested() const override;
 
@@ -47,7 +47,9 @@ class DdsPipeline : public Pipeline {
 
  private:
   struct State;
-  Expected<MotionPlan> plan(const Joints& start, const std::vector<ViewCandidate>& candidates, bool explore,
+  /// `explore` empty: plan to the candidates.
+  Expected<MotionPlan> plan(const Joints& start, const std::vector<ViewCandidate>& candidates,
+                            std::optional<ExploreWeights> explore,
                             std::uint64_t map_version, Seconds timeout);
   /// Takes every pending sample of every reader into the state.
   void pump();

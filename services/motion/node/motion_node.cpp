@@ -156,8 +156,8 @@ void MotionNode::on_snapshot(msg::MapSnapshot&& message) {
 }
 
 void MotionNode::on_request(msg::PlanRequest&& request) {
-  if (request.mode() == msg::kPlanToViews && request.goals().empty()) {
-    reply_status(request, msg::kPlanBadRequest, "mode to_views with no goals");
+  if (request.mode() != msg::kPlanExplore && request.goals().empty()) {
+    reply_status(request, msg::kPlanBadRequest, "a plan to views, or an exploration for them, with no goals");
     return;
   }
   // The budget is the planner's: a short one (what the iteration has left) must not give up on a
@@ -243,8 +243,13 @@ void MotionNode::answer(const msg::PlanRequest& request) {
   {
     auto timer = status_.time("plan");
     // The request's budget caps the planner's own (a second-choice request may get less).
-    plan = request.mode() == msg::kPlanExplore ? planner_.plan_exploration(start, goals, request.time_budget_s())
-                                                : planner_.plan_to_views(start, goals, request.time_budget_s());
+    switch (request.mode()) {
+      case msg::kPlanToViews: plan = planner_.plan_to_views(start, goals, request.time_budget_s()); break;
+      case msg::kPlanExplore: plan = planner_.plan_exploration(start, goals, request.time_budget_s()); break;
+      case msg::kPlanExploreForViews:
+        plan = planner_.plan_exploration(start, goals, request.time_budget_s(), motion::ExploreWeights::kViewsOnly);
+        break;
+    }
   }
   msg::PlanResult result;
   result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));

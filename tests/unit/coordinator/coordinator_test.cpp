@@ -24,6 +24,8 @@ class ScriptedPipeline : public Pipeline {
   std::vector<std::size_t> candidates_offered;  // per plan_to_views call
   std::vector<double> plan_budgets_s;           // per plan_to_views call
   std::vector<double> explore_budgets_s;        // per plan_exploration call
+  std::vector<std::size_t> explore_offered;     // per plan_exploration call: candidates given
+  std::vector<ExploreWeights> explore_weights;  // per plan_exploration call
   double registration_s = 0.0, nbv_s = 0.0;     // what each scan's registration and view plan report
   bool stop = false;
 
@@ -64,10 +66,12 @@ class ScriptedPipeline : public Pipeline {
     model_plans.pop_front();
     return p;
   }
-  Expected<MotionPlan> plan_exploration(const Joints&, const std::vector<ViewCandidate>&, std::uint64_t,
-                                        Seconds budget) override {
+  Expected<MotionPlan> plan_exploration(const Joints&, const std::vector<ViewCandidate>& c, std::uint64_t,
+                                        Seconds budget, ExploreWeights weights) override {
     ++explore_calls;
     explore_budgets_s.push_back(budget.count());
+    explore_offered.push_back(c.size());
+    explore_weights.push_back(weights);
     auto p = explore_plans.front();
     explore_plans.pop_front();
     return p;
@@ -135,6 +139,7 @@ TEST(Coordinator, ExploresWhenNoModellingViewIsReachable) {
   p.motions = {reached(), reached()};
   const RunRecord run = Coordinator(p, {}).run();
   EXPECT_EQ(p.explore_calls, 1);
+  EXPECT_EQ(p.explore_weights, (std::vector<ExploreWeights>{ExploreWeights::kViewsAndRoadmap}));
   EXPECT_EQ(run.exploration_views, 1);
   EXPECT_EQ(run.iterations[0].phase, Phase::kExploration);
   EXPECT_NE(run.iterations[0].note.find("goal component not connected"), std::string::npos);
@@ -346,6 +351,9 @@ TEST(Coordinator, ExploresTowardsBetterViewsWhenModellingStalls) {
     EXPECT_EQ(p.explore_calls, 2);
     EXPECT_EQ(run.exploration_views, 2);
     EXPECT_NE(run.iterations[3].note.find("modelling stalled"), std::string::npos) << run.iterations[3].note;
+    // towards the 7 views ahead of the reachable one, and only what holds them back
+    EXPECT_EQ(p.explore_offered, (std::vector<std::size_t>{7, 7}));
+    EXPECT_EQ(p.explore_weights, (std::vector<ExploreWeights>{ExploreWeights::kViewsOnly, ExploreWeights::kViewsOnly}));
   }
   {
     ScriptedPipeline p;  // the same stall; the first exploration finds nothing, then ranks 4

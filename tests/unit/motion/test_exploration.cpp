@@ -13,7 +13,8 @@ namespace vantage::motion::test {
 namespace {
 
 // Scans until a modelling view (two rings of 12 views `radius_m` from the ROI centre) opens up.
-void reaches_a_modelling_view(const std::string& scene, double radius_m, int max_scans) {
+void reaches_a_modelling_view(const std::string& scene, double radius_m, int max_scans,
+                              ExploreWeights weights = ExploreWeights::kViewsAndRoadmap) {
   RoadmapSettings rs;
   rs.sample_count = 2000;
   PlannerSettings ps;
@@ -60,9 +61,14 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
   ASSERT_GE(views.size(), hidden.size() / 2);
   ASSERT_NE(plan.status, PlanStatus::kOk) << "the views must start behind unknown space";
   const std::size_t nodes_after_first_scan = h.roadmap.stats().nodes;
+  if (weights == ExploreWeights::kViewsOnly) {
+    // without views nothing weighs: the roadmap's own unknown space does not count
+    EXPECT_EQ(h.planner.plan_exploration(q, {}, 0.0, weights).status, PlanStatus::kNothingToExplore);
+    EXPECT_EQ(h.planner.plan_exploration(q, {}, 0.0, ExploreWeights::kViewsAndRoadmap).status, PlanStatus::kOk);
+  }
   int scans = 0;
   for (; scans < max_scans; ++scans) {
-    const Plan e = h.planner.plan_exploration(q, views);
+    const Plan e = h.planner.plan_exploration(q, views, 0.0, weights);
     ASSERT_EQ(e.status, PlanStatus::kOk) << e.reason;
     const JointTrajectory t = time_parametrize(e.path, h.arm.limits());
     arm_sim::Trajectory traj;
@@ -95,6 +101,11 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
 
 TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
   reaches_a_modelling_view("bunny", 0.3, 8);  // measured 2 (11 before the views were ranked nearest-to-free first)
+}
+
+TEST(MotionExploration, ReachesAModellingViewExploringForTheViewsOnly) {
+  // what the coordinator asks for when modelling stalls short of better views
+  reaches_a_modelling_view("bunny", 0.3, 8, ExploreWeights::kViewsOnly);
 }
 
 TEST(MotionExploration, ChairReachesAModellingViewBehindUnknownSpace) {

@@ -265,9 +265,15 @@ RunRecord Coordinator::run() {
     if (reachable_is_poor && after_modelling && settings_.stall_views > 0) {
       const auto gain = best_estimate_gain(modelling_scans(run.iterations), settings_.stall_views);
       if (gain && *gain < settings_.stall_gain && (!budgeted || left_s() >= settings_.min_plan_budget_s)) {
+        // Only the better views, and only what holds them back: the roadmap's own unknown space
+        // drew these scans elsewhere (in a bunny run that ended at 93.8 %, 11 of them in a row
+        // looked away from the space that blocked the better views' goals).
+        const auto ahead = std::min<std::size_t>(static_cast<std::size_t>(plan->chosen_candidate), views->candidates.size());
+        const std::vector<ViewCandidate> better(views->candidates.begin(), views->candidates.begin() + ahead);
         auto explore = with_retries<MotionPlan>([&] {
-          return pipeline_.plan_exploration(current, views->candidates, scan->map_version,
-                                            Seconds(budgeted ? left_s() : settings_.plan_timeout_s));
+          return pipeline_.plan_exploration(current, better, scan->map_version,
+                                            Seconds(budgeted ? left_s() : settings_.plan_timeout_s),
+                                            ExploreWeights::kViewsOnly);
         });
         account(explore);
         if (explore && explore->status == PlanStatus::kOk) {
@@ -300,7 +306,10 @@ RunRecord Coordinator::run() {
           budgeted ? std::max(left_s(), settings_.min_plan_budget_s) : settings_.plan_timeout_s;
       const auto explore = [&](double budget_s) {
         auto p = with_retries<MotionPlan>(
-            [&] { return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(budget_s)); });
+            [&] {
+              return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(budget_s),
+                                                ExploreWeights::kViewsAndRoadmap);
+            });
         account(p);
         return p;
       };

@@ -687,7 +687,9 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   return done(plan);
 }
 
-Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s) {
+Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s,
+                                     ExploreWeights weights_for) {
+  const bool views_only = weights_for == ExploreWeights::kViewsOnly;
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const double budget = capped(settings_.explore_time_budget_s, budget_s);
@@ -746,7 +748,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     const Eigen::Vector3i key = spec.key_at(p.cast<double>());
     if (spec.contains(key)) weighted.emplace_back(spec.index(key), static_cast<float>(w * settings_.cspace_weight));
   };
-  for (std::size_t i = 0; i < roadmap_.sample_count(); ++i) {
+  for (std::size_t i = 0; !views_only && i < roadmap_.sample_count(); ++i) {
     if (roadmap_.sample_state(i) != SampleState::kWaiting) continue;
     // It opens up the edges it would get to nodes, more so into components the start cannot reach.
     double w = 1.0;
@@ -759,7 +761,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     }
     add_point(roadmap_.sample_blocker(i), w);
   }
-  for (std::size_t e = 0; e < roadmap_.edge_count(); ++e) {
+  for (std::size_t e = 0; !views_only && e < roadmap_.edge_count(); ++e) {
     if (roadmap_.edge_state(e) != EdgeState::kWaiting) continue;
     const auto [a, b] = roadmap_.edge_ends(e);
     const int ca = comp[a], cb = comp[b];
@@ -1015,7 +1017,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       if (link_spheres[i].frame < kinematics::ArmModel::kNumFrames - 1) occluders.push_back({sp[i].center_m, sp[i].radius_m});
     vis.occluders = occluders;
     const map::WeightedVisibility seen_from = checker_.map().weighted_unknown_visible(T, *rays_, vis, weights);
-    const double gain = seen_from.gain + settings_.unknown_voxel_weight * static_cast<double>(seen_from.unknown_seen);
+    const double gain =
+        seen_from.gain + (views_only ? 0.0 : settings_.unknown_voxel_weight * static_cast<double>(seen_from.unknown_seen));
     if (gain > 0.0) {
       score_slots[ci] = Scored{ci, gain, seen_from.weighted_seen};
       any_gain = true;
@@ -1075,8 +1078,10 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     return done(plan);
   }
   plan.status = PlanStatus::kNothingToExplore;
-  plan.reason = "no reachable configuration sees unknown C-space (" + std::to_string(cand.size()) +
-                " candidates, " + std::to_string(weighted.size()) + " weighted unknown voxels)";
+  plan.reason = views_only && weighted.empty()
+                    ? "no unknown space holds the " + std::to_string(views.size()) + " views back (they collide or lack a path)"
+                    : "no reachable configuration sees unknown C-space (" + std::to_string(cand.size()) + " candidates, " +
+                          std::to_string(weighted.size()) + " weighted unknown voxels)";
   return done(plan);
 }
 

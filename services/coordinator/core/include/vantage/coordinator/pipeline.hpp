@@ -85,6 +85,10 @@ struct MotionOutcome {
   double motion_s = 0.0;
 };
 
+/// What an exploration scan should resolve: the unknown space that holds back the candidates'
+/// goals and the roadmap's waiting samples and edges, or the candidates' goals only.
+enum class ExploreWeights { kViewsAndRoadmap, kViewsOnly };
+
 /// Ports to the services. Every call has a bounded wait; a timeout is an Error with kTimeout.
 class Pipeline {
  public:
@@ -100,9 +104,10 @@ class Pipeline {
   virtual Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
                                              std::uint64_t map_version, Seconds timeout) = 0;
   /// Plan an exploration view (C-space entropy) when no modelling view is reachable; the
-  /// unreachable `candidates` tell the planner which unknown C-space matters most.
+  /// unreachable `candidates` tell the planner which unknown C-space matters most. kViewsOnly
+  /// (modelling has stalled short of them): only what holds the candidates' goals back counts.
   virtual Expected<MotionPlan> plan_exploration(const Joints& start, const std::vector<ViewCandidate>& candidates,
-                                                std::uint64_t map_version, Seconds timeout) = 0;
+                                                std::uint64_t map_version, Seconds timeout, ExploreWeights weights) = 0;
   virtual Expected<MotionOutcome> execute(const Trajectory& trajectory, Seconds timeout) = 0;
   /// True when the run should stop now (e.g. SIGINT).
   virtual bool stop_requested() const = 0;

@@ -102,6 +102,10 @@ struct PlannerSettings {
   std::uint32_t seed = 7;
 };
 
+/// What an exploration scan should resolve: the unknown space that holds back the requested
+/// views' goals and the roadmap's waiting samples and edges, or the views' goals only.
+enum class ExploreWeights { kViewsAndRoadmap, kViewsOnly };
+
 struct Plan {
   PlanStatus status = PlanStatus::kOk;
   std::string reason;
@@ -140,7 +144,10 @@ class MotionPlanner {
   /// An exploration view reachable from `start`; `views` are the modelling views it should unlock
   /// (their unknown IK goals weigh goal_weight each).
   /// `budget_s` > 0 caps this request's time below settings' explore_time_budget_s.
-  Plan plan_exploration(const Joints& start, std::span<const ViewGoal> views, double budget_s = 0.0);
+  /// `weights` kViewsOnly: only what holds the views' goals back counts (modelling has stalled
+  /// short of them); a scan that sees none of it is no candidate (kNothingToExplore if none does).
+  Plan plan_exploration(const Joints& start, std::span<const ViewGoal> views, double budget_s = 0.0,
+                        ExploreWeights weights = ExploreWeights::kViewsAndRoadmap);
 
   /// Densifies the roadmap around `q` (local_samples of them) ahead of an exploration request
   /// from there, which then skips that step: the motion service calls it while the arm moves to
