@@ -163,7 +163,8 @@ TEST(RangeImage, SensorModelImageTooLargeForTheIdlIsRefused) {
 TEST(Enums, KnownValuesOnly) {
   EXPECT_TRUE(is_known(msg::kPlanOk));
   EXPECT_TRUE(is_known(msg::kPlanFailed));
-  EXPECT_FALSE(is_known(static_cast<msg::PlanStatus>(msg::kPlanFailed + 1)));
+  EXPECT_TRUE(is_known(msg::kPlanNothingToExplore));
+  EXPECT_FALSE(is_known(static_cast<msg::PlanStatus>(msg::kPlanNothingToExplore + 1)));
   EXPECT_TRUE(is_known(msg::kViewPlanFailed));
   EXPECT_FALSE(is_known(static_cast<msg::ViewPlanStatus>(99)));
   EXPECT_FALSE(is_known(static_cast<msg::MotionOutcome>(3)));

@@ -161,6 +161,7 @@ std::string_view to_string(msg::PlanStatus value) {
     case msg::kPlanVersionUnavailable: return "version_unavailable";
     case msg::kPlanStartInCollision: return "start_in_collision";
     case msg::kPlanFailed: return "failed";
+    case msg::kPlanNothingToExplore: return "nothing_to_explore";
   }
   return {};
 }

@@ -25,6 +25,7 @@ PlanStatus to_plan_status(msg::PlanStatus s) {
     case msg::kPlanAllGoalsInCollision: return PlanStatus::kAllGoalsInCollision;
     case msg::kPlanUnreachable: return PlanStatus::kUnreachable;
     case msg::kPlanTimeout: return PlanStatus::kTimeout;
+    case msg::kPlanNothingToExplore: return PlanStatus::kNoExplorationView;
     default: return PlanStatus::kFailed;
   }
 }

@@ -32,7 +32,7 @@ msg::PlanStatus to_msg(motion::PlanStatus s) {
     case motion::PlanStatus::kTimeout: return msg::kPlanTimeout;
     case motion::PlanStatus::kStartInvalid: return msg::kPlanStartInCollision;
     case motion::PlanStatus::kInvalidRequest: return msg::kPlanBadRequest;
-    case motion::PlanStatus::kNothingToExplore: return msg::kPlanUnreachable;
+    case motion::PlanStatus::kNothingToExplore: return msg::kPlanNothingToExplore;
   }
   return msg::kPlanFailed;
 }
