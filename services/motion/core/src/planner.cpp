@@ -479,12 +479,15 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
 void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
                                      bool first_chunk_always) {
   using Clock = std::chrono::steady_clock;
-  // A small first chunk measures the cost per sample: in open space a first chunk of 20 took
-  // 0.19 s of an exploration's 0.25 s budget (its phase's share was 0.06 s).
-  constexpr std::size_t kChunk = 20, kFirstChunk = 5;
+  // Small chunks: the cost per sample varies several-fold (how many of its neighbours' edges are
+  // free to check), so a chunk sized by the slowest rate so far can still run long. In open space
+  // a first chunk of 20 took 0.19 s of an exploration's 0.25 s budget (its phase's share was
+  // 0.06 s); chunks of 20 after a first of 5 are the likeliest cause of a chair modelling request
+  // that took 1.12 s (densifying was 70-100 % of the time of the slowest such requests).
+  constexpr std::size_t kChunk = 5;
   double per_sample_s = 0.0;  // measured on the chunks so far
   for (std::size_t i = 0; i < samples.size();) {
-    std::size_t n = std::min(i == 0 ? kFirstChunk : kChunk, samples.size() - i);
+    std::size_t n = std::min(kChunk, samples.size() - i);
     if (!(i == 0 && first_chunk_always)) {
       const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
       // No chunk that would end past the deadline: as many samples as the time left holds.
@@ -506,8 +509,8 @@ double capped(double settings_s, double request_s) { return request_s > 0.0 ? st
 Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(
-                                 std::chrono::duration<double>(capped(settings_.time_budget_s, budget_s)));
+  const double budget = capped(settings_.time_budget_s, budget_s);
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(budget));
   Plan plan;
   plan.map_version = checker_.map().version();
   auto done = [&](Plan& p) -> Plan& {
@@ -558,6 +561,13 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   };
   std::vector<Unreached> unreached;
   std::size_t densified = 0;
+  // Where the time went, for the log: goals (IK, their checks), roadmap queries, densifying, RRTConnect.
+  double goals_s = 0.0, queries_s = 0.0, densify_s = 0.0, rrt_s = 0.0;
+  const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto phases = [&] {
+    return fmt::format("goals {:.2f} s, queries {:.2f} s, densified {:.2f} s, RRTConnect {:.2f} s of a {:.2f} s budget",
+                       goals_s, queries_s, densify_s, rrt_s, budget);
+  };
   for (std::size_t v = 0; v < views.size(); ++v) {
     CandidateReport rep;
     rep.view_index = v;
@@ -573,6 +583,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       plan.candidates.push_back(rep);
       continue;
     }
+    const auto t_goals = Clock::now();
     int ik_status = 0;
     auto goals = goals_for_view(views[v], start, &ik_status);
     rep.ik_solutions = static_cast<int>(goals.size());
@@ -580,6 +591,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       rep.status = PlanStatus::kNoIk;
       rep.reason = std::string(kinematics::to_string(static_cast<kinematics::IkStatus>(ik_status)));
       plan.candidates.push_back(rep);
+      goals_s += seconds_since(t_goals);
       continue;
     }
     std::vector<std::pair<Joints, double>> free_goals;
@@ -608,6 +620,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
         case Status::kOccupied: ++rep.colliding_goals; break;
       }
     }
+    goals_s += seconds_since(t_goals);
     if (free_goals.empty()) {
       rep.status = rep.unknown_goals > 0 ? PlanStatus::kGoalsUnknown : PlanStatus::kGoalsInCollision;
       rep.reason = std::to_string(rep.unknown_goals) + " goals touch unknown space, " +
@@ -623,20 +636,26 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     if (free_goals.size() > settings_.max_goals) free_goals.resize(settings_.max_goals);
     std::vector<Joints> qs;
     for (const auto& g : free_goals) qs.push_back(g.first);
+    auto t_phase = Clock::now();
     auto res = roadmap_.query(start, qs, deadline);
+    queries_s += seconds_since(t_phase);
     if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0 &&
         densified < settings_.densify_candidates && Clock::now() < deadline) {
       // Densify where this query needs it (around the start and the nearest goals), then retry:
       // the free goals themselves join the roadmap (Algorithm 2: "Add q_g to the Roadmap"). In
-      // chunks until the deadline (the ~100 samples took up to 0.2 s past it).
+      // chunks until the deadline.
       ++densified;
       std::vector<Joints> local = local_samples(start, settings_.query_local_samples);
       for (std::size_t g = 0; g < std::min<std::size_t>(qs.size(), 3); ++g) {
         auto around = local_samples(qs[g], settings_.query_local_samples);
         local.insert(local.end(), around.begin(), around.end());
       }
+      t_phase = Clock::now();
       add_samples_until(local, deadline, false);
+      densify_s += seconds_since(t_phase);
+      t_phase = Clock::now();
       res = roadmap_.query(start, qs, deadline);
+      queries_s += seconds_since(t_phase);
     }
     if (!res) {
       rep.status = res.error() == QueryFailure::kTimeout ? PlanStatus::kTimeout : PlanStatus::kUnreachable;
@@ -656,8 +675,10 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     for (std::size_t g = 0; g < std::min<std::size_t>(u.free_goals.size(), 2); ++g) {
       const double left = std::chrono::duration<double>(rrt_deadline - Clock::now()).count();
       if (settings_.rrt_fallback_s <= 0.0 || left <= 0.05) break;
+      const auto t_rrt = Clock::now();
       RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, u.free_goals[g].first,
                                   std::min(settings_.rrt_fallback_s, left), false);
+      rrt_s += seconds_since(t_rrt);
       if (!rrt.solved) continue;
       roadmap_.add_samples(rrt.path);
       QueryResult q;
@@ -683,7 +704,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     }
   }
   plan.reason = "no view reachable: " + std::string(to_string(plan.status)) + " (best of " +
-                std::to_string(views.size()) + " candidates)";
+                std::to_string(views.size()) + " candidates; " + phases() + ")";
   return done(plan);
 }
 

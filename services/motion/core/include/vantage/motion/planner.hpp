@@ -184,7 +184,7 @@ class MotionPlanner {
   std::expected<Start, std::string> resolve_start(const Joints& measured) const;
   // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
   std::vector<Joints> local_samples(const Joints& center, std::size_t count);
-  // Adds `samples` to the roadmap in chunks of up to 20 until `deadline` (the first chunk whatever
+  // Adds `samples` to the roadmap in chunks of up to 5 until `deadline` (the first chunk whatever
   // the time when `first_chunk_always`): 100 samples take up to 0.2 s, too long to add past a
   // deadline. A chunk is cut to what the time left holds at the slowest rate measured so far.
   void add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
