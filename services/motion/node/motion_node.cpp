@@ -156,10 +156,7 @@ void MotionNode::on_snapshot(msg::MapSnapshot&& message) {
 }
 
 void MotionNode::on_request(msg::PlanRequest&& request) {
-  if (request.mode() != msg::kPlanExplore && request.goals().empty()) {
-    reply_status(request, msg::kPlanBadRequest, "a plan to views, or an exploration for them, with no goals");
-    return;
-  }
+  // (A request without the goals its mode needs never gets here: vantage::dds::validate drops it.)
   // The budget is the planner's: a short one (what the iteration has left) must not give up on a
   // map version that is still on its way.
   const double wait = settings_.max_version_wait_s;

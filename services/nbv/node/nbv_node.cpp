@@ -421,11 +421,11 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   for (const auto& c : result->candidates) out.candidates().push_back(to_msg(c));
   out.planning_time_s(std::chrono::duration<double>(Clock::now() - t0).count());
   log->info("request {}: {} on {} targets: {} candidates (best sees {}), normals {:.1f} ms, occlusion grid {:.1f} ms, "
-            "search {:.1f} ms ({} rays, {} occluded), scoring {:.1f} ms, overlap {:.1f} ms, total {:.1f} ms",
+            "search {:.1f} ms ({} rays, {} occluded), selection {:.1f} ms, total {:.1f} ms",
             request.request_id(), nbv::to_string(method), result->targets_used, result->candidates.size(),
             result->candidates.empty() ? 0U : result->candidates.front().count, result->normals_ms, result->grid_ms,
-            result->search.total_ms, result->search.occlusion_rays, result->search.occluded, result->scoring_ms,
-            result->overlap_ms, result->total_ms);
+            result->search.total_ms, result->search.occlusion_rays, result->search.occluded, result->selection.ms,
+            result->total_ms);
   if (result->candidates.empty()) {
     reply(request, msg::kViewPlanNoCandidates,
           fmt::format("no viewpoint sees a target with enough overlap ({} examined, {} below overlap)",

@@ -195,6 +195,7 @@ Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult 
   if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
+  const auto ts = Clock::now();
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
   const int k = settings_.selection.top_k;
   for (int tries = 0; static_cast<int>(result.candidates.size()) < k && tries < 50 * k; ++tries) {
@@ -209,6 +210,7 @@ Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult 
     }
     result.candidates.push_back(c);
   }
+  result.selection.ms = ms_since(ts);
   count_targets(input, result.candidates, result);
   return result;
 }
@@ -222,7 +224,7 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
   const auto to = Clock::now();
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
-  result.overlap_ms = ms_since(to);
+  result.selection.ms = ms_since(to);
   map::VisibilityOptions vo;
   vo.ray_stride = std::max(1, settings_.baseline.ray_stride);
   // Draw every sample first (one generator, so the set does not depend on the thread count), then
@@ -241,7 +243,7 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
   parallel_for(thread_count(settings_.search.threads), scored.size(), [&](int, std::size_t i) {
     scored[i].score = static_cast<double>(input.map->count_unknown_visible(scored[i].T_world_sensor, *rays_, vo));
   });
-  result.scoring_ms = ms_since(ts);
+  result.search.total_ms = ms_since(ts);
   std::sort(scored.begin(), scored.end(), [](const ViewCandidate& a, const ViewCandidate& b) {
     return a.score != b.score ? a.score > b.score : a.viewpoint < b.viewpoint;
   });
@@ -259,7 +261,7 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
     }
     result.candidates.push_back(c);
   }
-  result.overlap_ms += ms_since(tf);
+  result.selection.ms += ms_since(tf);
   count_targets(input, result.candidates, result);
   return result;
 }

@@ -65,12 +65,10 @@ struct PlanResult {
   std::vector<ViewCandidate> candidates;   ///< best first
   std::size_t targets_used = 0;
   NormalStats normals;
-  SearchStats search;
-  SelectionStats selection;
+  SearchStats search;                      ///< information gain: total_ms is its samples' ray casts
+  SelectionStats selection;                ///< the baselines: ms is their overlap evaluator and checks
   double normals_ms = 0.0;
   double grid_ms = 0.0;                    ///< occlusion grid rebuild (0 when cached)
-  double scoring_ms = 0.0;                 ///< information gain: the samples' ray casts
-  double overlap_ms = 0.0;                 ///< overlap: the evaluator's depth buffers and fractions
   double total_ms = 0.0;
 };
 
