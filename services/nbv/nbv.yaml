@@ -27,6 +27,7 @@ selection:
   pool: 2000
   max_per_position: 1
   require_overlap: true
+  sensor_clearance_m: 0.04      # no candidate from within this distance of known-occupied space, m
 overlap:
   min_fraction: 0.05
   image_bins: 32

@@ -95,10 +95,12 @@ NodeSettings load_settings(const std::filesystem::path& file) {
     s.planner.normals.min_neighbors = v->get_or("min_neighbors", s.planner.normals.min_neighbors);
   }
   if (auto v = root.get("selection")) {
-    v->expect_keys({"pool", "max_per_position", "require_overlap"});
+    v->expect_keys({"pool", "max_per_position", "require_overlap", "sensor_clearance_m"});
     s.planner.selection.pool = v->get_or("pool", s.planner.selection.pool);
     s.planner.selection.max_per_position = v->get_or("max_per_position", s.planner.selection.max_per_position);
     s.planner.selection.require_overlap = v->get_or("require_overlap", s.planner.selection.require_overlap);
+    s.planner.selection.sensor_clearance_m =
+        v->get_or("sensor_clearance_m", s.planner.selection.sensor_clearance_m, 0.0, 0.5);
   }
   if (auto v = root.get("overlap")) {
     v->expect_keys({"min_fraction", "image_bins", "voxel_m"});
@@ -421,11 +423,12 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   for (const auto& c : result->candidates) out.candidates().push_back(to_msg(c));
   out.planning_time_s(std::chrono::duration<double>(Clock::now() - t0).count());
   log->info("request {}: {} on {} targets: {} candidates (best sees {}), normals {:.1f} ms, occlusion grid {:.1f} ms, "
-            "search {:.1f} ms ({} rays, {} occluded), selection {:.1f} ms, total {:.1f} ms",
+            "search {:.1f} ms ({} rays, {} occluded), selection {:.1f} ms ({} positions too near occupied space), "
+            "total {:.1f} ms",
             request.request_id(), nbv::to_string(method), result->targets_used, result->candidates.size(),
             result->candidates.empty() ? 0U : result->candidates.front().count, result->normals_ms, result->grid_ms,
             result->search.total_ms, result->search.occlusion_rays, result->search.occluded, result->selection.ms,
-            result->total_ms);
+            result->selection.blocked_positions, result->total_ms);
   if (result->candidates.empty()) {
     reply(request, msg::kViewPlanNoCandidates,
           fmt::format("no viewpoint sees a target with enough overlap ({} examined, {} below overlap)",

@@ -93,6 +93,40 @@ TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
   }
 }
 
+// No candidate from where the sensor's body would sit in a known obstacle (views 1-3 cm above the
+// floor headed the chair's lists): every candidate of every method is farther than the clearance
+// from each occupied voxel's cube, and the positions left out are exactly those an independent
+// brute force over the occupied voxels finds too near.
+TEST_F(PlannerFixture, NoCandidateWithinTheSensorClearanceOfOccupiedSpace) {
+  const auto& occ = pmap.occupancy();
+  std::vector<Eigen::Vector3d> occupied;  // voxel centres
+  for (std::uint32_t i = 0; i < occ.states().size(); ++i)
+    if (occ.at_index(i) == map::Occupancy::kOccupied) occupied.push_back(grid.center(grid.key(i)));
+  ASSERT_GT(occupied.size(), 100U);
+  const double half = 0.5 * grid.voxel_m;
+  const auto distance_to_occupied = [&](const Eigen::Vector3d& p) {
+    double best = 1e9;
+    for (const auto& c : occupied) best = std::min(best, ((p - c).cwiseAbs().array() - half).max(0.0).matrix().norm());
+    return best;
+  };
+  for (const Method m : {Method::kTargetCones, Method::kRandom, Method::kInformationGain}) {
+    PlannerSettings st = settings(m);
+    st.selection.top_k = 40;
+    st.selection.sensor_clearance_m = 0.04;
+    NbvPlanner planner(center(), spec, st);
+    PlanInput in{set.mutable_targets(), &occ, model, 1, {}, {}};
+    auto r = planner.plan(in);
+    ASSERT_TRUE(r.has_value()) << r.error().message;
+    ASSERT_FALSE(r->candidates.empty()) << to_string(m);
+    for (const auto& c : r->candidates) EXPECT_GT(distance_to_occupied(c.position_m), 0.04) << to_string(m);
+    std::size_t too_near = 0;
+    for (std::uint32_t p = 0; p < planner.space().position_count(); ++p)
+      too_near += planner.space().position_enabled(p) && distance_to_occupied(planner.space().position(p)) <= 0.04;
+    EXPECT_GT(too_near, 0U);  // the floor's scanned voxels lie within reach of the spheres
+    EXPECT_EQ(r->selection.blocked_positions, too_near) << to_string(m);
+  }
+}
+
 TEST_F(PlannerFixture, ASecondRequestOnTheSameInputsReusesTheSearchWithTheSameAnswer) {
   // The coordinator's near-view request follows a full one on the same scan: the search is
   // reused (no normals estimated again), and the answer equals a fresh planner's.

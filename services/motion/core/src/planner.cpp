@@ -1060,6 +1060,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   };
   // The best three are planned whatever the time, each query given 50 ms past the deadline at
   // least: a retry of the request over the budget costs 0.4-0.5 s (a path can fail its final check).
+  // Their shortcutting (up to simplify_time_s) still stops at the deadline; the path's check does not.
   constexpr std::size_t kPlannedWhateverTheTime = 3;
   for (const auto& s : scored) {
     const bool whatever_the_time = static_cast<std::size_t>(&s - scored.data()) < kPlannedWhateverTheTime;
@@ -1075,7 +1076,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
           whatever_the_time ? std::max(deadline, Clock::now() + std::chrono::milliseconds(50)) : deadline;
       auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), query_deadline);
       if (!res) continue;
-      finished = finish_path(std::move(res->path), whatever_the_time ? Clock::time_point::max() : deadline);
+      finished = finish_path(std::move(res->path), deadline);
     } else if (std::vector<Joints> straight{start, c.q}; path_is_free(straight)) {
       finished = std::move(straight);
     }

@@ -80,12 +80,13 @@ ViewCandidate make_candidate(const ViewpointSpace& space, std::uint32_t v) {
 std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
                                       const SelectionSettings& settings, SelectionStats* stats,
-                                      const std::optional<NearFilter>& near) {
+                                      std::span<const std::uint8_t> positions) {
   const auto t0 = std::chrono::steady_clock::now();
   SelectionStats local;
   SelectionStats& st = stats ? *stats : local;
   std::vector<ViewCandidate> out;
   if (counts.size() != space.size() || settings.top_k <= 0) return out;
+  if (!positions.empty() && positions.size() != space.position_count()) return out;
   const std::uint32_t no = space.orientation_count();
   const int per_pos = std::max(1, settings.max_per_position);
   struct Entry {
@@ -101,7 +102,7 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
   std::vector<Entry> pool;
   std::vector<Entry> best;
   for (std::uint32_t pos = 0; pos < space.position_count(); ++pos) {
-    if (!space.position_enabled(pos) || (near && !near->keeps(space.position(pos)))) continue;
+    if (positions.empty() ? !space.position_enabled(pos) : positions[pos] == 0) continue;
     const std::uint32_t* c = counts.data() + std::size_t{pos} * no;
     const std::uint32_t m = *std::max_element(c, c + no);
     if (m == 0) continue;

@@ -177,21 +177,39 @@ Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult
   for (const SearchTarget& t : cache.targets) target_points.push_back(t.position_m);
   result.targets_used = cache.targets.size();
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
+  const std::vector<std::uint8_t> positions = candidate_positions(input, result.selection);
   result.candidates = select_top(*space_, counts_, input.model_points.empty() ? nullptr : &overlap, settings_.overlap,
-                                 settings_.selection, &result.selection, input.near);
+                                 settings_.selection, &result.selection, positions);
   return result;
 }
 
-std::vector<std::uint32_t> NbvPlanner::enabled_positions(const PlanInput& input) const {
+std::vector<std::uint8_t> NbvPlanner::candidate_positions(const PlanInput& input, SelectionStats& stats) const {
+  std::vector<std::uint8_t> keep(space_->position_count(), 0);
+  const double clearance = settings_.selection.sensor_clearance_m;
+  std::size_t blocked = 0;
+  for (std::uint32_t p = 0; p < space_->position_count(); ++p) {
+    if (!space_->position_enabled(p) || (input.near && !input.near->keeps(space_->position(p)))) continue;
+    if (input.map && input.map->sphere({space_->position(p), clearance}) == map::VolumeStatus::kOccupied) {
+      ++blocked;
+      continue;
+    }
+    keep[p] = 1;
+  }
+  stats.blocked_positions = blocked;
+  return keep;
+}
+
+std::vector<std::uint32_t> NbvPlanner::enabled_positions(const PlanInput& input, SelectionStats& stats) const {
+  const std::vector<std::uint8_t> keep = candidate_positions(input, stats);
   std::vector<std::uint32_t> enabled;
-  for (std::uint32_t p = 0; p < space_->position_count(); ++p)
-    if (space_->position_enabled(p) && (!input.near || input.near->keeps(space_->position(p)))) enabled.push_back(p);
+  for (std::uint32_t p = 0; p < keep.size(); ++p)
+    if (keep[p]) enabled.push_back(p);
   return enabled;
 }
 
 Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult result) {
   std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence);
-  const std::vector<std::uint32_t> enabled = enabled_positions(input);
+  const std::vector<std::uint32_t> enabled = enabled_positions(input, result.selection);
   if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
@@ -218,7 +236,7 @@ Expected<PlanResult> NbvPlanner::plan_random(const PlanInput& input, PlanResult 
 Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, PlanResult result) {
   if (input.map == nullptr) return fail(ErrorCode::kInvalidArgument, "nbv: information gain needs a map");
   std::mt19937_64 rng(settings_.baseline.seed * 0x9E3779B97F4A7C15ULL + input.sequence + 1);
-  const std::vector<std::uint32_t> enabled = enabled_positions(input);
+  const std::vector<std::uint32_t> enabled = enabled_positions(input, result.selection);
   if (enabled.empty()) return result;  // none enabled (near the given position): no candidates
   std::vector<Eigen::Vector3d> target_points;
   for (const Target& t : input.targets) target_points.push_back(t.position_m);
@@ -235,8 +253,6 @@ Expected<PlanResult> NbvPlanner::plan_information_gain(const PlanInput& input, P
     const auto views = views_at_center(pos);
     if (views.empty()) continue;
     ViewCandidate c = make_candidate(*space_, views[rng() % views.size()]);
-    // a viewpoint inside an obstacle or unknown space is not a view (it could not be reached)
-    if (input.map->at(c.position_m) == map::Occupancy::kOccupied) continue;
     scored.push_back(c);
   }
   const auto ts = Clock::now();

@@ -46,6 +46,11 @@ struct SelectionSettings {
   int max_per_position = 1;   ///< at most this many candidates share a viewpoint position
   bool require_overlap = true;///< drop candidates below OverlapSettings::min_fraction (else only report)
   int threads = 0;            ///< for the overlap of the candidates (0: all cores; the choice is the same)
+  /// No candidate from a position within this distance of known-occupied space: the sensor's body
+  /// cannot be there, whatever the arm does (chair: views 1-3 cm above the floor under the seat
+  /// headed the lists late in runs, every goal colliding or in the unseen floor). 0: only the
+  /// position's own voxel.
+  double sensor_clearance_m = 0.04;
 };
 
 /// One candidate view. The sensor cone is symmetric about its axis: the roll is free, and the
@@ -67,6 +72,7 @@ struct SelectionStats {
   std::size_t nonzero_positions = 0;  ///< positions with any viewpoint scoring > 0
   std::size_t examined = 0;           ///< candidates whose overlap was computed
   std::size_t rejected_overlap = 0;
+  std::size_t blocked_positions = 0;  ///< enabled positions left out: within sensor_clearance_m of occupied space
   double ms = 0.0;
 };
 
@@ -83,10 +89,10 @@ struct NearFilter {
 /// The best viewpoints by `counts` (size space.size()): per position its best `max_per_position`
 /// orientations (ties broken towards the ROI centre), sorted by count, then overlap-checked in
 /// order until top_k pass. `overlap` may be null (overlap not checked, reported as 0). With
-/// `near`, only its positions.
+/// `positions` (one flag per position), only the flagged ones; else every enabled one.
 std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
                                       const SelectionSettings& settings, SelectionStats* stats = nullptr,
-                                      const std::optional<NearFilter>& near = std::nullopt);
+                                      std::span<const std::uint8_t> positions = {});
 
 }  // namespace vantage::nbv

@@ -102,8 +102,12 @@ class NbvPlanner {
   Expected<PlanResult> plan_information_gain(const PlanInput& input, PlanResult result);
   const OcclusionGrid* grid_for(const map::OccupancyMap* map, double& ms);
   std::vector<std::uint32_t> views_at_center(std::uint32_t position) const;
-  /// The baselines' positions: enabled ones, within input.near when given.
-  std::vector<std::uint32_t> enabled_positions(const PlanInput& input) const;
+  /// Per position, whether a candidate may come from it: enabled, within input.near when given,
+  /// and clear of known-occupied space (SelectionSettings::sensor_clearance_m); counts the last
+  /// ones left out in `stats`.
+  std::vector<std::uint8_t> candidate_positions(const PlanInput& input, SelectionStats& stats) const;
+  /// The baselines' positions: those flagged by candidate_positions, as indices.
+  std::vector<std::uint32_t> enabled_positions(const PlanInput& input, SelectionStats& stats) const;
   /// Fills each candidate's target count (the paper's score) for the baselines, so methods compare.
   void count_targets(const PlanInput& input, std::vector<ViewCandidate>& candidates, PlanResult& result);
 
