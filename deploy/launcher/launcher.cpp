@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "view planner: paper, volumetric or random")
       ->check(CLI::IsMember({"paper", "volumetric", "random"}))
       ->capture_default_str();
-  app.add_option("--max-views", max_views, "view budget (0: the scene's or coordinator's default)");
+  app.add_option("--max-views", max_views, "view budget (0: the coordinator's default, 150)");
   std::optional<double> compute_budget;
   app.add_option("--compute-budget", compute_budget,
                  "planning compute per iteration shared out among the motion requests, s (0: no limit; default 1)")

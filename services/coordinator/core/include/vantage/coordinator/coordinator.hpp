@@ -16,7 +16,9 @@ namespace vantage::coordinator {
 inline constexpr int kMaxCandidates = 256;
 
 struct CoordinatorSettings {
-  int max_views = 100;                 ///< view budget: scans taken, the first included (most are exploration scans)
+  /// View budget: scans taken, the first included. Chair runs end on their plateau at 114-131
+  /// views (4 of 5 runs); bunny runs at 74-100.
+  int max_views = 150;
   int top_k = 100;                     ///< candidates asked of the view planner per iteration
   /// When none of the top_k is reachable, candidates from viewpoints within this distance of the
   /// sensor are tried before exploring, m (0: off).
