@@ -64,10 +64,11 @@ int main(int argc, char** argv) {
   const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
   fs::create_directories(out);
   std::vector<std::string> rows;
-  const std::string header = fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>10} {:>9} {:>9} {:>8} {:>8} {:>10}  {}",
-                                         "scene", "method", "seed", "views", "explore", "->80%", "->90%", "->95%", "coverage",
-                                         "scannable", "registered", "offset_mm", "underside", "joint_rad", "sensor_m",
-                                         "plan_s/view", "ended");
+  const std::string header =
+      fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>10} {:>10}  {}",
+                  "scene", "method", "seed", "views", "explore", "->80%", "->90%", "->95%", "coverage", "scannable",
+                  "registered", "offset_mm", "underside", "beneath", "joint_rad", "sensor_m", "plan_s/view",
+                  "max_plan_s", "ended");
   for (const auto& scene : scenes) {
     for (const auto& method : methods) {
       for (unsigned seed : seeds) {
@@ -107,13 +108,16 @@ int main(int argc, char** argv) {
           scannable = its.back()["ground_truth"].at("scannable_coverage").get<double>();
           underside = its.back()["ground_truth"].value("underside_coverage", 0.0);
         }
+        // Scans from beneath the object looking up (the paper's Figure 4: under the chair's seat).
+        const std::string beneath =
+            r.contains("scans_beneath_object") ? std::to_string(r["scans_beneath_object"].size()) : std::string("-");
         rows.push_back(fmt::format(
-            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>10} {:>9} {:>8.1f}% {:>8.2f} {:>8.2f} {:>10.3f}  {}",
+            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>10} {:>9} {:>8.1f}% {:>7} {:>8.2f} {:>8.2f} {:>10.3f} {:>10.3f}  {}",
             r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
             views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, registered, offset_mm,
-            100 * underside,
-            r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
-            its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.at("termination").get<std::string>()));
+            100 * underside, beneath, r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
+            its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.value("max_planning_compute_s", 0.0),
+            r.at("termination").get<std::string>()));
       }
     }
   }

@@ -84,6 +84,15 @@ int main(int argc, char** argv) {
       input->registered = coordinator::RegisteredModel{sample(r), a.translation_m, a.rotation_rad};
       break;
     }
+    // Scans from beneath the object, looking up: each iteration's scan is taken where the one
+    // before moved the sensor.
+    input->scans_beneath.emplace();
+    const auto& its = input->run.iterations;
+    for (std::size_t k = 0; k + 1 < its.size(); ++k) {
+      const geometry::Pose& T = its[k].T_world_view;
+      if (its[k].moved && T.linear()(2, 2) > 0.0 && evaluator::beneath(scene.world.object.mesh_world, T.translation()))
+        input->scans_beneath->push_back(its[k + 1].iteration);
+    }
     if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
       if (auto mesh = scene::read_ply_mesh(mesh_file)) {
         // Mesh coverage: sample the mesh's triangles like the ground truth and measure the same way.
@@ -146,6 +155,12 @@ int main(int argc, char** argv) {
                   1000 * input->registered->offset_m, input->registered->offset_rad * 180.0 / 3.14159265358979,
                   100 * g.coverage, 100 * g.scannable_coverage, 100 * g.underside_coverage, 1000 * g.accuracy_mean_m,
                   1000 * g.accuracy_p95_m);
+    }
+    {
+      std::string which;
+      for (const int i : *input->scans_beneath) which += (which.empty() ? "" : " ") + std::to_string(i);
+      std::printf("ground truth: %zu scans from beneath the object, looking up%s\n", input->scans_beneath->size(),
+                  which.empty() ? "" : (" (iterations " + which + ")").c_str());
     }
     std::printf("report: %s\n", (dir / "report.html").c_str());
     return 0;

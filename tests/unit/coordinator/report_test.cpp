@@ -76,9 +76,12 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002}};
   in.processes = {{"mapping", 0, true}};
   in.outputs = {{"mesh", "model/mesh.ply"}};
+  in.scans_beneath = std::vector<int>{1};
   const auto back = parse_report_json(report_json(in));
   ASSERT_TRUE(back.has_value()) << back.error().describe();
   EXPECT_EQ(report_json(*back), report_json(in));
+  ASSERT_TRUE(back->scans_beneath.has_value());
+  EXPECT_EQ(*back->scans_beneath, std::vector<int>{1});
 
   in.run.iterations[0].T_world_view = vantage::geometry::from_xyz_rpy({0.1, 0.2, 0.3}, {0.1, 0.2, 0.3});
   const auto rotated = parse_report_json(report_json(in));

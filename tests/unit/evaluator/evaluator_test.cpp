@@ -265,6 +265,21 @@ TEST(Evaluator, RegistrationRecoversAWholeModelOffset) {
   EXPECT_LT(none.translation_m, 1e-4);
 }
 
+// Beneath the object: under the chair's seat, between the legs (the paper's Figure 4), but not
+// in front of the seat, beside it, or above it.
+TEST(Evaluator, BeneathTheChairSeatOnly) {
+  const auto s = scene::load_scene(kScenes / "chair.yaml");
+  const auto& chair = s.world.object.mesh_world;  // seat x 1.23 .. 1.67, y -0.22 .. 0.22, z 0.41 .. 0.45
+  EXPECT_TRUE(beneath(chair, {1.45, 0.0, 0.15}));
+  EXPECT_TRUE(beneath(chair, {1.25, 0.10, 0.12}));  // 2 cm inside the front edge
+  EXPECT_TRUE(beneath(chair, {1.45, 0.0, 0.43}));   // inside the seat: its top is above
+  EXPECT_FALSE(beneath(chair, {1.20, 0.0, 0.15}));  // 3 cm in front of it
+  EXPECT_FALSE(beneath(chair, {1.45, -0.25, 0.15}));  // beside it
+  EXPECT_FALSE(beneath(chair, {1.45, 0.0, 0.46}));  // above the seat, in front of the backrest
+  EXPECT_TRUE(beneath(chair, {1.64, 0.0, 0.60}));   // under the backrest's lower face (z 0.63)
+  EXPECT_FALSE(beneath(chair, {1.64, 0.0, 0.90}));  // above the whole chair
+}
+
 // The surface facing down that a view can see (the chair seat's underside, the stretcher's and the
 // backrest's lower faces; not the leg ends on the floor): covered by the whole chair, and barely once
 // the seat's underside (z = 0.41) is left out.

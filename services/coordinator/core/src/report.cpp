@@ -201,6 +201,7 @@ std::string report_json(const ReportInput& in) {
                              {"offset_m", in.registered->offset_m},
                              {"offset_rad", in.registered->offset_rad}};
   }
+  if (in.scans_beneath) j["scans_beneath_object"] = *in.scans_beneath;
   json processes = json::array();
   for (const auto& p : in.processes) processes.push_back({{"name", p.name}, {"exit_code", p.exit_code}, {"clean", p.clean}});
   j["processes"] = processes;
@@ -278,6 +279,7 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
                             g.value("underside_points", 0), g.value("underside_coverage", 0.0)},
           g.at("offset_m").get<double>(), g.at("offset_rad").get<double>()};
     }
+    if (j.contains("scans_beneath_object")) in.scans_beneath = j["scans_beneath_object"].get<std::vector<int>>();
     const json processes = j.value("processes", json::array());
     for (const auto& p : processes) {
       in.processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(), p.at("clean").get<bool>()});
@@ -336,6 +338,14 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
         100 * g.scannable_coverage,
         g.underside_points > 0 ? fmt::format(", facing down {:.1f} %", 100 * g.underside_coverage) : std::string(),
         1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m);
+  }
+
+  if (in.scans_beneath) {
+    std::string which;
+    for (const int i : *in.scans_beneath) which += (which.empty() ? "" : ", ") + std::to_string(i);
+    html += fmt::format("<p>Scans from beneath the object, looking up (the paper's Figure 4; the vertical line up from "
+                        "the sensor meets the object): {}{}.</p>",
+                        in.scans_beneath->size(), which.empty() ? "" : " (iterations " + which + ")");
   }
 
   html += "<h2>Table I: time per iteration</h2><table><tr><th>stage</th><th>this run, mean s</th>"

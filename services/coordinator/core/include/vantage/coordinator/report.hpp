@@ -44,6 +44,8 @@ struct ReportInput {
   RunRecord run;
   std::vector<std::optional<GroundTruthSample>> ground_truth;  ///< per iteration, if evaluated
   std::optional<RegisteredModel> registered;                   ///< the final model, if evaluated
+  /// Iterations whose scan was taken beneath the object, looking up (evaluator::beneath), if evaluated.
+  std::optional<std::vector<int>> scans_beneath;
   std::vector<std::pair<std::string, Image>> pictures;         ///< caption, image
   std::vector<ProcessExit> processes;
   std::vector<std::pair<std::string, std::string>> outputs;    ///< label, relative path
