@@ -288,37 +288,37 @@ RunRecord Coordinator::run() {
         }
       }
     }
-    if (stall_exploration) {
-      // the exploration plan above replaces the modelling one
-    } else if (plan && plan->status == PlanStatus::kOk) {
-      rec.phase = Phase::kModelling;
-      rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
-    } else {
-      const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
-                                   : plan.error().describe();
-      rec.note += (rec.note.empty() ? "" : "; ") + ("no modelling view reachable (" + why + ")");
-      state_ = State::kPlanExploration;
-      rec.phase = Phase::kExploration;
-      ++run.exploration_views;
-      // All that is left of the budget; at least min_plan_budget_s, even when the stages before
-      // spent it all (an iteration without a motion would cost a scan).
-      const double explore_budget =
-          budgeted ? std::max(left_s(), settings_.min_plan_budget_s) : settings_.plan_timeout_s;
-      const auto explore = [&](double budget_s) {
-        auto p = with_retries<MotionPlan>(
-            [&] {
-              return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(budget_s),
-                                                ExploreWeights::kViewsAndRoadmap);
-            });
-        account(p);
-        return p;
-      };
-      plan = explore(explore_budget);
-      if (budgeted && plan && plan->status == PlanStatus::kTimeout) {
-        // Out of time is no reason to lose the iteration (a scan from where the arm stands adds
-        // little): once more with the planner's own budget, over the iteration's.
-        rec.note += "; exploration retried over the budget";
-        plan = explore(settings_.plan_timeout_s);
+    if (!stall_exploration) {  // else the exploration plan above replaces the modelling one
+      if (plan && plan->status == PlanStatus::kOk) {
+        rec.phase = Phase::kModelling;
+        rec.T_world_view = views->candidates.at(static_cast<std::size_t>(plan->chosen_candidate)).T_world_sensor;
+      } else {
+        const std::string why = plan ? fmt::format("{}: {}", to_string(plan->status), plan->reason)
+                                     : plan.error().describe();
+        rec.note += (rec.note.empty() ? "" : "; ") + ("no modelling view reachable (" + why + ")");
+        state_ = State::kPlanExploration;
+        rec.phase = Phase::kExploration;
+        ++run.exploration_views;
+        // All that is left of the budget; at least min_plan_budget_s, even when the stages before
+        // spent it all (an iteration without a motion would cost a scan).
+        const double explore_budget =
+            budgeted ? std::max(left_s(), settings_.min_plan_budget_s) : settings_.plan_timeout_s;
+        const auto explore = [&](double budget_s) {
+          auto p = with_retries<MotionPlan>(
+              [&] {
+                return pipeline_.plan_exploration(current, views->candidates, scan->map_version, Seconds(budget_s),
+                                                  ExploreWeights::kViewsAndRoadmap);
+              });
+          account(p);
+          return p;
+        };
+        plan = explore(explore_budget);
+        if (budgeted && plan && plan->status == PlanStatus::kTimeout) {
+          // Out of time is no reason to lose the iteration (a scan from where the arm stands adds
+          // little): once more with the planner's own budget, over the iteration's.
+          rec.note += "; exploration retried over the budget";
+          plan = explore(settings_.plan_timeout_s);
+        }
       }
     }
     if (!plan || plan->status != PlanStatus::kOk) {
