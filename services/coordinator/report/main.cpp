@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -86,12 +87,20 @@ int main(int argc, char** argv) {
     }
     // Scans from beneath the object, looking up: each iteration's scan is taken where the one
     // before moved the sensor.
-    input->scans_beneath.emplace();
-    const auto& its = input->run.iterations;
-    for (std::size_t k = 0; k + 1 < its.size(); ++k) {
-      const geometry::Pose& T = its[k].T_world_view;
-      if (its[k].moved && T.linear()(2, 2) > 0.0 && evaluator::beneath(scene.world.object.mesh_world, T.translation()))
-        input->scans_beneath->push_back(its[k + 1].iteration);
+    {
+      const auto& its = input->run.iterations;
+      std::vector<int> looking_up;  // the iterations whose scan looked up
+      std::vector<Eigen::Vector3d> from;
+      for (std::size_t k = 0; k + 1 < its.size(); ++k) {
+        if (its[k].moved && its[k].T_world_view.linear()(2, 2) > 0.0) {
+          looking_up.push_back(its[k + 1].iteration);
+          from.push_back(its[k].T_world_view.translation());
+        }
+      }
+      const auto under = evaluator::beneath(scene.world.object.mesh_world, from);
+      input->scans_beneath.emplace();
+      for (std::size_t i = 0; i < under.size(); ++i)
+        if (under[i]) input->scans_beneath->push_back(looking_up[i]);
     }
     if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
       if (auto mesh = scene::read_ply_mesh(mesh_file)) {
@@ -156,12 +165,9 @@ int main(int argc, char** argv) {
                   100 * g.coverage, 100 * g.scannable_coverage, 100 * g.underside_coverage, 1000 * g.accuracy_mean_m,
                   1000 * g.accuracy_p95_m);
     }
-    {
-      std::string which;
-      for (const int i : *input->scans_beneath) which += (which.empty() ? "" : " ") + std::to_string(i);
-      std::printf("ground truth: %zu scans from beneath the object, looking up%s\n", input->scans_beneath->size(),
-                  which.empty() ? "" : (" (iterations " + which + ")").c_str());
-    }
+    const auto& under = *input->scans_beneath;
+    std::printf("ground truth: %zu scans from beneath the object, looking up%s\n", under.size(),
+                under.empty() ? "" : fmt::format(" (iterations {})", fmt::join(under, " ")).c_str());
     std::printf("report: %s\n", (dir / "report.html").c_str());
     return 0;
   } catch (const ConfigError& e) {

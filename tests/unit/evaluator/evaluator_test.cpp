@@ -270,14 +270,17 @@ TEST(Evaluator, RegistrationRecoversAWholeModelOffset) {
 TEST(Evaluator, BeneathTheChairSeatOnly) {
   const auto s = scene::load_scene(kScenes / "chair.yaml");
   const auto& chair = s.world.object.mesh_world;  // seat x 1.23 .. 1.67, y -0.22 .. 0.22, z 0.41 .. 0.45
-  EXPECT_TRUE(beneath(chair, {1.45, 0.0, 0.15}));
-  EXPECT_TRUE(beneath(chair, {1.25, 0.10, 0.12}));  // 2 cm inside the front edge
-  EXPECT_TRUE(beneath(chair, {1.45, 0.0, 0.43}));   // inside the seat: its top is above
-  EXPECT_FALSE(beneath(chair, {1.20, 0.0, 0.15}));  // 3 cm in front of it
-  EXPECT_FALSE(beneath(chair, {1.45, -0.25, 0.15}));  // beside it
-  EXPECT_FALSE(beneath(chair, {1.45, 0.0, 0.46}));  // above the seat, in front of the backrest
-  EXPECT_TRUE(beneath(chair, {1.64, 0.0, 0.60}));   // under the backrest's lower face (z 0.63)
-  EXPECT_FALSE(beneath(chair, {1.64, 0.0, 0.90}));  // above the whole chair
+  const std::vector<Eigen::Vector3d> points = {
+      {1.45, 0.0, 0.15},
+      {1.25, 0.10, 0.12},   // 2 cm inside the front edge
+      {1.45, 0.0, 0.43},    // inside the seat: its top is above
+      {1.20, 0.0, 0.15},    // 3 cm in front of it
+      {1.45, -0.25, 0.15},  // beside it
+      {1.45, 0.0, 0.46},    // above the seat, in front of the backrest
+      {1.64, 0.0, 0.60},    // under the backrest's lower face (z 0.63)
+      {1.64, 0.0, 0.90},    // above the whole chair
+  };
+  EXPECT_EQ(beneath(chair, points), (std::vector<std::uint8_t>{1, 1, 1, 0, 0, 0, 1, 0}));
 }
 
 // The surface facing down that a view can see (the chair seat's underside, the stretcher's and the

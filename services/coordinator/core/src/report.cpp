@@ -1,6 +1,7 @@
 #include "vantage/coordinator/report.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <numbers>
 
@@ -341,11 +342,10 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
   }
 
   if (in.scans_beneath) {
-    std::string which;
-    for (const int i : *in.scans_beneath) which += (which.empty() ? "" : ", ") + std::to_string(i);
+    const auto& under = *in.scans_beneath;
     html += fmt::format("<p>Scans from beneath the object, looking up (the paper's Figure 4; the vertical line up from "
                         "the sensor meets the object): {}{}.</p>",
-                        in.scans_beneath->size(), which.empty() ? "" : " (iterations " + which + ")");
+                        under.size(), under.empty() ? "" : fmt::format(" (iterations {})", fmt::join(under, ", ")));
   }
 
   html += "<h2>Table I: time per iteration</h2><table><tr><th>stage</th><th>this run, mean s</th>"

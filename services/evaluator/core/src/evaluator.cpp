@@ -64,21 +64,14 @@ std::vector<Eigen::Vector3d> fibonacci_sphere(int n) {
 
 }  // namespace
 
-bool beneath(const geometry::TriangleMesh& mesh, const Eigen::Vector3d& p_world) {
-  // The line x = p.x, y = p.y upwards: a triangle meets it where p's (x, y) lies inside its
-  // projection (barycentric weights of the xy triangle, edges included), above p.
-  const Eigen::Vector2d q = p_world.head<2>();
-  for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
-                          c = mesh.vertices[t[2]].cast<double>();
-    const Eigen::Vector2d ab = b.head<2>() - a.head<2>(), ac = c.head<2>() - a.head<2>(), aq = q - a.head<2>();
-    const double det = ab.x() * ac.y() - ab.y() * ac.x();
-    if (std::abs(det) < 1e-12) continue;  // seen edge-on from below: the faces around it decide
-    const double u = (aq.x() * ac.y() - aq.y() * ac.x()) / det, v = (ab.x() * aq.y() - ab.y() * aq.x()) / det;
-    if (u < 0.0 || v < 0.0 || u + v > 1.0) continue;
-    if (a.z() + u * (b.z() - a.z()) + v * (c.z() - a.z()) > p_world.z()) return true;
-  }
-  return false;
+std::vector<std::uint8_t> beneath(const geometry::TriangleMesh& mesh, std::span<const Eigen::Vector3d> points_world) {
+  sensor_sim::RayCaster caster;
+  (void)caster.add_static(mesh);
+  std::vector<std::uint8_t> out;
+  out.reserve(points_world.size());
+  for (const Eigen::Vector3d& p : points_world)
+    out.push_back(caster.cast(p.cast<float>(), Eigen::Vector3f::UnitZ(), 0.0f, std::numeric_limits<float>::max()).mesh >= 0);
+  return out;
 }
 
 SurfaceSamples sample_surface(const geometry::TriangleMesh& mesh, int count, std::uint64_t seed) {

@@ -29,9 +29,9 @@ struct SurfaceSamples {
 /// triangles get no samples; an empty or zero-area mesh gives none.
 SurfaceSamples sample_surface(const geometry::TriangleMesh& mesh, int count = 10000, std::uint64_t seed = 1);
 
-/// Whether the vertical line up from `p_world` meets `mesh`: a sensor there is beneath the object
-/// (the paper's Figure 4: a scan from under the chair's seat). Brute force over the triangles.
-bool beneath(const geometry::TriangleMesh& mesh, const Eigen::Vector3d& p_world);
+/// For each point, 1 when the vertical line up from it meets `mesh`: a sensor there is beneath the
+/// object (the paper's Figure 4: a scan from under the chair's seat).
+std::vector<std::uint8_t> beneath(const geometry::TriangleMesh& mesh, std::span<const Eigen::Vector3d> points_world);
 
 /// For each ground-truth point: 1 when some cloud point lies within `radius_m` (kd-tree).
 std::vector<std::uint8_t> covered_mask(std::span<const Eigen::Vector3f> ground_truth,
