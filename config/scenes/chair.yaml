@@ -16,6 +16,10 @@ workspace:                      # 2.56 m cube at 1 cm, shifted to hold the arm's
 roi:                            # from 7 mm above the floor (z 0.006 .. 0.91), and clear of the cabinet's
   center_m: [1.45, 0.0, 0.458]  # side at y 0.27: neither is modelled as chair, nor draws views
   half_extents_m: [0.28, 0.25, 0.452]
+  # Viewing spheres: on the smallest, views between the legs sit 0.15-0.25 m below the seat's
+  # underside, where the wrist clears the floor (on the NBV's default 0.35 m sphere they sit
+  # 0.05-0.15 m above the floor, and most of their arm configurations touch it).
+  view_radii_m: [0.25, 0.38, 0.51, 0.64]
 
 object:
   name: chair                   # parts placed in the chair frame: origin on the floor, seat centre above it

@@ -46,7 +46,7 @@ Workspace parse_workspace(const Node& n) {
 }
 
 RegionOfInterest parse_roi(const Node& n, const Workspace& w) {
-  n.expect_keys({"center_m", "radius_m", "half_extents_m"});
+  n.expect_keys({"center_m", "radius_m", "half_extents_m", "view_radii_m"});
   RegionOfInterest roi;
   roi.center_m = n["center_m"].as_vector3();
   if (!n.has("radius_m") && !n.has("half_extents_m")) n.fail("needs radius_m or half_extents_m");
@@ -56,6 +56,12 @@ RegionOfInterest parse_roi(const Node& n, const Workspace& w) {
     roi.radius_m = roi.half_extents_m->norm();
   }
   if (n.has("radius_m")) roi.radius_m = n["radius_m"].as_double(1e-3, 10.0);
+  if (n.has("view_radii_m")) {
+    roi.view_radii_m = n["view_radii_m"].as_doubles();
+    if (roi.view_radii_m.empty()) n["view_radii_m"].fail("needs at least one radius");
+    for (double r : roi.view_radii_m)
+      if (!(r > 0.0 && r < 10.0)) n["view_radii_m"].fail("radii must be in (0, 10) m");
+  }
   if (!w.contains(roi.center_m)) n["center_m"].fail("the ROI centre lies outside the workspace");
   const Eigen::Vector3d h = roi.half_extents_m.value_or(Eigen::Vector3d::Constant(roi.radius_m));
   if (!w.box().contains(roi.center_m - h) || !w.box().contains(roi.center_m + h)) {

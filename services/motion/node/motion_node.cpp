@@ -204,22 +204,34 @@ void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus s
 
 void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan& plan, double motion_s) {
   // Nothing arrives for this service until the arm has moved and scanned: what fits in the motion
-  // is off the next iteration's critical path. Exploration views come in runs, so the roadmap is
-  // densified where the arm will be, ahead of the next request from there; then the edge checks
-  // that roadmap updates had no time for.
+  // is off the next iteration's critical path. First RRTConnect to the better views' goals the
+  // roadmap did not reach (part of the time); then, since exploration views come in runs, the
+  // roadmap is densified where the arm will be, ahead of the next request from there; then the
+  // edge checks that roadmap updates had no time for.
   const auto start = Clock::now();
-  const auto until = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(motion_s));
+  const auto after = [&](double s) { return start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
+  const auto until = after(motion_s);
+  // First the views the NBV ranked better than the one reached (or all, when none was): the
+  // roadmap found no way to their known-free goals, and the next request, from where the arm
+  // stops, will likely ask for them again.
+  motion::ConnectStats connect;
+  if (!unreached_goals_.empty() && settings_.connect_share > 0.0) {
+    connect = planner_.connect_goals(plan.path.back(), unreached_goals_, after(settings_.connect_share * motion_s));
+    unreached_goals_.clear();
+  }
   if (plan.exploration) planner_.prepare_exploration_from(plan.path.back());
   const auto densified = Clock::now();
   const std::size_t deferred = roadmap_.deferred_edges();
   const auto stats = roadmap_.work_deferred(until);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   status_.record("roadmap_while_moving", seconds);
-  if (plan.exploration || deferred > 0) {
+  if (plan.exploration || deferred > 0 || connect.tried > 0) {
     logging::get("motion")->info(
-        "request {}: while the arm moves ({:.2f} s): roadmap densified in {:.3f} s, {} of {} deferred edges checked in "
-        "{:.3f} s; {} watches", request_id, motion_s, std::chrono::duration<double>(densified - start).count(),
-        stats.edges_checked, deferred, stats.seconds, stats.watches);
+        "request {}: while the arm moves ({:.2f} s): {} of {} unreached goals connected ({} samples) in {:.3f} s, "
+        "roadmap densified in {:.3f} s, {} of {} deferred edges checked in {:.3f} s; {} watches",
+        request_id, motion_s, connect.connected, connect.tried, connect.samples, connect.seconds,
+        std::chrono::duration<double>(densified - start).count() - connect.seconds, stats.edges_checked, deferred,
+        stats.seconds, stats.watches);
   }
 }
 
@@ -295,6 +307,14 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     // The reply's reasons are cut to fit the message: the log keeps the first candidates' whole.
     for (std::size_t c = 0; c < plan.candidates.size() && c < 3; ++c)
       log->info("  view {}: {}", plan.candidates[c].view_index, plan.candidates[c].reason);
+  }
+  // An iteration's first view request holds its best views; a second (views near the sensor) adds
+  // its own. Those of requests that led to no motion give way to newer ones.
+  if (request.mode() == msg::kPlanToViews) {
+    unreached_goals_.insert(unreached_goals_.end(), plan.unreached_goals.begin(), plan.unreached_goals.end());
+    const std::size_t keep = 2 * settings_.planner.unreached_views * settings_.planner.unreached_goals_per_view;
+    if (unreached_goals_.size() > keep)
+      unreached_goals_.erase(unreached_goals_.begin(), unreached_goals_.end() - static_cast<std::ptrdiff_t>(keep));
   }
   (void)results_.write(result);
   status_.count_processed();

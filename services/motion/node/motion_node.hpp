@@ -28,6 +28,9 @@ struct NodeSettings {
   motion::PlannerSettings planner;
   double speed_scale = 0.5;           ///< fraction of each joint's velocity limit used by trajectories
   double max_version_wait_s = 10.0;   ///< a request for a map version not yet held waits at most this
+  /// Share of the arm's motion time for RRTConnect to better views' unreached goals (the rest
+  /// densifies and checks deferred edges); 0: off.
+  double connect_share = 0.5;
   std::string run_id;
 };
 
@@ -64,6 +67,7 @@ class MotionNode {
   dds::WaitLoop loop_;
   dds::StatusPublisher status_;
   std::deque<Pending> pending_;
+  std::vector<motion::Joints> unreached_goals_;  // of the view requests since the arm last moved: connect_goals() then
 };
 
 }  // namespace vantage::motion_node

@@ -133,6 +133,7 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
       loop_(participant),
       replica_(grid_of(setup.workspace)) {
   rays_ = std::make_unique<sensor_model::RayTable>(setup_.sensor.spec);
+  if (!setup_.roi.view_radii_m.empty()) settings_.planner.space.radii_m = setup_.roi.view_radii_m;
   targets_ = std::make_unique<nbv::TargetSet>(settings_.targets, roi_box(setup_.roi));
   planner_ = std::make_unique<nbv::NbvPlanner>(setup_.roi.center_m, setup_.sensor.spec, settings_.planner);
   planner_->restrict_positions(setup_.workspace.box());

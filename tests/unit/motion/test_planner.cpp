@@ -319,5 +319,50 @@ TEST(MotionPlanner, SelfCollisionMarginCoversTheEncodersOffsets) {
   EXPECT_GT(colliding, 0);
 }
 
+
+// A roadmap whose samples miss the way to a view (here: a few samples and short edges) leaves the
+// view's known-free goals unreached. The plan keeps them; connect_goals(), which the motion service
+// calls while the arm moves, joins an RRTConnect path to the roadmap, and the same request then
+// reaches the view through the roadmap.
+TEST(MotionPlanner, UnreachedGoalsJoinTheRoadmapThroughConnectGoals) {
+  RoadmapSettings rs;
+  rs.sample_count = 10;
+  rs.max_edge_rad = 0.2;  // no direct motion from the start to the goal, 0.5 rad away
+  PlannerSettings ps;
+  ps.rrt_fallback_s = 0.0;      // nothing but the roadmap inside the request
+  ps.query_local_samples = 0;
+  ps.add_goal_to_roadmap = false;
+  ps.simplify = false;  // the path as the roadmap found it (shortcutting may make it the direct motion)
+  SimHarness h("bunny", rs, ps);
+  Joints goal = h.q_initial;
+  goal[0] -= 0.5;
+  std::vector<Joints> sweep;  // known free: the arm's volumes along the motion, as if it had made it
+  for (int k = 0; k <= 50; ++k) sweep.push_back(h.q_initial + (goal - h.q_initial) * (k / 50.0));
+  h.seed_robot_volumes(sweep);
+  ASSERT_EQ(h.checker.config_status(goal), Status::kFree);
+  const ViewGoal view{h.arm.forward(goal), false};
+
+  const Plan before = h.planner.plan_to_views(h.q_initial, std::span<const ViewGoal>(&view, 1));
+  ASSERT_EQ(before.status, PlanStatus::kUnreachable) << before.reason;
+  ASSERT_FALSE(before.unreached_goals.empty());
+  EXPECT_LE(before.unreached_goals.size(), ps.unreached_goals_per_view);
+
+  const auto now = std::chrono::steady_clock::now();
+  EXPECT_EQ(h.planner.connect_goals(h.q_initial, before.unreached_goals, now).tried, 0u);  // no time: nothing tried
+  const std::size_t samples = h.roadmap.sample_count();
+  const ConnectStats stats = h.planner.connect_goals(h.q_initial, before.unreached_goals, now + std::chrono::seconds(10));
+  EXPECT_GE(stats.tried, 1u);
+  EXPECT_GE(stats.connected, 1u);
+  EXPECT_EQ(h.roadmap.sample_count(), samples + stats.samples);
+
+  const Plan after = h.planner.plan_to_views(h.q_initial, std::span<const ViewGoal>(&view, 1));
+  ASSERT_EQ(after.status, PlanStatus::kOk) << after.reason;
+  EXPECT_GT(after.path.size(), 2u);  // through the added samples, not a direct motion
+  EXPECT_TRUE(known_free_independent(h, after.path));
+  EXPECT_TRUE(after.unreached_goals.empty());
+  const geometry::Pose reached = h.arm.forward(after.path.back());
+  EXPECT_LT((reached.translation() - view.T_world_sensor.translation()).norm(), 1e-6);
+}
+
 }  // namespace
 }  // namespace vantage::motion::test

@@ -167,6 +167,11 @@ TEST(SceneErrors, GoodBaseFileLoads) {
   const Scene s = parse_scene(kGood, kFake);
   EXPECT_EQ(s.world.object.mesh_world.size(), 12u);
   EXPECT_EQ(s.setup.workspace.dims(), Eigen::Vector3i(200, 200, 200));
+  EXPECT_TRUE(s.setup.roi.view_radii_m.empty());  // the NBV's own
+  const Scene r = parse_scene(std::string(kGood).replace(kGood.find("radius_m: 0.2}"), 14,
+                                                         "radius_m: 0.2, view_radii_m: [0.3, 0.4]}"),
+                              kFake);
+  EXPECT_EQ(r.setup.roi.view_radii_m, (std::vector<double>{0.3, 0.4}));
 }
 
 TEST(SceneErrors, UnknownKeys) {
@@ -194,6 +199,9 @@ TEST(SceneErrors, BadValues) {
   expect_error("size_m: [0.1, 0.1, 0.1]", "size_m: [0.1, 0.1]", {"object.size_m", "3 numbers"});
   expect_error("shape: box", "shape: cone", {"object.shape", "must be one of"});
   expect_error("radius_m: 0.2}", "radius_m: -1}", {"roi.radius_m", "within"});
+  expect_error("radius_m: 0.2}", "radius_m: 0.2, view_radii_m: [0.3, 0]}", {"roi.view_radii_m", "(0, 10)"});
+  expect_error("radius_m: 0.2}", "radius_m: 0.2, view_radii_m: []}", {"roi.view_radii_m", "at least one"});
+  expect_error("radius_m: 0.2}", "radius_m: 0.2, view_radii_m: 0.3}", {"roi.view_radii_m", "list"});
   expect_error("robot:", "sensor: {fov_deg: 400}\nrobot:", {"sensor.fov_deg", "within"});
   expect_error("robot:", "sensor: {min_range_m: 4, max_range_m: 3}\nrobot:", {"sensor", "min"});
   expect_error("robot:", "sensor: {width: 0}\nrobot:", {"sensor.width", "within"});

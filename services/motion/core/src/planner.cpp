@@ -530,9 +530,28 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   }
   const Joints& entry = resolved->entry;
   const Joints& start = resolved->from;
+  // Candidates with known-free goals the roadmap did not reach: RRTConnect gets them after every
+  // candidate had its roadmap query (it would otherwise spend the budget on the first).
+  struct Unreached {
+    std::size_t v, report;
+    std::vector<std::pair<Joints, double>> free_goals;
+  };
+  std::vector<Unreached> unreached;
+  // The plan keeps the unreached views' nearest goals (but the chosen view's) for connect_goals().
+  auto keep_unreached = [&](std::size_t chosen) {
+    plan.unreached_goals.clear();
+    std::size_t views_kept = 0;
+    for (const auto& u : unreached) {
+      if (u.v == chosen) continue;
+      if (++views_kept > settings_.unreached_views) break;
+      for (std::size_t g = 0; g < std::min(u.free_goals.size(), settings_.unreached_goals_per_view); ++g)
+        plan.unreached_goals.push_back(u.free_goals[g].first);
+    }
+  };
   // A found path for view v (its report: plan.candidates[report]) -> the plan.
   auto succeed = [&](std::size_t v, std::size_t report, const std::vector<std::pair<Joints, double>>& free_goals,
                      QueryResult res) -> std::optional<Plan> {
+    keep_unreached(v);
     auto finished = finish_path(std::move(res.path), deadline);
     CandidateReport& rep = plan.candidates[report];
     if (!finished) {  // never expected: the roadmap checked every edge
@@ -553,13 +572,6 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     if (settings_.add_goal_to_roadmap) roadmap_.add_sample(plan.path.back());
     return done(plan);
   };
-  // Candidates with known-free goals the roadmap did not reach: RRTConnect gets them after every
-  // candidate had its roadmap query (it would otherwise spend the budget on the first).
-  struct Unreached {
-    std::size_t v, report;
-    std::vector<std::pair<Joints, double>> free_goals;
-  };
-  std::vector<Unreached> unreached;
   std::size_t densified = 0;
   // Where the time went, for the log: goals (IK, their checks), roadmap queries, densifying, RRTConnect.
   double goals_s = 0.0, queries_s = 0.0, densify_s = 0.0, rrt_s = 0.0;
@@ -672,9 +684,11 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   const auto rrt_deadline = std::min(deadline, Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                                    std::chrono::duration<double>(settings_.rrt_fallback_total_s)));
   for (const auto& u : unreached) {
+    bool tried = false;
     for (std::size_t g = 0; g < std::min<std::size_t>(u.free_goals.size(), 2); ++g) {
       const double left = std::chrono::duration<double>(rrt_deadline - Clock::now()).count();
       if (settings_.rrt_fallback_s <= 0.0 || left <= 0.05) break;
+      tried = true;
       const auto t_rrt = Clock::now();
       RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, u.free_goals[g].first,
                                   std::min(settings_.rrt_fallback_s, left), false);
@@ -689,8 +703,9 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
         return *p;
       }
     }
-    plan.candidates[u.report].reason += "; RRTConnect found no path either";
+    if (tried) plan.candidates[u.report].reason += "; RRTConnect found no path either";
   }
+  keep_unreached(views.size());
   // Report the most informative failure: any unreachable-but-free view first.
   plan.status = PlanStatus::kNoIk;
   int best = -1;
@@ -1105,6 +1120,41 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
                     : "no reachable configuration sees unknown C-space (" + std::to_string(cand.size()) + " candidates, " +
                           std::to_string(weighted.size()) + " weighted unknown voxels)";
   return done(plan);
+}
+
+ConnectStats MotionPlanner::connect_goals(const Joints& from, std::span<const Joints> goals,
+                                         std::chrono::steady_clock::time_point deadline) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  ConnectStats stats;
+  // A roadmap edge joins k nearest samples within max_edge_rad: a path's configurations a quarter
+  // of that apart are each other's nearest where the path runs through a gap in the samples.
+  const double spacing = 0.25 * roadmap_.settings().max_edge_rad;
+  for (std::size_t i = 0; i < goals.size(); ++i) {
+    const Joints& goal = goals[i];
+    const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+    if (left <= 0.02) break;
+    if (checker_.config_status(goal) != Status::kFree) continue;  // the map changed since the request
+    ++stats.tried;
+    // An equal share of what is left for each goal still to try: one that has no way in (a chair
+    // run asked for the same one 60 times) must not take the time of the others.
+    const double share = std::max(0.02, left / static_cast<double>(goals.size() - i));
+    const RrtResult rrt = rrt_connect(checker_, arm_.limits(), from, goal, share, false);
+    if (!rrt.solved) continue;
+    std::vector<Joints> dense;
+    for (std::size_t k = 1; k < rrt.path.size(); ++k) {
+      const Joints& a = rrt.path[k - 1];
+      const Joints& b = rrt.path[k];
+      const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing)));
+      for (int j = 1; j <= steps; ++j) dense.push_back(a + (b - a) * (static_cast<double>(j) / steps));
+    }
+    roadmap_.add_samples(dense);
+    stats.samples += dense.size();
+    const Joints goals_one[] = {goal};
+    if (roadmap_.query(from, goals_one)) ++stats.connected;  // the check takes milliseconds: past the deadline too
+  }
+  stats.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return stats;
 }
 
 void MotionPlanner::prepare_exploration_from(const Joints& q) {

@@ -57,6 +57,9 @@ struct RegionOfInterest {
   Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
   double radius_m = 0.0;                          ///< bounding sphere (always set)
   std::optional<Eigen::Vector3d> half_extents_m;  ///< axis-aligned box, if given
+  /// Radii of the NBV's viewing spheres about center_m, when the scene sets them (else the NBV's
+  /// own): what suits the object's size and where the arm can go, like the box itself.
+  std::vector<double> view_radii_m;
   bool contains(const Eigen::Vector3d& p_world) const;
 };
 

@@ -63,9 +63,16 @@ struct PlannerSettings {
   /// ... at most this long per request in all: in five full runs it found 1 path in 62
   /// unreachable requests, and spent what the exploration that followed needed.
   double rrt_fallback_total_s = 0.1;
+  /// Unreached views (known-free goals, no roadmap path) ranked before the chosen one, or all on
+  /// failure, whose nearest free goals Plan::unreached_goals keeps for connect_goals(), and how
+  /// many goals each.
+  std::size_t unreached_views = 3;
+  std::size_t unreached_goals_per_view = 2;
   /// A goal whose view is more than max_self_occlusion blocked by the arm's own links within this
   /// range (rays in the central cone) is no goal: the scan would see the robot, not the object.
-  /// Below the views' standoff (nbv: 0.35 m and more), so links beyond the object never count.
+  /// Below the views' standoff (nbv: 0.35 m and more; the chair's smallest viewing sphere is
+  /// 0.25 m, for views from under its seat, where no link lies beyond the object), so links
+  /// beyond the object do not count.
   double self_occlusion_range_m = 0.3;
   double max_self_occlusion = 0.34;
   std::size_t densify_candidates = 3;  ///< unreached candidates per request that get local samples and a second query
@@ -117,8 +124,18 @@ struct Plan {
   double gain = 0.0;                 ///< exploration gain of the chosen view
   std::size_t gain_items = 0;        ///< unknown samples/edges/goals it would see
   std::vector<CandidateReport> candidates;
+  /// Known-free goals of better views the roadmap did not reach, best view first (see
+  /// MotionPlanner::connect_goals); empty for exploration.
+  std::vector<Joints> unreached_goals;
   double seconds = 0.0;
   std::uint64_t map_version = 0;
+};
+
+struct ConnectStats {
+  std::size_t tried = 0;      ///< goals RRTConnect ran for
+  std::size_t connected = 0;  ///< of them, goals the roadmap now reaches from the start
+  std::size_t samples = 0;    ///< configurations of the paths added to the roadmap
+  double seconds = 0.0;
 };
 
 /// Joint-space trajectory with time stamps from the velocity limits.
@@ -153,6 +170,14 @@ class MotionPlanner {
   /// from there, which then skips that step: the motion service calls it while the arm moves to
   /// the view it planned, so the next iteration does not wait for it.
   void prepare_exploration_from(const Joints& q);
+
+  /// RRTConnect from `from` to each of `goals` in turn (a plan's unreached_goals) until
+  /// `deadline`; every path found joins the roadmap, densified so that its consecutive
+  /// configurations are candidate edges. The roadmap's samples miss narrow ways in, such as
+  /// between a chair's legs under its seat: the motion service calls this while the arm moves,
+  /// so that the next request, from where the arm stops, finds the views the NBV still asks for.
+  ConnectStats connect_goals(const Joints& from, std::span<const Joints> goals,
+                             std::chrono::steady_clock::time_point deadline);
 
   /// Every segment of `path` is a known-free, self-collision-free motion in the current map.
   bool path_is_free(std::span<const Joints> path) const;
