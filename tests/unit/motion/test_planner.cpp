@@ -319,7 +319,6 @@ TEST(MotionPlanner, SelfCollisionMarginCoversTheEncodersOffsets) {
   EXPECT_GT(colliding, 0);
 }
 
-
 // A roadmap whose samples miss the way to a view (here: a few samples and short edges) leaves the
 // view's known-free goals unreached. The plan keeps them; connect_goals(), which the motion service
 // calls while the arm moves, joins an RRTConnect path to the roadmap, and the same request then

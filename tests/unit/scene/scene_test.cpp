@@ -123,6 +123,7 @@ TEST(Scene, ChairLoads) {
   }
   EXPECT_NEAR(seat_top, 0.45, 1e-6);
   EXPECT_TRUE(s.setup.workspace.box().contains(b.cast<double>()));
+  EXPECT_EQ(s.setup.roi.view_radii_m, (std::vector<double>{0.25, 0.38, 0.51, 0.64}));
 }
 
 TEST(Scene, SetupOnlyReadsNoMesh) {
