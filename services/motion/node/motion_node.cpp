@@ -211,14 +211,13 @@ void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan&
   const auto start = Clock::now();
   const auto after = [&](double s) { return start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
   const auto until = after(motion_s);
-  // First the views the NBV ranked better than the one reached (or all, when none was): the
-  // roadmap found no way to their known-free goals, and the next request, from where the arm
-  // stops, will likely ask for them again.
+  // The next request, from where the arm stops, will likely ask for those views again.
   motion::ConnectStats connect;
   if (!unreached_goals_.empty() && settings_.connect_share > 0.0) {
     connect = planner_.connect_goals(plan.path.back(), unreached_goals_, after(settings_.connect_share * motion_s));
     unreached_goals_.clear();
   }
+  const auto densifying = Clock::now();
   if (plan.exploration) planner_.prepare_exploration_from(plan.path.back());
   const auto densified = Clock::now();
   const std::size_t deferred = roadmap_.deferred_edges();
@@ -230,7 +229,7 @@ void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan&
         "request {}: while the arm moves ({:.2f} s): {} of {} unreached goals connected ({} samples) in {:.3f} s, "
         "roadmap densified in {:.3f} s, {} of {} deferred edges checked in {:.3f} s; {} watches",
         request_id, motion_s, connect.connected, connect.tried, connect.samples, connect.seconds,
-        std::chrono::duration<double>(densified - start).count() - connect.seconds, stats.edges_checked, deferred,
+        std::chrono::duration<double>(densified - densifying).count(), stats.edges_checked, deferred,
         stats.seconds, stats.watches);
   }
 }
