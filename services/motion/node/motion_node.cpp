@@ -124,11 +124,12 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     status_.record("roadmap_update", seconds);
     log->info("map {}: roadmap updated in {:.1f} ms (map checker {:.1f} ms, triage {:.1f} ms over {} of {} watches; "
-              "{} nodes added, {} lost, {} samples dropped; {} samples, {} edges checked ({} free) in {:.1f} ms, {} deferred, {} edge "
+              "{} nodes added, {} lost, {} samples dropped; {} samples ({} deferred), {} edges checked ({} free) in {:.1f} ms, {} deferred, {} edge "
               "self-collision checks, {} free items suspect, {} free edges of them left untested)",
               replica_.version(), 1e3 * seconds, 1e3 * (seconds - stats.seconds), 1e3 * stats.triage_s,
               stats.watches_scanned, stats.watches, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
-              stats.samples_checked, stats.edges_checked, stats.free_edges_checked, 1e3 * stats.edge_checks_s,
+              stats.samples_checked, stats.samples_deferred, stats.edges_checked, stats.free_edges_checked,
+              1e3 * stats.edge_checks_s,
               stats.edges_deferred, stats.self_checked, stats.free_items_suspect, stats.free_edges_untested);
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {
     log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
@@ -218,19 +219,19 @@ void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan&
     unreached_goals_.clear();
   }
   const auto densifying = Clock::now();
-  if (plan.exploration) planner_.prepare_exploration_from(plan.path.back());
+  const bool prepared = !plan.exploration || planner_.prepare_exploration_from(plan.path.back(), until);
   const auto densified = Clock::now();
-  const std::size_t deferred = roadmap_.deferred_edges();
+  const std::size_t deferred = roadmap_.deferred_edges(), deferred_samples = roadmap_.deferred_samples();
   const auto stats = roadmap_.work_deferred(until);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   status_.record("roadmap_while_moving", seconds);
-  if (plan.exploration || deferred > 0 || connect.tried > 0) {
+  if (plan.exploration || deferred > 0 || deferred_samples > 0 || connect.tried > 0) {
     logging::get("motion")->info(
         "request {}: while the arm moves ({:.2f} s): {} of {} unreached goals connected ({} samples) in {:.3f} s, "
-        "roadmap densified in {:.3f} s, {} of {} deferred edges checked in {:.3f} s; {} watches",
+        "roadmap densified in {:.3f} s{}, {} of {} deferred edges and {} of {} samples checked in {:.3f} s; {} watches",
         request_id, motion_s, connect.connected, connect.tried, connect.samples, connect.seconds,
-        std::chrono::duration<double>(densified - densifying).count(), stats.edges_checked, deferred,
-        stats.seconds, stats.watches);
+        std::chrono::duration<double>(densified - densifying).count(), prepared ? "" : " (cut short)",
+        stats.edges_checked, deferred, stats.samples_checked, deferred_samples, stats.seconds, stats.watches);
   }
 }
 

@@ -276,7 +276,7 @@ TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
   h.scan_at(h.q_initial);
   const std::vector<ViewGoal> views(3, ViewGoal{h.arm.forward(h.q_initial), false});
   const std::size_t before = h.roadmap.sample_count();
-  h.planner.prepare_exploration_from(h.q_initial);
+  EXPECT_TRUE(h.planner.prepare_exploration_from(h.q_initial));
   const std::size_t prepared = h.roadmap.sample_count();
   EXPECT_EQ(prepared, before + h.planner.settings().local_samples + 1);  // the place itself too
   (void)h.planner.plan_exploration(h.q_initial, views);
@@ -290,6 +290,13 @@ TEST(MotionPlanner, ExplorationFromAPreparedPlaceSkipsTheDensifying) {
   const std::size_t added = h.roadmap.sample_count() - densified;
   EXPECT_GE(added, 5u);
   EXPECT_LT(added, h.planner.settings().local_samples + 1);
+  // Past its deadline (the motion has ended) the preparation adds nothing and says so; the
+  // request from there then densifies on its own.
+  const std::size_t unprepared = h.roadmap.sample_count();
+  EXPECT_FALSE(h.planner.prepare_exploration_from(h.q_initial, std::chrono::steady_clock::now()));
+  EXPECT_EQ(h.roadmap.sample_count(), unprepared);
+  (void)h.planner.plan_exploration(h.q_initial, views);
+  EXPECT_EQ(h.roadmap.sample_count(), unprepared + h.planner.settings().local_samples + 1);
 }
 
 // A real self-collision (bunny, seed 1: forearm against the palm near this waypoint) that the

@@ -118,14 +118,15 @@ TEST_P(RoadmapSeeds, IncrementalEqualsRebuildAndPathsAreFree) {
   EXPECT_GE(ok, same);
 }
 
-// With an update budget too short for all edges (one chunk each), an update leaves edges for
-// later: the nodes are still exactly the rebuild's, every free edge is free in the rebuild too
-// (a deferred edge is never usable), and once the deferred work is done the roadmap equals it.
+// With an update budget too short for all checks, an update leaves waiting samples and edges for
+// later: every node is a node in the rebuild and every free edge is free there too (deferred work
+// is never usable), and once the deferred work is done the roadmap equals the rebuild.
 TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
   const std::uint32_t seed = GetParam();
   // 1 ns: every update is cut short at once; 0.2 ms: some checks fit, so free edges the change
   // touched are checked first and those left over are demoted (timing decides which: the
   // invariants below hold either way).
+  std::size_t deferred = 0, samples_deferred = 0, untested = 0;
   for (const double budget : {1e-9, 2e-4}) {
     FakeWorld world;
     std::mt19937 rng(seed);
@@ -139,7 +140,7 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
     never_compacted.watch_compaction_slack = std::numeric_limits<std::size_t>::max() / 4;
     Roadmap lazy(world, kLower, kUpper, never_compacted);
     lazy.initialize();
-    std::size_t deferred = 0, untested = 0, compacted_away = 0;
+    std::size_t compacted_away = 0;
     for (int step = 0; step < 8; ++step) {
       std::uniform_int_distribution<int> pos(6, 57);
       auto changes = reveal_ball(world, {pos(rng), pos(rng), pos(rng)}, 12);
@@ -153,11 +154,14 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
       const UpdateStats st = inc.update(change);
       lazy.update(change);
       deferred += st.edges_deferred;
+      samples_deferred += st.samples_deferred;
       untested += st.free_edges_untested;
       Roadmap fresh(world, kLower, kUpper, small_settings(seed));
       fresh.initialize();
       for (std::size_t i = 0; i < inc.sample_count(); ++i)
-        ASSERT_EQ(inc.sample_state(i) == SampleState::kNode, fresh.sample_state(i) == SampleState::kNode) << "sample " << i;
+        if (inc.sample_state(i) == SampleState::kNode) {
+          ASSERT_EQ(fresh.sample_state(i), SampleState::kNode) << "sample " << i;
+        }
       for (std::size_t e = 0; e < inc.edge_count(); ++e)
         if (inc.edge_state(e) == EdgeState::kFree) {
           ASSERT_EQ(fresh.edge_state(e), EdgeState::kFree) << "edge " << e;
@@ -165,6 +169,7 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
       if (step % 2 == 1) {  // the arm moved: the backlog is worked off
         const UpdateStats worked = inc.work_deferred();
         EXPECT_EQ(inc.deferred_edges(), 0u);
+        EXPECT_EQ(inc.deferred_samples(), 0u);
         EXPECT_EQ(worked.watches, inc.stats().watches);
         lazy.work_deferred();
         expect_same_usable(lazy, fresh);
@@ -177,10 +182,12 @@ TEST_P(RoadmapSeeds, DeferredEdgeChecksAreNeverUsedAndCatchUpToTheRebuild) {
     // The compacted index never held more entries and answered the same (expect_same_usable
     // above); whether stale entries arise at all depends on the seed (3 of 5 here).
     std::printf("seed %u, budget %g s: %zu stale watch entries compacted away\n", seed, budget, compacted_away);
-    if (budget > 1e-6) continue;
-    EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
-    EXPECT_GT(untested, 0u) << "no free edge near a lost voxel was left untested: that path was not tested";
   }
+  // Over both budgets (the shortest leaves every waiting sample for later, and with them the
+  // edges they would free): each kind of deferred work arose.
+  EXPECT_GT(deferred, 0u) << "the budget never cut an update short: nothing was tested";
+  EXPECT_GT(samples_deferred, 0u) << "no waiting sample was left for later: that path was not tested";
+  EXPECT_GT(untested, 0u) << "no free edge near a lost voxel was left untested: that path was not tested";
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RoadmapSeeds, ::testing::Values(1u, 2u, 3u, 4u, 5u));

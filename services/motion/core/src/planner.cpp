@@ -476,8 +476,8 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
   return local;
 }
 
-void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
-                                     bool first_chunk_always) {
+std::size_t MotionPlanner::add_samples_until(std::span<const Joints> samples,
+                                            std::chrono::steady_clock::time_point deadline, bool first_chunk_always) {
   using Clock = std::chrono::steady_clock;
   // Small chunks: the cost per sample varies several-fold (how many of its neighbours' edges are
   // free to check), so a chunk sized by the slowest rate so far can still run long. In open space
@@ -492,7 +492,7 @@ void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chro
       const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
       // No chunk that would end past the deadline: as many samples as the time left holds.
       if (per_sample_s > 0.0) n = std::min(n, static_cast<std::size_t>(std::max(0.0, left_s / per_sample_s)));
-      if (left_s <= 0.0 || n == 0) return;
+      if (left_s <= 0.0 || n == 0) return i;
     }
     const auto t = Clock::now();
     roadmap_.add_samples(samples.subspan(i, n));
@@ -500,6 +500,7 @@ void MotionPlanner::add_samples_until(std::span<const Joints> samples, std::chro
     per_sample_s = std::max(per_sample_s, chunk_s / static_cast<double>(n));
     i += n;
   }
+  return samples.size();
 }
 
 namespace {
@@ -1157,11 +1158,13 @@ ConnectStats MotionPlanner::connect_goals(const Joints& from, std::span<const Jo
   return stats;
 }
 
-void MotionPlanner::prepare_exploration_from(const Joints& q) {
-  if (settings_.local_samples == 0) return;
-  std::vector<Joints> local = local_samples(q, settings_.local_samples);
-  roadmap_.add_samples(local);
+bool MotionPlanner::prepare_exploration_from(const Joints& q, std::chrono::steady_clock::time_point deadline) {
+  if (settings_.local_samples == 0) return true;
+  const std::vector<Joints> local = local_samples(q, settings_.local_samples);
+  // Cut short, what was added stays; the request from there densifies on its own.
+  if (add_samples_until(local, deadline, false) < local.size()) return false;
   prepared_from_ = q;
+  return true;
 }
 
 RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLimits& limits, const Joints& start,

@@ -284,6 +284,9 @@ struct Roadmap::Impl {
   };
   std::vector<Checked> checked;  // per queue slot; capacity reused across rounds
   std::vector<std::uint32_t> deferred;  // edges an update had no time for (update_budget_s)
+  // Waiting samples an update had no time for. A fired sample's watches are gone (it re-registers
+  // when checked): this list is what brings it back.
+  std::vector<std::uint32_t> deferred_samples;
 
   // Runs fn(slot) for slot in [0, n), on two threads when allowed (the checks cost 0.05-1 ms each;
   // a thread start ~0.05 ms). fn must only touch its own slot.
@@ -382,23 +385,42 @@ struct Roadmap::Impl {
   void process(std::vector<std::uint32_t>& sample_queue, std::vector<std::uint32_t>& edge_queue,
                UpdateStats& st, Clock::time_point deadline = Clock::time_point::max(), bool with_deferred = false) {
     absorb_self();
-    std::vector<std::uint32_t> live;
-    for (std::uint32_t i : sample_queue)
-      if (samples[i].state != SampleState::kDropped) live.push_back(i);
-    run_parallel(live.size(), [&](std::size_t k) { compute_sample(live[k], checked[k]); });
-    for (std::size_t k = 0; k < live.size(); ++k) {
-      const std::uint32_t i = live[k];
-      const SampleState before = apply_sample(i, checked[k], st);
-      const SampleState after = samples[i].state;
-      if ((before == SampleState::kNode) != (after == SampleState::kNode)) {
-        for (std::uint32_t e : samples[i].edges) {
-          if (edge_stamp[e] != stamp) {
-            edge_stamp[e] = stamp;
-            edge_queue.push_back(e);
+    if (with_deferred) take_deferred_samples(sample_queue);
+    // Samples: every node (a change may have taken its freedom) whatever the time; then the
+    // waiting ones, in chunks until half the time left (the edges they free need the rest): a
+    // scan that opened much space fired 1,462 sample checks, 0.51 s. A waiting sample left over
+    // stays waiting (not a node: nothing uses it) in `deferred_samples`.
+    std::vector<std::uint32_t> live, waiting;
+    for (std::uint32_t i : sample_queue) {
+      if (samples[i].state == SampleState::kNode) live.push_back(i);
+      else if (samples[i].state != SampleState::kDropped) waiting.push_back(i);
+    }
+    const std::size_t nodes = live.size();
+    live.insert(live.end(), waiting.begin(), waiting.end());
+    const auto now = Clock::now();
+    const auto samples_deadline = deadline == Clock::time_point::max() ? deadline : now + (deadline - now) / 2;
+    constexpr std::size_t kChunk = 32;  // ~10 ms of checks on two threads
+    std::size_t sampled = 0;
+    while (sampled < live.size() && (sampled < nodes || Clock::now() < samples_deadline)) {
+      const std::size_t n = sampled < nodes ? nodes - sampled : std::min(kChunk, live.size() - sampled);
+      run_parallel(n, [&](std::size_t k) { compute_sample(live[sampled + k], checked[k]); });
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::uint32_t i = live[sampled + k];
+        const SampleState before = apply_sample(i, checked[k], st);
+        const SampleState after = samples[i].state;
+        if ((before == SampleState::kNode) != (after == SampleState::kNode)) {
+          for (std::uint32_t e : samples[i].edges) {
+            if (edge_stamp[e] != stamp) {
+              edge_stamp[e] = stamp;
+              edge_queue.push_back(e);
+            }
           }
         }
       }
+      sampled += n;
     }
+    deferred_samples.insert(deferred_samples.end(), live.begin() + static_cast<std::ptrdiff_t>(sampled), live.end());
+    st.samples_deferred = live.size() - sampled;
     // Then what earlier rounds had no time for (after this round's own: nearer the sensor).
     if (with_deferred) take_deferred(edge_queue);
     // Edges: those no longer checkable become inactive; free ones (a change may have blocked
@@ -442,6 +464,16 @@ struct Roadmap::Impl {
       for (std::size_t k = 0; k < n; ++k) apply_edge(queue[done + k], &checked[k], st);
     }
     return std::min(done, queue.size());
+  }
+
+  // Moves the deferred samples not queued yet this round to the end of `sample_queue`.
+  void take_deferred_samples(std::vector<std::uint32_t>& sample_queue) {
+    for (const std::uint32_t i : deferred_samples) {
+      if (sample_stamp[i] == stamp) continue;
+      sample_stamp[i] = stamp;
+      sample_queue.push_back(i);
+    }
+    deferred_samples.clear();
   }
 
   // Moves the deferred edges not queued yet this round to the end of `edge_queue`.
@@ -556,7 +588,8 @@ UpdateStats Roadmap::rebuild() {
   UpdateStats st;
   for (auto& w : m.watchers) w.clear();
   m.watch_count = 0;
-  m.deferred.clear();  // every edge is queued below
+  m.deferred.clear();  // every sample and edge is queued below
+  m.deferred_samples.clear();
   m.begin_round();
   std::vector<std::uint32_t> sq(m.samples.size());
   for (std::uint32_t i = 0; i < sq.size(); ++i) sq[i] = i;
@@ -702,7 +735,7 @@ UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
   const auto t0 = Clock::now();
   UpdateStats st;
   m.compact_watches_if_grown();  // off the critical path too (the arm is moving)
-  if (!m.deferred.empty()) {
+  if (!m.deferred.empty() || !m.deferred_samples.empty()) {
     if (m.worker) m.worker->pause(true);
     m.begin_round();
     std::vector<std::uint32_t> sq, eq;
@@ -715,6 +748,7 @@ UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
 }
 
 std::size_t Roadmap::deferred_edges() const { return impl_->deferred.size(); }
+std::size_t Roadmap::deferred_samples() const { return impl_->deferred_samples.size(); }
 
 std::size_t Roadmap::add_sample(const Joints& q) { return add_samples(std::span<const Joints>(&q, 1)).first; }
 

@@ -168,8 +168,11 @@ class MotionPlanner {
 
   /// Densifies the roadmap around `q` (local_samples of them) ahead of an exploration request
   /// from there, which then skips that step: the motion service calls it while the arm moves to
-  /// the view it planned, so the next iteration does not wait for it.
-  void prepare_exploration_from(const Joints& q);
+  /// the view it planned, so the next iteration does not wait for it. Stops at `deadline` (the
+  /// end of the motion: past it, the next scan's registration and map update need the cores);
+  /// false if it did, and the request from there then densifies as if unprepared.
+  bool prepare_exploration_from(const Joints& q, std::chrono::steady_clock::time_point deadline =
+                                                     std::chrono::steady_clock::time_point::max());
 
   /// RRTConnect from `from` to each of `goals` in turn (a plan's unreached_goals) until
   /// `deadline`; every path found joins the roadmap, densified so that its consecutive
@@ -212,7 +215,8 @@ class MotionPlanner {
   // Adds `samples` to the roadmap in chunks of up to 5 until `deadline` (the first chunk whatever
   // the time when `first_chunk_always`): 100 samples take up to 0.2 s, too long to add past a
   // deadline. A chunk is cut to what the time left holds at the slowest rate measured so far.
-  void add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
+  // Returns how many of `samples` (a prefix) were added.
+  std::size_t add_samples_until(std::span<const Joints> samples, std::chrono::steady_clock::time_point deadline,
                          bool first_chunk_always);
 
   const kinematics::ArmModel& arm_;

@@ -74,6 +74,7 @@ struct UpdateStats {
   std::size_t free_edges_untested = 0;  ///< of those, free edges left untested (update_budget_s): unused until checked
   std::size_t self_checked = 0;       ///< edge self-collision checks done in this call (not precomputed)
   std::size_t edges_deferred = 0;     ///< edge checks left for later (update_budget_s)
+  std::size_t samples_deferred = 0;   ///< waiting-sample checks left for later (update_budget_s)
   std::size_t nodes_added = 0, nodes_lost = 0, samples_dropped = 0;
   std::size_t edges_freed = 0, edges_lost = 0;
   double seconds = 0.0;
@@ -117,10 +118,11 @@ class Roadmap {
   UpdateStats update(const BrickChange& change);
   /// Re-checks everything (after a snapshot resynchronisation).
   UpdateStats rebuild();
-  /// Checks edges an update left for later (update_budget_s), until `deadline`: the motion
-  /// service calls it while the arm moves.
+  /// Checks the samples and edges an update left for later (update_budget_s), until `deadline`:
+  /// the motion service calls it while the arm moves.
   UpdateStats work_deferred(Clock::time_point deadline = Clock::time_point::max());
   std::size_t deferred_edges() const;
+  std::size_t deferred_samples() const;
   /// Adds a persistent sample (e.g. an executed goal, Algorithm 2's "Add q_g to the Roadmap").
   std::size_t add_sample(const Joints& q);
   /// Adds persistent samples in one round (e.g. local samples around the robot, where the map
