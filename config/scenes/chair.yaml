@@ -71,5 +71,9 @@ sensor:
   fov_deg: 45
   min_range_m: 0.06
   max_range_m: 3.0
-  breakdown_angle_deg: 75
+  # A varnished chair: the URG-04LX returns faulty ranges at high incidence on shiny surfaces
+  # (Kneip et al., ICRA 2009), so no echo beyond 60 degrees (the bunny's matte plaster: 75).
+  # It is what makes the paper's Figure 4 scan necessary: at 75 degrees, views in front of and
+  # beside the seat saw 83-99 % of its underside at grazing incidence, and 9 of 11 runs never went under.
+  breakdown_angle_deg: 60
   noise: {enabled: true, seed: 1}

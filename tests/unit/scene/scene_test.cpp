@@ -124,6 +124,7 @@ TEST(Scene, ChairLoads) {
   EXPECT_NEAR(seat_top, 0.45, 1e-6);
   EXPECT_TRUE(s.setup.workspace.box().contains(b.cast<double>()));
   EXPECT_EQ(s.setup.roi.view_radii_m, (std::vector<double>{0.25, 0.38, 0.51, 0.64}));
+  EXPECT_NEAR(s.setup.sensor.spec.breakdown_angle_rad, 60.0 * std::numbers::pi / 180.0, 1e-12);  // a shiny chair
 }
 
 TEST(Scene, SetupOnlyReadsNoMesh) {
