@@ -150,7 +150,16 @@ int echo(Participant& participant) {
   auto pong = participant.writer(kPong);
   vantage::dds::WaitLoop loop(participant);
   loop.on(ping, [&pong](RangeImage&& image) {
-    if (auto ok = pong.write(image); !ok) say("echo write failed: " + ok.error().message);
+    // On a loaded machine a reliable writer's history can stay full past its blocking time (the
+    // acks come late), and the round trip would be lost (seen once in CI): the echo tries again.
+    for (int attempt = 1;; ++attempt) {
+      auto ok = pong.write(image);
+      if (ok) break;
+      if (attempt == 5) {
+        say("echo write failed 5 times: " + ok.error().message);
+        break;
+      }
+    }
   });
   say("ready");
   loop.run();

@@ -74,8 +74,11 @@ std::vector<double> run_profile(const std::string& profile, int domain, int samp
     image.request_id(static_cast<std::uint64_t>(i));
     image.header().scan_sequence(static_cast<std::uint64_t>(i));
     const auto start = Clock::now();
-    if (!ping.write(image)) {
-      std::printf("%s: write %d failed\n", profile.c_str(), i);
+    // As in the echo: a write that fails under load is tried again (the time counts).
+    bool written = false;
+    for (int attempt = 0; attempt < 5 && !written; ++attempt) written = static_cast<bool>(ping.write(image));
+    if (!written) {
+      std::printf("%s: write %d failed 5 times\n", profile.c_str(), i);
       return {};
     }
     bool back = false;

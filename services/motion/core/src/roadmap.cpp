@@ -385,7 +385,7 @@ struct Roadmap::Impl {
   void process(std::vector<std::uint32_t>& sample_queue, std::vector<std::uint32_t>& edge_queue,
                UpdateStats& st, Clock::time_point deadline = Clock::time_point::max(), bool with_deferred = false) {
     absorb_self();
-    if (with_deferred) take_deferred_samples(sample_queue);
+    if (with_deferred) take_deferred(deferred_samples, sample_stamp, sample_queue);
     // Samples: every node (a change may have taken its freedom) whatever the time; then the
     // waiting ones, in chunks until half the time left (the edges they free need the rest): a
     // scan that opened much space fired 1,462 sample checks, 0.51 s. A waiting sample left over
@@ -422,7 +422,7 @@ struct Roadmap::Impl {
     deferred_samples.insert(deferred_samples.end(), live.begin() + static_cast<std::ptrdiff_t>(sampled), live.end());
     st.samples_deferred = live.size() - sampled;
     // Then what earlier rounds had no time for (after this round's own: nearer the sensor).
-    if (with_deferred) take_deferred(edge_queue);
+    if (with_deferred) take_deferred(deferred, edge_stamp, edge_queue);
     // Edges: those no longer checkable become inactive; free ones (a change may have blocked
     // them) are checked first, the rest after them, in chunks until the deadline. A free edge
     // left is demoted (inactive: not free until checked); what is left waits in `deferred`.
@@ -466,24 +466,16 @@ struct Roadmap::Impl {
     return std::min(done, queue.size());
   }
 
-  // Moves the deferred samples not queued yet this round to the end of `sample_queue`.
-  void take_deferred_samples(std::vector<std::uint32_t>& sample_queue) {
-    for (const std::uint32_t i : deferred_samples) {
-      if (sample_stamp[i] == stamp) continue;
-      sample_stamp[i] = stamp;
-      sample_queue.push_back(i);
+  // Moves the deferred items (`from`: samples or edges, `stamps` theirs) not queued yet this
+  // round to the end of `queue`.
+  void take_deferred(std::vector<std::uint32_t>& from, std::vector<std::uint32_t>& stamps,
+                     std::vector<std::uint32_t>& queue) {
+    for (const std::uint32_t i : from) {
+      if (stamps[i] == stamp) continue;
+      stamps[i] = stamp;
+      queue.push_back(i);
     }
-    deferred_samples.clear();
-  }
-
-  // Moves the deferred edges not queued yet this round to the end of `edge_queue`.
-  void take_deferred(std::vector<std::uint32_t>& edge_queue) {
-    for (const std::uint32_t e : deferred) {
-      if (edge_stamp[e] == stamp) continue;
-      edge_stamp[e] = stamp;
-      edge_queue.push_back(e);
-    }
-    deferred.clear();
+    from.clear();
   }
 
   void begin_round() {
