@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "support/test_images.hpp"
+#include "support/write_retrying.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -150,16 +151,8 @@ int echo(Participant& participant) {
   auto pong = participant.writer(kPong);
   vantage::dds::WaitLoop loop(participant);
   loop.on(ping, [&pong](RangeImage&& image) {
-    // On a loaded machine a reliable writer's history can stay full past its blocking time (the
-    // acks come late), and the round trip would be lost (seen once in CI): the echo tries again.
-    for (int attempt = 1;; ++attempt) {
-      auto ok = pong.write(image);
-      if (ok) break;
-      if (attempt == 5) {
-        say("echo write failed 5 times: " + ok.error().message);
-        break;
-      }
-    }
+    if (auto ok = vantage::dds::testing::write_retrying(pong, image); !ok)
+      say("echo write failed 5 times: " + ok.error().message);
   });
   say("ready");
   loop.run();

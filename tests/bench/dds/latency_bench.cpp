@@ -20,6 +20,7 @@
 
 #include "support/child_process.hpp"
 #include "support/test_images.hpp"
+#include "support/write_retrying.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
 
@@ -74,10 +75,8 @@ std::vector<double> run_profile(const std::string& profile, int domain, int samp
     image.request_id(static_cast<std::uint64_t>(i));
     image.header().scan_sequence(static_cast<std::uint64_t>(i));
     const auto start = Clock::now();
-    // As in the echo: a write that fails under load is tried again (the time counts).
-    bool written = false;
-    for (int attempt = 0; attempt < 5 && !written; ++attempt) written = static_cast<bool>(ping.write(image));
-    if (!written) {
+    // As in the echo, a refused write is tried again (the time counts).
+    if (!vantage::dds::testing::write_retrying(ping, image)) {
       std::printf("%s: write %d failed 5 times\n", profile.c_str(), i);
       return {};
     }
