@@ -65,9 +65,9 @@ int main(int argc, char** argv) {
   fs::create_directories(out);
   std::vector<std::string> rows;
   const std::string header =
-      fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>10} {:>10}  {}",
+      fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>9} {:>8} {:>10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>10} {:>10}  {}",
                   "scene", "method", "seed", "views", "explore", "->80%", "->90%", "->95%", "coverage", "scannable",
-                  "registered", "offset_mm", "underside", "beneath", "joint_rad", "sensor_m", "plan_s/view",
+                  "estimate", "unfused", "registered", "offset_mm", "underside", "beneath", "joint_rad", "sensor_m", "plan_s/view",
                   "max_plan_s", "ended");
   for (const auto& scene : scenes) {
     for (const auto& method : methods) {
@@ -112,12 +112,14 @@ int main(int argc, char** argv) {
         const std::string beneath =
             r.contains("scans_beneath_object") ? std::to_string(r["scans_beneath_object"].size()) : std::string("-");
         rows.push_back(fmt::format(
-            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>10} {:>9} {:>8.1f}% {:>7} {:>8.2f} {:>8.2f} {:>10.3f} {:>10.3f}  {}",
+            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.1f}% {:>8} {:>10} {:>9} {:>8.1f}% {:>7} {:>8.2f} {:>8.2f} {:>10.3f} {:>10.3f}  {}",
             r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
-            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable, registered, offset_mm,
+            views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable,
+            its.empty() ? 0.0 : 100 * its.back().at("coverage_estimate").get<double>(),
+            fmt::format("{}/{}", r.value("scans_never_fused", 0), its.size()), registered, offset_mm,
             100 * underside, beneath, r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
             its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.value("max_planning_compute_s", 0.0),
-            r.at("termination").get<std::string>()));
+            r.at("termination").get<std::string>() + (code == 4 ? " [exit 4: model stalled]" : "")));
       }
     }
   }

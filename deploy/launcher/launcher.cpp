@@ -32,6 +32,9 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 std::atomic<int> g_signal{0};
+// The coordinator's exit code for a run that ended while its model had stopped growing
+// (services/coordinator/README.md); the launcher passes it on.
+constexpr int kExitModelStalled = 4;
 void on_signal(int signal) { g_signal = signal; }
 
 struct Child {
@@ -241,11 +244,14 @@ int main(int argc, char** argv) {
   stop_all(children, finished ? std::chrono::seconds(20) : std::chrono::seconds(4));
 
   bool clean = !early_exit;
+  bool model_stalled = false;  // the coordinator's kExitModelStalled: the run ended, its model did not grow
   std::ofstream processes(out_dir / "processes.json");
   processes << "[\n";
   for (std::size_t i = 0; i < children.size(); ++i) {
     const auto& c = children[i];
-    const bool ok = c.exit_code == 0;
+    const bool stalled = c.name == "coordinator" && c.exit_code == kExitModelStalled;
+    model_stalled = model_stalled || stalled;
+    const bool ok = c.exit_code == 0 || stalled;
     clean = clean && ok;
     processes << fmt::format("  {{\"name\": \"{}\", \"exit_code\": {}, \"clean\": {}}}{}\n", c.name, c.exit_code,
                              ok ? "true" : "false", i + 1 < children.size() ? "," : "");
@@ -265,7 +271,12 @@ int main(int argc, char** argv) {
       clean = false;
     }
   }
-  std::printf("vantage: %s. Output in %s\n", clean ? "done" : "finished with problems", out_dir.c_str());
+  if (model_stalled)
+    std::printf("vantage: the model had stopped growing when the run ended (its last scans fused nothing): "
+                "incomplete. Output in %s\n", out_dir.c_str());
+  else
+    std::printf("vantage: %s. Output in %s\n", clean ? "done" : "finished with problems", out_dir.c_str());
   if (g_signal != 0) return 130;
-  return clean ? 0 : 1;
+  if (!clean) return 1;
+  return model_stalled ? kExitModelStalled : 0;
 }

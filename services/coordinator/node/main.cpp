@@ -87,9 +87,11 @@ int main(int argc, char** argv) {
     const coordinator::RunRecord run = machine.run();
     save(run);
     (void)pipeline.save_model_cloud(std::filesystem::path(out_dir) / "model" / "views" / "final.ply");
-    std::printf("coordinator: %s after %zu views (%d exploration), %d collisions, %.1f s\n", run.termination.c_str(),
-                run.iterations.size(), run.exploration_views, run.collisions, run.total_s);
-    return 0;
+    std::printf("coordinator: %s after %zu views (%d exploration), %d collisions, %d scans never fused, %.1f s\n",
+                run.termination.c_str(), run.iterations.size(), run.exploration_views, run.collisions,
+                run.scans_never_fused, run.total_s);
+    // 4: the run ended, but not with a model that grew to its end (the launcher passes it on).
+    return run.model_stalled ? 4 : 0;
   } catch (const ConfigError& e) {
     log->error("{}", e.what());
     return 2;

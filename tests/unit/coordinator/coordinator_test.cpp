@@ -27,6 +27,7 @@ class ScriptedPipeline : public Pipeline {
   std::vector<std::size_t> explore_offered;     // per plan_exploration call: candidates given
   std::vector<ExploreWeights> explore_weights;  // per plan_exploration call
   double registration_s = 0.0, nbv_s = 0.0;     // what each scan's registration and view plan report
+  std::uint64_t model_frozen_after = 0;         // > 0: the model stops at this version (scans fuse nothing)
   bool stop = false;
 
   Expected<Joints> joints(Seconds) override { return Joints{}; }
@@ -39,7 +40,8 @@ class ScriptedPipeline : public Pipeline {
     ScanOutcome out;
     out.sequence = sequence;
     out.map_version = sequence;
-    out.registered = true;
+    out.registered = model_frozen_after == 0 || sequence <= model_frozen_after;
+    out.model_version = model_frozen_after == 0 ? sequence : std::min(sequence, model_frozen_after);  // one fusion a scan
     out.registration_s = registration_s;
     return out;
   }
@@ -401,6 +403,64 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
   const RunRecord found = modelling_run(finding, three);
   EXPECT_NE(found.termination.find("grew less than"), std::string::npos);
   EXPECT_EQ(found.iterations.size(), 9u);
+}
+
+// The stall: the model stops at its first scan while the estimate (here scripted) keeps rising.
+// From the fifth modelling scan in a row that fused nothing, every progress line says so; the run
+// ends on its budget and says that its model had stopped growing, and how many scans never fused.
+TEST(Coordinator, AModelThatStopsGrowingIsSaidInEveryLineAndAtTheEnd) {
+  ScriptedPipeline p;
+  p.model_frozen_after = 1;
+  for (int i = 0; i < 8; ++i) {
+    p.views.push_back(view_plan(30, 0.1 * i));
+    p.model_plans.push_back(ok_plan());
+    p.motions.push_back(reached());
+  }
+  CoordinatorSettings s;
+  s.max_views = 8;
+  std::vector<IterationRecord> lines;
+  Coordinator c(p, s, [&](const IterationRecord& r) { lines.push_back(r); });
+  const RunRecord run = c.run();
+  ASSERT_EQ(run.iterations.size(), 8u);
+  ASSERT_EQ(lines.size(), 8u);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    EXPECT_EQ(lines[i].modelling_scans_unfused, static_cast<int>(i));
+    EXPECT_EQ(lines[i].model_version, 1u);
+    const bool says = lines[i].note.find("model not growing: ") != std::string::npos;
+    EXPECT_EQ(says, i >= 5) << i << ": " << lines[i].note;
+  }
+  EXPECT_TRUE(run.model_stalled);
+  EXPECT_EQ(run.scans_never_fused, 7);
+  EXPECT_NE(run.termination.find("view budget of 8 reached"), std::string::npos);
+  EXPECT_NE(run.termination.find("the model had stopped growing"), std::string::npos) << run.termination;
+}
+
+// A model that grows again clears the count; exploration scans (not meant to see the object)
+// neither count nor clear it.
+TEST(Coordinator, AModelThatGrowsAgainIsNotStalled) {
+  ScriptedPipeline p;
+  p.model_frozen_after = 1;
+  for (int i = 0; i < 8; ++i) {
+    p.views.push_back(view_plan(30, 0.1 * i));
+    p.model_plans.push_back(ok_plan());
+    p.motions.push_back(reached());
+  }
+  CoordinatorSettings s;
+  s.max_views = 4;
+  const RunRecord stalled_short = Coordinator(p, s).run();
+  EXPECT_FALSE(stalled_short.model_stalled);  // 3 unfused modelling scans: below model_stall_scans
+  EXPECT_EQ(stalled_short.scans_never_fused, 3);
+  ScriptedPipeline q;
+  for (int i = 0; i < 8; ++i) {
+    q.views.push_back(view_plan(30, 0.1 * i));
+    q.model_plans.push_back(ok_plan());
+    q.motions.push_back(reached());
+  }
+  s.max_views = 8;
+  const RunRecord growing = Coordinator(q, s).run();
+  EXPECT_FALSE(growing.model_stalled);
+  EXPECT_EQ(growing.scans_never_fused, 0);
+  for (const auto& r : growing.iterations) EXPECT_EQ(r.modelling_scans_unfused, 0);
 }
 
 TEST(Coordinator, RetriesATimedOutScanOnceThenGivesUpWithAReason) {

@@ -66,6 +66,8 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   a.targets = 12;
   a.coverage_estimate = 0.25;
   a.moved = true;
+  a.model_version = 7;
+  a.modelling_scans_unfused = 6;
   a.note = "no modelling view reachable (unreachable)";
   a.T_world_view = vantage::geometry::from_xyz_rpy({0.1, 0.2, 0.3}, {0.0, 0.0, 0.0});
   a.trajectory.points = {Joints{1, 2, 3, 4, 5, 6}};
@@ -73,6 +75,8 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   in.run.iterations = {a};
   in.run.collisions = 0;
   in.run.exploration_views = 1;
+  in.run.scans_never_fused = 4;
+  in.run.model_stalled = true;
   in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002}};
   in.processes = {{"mapping", 0, true}};
   in.outputs = {{"mesh", "model/mesh.ply"}};
@@ -82,6 +86,10 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   EXPECT_EQ(report_json(*back), report_json(in));
   ASSERT_TRUE(back->scans_beneath.has_value());
   EXPECT_EQ(*back->scans_beneath, std::vector<int>{1});
+  EXPECT_EQ(back->run.scans_never_fused, 4);
+  EXPECT_TRUE(back->run.model_stalled);
+  EXPECT_EQ(back->run.iterations[0].model_version, 7u);
+  EXPECT_EQ(back->run.iterations[0].modelling_scans_unfused, 6);
 
   in.run.iterations[0].T_world_view = vantage::geometry::from_xyz_rpy({0.1, 0.2, 0.3}, {0.1, 0.2, 0.3});
   const auto rotated = parse_report_json(report_json(in));

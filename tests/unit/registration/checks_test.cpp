@@ -44,6 +44,65 @@ TEST(Checks, LowOverlapIsRefusedHeldBackAndRetriedOnceTheModelGrows) {
   EXPECT_EQ(reg.model().version(), 4u);
 }
 
+// The stall a figure-on-a-table run met: after the first scan every scan was refused for low
+// overlap, held back and never fused, and the model stayed at a quarter of the object. Now a scan
+// still refused after fuse_held_after_scans further scans is fused at its reported pose, and the
+// scans held behind it register against what it added.
+TEST(Checks, AScanHeldBackTooLongIsFusedAtItsReportedPoseAndTheOthersRegisterAgainstIt) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  ASSERT_EQ(s.fuse_held_after_scans, 3u);
+  Registrar reg(s);
+  const auto views = testing::ring_views(world.center(), 2, 0.45, 30 * kDeg, 0.0, 180 * kDeg);
+  ASSERT_EQ(reg.process(world.scan_input(exact(views[0]), 1)).scan.status, ScanStatus::kModelInitialised);
+  // The far side, four times, reported 3 mm off: nothing in the model overlaps it.
+  const geometry::Pose reported = views[1] * geometry::from_xyz_rpy({0.003, 0, 0}, {0, 0, 0});
+  for (std::uint64_t seq = 2; seq <= 4; ++seq) {
+    const auto out = reg.process(world.scan_input({views[1], reported}, seq));
+    EXPECT_EQ(out.scan.status, ScanStatus::kHeldBack) << out.scan.reason_text;
+    EXPECT_TRUE(out.retried.empty());
+    EXPECT_EQ(reg.model().version(), 1u);
+  }
+  EXPECT_EQ(reg.held_back(), 3u);
+  const auto out = reg.process(world.scan_input({views[1], reported}, 5));
+  EXPECT_EQ(out.scan.status, ScanStatus::kHeldBack);  // refused itself, before the last resort
+  ASSERT_EQ(out.retried.size(), 4u);
+  // Scan 2 waited 3 scans: fused exactly where the arm said it was, and flagged.
+  EXPECT_EQ(out.retried[0].sequence, 2u);
+  EXPECT_EQ(out.retried[0].status, ScanStatus::kFusedAtReported);
+  EXPECT_EQ(out.retried[0].reason, FailureReason::kLowOverlap);
+  EXPECT_NE(out.retried[0].reason_text.find("fused at the reported pose"), std::string::npos) << out.retried[0].reason_text;
+  EXPECT_TRUE(out.retried[0].T_world_sensor.isApprox(reported, 1e-12));
+  // The same surface again: 3, 4 and 5 now register against it, next to the pose scan 2 was fused at.
+  for (std::size_t i = 1; i < 4; ++i) {
+    EXPECT_EQ(out.retried[i].status, ScanStatus::kRegistered) << out.retried[i].reason_text;
+    EXPECT_LT(geometry::translation_distance(out.retried[i].T_world_sensor, reported), 0.0015);
+  }
+  EXPECT_EQ(reg.held_back(), 0u);
+  EXPECT_EQ(reg.model().version(), 5u);  // every scan fused once
+}
+
+// 0 turns the last resort off: the held-back scans wait (and are dropped beyond max_held_back).
+TEST(Checks, WithoutTheLastResortHeldBackScansOnlyWait) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  s.fuse_held_after_scans = 0;
+  s.max_held_back = 2;
+  Registrar reg(s);
+  const auto views = testing::ring_views(world.center(), 2, 0.45, 30 * kDeg, 0.0, 180 * kDeg);
+  reg.process(world.scan_input(exact(views[0]), 1));
+  std::size_t discarded = 0;
+  for (std::uint64_t seq = 2; seq <= 6; ++seq) {
+    const auto out = reg.process(world.scan_input(exact(views[1]), seq));
+    for (const auto& r : out.retried) discarded += r.status == ScanStatus::kDiscarded;
+  }
+  EXPECT_EQ(discarded, 3u);
+  EXPECT_EQ(reg.held_back(), 2u);
+  EXPECT_EQ(reg.model().version(), 1u);
+}
+
 TEST(Checks, LowOverlapWithFuseAtReportedFusesAtTheReportedPoseAndFlags) {
   testing::BunnyWorld world;
   RegistrarSettings s;

@@ -133,6 +133,15 @@ RunRecord Coordinator::run() {
     record.registration_s = scan->registration_s;
     record.roadmap_update_s = scan->roadmap_update_s;
     record.registered = scan->registered;
+    record.model_version = scan->model_version;
+    {
+      // Only modelling scans are meant to see the object: an exploration scan that fuses nothing
+      // neither counts towards a frozen model nor clears one.
+      const IterationRecord* last = run.iterations.empty() ? nullptr : &run.iterations.back();
+      const bool modelling_scan = last && last->moved && last->phase == Phase::kModelling;
+      if (last && scan->model_version == last->model_version)
+        record.modelling_scans_unfused = last->modelling_scans_unfused + (modelling_scan ? 1 : 0);
+    }
     if (!scan->registered && iteration > 1) {
       ++run.registration_failures;
       record.note = "registration refused: " + scan->registration_note;
@@ -159,6 +168,11 @@ RunRecord Coordinator::run() {
       rec.iteration_s = seconds_since(iteration_start);
       if (progress_) progress_(rec);
     };
+    const bool model_frozen = settings_.model_stall_scans > 0 && rec.modelling_scans_unfused >= settings_.model_stall_scans;
+    if (model_frozen) {
+      rec.note = fmt::format("model not growing: {} modelling scans in a row fused nothing (model v{}){}{}",
+                             rec.modelling_scans_unfused, rec.model_version, rec.note.empty() ? "" : "; ", rec.note);
+    }
     if (iteration > 1 && views->targets == 0) {
       finish("no target points left", false);
     } else if (views->coverage_estimate >= settings_.target_coverage) {
@@ -365,6 +379,15 @@ RunRecord Coordinator::run() {
     end_iteration();
   }
   run.total_s = seconds_since(run_start);
+  if (!run.iterations.empty()) {
+    const IterationRecord& last = run.iterations.back();
+    run.scans_never_fused = std::max<int>(0, static_cast<int>(run.iterations.size()) - static_cast<int>(last.model_version));
+    run.model_stalled = settings_.model_stall_scans > 0 && last.modelling_scans_unfused >= settings_.model_stall_scans;
+    if (run.model_stalled) {
+      run.termination += fmt::format("; but the model had stopped growing: its last {} modelling scans fused nothing",
+                                     last.modelling_scans_unfused);
+    }
+  }
   return run;
 }
 

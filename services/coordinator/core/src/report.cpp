@@ -138,6 +138,8 @@ std::string report_json(const ReportInput& in) {
   j["collisions"] = in.run.collisions;
   j["registration_failures"] = in.run.registration_failures;
   j["exploration_views"] = in.run.exploration_views;
+  j["scans_never_fused"] = in.run.scans_never_fused;
+  j["model_stalled"] = in.run.model_stalled;
   j["total_s"] = in.run.total_s;
   json table = json::array();
   const auto means = stage_means(in.run);
@@ -155,6 +157,7 @@ std::string report_json(const ReportInput& in) {
     json it = {{"iteration", r.iteration},         {"phase", std::string(to_string(r.phase))},
                {"scan_sequence", r.scan_sequence}, {"targets", r.targets},
                {"coverage_estimate", r.coverage_estimate}, {"registered", r.registered},
+               {"model_version", r.model_version}, {"modelling_scans_unfused", r.modelling_scans_unfused},
                {"note", r.note},                   {"scan_s", r.scan_s},
                {"registration_s", r.registration_s}, {"nbv_s", r.nbv_s},
                {"target_update_s", r.target_update_s}, {"map_update_s", r.map_update_s},
@@ -224,6 +227,8 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
     in.run.collisions = j.at("collisions").get<int>();
     in.run.registration_failures = j.at("registration_failures").get<int>();
     in.run.exploration_views = j.at("exploration_views").get<int>();
+    in.run.scans_never_fused = j.at("scans_never_fused").get<int>();
+    in.run.model_stalled = j.at("model_stalled").get<bool>();
     in.run.total_s = j.at("total_s").get<double>();
     for (const auto& it : j.at("iterations")) {
       IterationRecord r;
@@ -233,6 +238,8 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
       r.targets = it.at("targets").get<int>();
       r.coverage_estimate = it.at("coverage_estimate").get<double>();
       r.registered = it.at("registered").get<bool>();
+      r.model_version = it.at("model_version").get<std::uint64_t>();
+      r.modelling_scans_unfused = it.at("modelling_scans_unfused").get<int>();
       r.note = it.at("note").get<std::string>();
       r.scan_s = it.at("scan_s").get<double>();
       r.registration_s = it.at("registration_s").get<double>();
@@ -310,10 +317,14 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
   html += fmt::format("<h1>Vantage: {} ({})</h1>", escape(in.scene), escape(in.method));
   html += fmt::format(
       "<p>Run <code>{}</code>: {} views ({} for exploration), ended because <b>{}</b>{}. Total {:.1f} s. "
-      "Real collisions: <span class='{}'>{}</span>. Registration refusals: {}.</p>",
+      "Real collisions: <span class='{}'>{}</span>. Registration refusals: {}; scans never fused into the model: "
+      "<span class='{}'>{}</span>.</p>",
       escape(in.run_id), in.run.iterations.size(), in.run.exploration_views, escape(in.run.termination),
       in.run.aborted ? " (aborted)" : "", in.run.total_s, in.run.collisions == 0 ? "" : "bad", in.run.collisions,
-      in.run.registration_failures);
+      in.run.registration_failures, in.run.scans_never_fused == 0 ? "" : "bad", in.run.scans_never_fused);
+  if (in.run.model_stalled)
+    html += "<p class='bad'>The model had stopped growing when the run ended: its last scans fused nothing, so the "
+            "coverage estimate overstates what was modelled.</p>";
   const GroundTruthSample* last_gt = nullptr;
   for (const auto& g : in.ground_truth) {
     if (g) last_gt = &*g;

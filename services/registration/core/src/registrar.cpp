@@ -212,7 +212,8 @@ void Registrar::fuse(const Prepared& prep, const Eigen::Isometry3d& T, ScanResul
   result.fuse_s = seconds_since(t0);
 }
 
-ScanResult Registrar::attempt(const ScanInput& scan, bool retry, std::vector<ModelUpdate>& updates, bool& fused) {
+ScanResult Registrar::attempt(const ScanInput& scan, bool retry, FailurePolicy on_failure,
+                              std::vector<ModelUpdate>& updates, bool& fused) {
   const auto t0 = std::chrono::steady_clock::now();
   fused = false;
   ScanResult r;
@@ -292,7 +293,7 @@ ScanResult Registrar::attempt(const ScanInput& scan, bool retry, std::vector<Mod
     fused = true;
     return r;
   }
-  switch (S.on_failure) {
+  switch (on_failure) {
     case FailurePolicy::kFuseAtReported:
       r.status = ScanStatus::kFusedAtReported;
       fuse(prep, scan.T_world_sensor_reported, r, updates);
@@ -307,29 +308,49 @@ ScanResult Registrar::attempt(const ScanInput& scan, bool retry, std::vector<Mod
 ProcessOutcome Registrar::process(const ScanInput& scan) {
   ProcessOutcome out;
   bool fused = false;
-  out.scan = attempt(scan, /*retry=*/false, out.updates, fused);
+  out.scan = attempt(scan, /*retry=*/false, settings_.on_failure, out.updates, fused);
+  for (auto& h : held_) ++h.waited;
   if (out.scan.status == ScanStatus::kHeldBack) {
-    held_.push_back(scan);
+    held_.push_back({scan, 0});
     if (held_.size() > settings_.max_held_back) {
+      const ScanInput& oldest = held_.front().scan;
       ScanResult dropped;
-      dropped.sequence = held_.front().sequence;
-      dropped.stamp_s = held_.front().stamp_s;
+      dropped.sequence = oldest.sequence;
+      dropped.stamp_s = oldest.stamp_s;
       dropped.retried = true;
       dropped.status = ScanStatus::kDiscarded;
       dropped.reason = FailureReason::kLowOverlap;
       dropped.reason_text = "held-back queue full: oldest scan discarded";
-      dropped.T_world_sensor = dropped.T_world_sensor_reported = held_.front().T_world_sensor_reported;
+      dropped.T_world_sensor = dropped.T_world_sensor_reported = oldest.T_world_sensor_reported;
       dropped.model_version = model_.version();
       out.retried.push_back(std::move(dropped));
       held_.pop_front();
     }
   }
+  retry_held(fused, out);
+  // The last resort: a scan refused for fuse_held_after_scans scans is fused where the arm says it
+  // was, oldest first, and the rest are retried against the grown model.
+  while (settings_.fuse_held_after_scans > 0 && !held_.empty() &&
+         held_.front().waited >= settings_.fuse_held_after_scans) {
+    const Held h = std::move(held_.front());
+    held_.pop_front();
+    bool this_fused = false;
+    ScanResult rr = attempt(h.scan, /*retry=*/true, FailurePolicy::kFuseAtReported, out.updates, this_fused);
+    if (rr.status == ScanStatus::kFusedAtReported)
+      rr.reason_text += fmt::format("; still refused after {} scans: fused at the reported pose", h.waited);
+    out.retried.push_back(std::move(rr));
+    retry_held(this_fused, out);
+  }
+  return out;
+}
+
+void Registrar::retry_held(bool fused, ProcessOutcome& out) {
   // A grown model may now overlap scans that were held back: retry until none succeeds.
   while (fused && !held_.empty()) {
     fused = false;
     for (auto it = held_.begin(); it != held_.end(); ++it) {
       bool this_fused = false;
-      ScanResult rr = attempt(*it, /*retry=*/true, out.updates, this_fused);
+      ScanResult rr = attempt(it->scan, /*retry=*/true, settings_.on_failure, out.updates, this_fused);
       if (rr.status == ScanStatus::kHeldBack) continue;  // still refused: keep waiting
       out.retried.push_back(std::move(rr));
       held_.erase(it);
@@ -337,7 +358,6 @@ ProcessOutcome Registrar::process(const ScanInput& scan) {
       break;
     }
   }
-  return out;
 }
 
 }  // namespace vantage::registration

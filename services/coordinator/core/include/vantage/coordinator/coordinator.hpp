@@ -48,6 +48,10 @@ struct CoordinatorSettings {
   int stall_views = 3;
   double stall_gain = 0.002;
   int stall_min_rank = 5;
+  /// The model has stopped growing when this many modelling scans in a row fused nothing into it
+  /// (its version did not move): the progress line says so from then on, and a run that ends so
+  /// says it in its termination and RunRecord::model_stalled (0: never).
+  int model_stall_scans = 5;
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
   int retries = 1;                     ///< retries of a step that timed out
   double scan_timeout_s = 8.0;         ///< scan + map + registration (~0.2 s; a first range image lost to discovery is retried after this)
@@ -72,6 +76,9 @@ struct IterationRecord {
   int targets = 0;
   double coverage_estimate = 0.0;
   bool registered = false;
+  std::uint64_t model_version = 0;     ///< after this scan (and any held-back scans it let in)
+  /// Modelling scans in a row, up to this one, after which the model version did not move.
+  int modelling_scans_unfused = 0;
   std::string note;                    ///< why a step failed or was skipped, when one did
   // Table I stages, seconds.
   double scan_s = 0.0;
@@ -101,6 +108,12 @@ struct RunRecord {
   int collisions = 0;                  ///< real collisions reported by the arm
   int registration_failures = 0;
   int exploration_views = 0;
+  /// Scans that were never fused into the model: neither registered nor, as a last resort, fused
+  /// at their reported pose (scans taken less the model's version: each fusion adds one).
+  int scans_never_fused = 0;
+  /// The run ended while its model had stopped growing (CoordinatorSettings::model_stall_scans):
+  /// what it modelled is not what its estimate says.
+  bool model_stalled = false;
   double total_s = 0.0;
 };
 

@@ -75,6 +75,11 @@ struct RegistrarSettings {
   double max_correction_rad = 0.05;    ///< largest accepted rotation (~2.9 degrees)
   FailurePolicy on_failure = FailurePolicy::kHoldBack;
   std::size_t max_held_back = 8;       ///< oldest held-back scan is discarded beyond this
+  /// A held-back scan still refused after this many further scans is fused at its reported pose
+  /// and flagged (kFusedAtReported); 0: never. The arm knows that pose to a few millimetres, and a
+  /// model that stops growing is the worse error: a figure-on-a-table run held back or discarded
+  /// 103 of its 104 scans and ended with a quarter of the object while its estimate said 95 %.
+  std::size_t fuse_held_after_scans = 3;
 
   Expected<void> validate() const;
 };
@@ -152,13 +157,19 @@ class Registrar {
  private:
   struct Prepared;
   Prepared prepare(const ScanInput& scan) const;
-  ScanResult attempt(const ScanInput& scan, bool retry, std::vector<ModelUpdate>& updates, bool& fused);
+  struct Held {
+    ScanInput scan;
+    std::size_t waited = 0;  ///< scans processed since it was held back
+  };
+  ScanResult attempt(const ScanInput& scan, bool retry, FailurePolicy on_failure, std::vector<ModelUpdate>& updates,
+                     bool& fused);
+  void retry_held(bool fused, ProcessOutcome& out);
   void fuse(const Prepared& prep, const Eigen::Isometry3d& T_world_sensor, ScanResult& result,
             std::vector<ModelUpdate>& updates);
 
   RegistrarSettings settings_;
   ObjectModel model_;
-  std::deque<ScanInput> held_;
+  std::deque<Held> held_;
 };
 
 }  // namespace vantage::registration
