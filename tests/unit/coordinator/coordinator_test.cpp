@@ -463,6 +463,24 @@ TEST(Coordinator, AModelThatGrowsAgainIsNotStalled) {
   for (const auto& r : growing.iterations) EXPECT_EQ(r.modelling_scans_unfused, 0);
 }
 
+// No candidate left three iterations in a row: the run ends there instead of exploring to its
+// budget (two explorations happen first; a candidate in between resets the count).
+TEST(Coordinator, EndsWhenNoViewCandidateIsLeft) {
+  ScriptedPipeline p;
+  ViewPlan none;
+  none.targets = 30;
+  none.coverage_estimate = 0.8;
+  p.views = {view_plan(30, 0.5), none, none, view_plan(30, 0.6), none, none, none, view_plan(30, 0.7)};
+  p.model_plans = {ok_plan(), ok_plan()};
+  p.explore_plans = {ok_plan(), ok_plan(), ok_plan(), ok_plan()};
+  for (int i = 0; i < 7; ++i) p.motions.push_back(reached());
+  const RunRecord run = Coordinator(p, {}).run();
+  EXPECT_EQ(run.iterations.size(), 7u);
+  EXPECT_EQ(p.explore_calls, 4);
+  EXPECT_FALSE(run.aborted);
+  EXPECT_EQ(run.termination, "no view candidate left for the 30 targets over 3 iterations");
+}
+
 TEST(Coordinator, RetriesATimedOutScanOnceThenGivesUpWithAReason) {
   ScriptedPipeline p;
   p.scan_timeouts = 1;

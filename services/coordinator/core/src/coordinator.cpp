@@ -107,6 +107,7 @@ RunRecord Coordinator::run() {
   }
   Joints current = *start;
   int consecutive_failures = 0;
+  int without_candidates = 0;  // iterations in a row whose view plan had no candidate left
   std::vector<geometry::Pose> taken_views;       // modelling views the arm reached
   std::vector<geometry::Pose> infeasible_views;  // views the motion planner can never reach
 
@@ -207,6 +208,13 @@ RunRecord Coordinator::run() {
       if (static_cast<int>(candidates.size()) > settings_.top_k) candidates.resize(static_cast<std::size_t>(settings_.top_k));
     };
     drop_ruled_out(views->candidates);
+    without_candidates = views->candidates.empty() ? without_candidates + 1 : 0;
+    if (settings_.max_iterations_without_candidates > 0 && without_candidates >= settings_.max_iterations_without_candidates) {
+      finish(fmt::format("no view candidate left for the {} targets over {} iterations", views->targets, without_candidates),
+             false);
+      end_iteration();
+      break;
+    }
 
     // Modelling phase: the first reachable candidate; else exploration.
     state_ = State::kPlanModelling;

@@ -52,6 +52,10 @@ struct CoordinatorSettings {
   /// (its version did not move): the progress line says so from then on, and a run that ends so
   /// says it in its termination and RunRecord::model_stalled (0: never).
   int model_stall_scans = 5;
+  /// End the run when this many iterations in a row had no view candidate left (none sees a target
+  /// with enough overlap, or all were taken or found infeasible): exploring then has nothing to
+  /// open up (a teapot run spent its last 35 views so, 0 modelling). 0: never.
+  int max_iterations_without_candidates = 3;
   int max_consecutive_failures = 4;    ///< iterations without a successful motion before giving up
   int retries = 1;                     ///< retries of a step that timed out
   double scan_timeout_s = 8.0;         ///< scan + map + registration (~0.2 s; a first range image lost to discovery is retried after this)
