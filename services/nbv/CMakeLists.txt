@@ -9,6 +9,7 @@ add_library(nbv_core
   core/src/normals.cpp
   core/src/candidates.cpp
   core/src/planner.cpp
+  core/src/coverage.cpp
 )
 add_library(vantage::nbv_core ALIAS nbv_core)
 target_include_directories(nbv_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)

@@ -1,5 +1,7 @@
 #include "nbv_node.hpp"
 
+#include "vantage/nbv/coverage.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -344,63 +346,14 @@ void NbvNode::serve_pending() {
   }
 }
 
-double NbvNode::coverage_estimate() const {
-  // Modelled surface cells against modelled plus possibly unseen cells, at the target spacing.
-  // Unseen surface can only lie in unknown space: every cell of the ROI where unknown space meets
-  // known free space (the frontier the sensor has not looked behind) counts as possibly unseen,
-  // and so does every target cell. An overestimate of what is left, so the estimate errs low.
-  // Surface the map holds but the model does not (an occupied voxel with no model point in its
-  // cell or the cells around it) counts as unseen too: scans that registration refused carve the
-  // map all the same, and without this the estimate rose to 95 % over a model frozen at its
-  // first scan.
-  const double s = settings_.targets.spacing_m;
-  const auto cell_of = [s](const Eigen::Vector3d& p) -> Eigen::Vector3i { return (p / s).array().floor().cast<int>(); };
-  const auto pack = [](const Eigen::Vector3i& k) {
-    return (static_cast<std::uint64_t>(k.x() + (1 << 20)) << 42) ^ (static_cast<std::uint64_t>(k.y() + (1 << 20)) << 21) ^
-           static_cast<std::uint64_t>(k.z() + (1 << 20));
-  };
-  const auto key = [&](const Eigen::Vector3d& p) { return pack(cell_of(p)); };
-  const Eigen::AlignedBox3d roi = targets_->roi();
-  std::unordered_set<std::uint64_t> model_cells, unseen_cells;
-  for (const auto& [id, p] : model_)
-    if (roi.contains(p.cast<double>())) model_cells.insert(key(p.cast<double>()));
-  const auto modelled_near = [&](const Eigen::Vector3i& c) {
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
-          if (model_cells.contains(pack(c + Eigen::Vector3i(dx, dy, dz)))) return true;
-    return false;
-  };
-  for (const auto& t : targets_->targets()) {
-    const auto k = key(t.position_m);
-    if (!model_cells.contains(k)) unseen_cells.insert(k);
-  }
-  const map::OccupancyMap& m = replica_.map();
-  const auto& spec = m.spec();
-  const Eigen::Vector3i lo = spec.key_at(roi.min()), hi = spec.key_at(roi.max());
-  static const Eigen::Vector3i kNeighbours[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  for (int z = lo.z(); z <= hi.z(); ++z)
-    for (int y = lo.y(); y <= hi.y(); ++y)
-      for (int x = lo.x(); x <= hi.x(); ++x) {
-        const Eigen::Vector3i k(x, y, z);
-        if (!spec.contains(k)) continue;
-        const map::Occupancy state = m.at_key(k);
-        const Eigen::Vector3d centre = spec.center(k);
-        if (state == map::Occupancy::kOccupied) {
-          if (!roi.contains(centre)) continue;  // a support's voxel that reaches into the ROI's edge
-          const Eigen::Vector3i c = cell_of(centre);
-          if (!modelled_near(c)) unseen_cells.insert(pack(c));
-          continue;
-        }
-        if (state != map::Occupancy::kUnknown) continue;
-        bool frontier = false;
-        for (const auto& d : kNeighbours) frontier = frontier || m.at_key(k + d) == map::Occupancy::kFree;
-        if (!frontier) continue;
-        const auto c = key(centre);
-        if (!model_cells.contains(c)) unseen_cells.insert(c);
-      }
-  const double total = static_cast<double>(model_cells.size() + unseen_cells.size());
-  return total > 0 ? static_cast<double>(model_cells.size()) / total : 0.0;
+nbv::CoverageEstimate NbvNode::coverage_estimate() const {
+  std::vector<Eigen::Vector3f> model;
+  model.reserve(model_.size());
+  for (const auto& [id, p] : model_) model.push_back(p);
+  std::vector<Eigen::Vector3d> targets;
+  targets.reserve(targets_->size());
+  for (const auto& t : targets_->targets()) targets.push_back(t.position_m);
+  return nbv::estimate_coverage(model, targets, replica_.map(), targets_->roi(), settings_.targets.spacing_m);
 }
 
 void NbvNode::answer(const msg::ViewPlanRequest& request) {
@@ -416,7 +369,11 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   msg::ViewCandidates out;
   const std::size_t target_count = given.empty() ? targets_->size() : given.size();
   out.target_count(static_cast<std::uint32_t>(target_count));
-  out.coverage_estimate(coverage_estimate());
+  const nbv::CoverageEstimate estimate = coverage_estimate();
+  out.coverage_estimate(estimate.value());
+  log->info("coverage estimate {:.1f} %: {} model cells; possibly unseen: {} target, {} frontier, {} map-only cells",
+            100.0 * estimate.value(), estimate.model_cells, estimate.target_cells, estimate.frontier_cells,
+            estimate.map_only_cells);
   if (target_count == 0 && method == nbv::Method::kTargetCones) {
     reply(request, msg::kViewPlanNoTargets, "no targets left: every discontinuity has been seen", std::move(out));
     return;

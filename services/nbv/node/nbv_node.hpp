@@ -22,6 +22,7 @@
 #include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
 #include "vantage/map/map_replica.hpp"
+#include "vantage/nbv/coverage.hpp"
 #include "vantage/nbv/planner.hpp"
 #include "vantage/scene/scene.hpp"
 
@@ -68,7 +69,7 @@ class NbvNode {
   void answer(const msg::ViewPlanRequest& request);
   void reply(const msg::ViewPlanRequest& request, msg::ViewPlanStatus status, const std::string& reason,
              msg::ViewCandidates&& out);
-  double coverage_estimate() const;
+  nbv::CoverageEstimate coverage_estimate() const;
 
   dds::Participant& participant_;
   scene::SceneSetup setup_;
