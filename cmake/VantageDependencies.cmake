@@ -17,6 +17,7 @@ find_package(assimp REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 # OMPL 1.5 on Debian gives variables only: wrap them.
 find_package(ompl REQUIRED)

@@ -8,7 +8,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libpcl-dev liboctomap-dev libompl-dev libfcl-dev
   libembree-dev libassimp-dev liburdfdom-dev liburdfdom-headers-dev
-  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libzstd-dev libnanoflann-dev
+  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libzstd-dev liblz4-dev libnanoflann-dev
   zlib1g-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
