@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Installs Vantage's build and run dependencies from Debian 12 packages only.
+# Installs Vantage's build and run dependencies from Debian 12 packages only, then the npm packages
+# of the reference-reader test (tests/mcap_reference, pinned by its package-lock.json) into that
+# folder's node_modules, never globally.
 # Idempotent: packages already present are left alone. Runs as root or through sudo.
 set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
 
 packages=(
   build-essential cmake ninja-build pkg-config ccache git
@@ -13,6 +16,13 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 
+# Node.js runs the MCAP reference reader (tests/mcap_reference): Debian's nodejs and npm, unless a
+# node and npm are already installed (e.g. NodeSource's nodejs, which carries its own npm and
+# conflicts with Debian's npm package).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  packages+=(nodejs npm)
+fi
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -20,16 +30,21 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "install_deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+    SUDO="sudo"
+  fi
+  echo "install_deps: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then
-  command -v sudo >/dev/null || { echo "install_deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
-  SUDO="sudo"
+# npm ci leaves node_modules/.package-lock.json: reinstall only when the committed lock is newer.
+ref="$root/tests/mcap_reference"
+if [ ! -f "$ref/node_modules/.package-lock.json" ] || [ "$ref/package-lock.json" -nt "$ref/node_modules/.package-lock.json" ]; then
+  echo "install_deps: npm ci in tests/mcap_reference (the MCAP reference reader)"
+  npm ci --prefix "$ref" --ignore-scripts --no-audit --no-fund --loglevel=error
 fi
-
-echo "install_deps: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,3 +1,17 @@
-# Small command-line tools around the DDS backbone.
+# Small command-line tools around the DDS backbone and its recordings.
 add_executable(vantage_monitor monitor.cpp)
 target_link_libraries(vantage_monitor PRIVATE vantage::dds CLI11::CLI11 fmt::fmt vantage::warnings)
+
+# Vantage messages <-> CDR payloads and JSON (vantage_mcap cat, the reference-reader test).
+add_library(vantage_msg_json src/msg_json.cpp)
+add_library(vantage::msg_json ALIAS vantage_msg_json)
+target_include_directories(vantage_msg_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vantage_msg_json
+  PUBLIC vantage::core vantage::dds nlohmann_json::nlohmann_json fmt::fmt
+  PRIVATE vantage::warnings)
+
+# The binary is bin/vantage_mcap; the target has another name because the library is vantage_mcap.
+add_executable(vantage_mcap_cli mcap_main.cpp)
+set_target_properties(vantage_mcap_cli PROPERTIES OUTPUT_NAME vantage_mcap)
+target_link_libraries(vantage_mcap_cli PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json CLI11::CLI11 fmt::fmt
+  vantage::warnings)

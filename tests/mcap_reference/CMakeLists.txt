@@ -1,0 +1,25 @@
+# The reference-reader check (label unit): C++ writes a recording of every message type, node reads
+# it with @mcap/core and decodes it with Foxglove's OMG IDL reader (check.mjs). The node packages
+# are installed into node_modules/ here by deploy/install_deps.sh (npm ci, package-lock.json).
+find_program(VANTAGE_NODE_EXECUTABLE NAMES node nodejs)
+if(NOT VANTAGE_NODE_EXECUTABLE)
+  set(VANTAGE_NODE_EXECUTABLE node)  # the test then fails, saying how to install it
+endif()
+add_executable(mcap_reference_test reference_test.cpp)
+target_link_libraries(mcap_reference_test PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json vantage::map
+  GTest::gtest_main vantage::warnings)
+target_compile_definitions(mcap_reference_test PRIVATE
+  VANTAGE_NODE="${VANTAGE_NODE_EXECUTABLE}"
+  VANTAGE_MCAP_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  VANTAGE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
+gtest_discover_tests(mcap_reference_test PROPERTIES LABELS "unit;reference" TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+
+# vantage_mcap, the CLI, on good and bad files (label system: it runs the executable).
+add_executable(mcap_cli_test cli_test.cpp)
+target_link_libraries(mcap_cli_test PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json vantage::map
+  GTest::gtest_main vantage::warnings)
+target_compile_definitions(mcap_cli_test PRIVATE
+  VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  VANTAGE_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
+add_dependencies(mcap_cli_test vantage_mcap_cli)
+gtest_discover_tests(mcap_cli_test PROPERTIES LABELS system TIMEOUT 120 DISCOVERY_TIMEOUT 60)
