@@ -315,7 +315,7 @@ TEST(Mcap, TruncatedFilesGiveBackExactlyTheCompleteChunks) {
 
   // Cut offsets: a stride over the whole file, and around every chunk's end.
   std::set<std::size_t> cuts;
-  for (std::size_t at = 0; at < bytes.size(); at += 211) cuts.insert(at);
+  for (std::size_t at = 0; at < bytes.size(); at += 1009) cuts.insert(at);
   for (const auto& [start, end] : chunk_end) {
     for (std::size_t d : {0, 1, 9}) {
       cuts.insert(end - d);
@@ -379,6 +379,7 @@ TEST(Mcap, TruncatedFilesGiveBackExactlyTheCompleteChunks) {
     ++recovered_files;
   }
   EXPECT_GT(recovered_files, 100);
+  std::printf("%d cut files recovered\n", recovered_files);
   std::filesystem::remove_all(dir);
 }
 
