@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
             r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
             views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable,
             its.empty() ? 0.0 : 100 * its.back().at("coverage_estimate").get<double>(),
-            fmt::format("{}/{}", r.value("scans_never_fused", 0), its.size()), registered, offset_mm,
+            fmt::format("{}/{}", r.value("modelling_scans_unfused", 0), r.value("modelling_scans", 0)), registered, offset_mm,
             100 * underside, beneath, r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
             its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.value("max_planning_compute_s", 0.0),
             r.at("termination").get<std::string>() + (code == 4 ? " [exit 4: model stalled]" : "")));

@@ -431,6 +431,8 @@ TEST(Coordinator, AModelThatStopsGrowingIsSaidInEveryLineAndAtTheEnd) {
   }
   EXPECT_TRUE(run.model_stalled);
   EXPECT_EQ(run.scans_never_fused, 7);
+  EXPECT_EQ(run.modelling_scans, 7);
+  EXPECT_EQ(run.modelling_scans_unfused, 7);
   EXPECT_NE(run.termination.find("view budget of 8 reached"), std::string::npos);
   EXPECT_NE(run.termination.find("the model had stopped growing"), std::string::npos) << run.termination;
 }

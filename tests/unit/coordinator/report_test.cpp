@@ -76,6 +76,8 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   in.run.collisions = 0;
   in.run.exploration_views = 1;
   in.run.scans_never_fused = 4;
+  in.run.modelling_scans = 9;
+  in.run.modelling_scans_unfused = 2;
   in.run.model_stalled = true;
   in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002}};
   in.processes = {{"mapping", 0, true}};
@@ -87,6 +89,8 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   ASSERT_TRUE(back->scans_beneath.has_value());
   EXPECT_EQ(*back->scans_beneath, std::vector<int>{1});
   EXPECT_EQ(back->run.scans_never_fused, 4);
+  EXPECT_EQ(back->run.modelling_scans, 9);
+  EXPECT_EQ(back->run.modelling_scans_unfused, 2);
   EXPECT_TRUE(back->run.model_stalled);
   EXPECT_EQ(back->run.iterations[0].model_version, 7u);
   EXPECT_EQ(back->run.iterations[0].modelling_scans_unfused, 6);

@@ -390,6 +390,12 @@ RunRecord Coordinator::run() {
   if (!run.iterations.empty()) {
     const IterationRecord& last = run.iterations.back();
     run.scans_never_fused = std::max<int>(0, static_cast<int>(run.iterations.size()) - static_cast<int>(last.model_version));
+    for (std::size_t i = 1; i < run.iterations.size(); ++i) {
+      const IterationRecord& before = run.iterations[i - 1];
+      if (!before.moved || before.phase != Phase::kModelling) continue;
+      ++run.modelling_scans;
+      run.modelling_scans_unfused += run.iterations[i].model_version == before.model_version;
+    }
     run.model_stalled = settings_.model_stall_scans > 0 && last.modelling_scans_unfused >= settings_.model_stall_scans;
     if (run.model_stalled) {
       run.termination += fmt::format("; but the model had stopped growing: its last {} modelling scans fused nothing",

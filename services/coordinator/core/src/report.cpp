@@ -139,6 +139,8 @@ std::string report_json(const ReportInput& in) {
   j["registration_failures"] = in.run.registration_failures;
   j["exploration_views"] = in.run.exploration_views;
   j["scans_never_fused"] = in.run.scans_never_fused;
+  j["modelling_scans"] = in.run.modelling_scans;
+  j["modelling_scans_unfused"] = in.run.modelling_scans_unfused;
   j["model_stalled"] = in.run.model_stalled;
   j["total_s"] = in.run.total_s;
   json table = json::array();
@@ -228,6 +230,8 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
     in.run.registration_failures = j.at("registration_failures").get<int>();
     in.run.exploration_views = j.at("exploration_views").get<int>();
     in.run.scans_never_fused = j.at("scans_never_fused").get<int>();
+    in.run.modelling_scans = j.at("modelling_scans").get<int>();
+    in.run.modelling_scans_unfused = j.at("modelling_scans_unfused").get<int>();
     in.run.model_stalled = j.at("model_stalled").get<bool>();
     in.run.total_s = j.at("total_s").get<double>();
     for (const auto& it : j.at("iterations")) {
@@ -318,10 +322,11 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
   html += fmt::format(
       "<p>Run <code>{}</code>: {} views ({} for exploration), ended because <b>{}</b>{}. Total {:.1f} s. "
       "Real collisions: <span class='{}'>{}</span>. Registration refusals: {}; scans never fused into the model: "
-      "<span class='{}'>{}</span>.</p>",
+      "<span class='{}'>{}</span> (of the {} scans from modelling views, {} fused nothing).</p>",
       escape(in.run_id), in.run.iterations.size(), in.run.exploration_views, escape(in.run.termination),
       in.run.aborted ? " (aborted)" : "", in.run.total_s, in.run.collisions == 0 ? "" : "bad", in.run.collisions,
-      in.run.registration_failures, in.run.scans_never_fused == 0 ? "" : "bad", in.run.scans_never_fused);
+      in.run.registration_failures, in.run.scans_never_fused == 0 ? "" : "bad", in.run.scans_never_fused,
+      in.run.modelling_scans, in.run.modelling_scans_unfused);
   if (in.run.model_stalled)
     html += "<p class='bad'>The model had stopped growing when the run ended: its last scans fused nothing, so the "
             "coverage estimate overstates what was modelled.</p>";

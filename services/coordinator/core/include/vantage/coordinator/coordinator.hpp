@@ -115,6 +115,10 @@ struct RunRecord {
   /// Scans that were never fused into the model: neither registered nor, as a last resort, fused
   /// at their reported pose (scans taken less the model's version: each fusion adds one).
   int scans_never_fused = 0;
+  /// Of the scans taken from modelling views (which are meant to see the object), those after
+  /// which the model's version did not move; and how many such scans there were.
+  int modelling_scans_unfused = 0;
+  int modelling_scans = 0;
   /// The run ended while its model had stopped growing (CoordinatorSettings::model_stall_scans):
   /// what it modelled is not what its estimate says.
   bool model_stalled = false;
