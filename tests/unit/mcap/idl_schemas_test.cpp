@@ -19,10 +19,20 @@ std::size_t count(const std::string& text, const std::string& what) {
 TEST(IdlSchemas, EveryTypeOfEveryFileIsFound) {
   const auto names = type_names();
   // As many as the files define (one "struct X {" or "enum X {" per type), each text defining it once.
+  // Counted line by line: a line that, after any annotations (@final, @appendable), starts a
+  // struct, enum or union definition.
   std::size_t declared = 0;
   for (const auto& f : idl_files()) {
     const std::string text(f.text);
-    for (const char* kind : {"\nstruct ", "\nenum ", "\nunion "}) declared += count(text, kind);
+    for (std::size_t p = 0; p < text.size();) {
+      const std::size_t end = std::min(text.find('\n', p), text.size());
+      std::string line = text.substr(p, end - p);
+      p = end + 1;
+      while (line.starts_with("@")) line = line.substr(std::min(line.find(' '), line.size() - 1) + 1);
+      for (const char* kind : {"struct ", "enum ", "union "}) {
+        declared += line.starts_with(kind) && line.find('{') != std::string::npos;
+      }
+    }
   }
   EXPECT_GE(declared, 36u);
   EXPECT_EQ(names.size(), declared);
