@@ -90,7 +90,9 @@ int main(int argc, char** argv) {
     std::printf("coordinator: %s after %zu views (%d exploration), %d collisions, %d scans never fused, %.1f s\n",
                 run.termination.c_str(), run.iterations.size(), run.exploration_views, run.collisions,
                 run.scans_never_fused, run.total_s);
-    // 4: the run ended, but not with a model that grew to its end (the launcher passes it on).
+    // 3: the run was cut short by a failure (a collision, a service that did not answer); 4: it
+    // ended, but not with a model that grew to its end. The launcher passes both on.
+    if (run.aborted && !dds::stop_requested()) return 3;
     return run.model_stalled ? 4 : 0;
   } catch (const ConfigError& e) {
     log->error("{}", e.what());

@@ -42,7 +42,10 @@ CoverageEstimate estimate_coverage(std::span<const Eigen::Vector3f> model_points
         const map::Occupancy state = map.at_key(k);
         const Eigen::Vector3d centre = spec.center(k);
         if (state == map::Occupancy::kOccupied) {
-          if (!roi.contains(centre)) continue;  // a support's voxel reaching into the ROI's edge
+          // Only voxels wholly inside the ROI: one that straddles its edge holds the support the ROI
+          // starts just above (the bunny's pedestal top: 40 such cells, 5 points off the estimate).
+          const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * spec.voxel_m);
+          if (!roi.contains(centre - half) || !roi.contains(centre + half)) continue;
           const Eigen::Vector3i c = cell_of(centre);
           if (!modelled_near(c) && claim(pack(c))) ++out.map_only_cells;
           continue;

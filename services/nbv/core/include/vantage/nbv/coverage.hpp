@@ -30,7 +30,8 @@ struct CoverageEstimate {
 /// and so does every target cell. Surface the map holds but the model does not (an occupied voxel
 /// with no model point in its cell or the 26 around it) counts too: scans that registration
 /// refused carve the map all the same, and without it the estimate rose to 95 % over a model
-/// frozen at its first scan. Each cell counts once, in the first part that claims it (targets,
+/// frozen at its first scan; only voxels wholly inside the ROI (one straddling its floor holds the
+/// support the object stands on). Each cell counts once, in the first part that claims it (targets,
 /// then the map's voxels in index order).
 CoverageEstimate estimate_coverage(std::span<const Eigen::Vector3f> model_points, std::span<const Eigen::Vector3d> targets,
                                    const map::OccupancyMap& map, const Eigen::AlignedBox3d& roi, double spacing_m);
