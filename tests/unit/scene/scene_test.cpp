@@ -127,6 +127,21 @@ TEST(Scene, ChairLoads) {
   EXPECT_NEAR(s.setup.sensor.spec.breakdown_angle_rad, 60.0 * std::numbers::pi / 180.0, 1e-12);  // a shiny chair
 }
 
+TEST(Scene, TeapotLoads) {
+  const Scene s = load_scene(kScenes / "teapot.yaml");
+  EXPECT_TRUE(s.setup.robot.urdf.has_value());
+  const auto b = s.world.object.mesh_world.bounds();
+  EXPECT_NEAR(b.min().z(), 0.20, 1e-6);  // on the table top
+  // 0.22 m from spout to handle makes it 0.108 m tall (the file's 3.15 of 6.43 units).
+  EXPECT_NEAR(b.max().z() - b.min().z(), 0.22 * 3.15 / 6.43, 0.003);
+  EXPECT_EQ(s.world.object.mesh_world.size(), 992u);  // the file's triangles
+  ASSERT_TRUE(s.setup.roi.half_extents_m.has_value());
+  const Eigen::Vector3d off = b.center().cast<double>() - s.setup.roi.center_m;
+  EXPECT_TRUE((off.array().abs() < s.setup.roi.half_extents_m->array()).all());
+  EXPECT_GT(b.min().z(), 0.2 - 1e-6);
+  EXPECT_TRUE(s.setup.workspace.box().contains(b.cast<double>()));
+}
+
 TEST(Scene, SetupOnlyReadsNoMesh) {
   const SceneSetup s = load_scene_setup(kScenes / "bunny.yaml");
   EXPECT_EQ(s.name, "bunny");
