@@ -83,6 +83,32 @@ TEST(Checks, AScanHeldBackTooLongIsFusedAtItsReportedPoseAndTheOthersRegisterAga
   EXPECT_EQ(reg.model().version(), 5u);  // every scan fused once
 }
 
+// The last resort is for low overlap only: a scan refused because the correction it needs is too
+// large is evidence against its reported pose, and it never reaches the model however long it waits.
+TEST(Checks, AScanRefusedForItsCorrectionIsNeverFusedByTheLastResort) {
+  testing::BunnyWorld world;
+  RegistrarSettings s;
+  s.model.roi = world.roi();
+  Registrar reg(s);
+  const auto views = testing::ring_views(world.center(), 1, 0.45, 30 * kDeg, 0.0, 0.0);
+  ASSERT_EQ(reg.process(world.scan_input(exact(views[0]), 1)).scan.status, ScanStatus::kModelInitialised);
+  // The same view, reported turned 4 degrees about the viewing axis: ICP finds it, the check refuses it.
+  const geometry::Pose reported = views[0] * geometry::from_xyz_rpy({0, 0, 0}, {0, 0, 4 * kDeg});
+  const auto out = reg.process(world.scan_input({views[0], reported}, 2));
+  ASSERT_EQ(out.scan.status, ScanStatus::kHeldBack);
+  ASSERT_EQ(out.scan.reason, FailureReason::kCorrectionTooLarge) << out.scan.reason_text;
+  for (std::uint64_t seq = 3; seq <= 7; ++seq) {  // scans with nothing in the ROI
+    ScanInput empty;
+    empty.sequence = seq;
+    empty.T_world_sensor_reported = views[0];
+    const auto o = reg.process(empty);
+    EXPECT_EQ(o.scan.status, ScanStatus::kDiscarded);
+    EXPECT_TRUE(o.retried.empty());
+  }
+  EXPECT_EQ(reg.held_back(), 1u);
+  EXPECT_EQ(reg.model().version(), 1u);
+}
+
 // 0 turns the last resort off: the held-back scans wait (and are dropped beyond max_held_back).
 TEST(Checks, WithoutTheLastResortHeldBackScansOnlyWait) {
   testing::BunnyWorld world;

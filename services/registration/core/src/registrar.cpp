@@ -311,7 +311,7 @@ ProcessOutcome Registrar::process(const ScanInput& scan) {
   out.scan = attempt(scan, /*retry=*/false, settings_.on_failure, out.updates, fused);
   for (auto& h : held_) ++h.waited;
   if (out.scan.status == ScanStatus::kHeldBack) {
-    held_.push_back({scan, 0});
+    held_.push_back({scan, 0, out.scan.reason});
     if (held_.size() > settings_.max_held_back) {
       const ScanInput& oldest = held_.front().scan;
       ScanResult dropped;
@@ -328,12 +328,16 @@ ProcessOutcome Registrar::process(const ScanInput& scan) {
     }
   }
   retry_held(fused, out);
-  // The last resort: a scan refused for fuse_held_after_scans scans is fused where the arm says it
-  // was, oldest first, and the rest are retried against the grown model.
-  while (settings_.fuse_held_after_scans > 0 && !held_.empty() &&
-         held_.front().waited >= settings_.fuse_held_after_scans) {
-    const Held h = std::move(held_.front());
-    held_.pop_front();
+  // The last resort: a scan refused for low overlap over fuse_held_after_scans scans is fused where
+  // the arm says it was, oldest first, and the rest are retried against the grown model.
+  const auto overdue = [&](const Held& h) {
+    return h.reason == FailureReason::kLowOverlap && h.waited >= settings_.fuse_held_after_scans;
+  };
+  while (settings_.fuse_held_after_scans > 0) {
+    const auto it = std::find_if(held_.begin(), held_.end(), overdue);
+    if (it == held_.end()) break;
+    const Held h = std::move(*it);
+    held_.erase(it);
     bool this_fused = false;
     ScanResult rr = attempt(h.scan, /*retry=*/true, FailurePolicy::kFuseAtReported, out.updates, this_fused);
     if (rr.status == ScanStatus::kFusedAtReported)
@@ -351,7 +355,10 @@ void Registrar::retry_held(bool fused, ProcessOutcome& out) {
     for (auto it = held_.begin(); it != held_.end(); ++it) {
       bool this_fused = false;
       ScanResult rr = attempt(it->scan, /*retry=*/true, settings_.on_failure, out.updates, this_fused);
-      if (rr.status == ScanStatus::kHeldBack) continue;  // still refused: keep waiting
+      if (rr.status == ScanStatus::kHeldBack) {  // still refused: keep waiting
+        it->reason = rr.reason;
+        continue;
+      }
       out.retried.push_back(std::move(rr));
       held_.erase(it);
       fused = this_fused;

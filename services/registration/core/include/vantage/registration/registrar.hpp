@@ -75,10 +75,14 @@ struct RegistrarSettings {
   double max_correction_rad = 0.05;    ///< largest accepted rotation (~2.9 degrees)
   FailurePolicy on_failure = FailurePolicy::kHoldBack;
   std::size_t max_held_back = 8;       ///< oldest held-back scan is discarded beyond this
-  /// A held-back scan still refused after this many further scans is fused at its reported pose
-  /// and flagged (kFusedAtReported); 0: never. The arm knows that pose to a few millimetres, and a
-  /// model that stops growing is the worse error: a figure-on-a-table run held back or discarded
-  /// 103 of its 104 scans and ended with a quarter of the object while its estimate said 95 %.
+  /// A scan held back for low overlap and still refused so after this many further scans is fused
+  /// at its reported pose and flagged (kFusedAtReported); 0: never. The arm knows that pose to a
+  /// few millimetres, and a model that stops growing is the worse error: a figure-on-a-table run
+  /// held back or discarded 103 of its 104 scans and ended with a quarter of the object while its
+  /// estimate said 95 %. Low overlap only: it is an absence of evidence (the scan sees surface the
+  /// model does not hold yet), while a correction too large or a high RMSE is evidence against
+  /// the reported pose (a bunny scan that fitted at 0.44 mm RMSE after an 8 mm / 5.1 deg
+  /// correction, fused at its reported pose, put the model's p95 error at 17.5 mm).
   std::size_t fuse_held_after_scans = 3;
 
   Expected<void> validate() const;
@@ -160,6 +164,7 @@ class Registrar {
   struct Held {
     ScanInput scan;
     std::size_t waited = 0;  ///< scans processed since it was held back
+    FailureReason reason = FailureReason::kNone;  ///< of its latest refusal
   };
   ScanResult attempt(const ScanInput& scan, bool retry, FailurePolicy on_failure, std::vector<ModelUpdate>& updates,
                      bool& fused);
