@@ -65,9 +65,9 @@ int main(int argc, char** argv) {
   fs::create_directories(out);
   std::vector<std::string> rows;
   const std::string header =
-      fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>9} {:>8} {:>10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>10} {:>10}  {}",
+      fmt::format("{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>10} {:>10}  {}",
                   "scene", "method", "seed", "views", "explore", "->80%", "->90%", "->95%", "coverage", "scannable",
-                  "estimate", "unfused", "registered", "offset_mm", "underside", "beneath", "joint_rad", "sensor_m", "plan_s/view",
+                  "estimate", "unfused", "far_pts", "registered", "offset_mm", "underside", "beneath", "joint_rad", "sensor_m", "plan_s/view",
                   "max_plan_s", "ended");
   for (const auto& scene : scenes) {
     for (const auto& method : methods) {
@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
         text << in.rdbuf();
         const json r = json::parse(text.str());
         const auto& its = r.at("iterations");
-        double planning = 0.0, coverage = 0.0, scannable = 0.0, underside = 0.0;
+        double planning = 0.0, coverage = 0.0, scannable = 0.0, underside = 0.0, far = 0.0;
         int exploration = 0;
         for (const auto& it : its) {
           planning += it.at("planning_compute_s").get<double>();
@@ -107,16 +107,17 @@ int main(int argc, char** argv) {
           coverage = its.back()["ground_truth"].at("coverage").get<double>();
           scannable = its.back()["ground_truth"].at("scannable_coverage").get<double>();
           underside = its.back()["ground_truth"].value("underside_coverage", 0.0);
+          far = its.back()["ground_truth"].value("accuracy_far_fraction", 0.0);
         }
         // Scans from beneath the object looking up (the paper's Figure 4: under the chair's seat).
         const std::string beneath =
             r.contains("scans_beneath_object") ? std::to_string(r["scans_beneath_object"].size()) : std::string("-");
         rows.push_back(fmt::format(
-            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.1f}% {:>8} {:>10} {:>9} {:>8.1f}% {:>7} {:>8.2f} {:>8.2f} {:>10.3f} {:>10.3f}  {}",
+            "{:<10} {:<11} {:>4} {:>6} {:>7} {:>6} {:>6} {:>6} {:>8.1f}% {:>9.1f}% {:>8.1f}% {:>8} {:>7.2f}% {:>10} {:>9} {:>8.1f}% {:>7} {:>8.2f} {:>8.2f} {:>10.3f} {:>10.3f}  {}",
             r.at("scene").get<std::string>(), method, seed, its.size(), exploration, views_to(its, 0.80),
             views_to(its, 0.90), views_to(its, 0.95), 100 * coverage, 100 * scannable,
             its.empty() ? 0.0 : 100 * its.back().at("coverage_estimate").get<double>(),
-            fmt::format("{}/{}", r.value("modelling_scans_unfused", 0), r.value("modelling_scans", 0)), registered, offset_mm,
+            fmt::format("{}/{}", r.value("modelling_scans_unfused", 0), r.value("modelling_scans", 0)), 100 * far, registered, offset_mm,
             100 * underside, beneath, r.at("joint_path_rad").get<double>(), r.at("cartesian_path_m").get<double>(),
             its.empty() ? 0.0 : planning / static_cast<double>(its.size()), r.value("max_planning_compute_s", 0.0),
             r.at("termination").get<std::string>() + (code == 4 ? " [exit 4: model stalled]" : "")));

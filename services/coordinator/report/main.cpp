@@ -66,9 +66,15 @@ int main(int argc, char** argv) {
     const evaluator::Evaluator evaluator(scene, settings, reachable);
 
     const auto sample = [&](const evaluator::Report& r) {
-      return coordinator::GroundTruthSample{r.coverage, settings.compute_scannable ? r.scannable_coverage : r.coverage,
-                                            r.accuracy.mean_m, r.accuracy.p95_m, r.underside_points,
-                                            r.underside_coverage};
+      coordinator::GroundTruthSample g;
+      g.coverage = r.coverage;
+      g.scannable_coverage = settings.compute_scannable ? r.scannable_coverage : r.coverage;
+      g.accuracy_mean_m = r.accuracy.mean_m;
+      g.accuracy_p95_m = r.accuracy.p95_m;
+      g.accuracy_far_fraction = r.accuracy.far_fraction;
+      g.underside_points = r.underside_points;
+      g.underside_coverage = r.underside_coverage;
+      return g;
     };
     input->ground_truth.clear();
     for (const auto& it : input->run.iterations) {
@@ -151,8 +157,10 @@ int main(int argc, char** argv) {
     }
     if (!input->ground_truth.empty() && input->ground_truth.back()) {
       const auto& g = *input->ground_truth.back();
-      std::printf("ground truth: coverage %.1f %% of the surface, %.1f %% of the scannable surface; accuracy mean %.2f mm, p95 %.2f mm\n",
-                  100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m);
+      std::printf("ground truth: coverage %.1f %% of the surface, %.1f %% of the scannable surface; accuracy mean %.2f mm, p95 %.2f mm, "
+                  "%.3f %% of the points more than 5 mm off\n",
+                  100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m,
+                  100 * g.accuracy_far_fraction);
       if (g.underside_points > 0)
         std::printf("ground truth: %.1f %% of the %d scannable surface points facing down (seen only from below)\n",
                     100 * g.underside_coverage, g.underside_points);

@@ -143,7 +143,10 @@ void RegistrationNode::write_outputs() {
   auto log = logging::get("registration");
   if (node_.out_dir.empty() || registrar_.model().empty()) return;
   checkpoint();
-  const auto points = registrar_.model().points();
+  // The output less its outliers (stray returns fused where no surface is); the checkpoint keeps all.
+  std::size_t outliers = 0;
+  const auto points = without_outliers(registrar_.model().points(), node_.outliers, &outliers);
+  if (outliers > 0) log->info("{} isolated points seen once left out of the model's output", outliers);
   for (const auto& r : {save_cloud_ply(model_dir() / "cloud.ply", points), save_cloud_pcd(model_dir() / "cloud.pcd", points)})
     if (!r) log->warn("cloud: {}", r.error().describe());
   auto mesh = build_mesh(points, node_.mesh);

@@ -24,6 +24,7 @@ struct NodeSettings {
   std::filesystem::path out_dir;       ///< <out>/model/: checkpoint, cloud.ply, cloud.pcd, mesh.ply ("" = none)
   ImageFilterSettings filter;          ///< range-image denoising
   MeshSettings mesh;                   ///< surface reconstruction for mesh.ply
+  OutlierSettings outliers;            ///< left out of cloud.ply, cloud.pcd and mesh.ply
   /// The robot's padded spheres (world) at the scan's measured joints: returns inside them are
   /// dropped before registration (empty function: none).
   std::function<void(const std::array<double, 6>& joints_rad, std::vector<kinematics::Sphere>& out)> robot_spheres;

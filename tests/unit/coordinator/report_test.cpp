@@ -79,7 +79,7 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   in.run.modelling_scans = 9;
   in.run.modelling_scans_unfused = 2;
   in.run.model_stalled = true;
-  in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002}};
+  in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002, 0, 0.0, 0.0004}};
   in.processes = {{"mapping", 0, true}};
   in.outputs = {{"mesh", "model/mesh.ply"}};
   in.scans_beneath = std::vector<int>{1};
@@ -88,6 +88,7 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   EXPECT_EQ(report_json(*back), report_json(in));
   ASSERT_TRUE(back->scans_beneath.has_value());
   EXPECT_EQ(*back->scans_beneath, std::vector<int>{1});
+  EXPECT_DOUBLE_EQ(back->ground_truth.at(0)->accuracy_far_fraction, 0.0004);
   EXPECT_EQ(back->run.scans_never_fused, 4);
   EXPECT_EQ(back->run.modelling_scans, 9);
   EXPECT_EQ(back->run.modelling_scans_unfused, 2);

@@ -91,3 +91,41 @@ TEST(Output, CloudAndMeshFilesParseAndTheMeshCoversWhatTheCloudCovers) {
 
 }  // namespace
 }  // namespace vantage::registration
+
+namespace vantage::registration {
+namespace {
+
+// A 3 mm grid of points seen several times, with strays: seen once and alone (dropped), seen once
+// beside one other stray (dropped: fewer than two neighbours), seen once but on the surface (kept),
+// seen twice and alone (kept: not seen once).
+TEST(Outliers, IsolatedPointsSeenOnceAreLeftOutAndNothingElse) {
+  std::vector<ModelPoint> points;
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 10; ++x) {
+      ModelPoint p;
+      p.position_m = {0.003f * static_cast<float>(x), 0.003f * static_cast<float>(y), 0.0f};
+      p.observations = 4;
+      points.push_back(p);
+    }
+  const auto stray = [&](Eigen::Vector3f at, std::uint32_t seen) {
+    ModelPoint p;
+    p.position_m = at;
+    p.observations = seen;
+    points.push_back(p);
+  };
+  stray({0.015f, 0.015f, 0.05f}, 1);   // 5 cm above the grid, alone
+  stray({0.1f, 0.1f, 0.1f}, 1);        // a pair of strays 6 mm apart
+  stray({0.1f, 0.106f, 0.1f}, 1);
+  stray({0.0135f, 0.0135f, 0.0f}, 1);  // on the surface, seen once
+  stray({-0.1f, 0.0f, 0.0f}, 2);       // alone but seen twice
+  std::size_t removed = 0;
+  const auto kept = without_outliers(points, OutlierSettings{}, &removed);
+  EXPECT_EQ(removed, 3u);
+  ASSERT_EQ(kept.size(), points.size() - 3);
+  EXPECT_EQ(kept[100].position_m, points[103].position_m);  // order kept
+  EXPECT_EQ(kept[101].position_m, points[104].position_m);
+  for (const auto& p : kept) EXPECT_LT(p.position_m.z(), 0.04f);
+}
+
+}  // namespace
+}  // namespace vantage::registration

@@ -187,6 +187,7 @@ std::string report_json(const ReportInput& in) {
                             {"scannable_coverage", g.scannable_coverage},
                             {"accuracy_mean_m", g.accuracy_mean_m},
                             {"accuracy_p95_m", g.accuracy_p95_m},
+                            {"accuracy_far_fraction", g.accuracy_far_fraction},
                             {"underside_points", g.underside_points},
                             {"underside_coverage", g.underside_coverage}};
     }
@@ -202,6 +203,7 @@ std::string report_json(const ReportInput& in) {
                              {"scannable_coverage", g.scannable_coverage},
                              {"accuracy_mean_m", g.accuracy_mean_m},
                              {"accuracy_p95_m", g.accuracy_p95_m},
+                            {"accuracy_far_fraction", g.accuracy_far_fraction},
                              {"underside_points", g.underside_points},
                              {"underside_coverage", g.underside_coverage},
                              {"offset_m", in.registered->offset_m},
@@ -279,7 +281,7 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
         in.ground_truth.back() = GroundTruthSample{g.at("coverage").get<double>(), g.at("scannable_coverage").get<double>(),
                                                    g.at("accuracy_mean_m").get<double>(),
                                                    g.at("accuracy_p95_m").get<double>(), g.value("underside_points", 0),
-                                                   g.value("underside_coverage", 0.0)};
+                                                   g.value("underside_coverage", 0.0), g.value("accuracy_far_fraction", 0.0)};
       }
       in.run.iterations.push_back(r);
     }
@@ -288,7 +290,8 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
       in.registered = RegisteredModel{
           GroundTruthSample{g.at("coverage").get<double>(), g.at("scannable_coverage").get<double>(),
                             g.at("accuracy_mean_m").get<double>(), g.at("accuracy_p95_m").get<double>(),
-                            g.value("underside_points", 0), g.value("underside_coverage", 0.0)},
+                            g.value("underside_points", 0), g.value("underside_coverage", 0.0),
+                            g.value("accuracy_far_fraction", 0.0)},
           g.at("offset_m").get<double>(), g.at("offset_rad").get<double>()};
     }
     if (j.contains("scans_beneath_object")) in.scans_beneath = j["scans_beneath_object"].get<std::vector<int>>();
@@ -337,9 +340,9 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
   if (last_gt != nullptr) {
     html += fmt::format(
         "<p>Ground truth (simulation): coverage {:.1f} %, of the scannable surface {:.1f} %; accuracy mean "
-        "{:.2f} mm, 95th percentile {:.2f} mm.</p>",
+        "{:.2f} mm, 95th percentile {:.2f} mm; {:.3f} % of the model's points more than 5 mm off.</p>",
         100 * last_gt->coverage, 100 * last_gt->scannable_coverage, 1000 * last_gt->accuracy_mean_m,
-        1000 * last_gt->accuracy_p95_m);
+        1000 * last_gt->accuracy_p95_m, 100 * last_gt->accuracy_far_fraction);
     if (last_gt->underside_points > 0)
       html += fmt::format("<p>Surface facing down (seen only from below, e.g. a chair seat's underside): {:.1f} % of {} "
                           "scannable ground-truth points covered.</p>",

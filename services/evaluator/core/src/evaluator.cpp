@@ -255,6 +255,8 @@ Accuracy accuracy(const SurfaceDistance& surface, std::span<const Eigen::Vector3
   std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   a.p95_m = d[k];
   a.max_m = *std::max_element(d.begin(), d.end());
+  a.far_fraction = static_cast<double>(std::count_if(d.begin(), d.end(), [](double x) { return x > 0.005; })) /
+                   static_cast<double>(d.size());
   return a;
 }
 

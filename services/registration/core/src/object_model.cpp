@@ -299,4 +299,41 @@ Expected<ObjectModel> ObjectModel::load(const std::filesystem::path& file, const
   return model;
 }
 
+std::vector<ModelPoint> without_outliers(std::span<const ModelPoint> points, const OutlierSettings& settings,
+                                         std::size_t* removed) {
+  // A hash grid of radius_m cells: a point's neighbours within radius_m lie in its 27 cells.
+  const double inv = 1.0 / settings.radius_m;
+  const auto cell_of = [inv](const Eigen::Vector3f& p) -> Eigen::Vector3i {
+    return (p.cast<double>() * inv).array().floor().cast<int>();
+  };
+  const auto pack = [](const Eigen::Vector3i& k) {
+    return (static_cast<std::uint64_t>(k.x() + (1 << 20)) << 42) ^ (static_cast<std::uint64_t>(k.y() + (1 << 20)) << 21) ^
+           static_cast<std::uint64_t>(k.z() + (1 << 20));
+  };
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+  for (std::uint32_t i = 0; i < points.size(); ++i) grid[pack(cell_of(points[i].position_m))].push_back(i);
+  const float r2 = static_cast<float>(settings.radius_m * settings.radius_m);
+  std::vector<ModelPoint> kept;
+  kept.reserve(points.size());
+  for (std::uint32_t i = 0; i < points.size(); ++i) {
+    const ModelPoint& p = points[i];
+    std::size_t neighbours = 0;
+    if (p.observations <= settings.max_observations) {
+      const Eigen::Vector3i c = cell_of(p.position_m);
+      for (int dz = -1; dz <= 1 && neighbours < settings.min_neighbours; ++dz)
+        for (int dy = -1; dy <= 1 && neighbours < settings.min_neighbours; ++dy)
+          for (int dx = -1; dx <= 1 && neighbours < settings.min_neighbours; ++dx) {
+            const auto it = grid.find(pack(c + Eigen::Vector3i(dx, dy, dz)));
+            if (it == grid.end()) continue;
+            for (const std::uint32_t j : it->second)
+              neighbours += j != i && (points[j].position_m - p.position_m).squaredNorm() <= r2;
+          }
+      if (neighbours < settings.min_neighbours) continue;
+    }
+    kept.push_back(p);
+  }
+  if (removed) *removed = points.size() - kept.size();
+  return kept;
+}
+
 }  // namespace vantage::registration

@@ -21,6 +21,7 @@ struct GroundTruthSample {
   /// The scannable surface facing down (a chair seat's underside: only a view from below sees it).
   int underside_points = 0;
   double underside_coverage = 0.0;
+  double accuracy_far_fraction = 0.0;  ///< of the model's points, those more than 5 mm from the surface
 };
 
 /// The final model registered to the object (the protocol's accuracy "after registration"): the

@@ -59,6 +59,7 @@ struct Accuracy {
   double mean_m = 0.0;     ///< mean model-to-surface distance
   double p95_m = 0.0;      ///< 95th percentile
   double max_m = 0.0;
+  double far_fraction = 0.0;  ///< of the points, those more than 5 mm (the coverage distance) from the surface
 };
 Accuracy accuracy(const SurfaceDistance& surface, std::span<const Eigen::Vector3f> cloud);
 

@@ -118,4 +118,16 @@ class ObjectModel {
   ModelUpdate last_update_;
 };
 
+/// Outliers in the model's output: points seen by at most `max_observations` returns with fewer
+/// than `min_neighbours` other points within `radius_m` (stray returns at depth edges, fused
+/// where no surface is). They would make the model's mean error larger than its 95th percentile.
+struct OutlierSettings {
+  double radius_m = 0.009;             ///< three fusion voxels
+  std::uint32_t max_observations = 1;  ///< points seen more often are kept whatever their neighbours
+  std::size_t min_neighbours = 2;
+};
+/// The points less the outliers, in their order; `removed` (when given) counts those left out.
+std::vector<ModelPoint> without_outliers(std::span<const ModelPoint> points, const OutlierSettings& settings,
+                                         std::size_t* removed = nullptr);
+
 }  // namespace vantage::registration
