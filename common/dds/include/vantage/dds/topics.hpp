@@ -1,7 +1,7 @@
 #pragma once
 // Every topic of the pipeline in one place: its name, its message type and its QoS role. The role
 // names the XML profiles "<role>.writer" / "<role>.reader" in config/dds/profiles.xml. Keep the
-// table in docs/architecture.md in step with this file.
+// table in docs/architecture.md and topics::for_each in step with this file.
 
 #include <string_view>
 
@@ -63,6 +63,27 @@ inline constexpr Topic<msg::ViewCandidates> kViewCandidates{"vantage/nbv/candida
 inline constexpr Topic<msg::PlanRequest> kPlanRequest{"vantage/motion/request", role::kCommand};         // coordinator -> motion
 inline constexpr Topic<msg::PlanResult> kPlanResult{"vantage/motion/result", role::kEvent};              // motion -> coordinator
 inline constexpr Topic<msg::ServiceStatus> kStatus{"vantage/status", role::kStatus};                     // every service -> coordinator, monitor
+
+/// Calls `f(topic)` for every topic above, in this order (the recorder subscribes to each).
+template <typename F>
+void for_each(F&& f) {
+  f(kJointState);
+  f(kTrueJointState);
+  f(kTrajectory);
+  f(kMotionResult);
+  f(kScanRequest);
+  f(kRangeImage);
+  f(kMapDelta);
+  f(kMapSnapshot);
+  f(kRegisteredScan);
+  f(kModelUpdate);
+  f(kViewPlanRequest);
+  f(kViewCandidates);
+  f(kPlanRequest);
+  f(kPlanResult);
+  f(kStatus);
+}
+inline constexpr int kCount = 15;
 }  // namespace topics
 
 }  // namespace vantage::dds
