@@ -1,5 +1,6 @@
 // vantage_launch: starts every Vantage service as its own process on this machine, runs one
-// modelling run to its end, stops everything cleanly, and writes the report.
+// modelling run to its end, stops everything cleanly, and writes the report. The recorder
+// (vantage_record) starts first and stops last, so runs/<x>/run.mcap holds all the run's traffic.
 //
 // The services are the same binaries a multi-host deployment starts by hand or from unit files
 // (deploy/systemd/); --only and --skip select which run here.
@@ -132,6 +133,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   std::vector<std::string> only, skip;
   bool no_report = false;
+  bool no_record = false;
   app.add_option("--scene", scene, "scene name (config/scenes/<name>.yaml) or a scene file")->capture_default_str();
   app.add_option("--out", out, "output folder (default: runs/<scene>-<time>)");
   app.add_option("--method", method, "view planner: paper, volumetric or random")
@@ -144,9 +146,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 60.0));
   app.add_option("--domain", domain, "DDS domain id (default: one in 20..232 no other run or test on this host holds)");
   app.add_option("--seed", seed, "seed for noise and sampling")->capture_default_str();
-  app.add_option("--only", only, "start only these services (others run elsewhere)");
-  app.add_option("--skip", skip, "do not start these services (they run elsewhere)");
+  app.add_option("--only", only, "start only these services (others run elsewhere; recorder is one of them)");
+  app.add_option("--skip", skip, "do not start these services (they run elsewhere; recorder is one of them)");
   app.add_flag("--no-report", no_report, "skip the ground-truth evaluation and report");
+  app.add_flag("--no-record", no_record, "do not record the run's DDS traffic (run.mcap)");
   CLI11_PARSE(app, argc, argv);
 
   fs::path scene_file = scene;
@@ -180,6 +183,37 @@ int main(int argc, char** argv) {
               method.c_str(), run_id.c_str(), domain, out_dir.c_str());
   std::fflush(stdout);
 
+  // The recorder first, so that it misses nothing: once its readers exist (its ready file), every
+  // writer that appears later is matched by discovery before the coordinator sends its first request.
+  std::optional<Child> recorder;
+  if (!no_record && selected("recorder")) {
+    const fs::path ready = out_dir / "logs" / "recorder.ready";
+    fs::remove(ready);
+    std::vector<std::string> args = {(bin / "vantage_record").string()};
+    args.insert(args.end(), common.begin(), common.end());
+    args.insert(args.end(), {"--method", method, "--ready-file", ready.string()});
+    if (!fs::exists(args[0])) {
+      std::fprintf(stderr, "vantage_launch: the recorder is not built (%s); --no-record runs without it\n", args[0].c_str());
+      return 2;
+    }
+    recorder = Child{"recorder", spawn(args, out_dir / "logs" / "recorder.log", false)};
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    std::vector<Child> just_recorder = {*recorder};
+    while (!fs::exists(ready) && Clock::now() < deadline && g_signal == 0) {
+      reap(just_recorder);
+      if (just_recorder[0].exited) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    *recorder = just_recorder[0];
+    if (recorder->exited) {
+      std::fprintf(stderr, "vantage_launch: the recorder exited with code %d (see %s): this run is not recorded\n",
+                   recorder->exit_code, (out_dir / "logs" / "recorder.log").c_str());
+    } else if (!fs::exists(ready)) {
+      std::fprintf(stderr, "vantage_launch: the recorder is not ready after 10 s: starting the run anyway\n");
+    }
+    fs::remove(ready);
+  }
+
   std::vector<Child> children;
   for (const auto& s : services) {
     if (!selected(s)) continue;
@@ -187,6 +221,7 @@ int main(int argc, char** argv) {
     args.insert(args.end(), common.begin(), common.end());
     if (!fs::exists(args[0])) {
       std::fprintf(stderr, "vantage_launch: %s is not built (%s)\n", s.c_str(), args[0].c_str());
+      if (recorder) children.push_back(*recorder);
       stop_all(children, std::chrono::seconds(3));
       return 2;
     }
@@ -207,6 +242,7 @@ int main(int argc, char** argv) {
   {  // Who is who, for operators and for the system test that stops the coordinator mid-run.
     std::ofstream pids(out_dir / "logs" / "pids");
     for (const auto& c : children) pids << c.name << ' ' << c.pid << '\n';
+    if (recorder) pids << recorder->name << ' ' << recorder->pid << '\n';
   }
 
   // Run until the coordinator ends (or, without one here, until a signal).
@@ -242,6 +278,17 @@ int main(int argc, char** argv) {
   // model takes a few seconds); one stopped by a signal or a failure is stopped within 5 s.
   const bool finished = !early_exit && g_signal == 0;
   stop_all(children, finished ? std::chrono::seconds(20) : std::chrono::seconds(4));
+  // The recorder last, once every other process has exited, so their final messages are in.
+  if (recorder) {
+    std::vector<Child> just_recorder = {*recorder};
+    reap(just_recorder);
+    if (just_recorder[0].exited) {
+      std::fprintf(stderr, "vantage_launch: the recorder exited early with code %d (see %s)\n",
+                   just_recorder[0].exit_code, (out_dir / "logs" / "recorder.log").c_str());
+    }
+    stop_all(just_recorder, std::chrono::seconds(10));
+    children.push_back(just_recorder[0]);
+  }
 
   bool clean = !early_exit;
   bool model_stalled = false;  // the coordinator's kExitModelStalled: the run ended, its model did not grow

@@ -1,7 +1,8 @@
 // vantage_report: turns a run folder into the run report. Simulation only: it reads the scene's
 // ground truth (like the evaluator, which it uses) to put ground-truth coverage and accuracy
 // beside the model-only estimate. Reads run.json (the coordinator's record), the per-scan model
-// clouds, the final model and processes.json; writes report.json and report.html.
+// clouds, the final model, processes.json and the recording's summary (run.mcap); writes
+// report.json and report.html.
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
+#include "vantage/mcap/reader.hpp"
 #include "vantage/robot/robot.hpp"
 #include "vantage/scene/cloud_io.hpp"
 #include "vantage/scene/scene.hpp"
@@ -144,11 +146,38 @@ int main(int argc, char** argv) {
         log->warn("{}: {}", (dir / "processes.json").string(), e.what());
       }
     }
+    // The recording: its size and counts from the summary's Statistics (by recovery when cut short).
+    input->recording.reset();
+    if (const fs::path mcap_file = dir / "run.mcap"; fs::exists(mcap_file)) {
+      coordinator::RecordingSummary summary;
+      summary.file = "run.mcap";
+      summary.bytes = fs::file_size(mcap_file);
+      if (auto reader = mcap::Reader::open(mcap_file)) {
+        const auto& stats = reader->statistics();
+        summary.messages = stats.message_count;
+        summary.channels = static_cast<std::uint32_t>(reader->channels().size());
+        summary.complete = !reader->info().truncated;
+        if (reader->info().truncated) summary.problem = reader->info().reason;
+        for (const auto& [id, channel] : reader->channels()) {
+          const auto it = stats.channel_message_counts.find(id);
+          summary.topics.emplace_back(channel.topic, it == stats.channel_message_counts.end() ? 0 : it->second);
+        }
+      } else {
+        summary.complete = false;
+        summary.problem = reader.error().message;
+        log->warn("{}: {}", mcap_file.string(), reader.error().message);
+      }
+      std::printf("recording: %s, %.1f MB, %llu messages on %u channels%s\n", mcap_file.c_str(),
+                  static_cast<double>(summary.bytes) / 1e6, static_cast<unsigned long long>(summary.messages),
+                  summary.channels, summary.complete ? "" : (" (" + summary.problem + ")").c_str());
+      input->recording = summary;
+    }
     input->outputs.clear();
     for (const auto& [label, rel] : {std::pair{"point cloud (PLY)", "model/cloud.ply"},
                                      std::pair{"point cloud (PCD)", "model/cloud.pcd"},
                                      std::pair{"mesh", "model/mesh.ply"}, std::pair{"workspace map (octovis)", "map.bt"},
-                                     std::pair{"run record", "run.json"}, std::pair{"logs", "logs/"}}) {
+                                     std::pair{"run record", "run.json"}, std::pair{"recording (MCAP)", "run.mcap"},
+                                     std::pair{"logs", "logs/"}}) {
       if (fs::exists(dir / rel)) input->outputs.emplace_back(label, rel);
     }
     if (auto ok = coordinator::write_report(*input, dir); !ok) {

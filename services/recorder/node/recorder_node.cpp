@@ -167,8 +167,8 @@ struct RecorderNode::Impl {
     processed_reported = recording.messages();
     const std::string detail =
         failed ? failure
-               : fmt::format("recorded {} messages ({:.1f} MB) to {}, {} dropped, {} lost", recording.messages(), mb,
-                             recording.path().filename().string(), d, l);
+               : fmt::format("recorded {} messages ({:.1f} MB), {} in {}, {} dropped, {} lost", recording.messages(), mb,
+                             recording.messages_in_file(), recording.path().filename().string(), d, l);
     const auto state = failed ? msg::kStateFailed : (d + l > 0 ? msg::kStateDegraded : msg::kStateReady);
     if (state == status->state() && detail == last_detail) {
       status->publish();  // the heartbeat; set_state publishes only on a change

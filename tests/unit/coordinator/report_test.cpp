@@ -32,11 +32,13 @@ TEST(Report, TableMeansAndJsonCarryTheRun) {
 
   const auto folder = std::filesystem::path(VANTAGE_TEST_TMP) / "report";
   in.pictures.emplace_back("front", render_points({{0, 0, 0}, {0.1f, 0, 0}, {0, 0, 0.1f}}, {1, 0, 0}, 64, 48));
+  in.recording = RecordingSummary{"run.mcap", 2'500'000, 321, 15, true, "", {{"vantage/sensor/range_image", 3}}};
   ASSERT_TRUE(write_report(in, folder).has_value());
   std::ifstream html(folder / "report.html");
   std::stringstream text;
   text << html.rdbuf();
   EXPECT_NE(text.str().find("Table I"), std::string::npos);
+  EXPECT_NE(text.str().find("<a href='run.mcap'>run.mcap</a>: 2.5 MB, 321 messages on 15 channels"), std::string::npos);
   EXPECT_NE(text.str().find("data:image/png;base64,iVBORw0KGgo"), std::string::npos);  // a PNG signature
 }
 
@@ -83,6 +85,7 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   in.processes = {{"mapping", 0, true}};
   in.outputs = {{"mesh", "model/mesh.ply"}};
   in.scans_beneath = std::vector<int>{1};
+  in.recording = RecordingSummary{"run.mcap", 123456789, 4242, 15, false, "cut at offset 99", {{"vantage/status", 40}}};
   const auto back = parse_report_json(report_json(in));
   ASSERT_TRUE(back.has_value()) << back.error().describe();
   EXPECT_EQ(report_json(*back), report_json(in));
@@ -95,6 +98,11 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   EXPECT_TRUE(back->run.model_stalled);
   EXPECT_EQ(back->run.iterations[0].model_version, 7u);
   EXPECT_EQ(back->run.iterations[0].modelling_scans_unfused, 6);
+  ASSERT_TRUE(back->recording.has_value());
+  EXPECT_EQ(back->recording->bytes, 123456789u);
+  EXPECT_EQ(back->recording->messages, 4242u);
+  EXPECT_FALSE(back->recording->complete);
+  EXPECT_EQ(back->recording->topics, (std::vector<std::pair<std::string, std::uint64_t>>{{"vantage/status", 40}}));
 
   in.run.iterations[0].T_world_view = vantage::geometry::from_xyz_rpy({0.1, 0.2, 0.3}, {0.1, 0.2, 0.3});
   const auto rotated = parse_report_json(report_json(in));

@@ -216,6 +216,14 @@ std::string report_json(const ReportInput& in) {
   json outputs = json::object();
   for (const auto& [label, path] : in.outputs) outputs[label] = path;
   j["outputs"] = outputs;
+  if (in.recording) {
+    const auto& r = *in.recording;
+    json topics = json::array();
+    for (const auto& [topic, n] : r.topics) topics.push_back({{"topic", topic}, {"messages", n}});
+    j["recording"] = {{"file", r.file},         {"bytes", r.bytes},       {"messages", r.messages},
+                      {"channels", r.channels}, {"complete", r.complete}, {"problem", r.problem},
+                      {"topics", topics}};
+  }
   return j.dump(2);
 }
 
@@ -302,6 +310,16 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
     const json outputs = j.value("outputs", json::object());  // named: items() must not outlive it
     for (const auto& [label, path] : outputs.items()) {
       in.outputs.emplace_back(label, path.get<std::string>());
+    }
+    if (j.contains("recording")) {
+      const auto& r = j["recording"];
+      RecordingSummary summary{r.at("file").get<std::string>(), r.at("bytes").get<std::uint64_t>(),
+                               r.at("messages").get<std::uint64_t>(), r.at("channels").get<std::uint32_t>(),
+                               r.at("complete").get<bool>(), r.value("problem", std::string()), {}};
+      for (const auto& t : r.value("topics", json::array())) {
+        summary.topics.emplace_back(t.at("topic").get<std::string>(), t.at("messages").get<std::uint64_t>());
+      }
+      in.recording = summary;
     }
   } catch (const json::exception& e) {
     return fail(ErrorCode::kInvalidArgument, std::string("run record: ") + e.what());
@@ -414,6 +432,19 @@ Expected<void> write_report(const ReportInput& in, const std::filesystem::path& 
                           p.clean ? "yes" : "<span class='bad'>no</span>");
     }
     html += "</table>";
+  }
+  if (in.recording) {
+    const auto& r = *in.recording;
+    html += fmt::format("<h2>Recording</h2><p><a href='{}'>{}</a>: {:.1f} MB, {} messages on {} channels{}{}. "
+                        "Every topic's traffic as it arrived (CDR payloads, OMG IDL schemas), e.g. for Foxglove.</p>",
+                        escape(r.file), escape(r.file), static_cast<double>(r.bytes) / 1e6, r.messages, r.channels,
+                        r.complete ? "" : " <span class='bad'>(cut short: counted by recovery)</span>",
+                        r.problem.empty() ? "" : " <span class='bad'>" + escape(r.problem) + "</span>");
+    if (!r.topics.empty()) {
+      html += "<table><tr><th>topic</th><th>messages</th></tr>";
+      for (const auto& [topic, n] : r.topics) html += fmt::format("<tr><td>{}</td><td>{}</td></tr>", escape(topic), n);
+      html += "</table>";
+    }
   }
   if (!in.outputs.empty()) {
     html += "<h2>Outputs</h2><ul>";

@@ -2,6 +2,7 @@
 // The run report: machine-readable JSON and one self-contained HTML page with the paper's
 // Table I for this run, coverage against views, path lengths, collisions and model pictures.
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -38,6 +39,17 @@ struct ProcessExit {
   bool clean = false;                ///< exited by itself with code 0 after the stop signal
 };
 
+/// The run's recording (run.mcap), as the MCAP reader found it.
+struct RecordingSummary {
+  std::string file;                 ///< relative to the run folder
+  std::uint64_t bytes = 0;
+  std::uint64_t messages = 0;
+  std::uint32_t channels = 0;
+  bool complete = true;             ///< has its summary; false: cut short (e.g. kill -9), counted by recovery
+  std::string problem;              ///< why it could not be read or was cut ("" when fine)
+  std::vector<std::pair<std::string, std::uint64_t>> topics;  ///< messages per topic, topic order
+};
+
 struct ReportInput {
   std::string run_id;
   std::string scene;
@@ -50,6 +62,7 @@ struct ReportInput {
   std::vector<std::pair<std::string, Image>> pictures;         ///< caption, image
   std::vector<ProcessExit> processes;
   std::vector<std::pair<std::string, std::string>> outputs;    ///< label, relative path
+  std::optional<RecordingSummary> recording;                   ///< when the run was recorded
 };
 
 /// The paper's Table I, seconds per iteration (Pentium 4, 3 GHz).
