@@ -2,7 +2,7 @@
 // its own process) for each scene x view planner x seed with the same view budget, then prints one
 // table from the run reports: views to reach 80/90/95 % ground-truth coverage of the scannable
 // surface, final coverage (also with the model registered to the object), path length and planning
-// time per view.
+// time per view. Each run is recorded (its run.mcap) like any vantage_launch run unless --no-record.
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--seeds", seeds, "seeds (noise and sampling)")->capture_default_str();
   app.add_option("--max-views", max_views, "the same view budget for every run")->capture_default_str();
   app.add_option("--out", out, "folder for the runs and the table")->capture_default_str();
+  bool no_record = false;
+  app.add_flag("--no-record", no_record, "do not record the runs (each run records its run.mcap by default)");
   CLI11_PARSE(app, argc, argv);
 
   const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
@@ -76,9 +78,11 @@ int main(int argc, char** argv) {
         fs::remove_all(run_dir);
         std::printf("== %s / %s / seed %u -> %s\n", scene.c_str(), method.c_str(), seed, run_dir.c_str());
         std::fflush(stdout);
-        const int code = run_process({(bin / "vantage_launch").string(), "--scene", scene, "--method", method,
-                                      "--seed", std::to_string(seed), "--max-views", std::to_string(max_views),
-                                      "--out", run_dir.string()});
+        std::vector<std::string> args = {(bin / "vantage_launch").string(), "--scene", scene, "--method", method,
+                                         "--seed", std::to_string(seed), "--max-views", std::to_string(max_views),
+                                         "--out", run_dir.string()};
+        if (no_record) args.push_back("--no-record");
+        const int code = run_process(args);
         if (!fs::exists(run_dir / "report.json")) {
           rows.push_back(fmt::format("{:<10} {:<11} {:>4}  run failed (exit {}), see {}", scene, method, seed, code,
                                      (run_dir / "logs").string()));

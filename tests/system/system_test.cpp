@@ -1,5 +1,6 @@
 // The whole system as a user runs it: vantage_launch starts every service as its own process on a
-// private DDS domain, runs the bunny scene, stops everything, and writes the run folder.
+// private DDS domain, runs the bunny scene, stops everything, and writes the run folder with its
+// recording (run.mcap).
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -9,11 +10,14 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -48,6 +52,16 @@ std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
   return std::nullopt;
 }
 
+// The topics a 3-view bunny run publishes on (all of topics.hpp but the map snapshot, which
+// mapping sends at start and then every few scans, and the trajectory/motion pair, which a run
+// whose views are all reachable uses too: the first iteration moves).
+constexpr const char* kPipelineTopics[] = {
+    "vantage/arm/joint_state",       "vantage/sim/true_joint_state", "vantage/arm/trajectory",
+    "vantage/arm/motion_result",     "vantage/sensor/scan_request",  "vantage/sensor/range_image",
+    "vantage/map/delta",             "vantage/map/snapshot",         "vantage/model/registered_scan",
+    "vantage/model/update",          "vantage/nbv/request",          "vantage/nbv/candidates",
+    "vantage/motion/request",        "vantage/motion/result",        "vantage/status"};
+
 json read_json(const fs::path& file) {
   std::ifstream in(file);
   std::stringstream text;
@@ -80,6 +94,29 @@ TEST(System, ShortRunOfEveryProcessOnTheBunny) {
   ASSERT_TRUE(last.contains("ground_truth"));
   // The fused model holds what the scans saw: the first scan alone covers ~25 % of the bunny.
   EXPECT_GT(last.at("ground_truth").at("coverage").get<double>(), 0.2);
+
+  // The recording: complete (summary written at the recorder's clean stop), a channel for every
+  // topic, traffic on each the run uses, and one range image per scan request.
+  ASSERT_TRUE(fs::exists(out / "run.mcap"));
+  auto reader = vantage::mcap::Reader::open(out / "run.mcap");
+  ASSERT_TRUE(reader) << reader.error().describe();
+  EXPECT_TRUE(reader->info().indexed);
+  std::map<std::string, std::uint64_t> count;
+  for (const auto& [id, channel] : reader->channels()) {
+    const auto it = reader->statistics().channel_message_counts.find(id);
+    count[channel.topic] = it == reader->statistics().channel_message_counts.end() ? 0 : it->second;
+  }
+  EXPECT_EQ(count.size(), 15u);
+  for (const char* topic : kPipelineTopics) {
+    ASSERT_TRUE(count.contains(topic)) << topic;
+    EXPECT_GT(count[topic], 0u) << topic;
+  }
+  EXPECT_EQ(count["vantage/sensor/range_image"], count["vantage/sensor/scan_request"]);
+  EXPECT_EQ(count["vantage/model/registered_scan"], count["vantage/sensor/range_image"]);
+  EXPECT_EQ(report.at("recording").at("messages").get<std::uint64_t>(), reader->statistics().message_count);
+  EXPECT_TRUE(report.at("recording").at("complete").get<bool>());
+  auto verified = vantage::mcap::verify(out / "run.mcap");
+  EXPECT_TRUE(verified) << verified.error().describe();
 }
 
 TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
