@@ -52,9 +52,8 @@ std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
   return std::nullopt;
 }
 
-// The topics a 3-view bunny run publishes on (all of topics.hpp but the map snapshot, which
-// mapping sends at start and then every few scans, and the trajectory/motion pair, which a run
-// whose views are all reachable uses too: the first iteration moves).
+// Every topic of topics.hpp: a 3-view bunny run uses each (mapping sends a snapshot at start and
+// at its stop; the first iteration moves the arm).
 constexpr const char* kPipelineTopics[] = {
     "vantage/arm/joint_state",       "vantage/sim/true_joint_state", "vantage/arm/trajectory",
     "vantage/arm/motion_result",     "vantage/sensor/scan_request",  "vantage/sensor/range_image",

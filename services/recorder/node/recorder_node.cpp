@@ -9,7 +9,6 @@
 #include <mutex>
 #include <optional>
 
-#include <fastdds/dds/core/status/SampleRejectedStatus.hpp>
 #include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -72,10 +71,6 @@ struct Subscription : fdds::DataReaderListener {
   }
 
   void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& status) override {
-    lost += static_cast<std::uint64_t>(std::max(0, status.total_count_change));
-  }
-
-  void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& status) override {
     lost += static_cast<std::uint64_t>(std::max(0, status.total_count_change));
   }
 

@@ -29,7 +29,7 @@ struct TopicCounts {
   std::string topic;
   std::uint64_t received = 0;  ///< samples taken from DDS
   std::uint64_t dropped = 0;   ///< of those, not queued (queue full, or after a write failure)
-  std::uint64_t lost = 0;      ///< reported lost or rejected by DDS itself
+  std::uint64_t lost = 0;      ///< reported lost by DDS itself (SampleLostStatus)
   std::size_t matched = 0;     ///< writers matched now
 };
 

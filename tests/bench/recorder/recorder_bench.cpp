@@ -16,6 +16,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <map>
 #include <thread>
 
@@ -79,6 +82,22 @@ msg::ModelUpdate make_model_update(std::uint64_t version, std::size_t points) {
   return m;
 }
 
+// CPU time of a live process so far (utime + stime from /proc, clock-tick resolution).
+double process_cpu_s(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');  // the command name may hold spaces
+  if (close == std::string::npos) return 0.0;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {  // field 3 is the state; 14 utime, 15 stime
+    if (i == 14) utime = std::stod(field);
+    if (i == 15) stime = std::stod(field);
+  }
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
 double children_cpu_s() {
   rusage usage{};
   getrusage(RUSAGE_CHILDREN, &usage);
@@ -128,6 +147,7 @@ int main(int argc, char** argv) {
   const auto n_images = static_cast<std::uint64_t>(seconds * rate_hz + 0.5);
   const auto image_period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz));
   const auto every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(rate_hz / delta_rate_hz + 0.5));
+  const double cpu_at_start_s = process_cpu_s(recorder.pid());  // start-up (discovery, readers) left out
   const auto start = Clock::now();
   for (std::uint64_t i = 1; i <= n_images; ++i) {
     std::this_thread::sleep_until(start + image_period * static_cast<std::int64_t>(i - 1));
@@ -199,9 +219,12 @@ int main(int argc, char** argv) {
   std::printf("messages lost: %llu of %llu (failed writes %llu, all acknowledged: %s)\n",
               static_cast<unsigned long long>(lost), static_cast<unsigned long long>(total_sent),
               static_cast<unsigned long long>(failed_writes), acked ? "yes" : "no");
-  std::printf("recorder CPU: %.3f s for %llu messages = %.1f us per message (%.1f %% of one core over the run)\n", cpu_s,
-              static_cast<unsigned long long>(messages), 1e6 * cpu_s / static_cast<double>(std::max<std::uint64_t>(1, messages)),
-              100.0 * cpu_s / publish_s);
+  const double stream_cpu_s = cpu_s - cpu_at_start_s;
+  std::printf("recorder CPU: %.3f s from the first message to its exit for %llu messages = %.1f us per message, "
+              "%.1f %% of one core while publishing (%.3f s more before it: start-up and discovery)\n",
+              stream_cpu_s, static_cast<unsigned long long>(messages),
+              1e6 * stream_cpu_s / static_cast<double>(std::max<std::uint64_t>(1, messages)), 100.0 * stream_cpu_s / publish_s,
+              cpu_at_start_s);
   std::printf("written: %.1f MB file for %.1f MB of payload (ratio %.2f): %.1f MB/s to disk, %.1f MB/s of payload\n",
               file_mb, static_cast<double>(sent_bytes) / 1e6, file_mb / (static_cast<double>(sent_bytes) / 1e6),
               file_mb / publish_s, static_cast<double>(sent_bytes) / 1e6 / publish_s);

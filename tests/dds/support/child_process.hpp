@@ -22,6 +22,7 @@ class ChildProcess {
 
   /// Sends `signal` (e.g. SIGTERM).
   void signal(int signal);
+  int pid() const { return pid_; }
   /// Waits at most `timeout` for the child to end. Returns its exit code, 128 + signal when
   /// killed by one, or -1 on timeout (the child is then killed).
   int wait(std::chrono::milliseconds timeout);

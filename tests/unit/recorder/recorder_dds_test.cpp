@@ -66,11 +66,11 @@ msg::ScanRequest scan_request(std::uint64_t id) {
   return m;
 }
 
-struct RecorderTest : ::testing::Test {
+struct RecorderNodeDds : ::testing::Test {
   int domain = dds::test_domain_id();
   fs::path file = fs::temp_directory_path() / ("recorder_dds_" + std::to_string(::getpid()) + ".mcap");
   dds::Participant publisher{dds::ParticipantOptions().with_name("publisher").with_domain(domain)};
-  ~RecorderTest() override { fs::remove(file); }
+  ~RecorderNodeDds() override { fs::remove(file); }
 
   /// Spins the node until `done` or 20 s.
   template <typename Done>
@@ -91,7 +91,7 @@ struct RecorderTest : ::testing::Test {
   }
 };
 
-TEST_F(RecorderTest, RecordsExactlyWhatWasPublishedByteForByteWithALateJoinedSnapshot) {
+TEST_F(RecorderNodeDds, RecordsExactlyWhatWasPublishedByteForByteWithALateJoinedSnapshot) {
   // Before the recorder exists: two snapshots on the durable KEEP_LAST 1 topic; only the second
   // is in the writer's history for a late joiner.
   auto snapshots = publisher.writer(dds::topics::kMapSnapshot);
@@ -106,7 +106,8 @@ TEST_F(RecorderTest, RecordsExactlyWhatWasPublishedByteForByteWithALateJoinedSna
   ASSERT_TRUE(recording) << recording.error().describe();
   std::optional<RecorderNode> node;
   node.emplace(dds::ParticipantOptions().with_domain(domain), *recording, NodeSettings{});
-  for (const auto* topic : {&dds::topics::kRangeImage.name, &dds::topics::kMapDelta.name, &dds::topics::kScanRequest.name}) {
+  for (const auto* topic : {&dds::topics::kRangeImage.name, &dds::topics::kMapDelta.name, &dds::topics::kScanRequest.name,
+                            &dds::topics::kStatus.name}) {
     ASSERT_TRUE(node->wait_for_writers(*topic, 1, 10s)) << *topic;
   }
   // Matching is one-sided: the volatile writers must see the recorder's readers too.
@@ -129,7 +130,8 @@ TEST_F(RecorderTest, RecordsExactlyWhatWasPublishedByteForByteWithALateJoinedSna
   }
   ASSERT_TRUE(spin(*node, [&] {
     return received(*node, dds::topics::kRangeImage.name) == 6 && received(*node, dds::topics::kMapDelta.name) == 3 &&
-           received(*node, dds::topics::kScanRequest.name) == 6 && received(*node, dds::topics::kMapSnapshot.name) >= 1;
+           received(*node, dds::topics::kScanRequest.name) == 6 && received(*node, dds::topics::kMapSnapshot.name) >= 1 &&
+           received(*node, dds::topics::kStatus.name) >= 1;
   }));
   node->finish();
   EXPECT_EQ(node->dropped(), 0u);
@@ -185,12 +187,13 @@ TEST_F(RecorderTest, RecordsExactlyWhatWasPublishedByteForByteWithALateJoinedSna
   ASSERT_EQ(payloads[std::string(dds::topics::kMapSnapshot.name)].size(), 1u);
   EXPECT_EQ(payloads[std::string(dds::topics::kMapSnapshot.name)][0], serialized(last_snapshot));
   EXPECT_EQ(sequences[std::string(dds::topics::kMapSnapshot.name)][0], 2u);
-  // The recorder's own heartbeat is recorded too (status topic, its second participant).
+  // The recorder's own heartbeat is recorded too (status topic, its second participant; durable,
+  // so the one published before the match arrives).
   EXPECT_GE(payloads[std::string(dds::topics::kStatus.name)].size(), 1u);
   EXPECT_EQ(payloads[std::string(dds::topics::kJointState.name)].size(), 0u);
 }
 
-TEST_F(RecorderTest, RecordsOnlyTheChosenTopicsAndRefusesUnknownOnes) {
+TEST_F(RecorderNodeDds, RecordsOnlyTheChosenTopicsAndRefusesUnknownOnes) {
   auto recording = Recording::create(file);
   ASSERT_TRUE(recording);
   {

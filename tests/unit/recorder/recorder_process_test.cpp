@@ -14,6 +14,7 @@
 #include "support/child_process.hpp"
 #include "support/test_images.hpp"
 #include "support/write_retrying.hpp"
+#include "vantage/dds/convert.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/types.hpp"
 #include "vantage/mcap/reader.hpp"
@@ -35,13 +36,13 @@ std::vector<std::byte> serialized(const T& sample) {
   return {begin, begin + payload.length};
 }
 
-struct ProcessTest : ::testing::Test {
+struct RecorderProcess : ::testing::Test {
   int domain = dds::test_domain_id();
   fs::path file = fs::temp_directory_path() / ("recorder_process_" + std::to_string(::getpid()) + ".mcap");
   dds::Participant publisher{dds::ParticipantOptions().with_name("publisher").with_domain(domain)};
   dds::Writer<msg::RangeImage> images = publisher.writer(dds::topics::kRangeImage);
   dds::Reader<msg::ServiceStatus> statuses = publisher.reader(dds::topics::kStatus);
-  ~ProcessTest() override { fs::remove(file); }
+  ~RecorderProcess() override { fs::remove(file); }
 
   std::unique_ptr<ChildProcess> start_recorder() {
     auto child = std::make_unique<ChildProcess>(VANTAGE_RECORD, std::vector<std::string>{
@@ -66,7 +67,7 @@ struct ProcessTest : ::testing::Test {
   }
 };
 
-TEST_F(ProcessTest, SigintWritesTheSummaryAndExitsZero) {
+TEST_F(RecorderProcess, SigintWritesTheSummaryAndExitsZero) {
   auto recorder = start_recorder();
   std::vector<msg::RangeImage> sent;
   for (std::uint32_t i = 1; i <= 20; ++i) {
@@ -110,58 +111,81 @@ TEST_F(ProcessTest, SigintWritesTheSummaryAndExitsZero) {
   EXPECT_EQ(by_name.at("recorder").at("lost"), "0");
 }
 
-TEST_F(ProcessTest, KillNineMidStreamKeepsEveryMessageUpToTheLastCompleteChunk) {
-  auto recorder = start_recorder();
-  std::vector<msg::RangeImage> sent;
-  std::uint64_t claimed = 0;  // what the recorder's last heartbeat said was in the file
-  // ~40 images a second for ~2.5 s, then kill -9 while the stream goes on.
-  for (std::uint32_t i = 1; i <= 100; ++i) {
-    sent.push_back(dds::testing::pattern_image(200 + i, i));
-    ASSERT_TRUE(dds::testing::write_retrying(images, sent.back()));
-    if (auto n = messages_in_file()) claimed = *n;
-    std::this_thread::sleep_for(25ms);
+/// Publishes `count` messages made by `make(i)` every `period`, kills the recorder with -9 right
+/// after the last, and checks what the reader's recovery gets back: a gap-free prefix of what was
+/// sent, byte for byte, and at least what the recorder's last heartbeat said was in the file.
+template <typename T, typename Make>
+void kill_mid_stream(RecorderProcess& test, const dds::Topic<T>& topic, Make make, std::uint32_t count,
+                     std::chrono::milliseconds period) {
+  auto writer = test.publisher.writer(topic);
+  auto recorder = test.start_recorder();
+  ASSERT_TRUE(writer.wait_for_matched(1, 10s));
+  std::vector<T> sent;
+  std::uint64_t claimed = 0;
+  for (std::uint32_t i = 1; i <= count; ++i) {
+    sent.push_back(make(i));
+    ASSERT_TRUE(dds::testing::write_retrying(writer, sent.back()));
+    if (auto n = test.messages_in_file()) claimed = *n;
+    std::this_thread::sleep_for(period);
   }
   recorder->signal(SIGKILL);
   EXPECT_EQ(recorder->wait(10s), 128 + SIGKILL);
 
-  auto reader = mcap::Reader::open(file);
+  auto reader = mcap::Reader::open(test.file);
   ASSERT_TRUE(reader) << reader.error().describe();
   EXPECT_TRUE(reader->info().truncated);
   EXPECT_FALSE(reader->info().indexed);
-  std::uint16_t image_channel = UINT16_MAX;
+  std::uint16_t channel = UINT16_MAX;
   for (const auto& [id, c] : reader->channels()) {
-    if (c.topic == dds::topics::kRangeImage.name) image_channel = id;
+    if (c.topic == topic.name) channel = id;
   }
-  ASSERT_NE(image_channel, UINT16_MAX);
+  ASSERT_NE(channel, UINT16_MAX);
   std::vector<std::vector<std::byte>> got;
   std::vector<std::uint32_t> sequences;
   std::uint64_t all_messages = 0;
   ASSERT_TRUE(reader->read_messages([&](const mcap::MessageView& m) {
     ++all_messages;
-    if (m.channel_id != image_channel) return true;
+    if (m.channel_id != channel) return true;
     got.emplace_back(m.data.begin(), m.data.end());
     sequences.push_back(m.sequence);
     return true;
   }));
-  // A gap-free prefix of what was sent, byte for byte, at least what the recorder said was durable.
   ASSERT_LE(got.size(), sent.size());
   for (std::size_t i = 0; i < got.size(); ++i) {
     EXPECT_EQ(sequences[i], i + 1);
-    EXPECT_EQ(got[i], serialized(sent[i])) << "image " << i;
+    EXPECT_EQ(got[i], serialized(sent[i])) << topic.name << " message " << i;
   }
   EXPECT_GT(got.size(), 0u);
-  const std::uint64_t images_claimed = claimed;  // heartbeats and images: the claim covers both
-  EXPECT_GE(all_messages, images_claimed);
-  std::printf("kill -9 after %zu images: %zu recovered (sequences 1..%zu, %llu messages of every topic), %zu lost "
-              "(sequences %zu..%zu); the last heartbeat before the kill said %llu messages were in the file; "
-              "%llu bytes cut off (%s)\n",
-              sent.size(), got.size(), got.size(), static_cast<unsigned long long>(all_messages), sent.size() - got.size(),
-              got.size() + 1, sent.size(), static_cast<unsigned long long>(claimed),
+  EXPECT_GE(all_messages, claimed);  // the claim counts every topic (heartbeats too)
+  std::printf("kill -9 after %zu messages on %s (one every %lld ms): %zu recovered (sequences 1..%zu; %llu messages of "
+              "every topic, in %u complete chunks), %zu lost (sequences %zu..%zu); the last heartbeat before the kill "
+              "said %llu messages were in the file; %llu bytes cut off (%s)\n",
+              sent.size(), std::string(topic.name).c_str(), static_cast<long long>(period.count()), got.size(),
+              got.size(), static_cast<unsigned long long>(all_messages), reader->statistics().chunk_count,
+              sent.size() - got.size(), got.size() + 1, sent.size(), static_cast<unsigned long long>(claimed),
               static_cast<unsigned long long>(reader->info().lost_bytes), reader->info().reason.c_str());
 
-  auto report = mcap::verify(file, mcap::VerifyOptions{.allow_truncated = true});
+  mcap::VerifyOptions verify_options;
+  verify_options.allow_truncated = true;
+  auto report = mcap::verify(test.file, verify_options);
   ASSERT_TRUE(report) << report.error().describe();
   EXPECT_TRUE(report->truncated);
+}
+
+// Range images fill the 1 MB chunks every four images: what is lost is the open chunk.
+TEST_F(RecorderProcess, KillNineDuringRangeImagesKeepsEveryCompleteChunk) {
+  kill_mid_stream(*this, dds::topics::kRangeImage, [](std::uint32_t i) { return dds::testing::pattern_image(200 + i, i); },
+                  100, 25ms);
+}
+
+// Small messages never fill a chunk: only the 1 s flush writes them, so at most ~1 s is lost.
+TEST_F(RecorderProcess, KillNineDuringSmallMessagesLosesAtMostTheLastFlushPeriod) {
+  kill_mid_stream(*this, dds::topics::kScanRequest, [](std::uint32_t i) {
+    msg::ScanRequest m;
+    m.header(dds::make_header("process-test", i, "world"));
+    m.request_id(i);
+    return m;
+  }, 150, 20ms);
 }
 
 }  // namespace
