@@ -184,6 +184,7 @@ struct RecorderNode::Impl {
       dropped_after_failure += batch.size();
       return 0;
     }
+    if (batch.empty()) return 0;
     Expected<void> ok;
     {
       auto timer = status->time("write");
