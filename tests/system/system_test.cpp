@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -60,6 +61,17 @@ constexpr const char* kPipelineTopics[] = {
     "vantage/map/delta",             "vantage/map/snapshot",         "vantage/model/registered_scan",
     "vantage/model/update",          "vantage/nbv/request",          "vantage/nbv/candidates",
     "vantage/motion/request",        "vantage/motion/result",        "vantage/status"};
+
+/// Runs `command` in a shell: its exit status and stdout.
+std::pair<int, std::string> run_command(const std::string& command) {
+  std::string output;
+  FILE* p = ::popen(command.c_str(), "r");
+  if (p == nullptr) return {-1, ""};
+  char buffer[4096];
+  while (const std::size_t n = std::fread(buffer, 1, sizeof buffer, p)) output.append(buffer, n);
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
 
 json read_json(const fs::path& file) {
   std::ifstream in(file);
@@ -116,6 +128,18 @@ TEST(System, ShortRunOfEveryProcessOnTheBunny) {
   EXPECT_TRUE(report.at("recording").at("complete").get<bool>());
   auto verified = vantage::mcap::verify(out / "run.mcap");
   EXPECT_TRUE(verified) << verified.error().describe();
+
+  // What Foxglove uses: the reference reader @mcap/core reads it (every CRC) and Foxglove's OMG IDL
+  // parser and CDR reader decode every message from the schemas in the file (tests/mcap_reference).
+  ASSERT_TRUE(fs::exists(VANTAGE_MCAP_REFERENCE_DIR "/node_modules/@mcap/core"))
+      << "the reference reader is not installed: run deploy/install_deps.sh (npm ci in " VANTAGE_MCAP_REFERENCE_DIR ")";
+  const auto [status, output] = run_command("'" VANTAGE_NODE "' '" VANTAGE_MCAP_REFERENCE_DIR "/check.mjs' '" +
+                                            (out / "run.mcap").string() + "' 2>&1");
+  ASSERT_EQ(status, 0) << output;
+  const json checked = json::parse(output);
+  EXPECT_EQ(checked.at("messages").get<std::uint64_t>(), reader->statistics().message_count);
+  EXPECT_EQ(checked.at("channels").size(), 15u);
+  EXPECT_TRUE(checked.at("problems").empty()) << checked.at("problems").dump(2);
 }
 
 TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {

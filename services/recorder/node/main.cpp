@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <regex>
@@ -147,9 +148,12 @@ int main(int argc, char** argv) {
     const auto closed = recording->close();
     if (!closed) log->error("closing {}: {}", path.string(), closed.error().message);
     for (const auto& c : recording->channel_counts()) {
-      if (c.messages == 0) continue;
-      std::printf("recorder:   %-32s %8llu messages %10.2f MB\n", c.topic.c_str(),
-                  static_cast<unsigned long long>(c.messages), static_cast<double>(c.bytes) / 1e6);
+      const auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& t) { return t.topic == c.topic; });
+      const std::uint64_t missed = it == counts.end() ? 0 : it->dropped + it->lost;
+      if (c.messages == 0 && missed == 0) continue;
+      std::printf("recorder:   %-32s %8llu messages %10.2f MB%s\n", c.topic.c_str(),
+                  static_cast<unsigned long long>(c.messages), static_cast<double>(c.bytes) / 1e6,
+                  missed == 0 ? "" : fmt::format(", {} dropped, {} lost", it->dropped, it->lost).c_str());
     }
     const std::uint64_t n = recording->messages();
     std::printf("recorder: %llu messages (%.2f MB of payload) in %s (%.2f MB, %llu chunks), %llu dropped, %llu lost, "

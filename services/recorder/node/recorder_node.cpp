@@ -164,7 +164,9 @@ struct RecorderNode::Impl {
         failed ? failure
                : fmt::format("recorded {} messages ({:.1f} MB), {} in {}, {} dropped, {} lost", recording.messages(), mb,
                              recording.messages_in_file(), recording.path().filename().string(), d, l);
-    const auto state = failed ? msg::kStateFailed : (d + l > 0 ? msg::kStateDegraded : msg::kStateReady);
+    // Degraded for the recorder's own drops only: a sample DDS reports lost was replaced in its
+    // writer's KEEP_LAST history before it reached this reader, which no reader can prevent.
+    const auto state = failed ? msg::kStateFailed : (d > 0 ? msg::kStateDegraded : msg::kStateReady);
     if (state == status->state() && detail == last_detail) {
       status->publish();  // the heartbeat; set_state publishes only on a change
     } else {
