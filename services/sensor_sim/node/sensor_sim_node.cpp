@@ -62,6 +62,7 @@ void SensorSimNode::on_reported(const msg::JointState& m) {
   }
   q_reported_ = *q;
   reported_at_s_ = steady_s();
+  reported_stamp_ns_ = m.header().stamp_ns();
   serve();
 }
 
@@ -73,6 +74,7 @@ void SensorSimNode::on_true(const msg::JointState& m) {
   }
   q_true_ = *q;
   true_at_s_ = steady_s();
+  true_stamp_ns_ = m.header().stamp_ns();
   serve();
 }
 
@@ -82,7 +84,8 @@ void SensorSimNode::serve() {
     const Pending p = pending_.front();
     const double now = steady_s();
     const bool reported_fresh = q_reported_ && now - reported_at_s_ <= settings_.max_state_age_s;
-    const bool truth_fresh = settings_.true_from_reported || (q_true_ && now - true_at_s_ <= settings_.max_state_age_s);
+    const bool truth_fresh = settings_.true_from_reported ||
+                             (q_true_ && now - true_at_s_ <= settings_.max_state_age_s && true_stamp_ns_ == reported_stamp_ns_);
     if (!reported_fresh || !truth_fresh) {
       if (now - p.received_s > settings_.state_wait_s) {
         log->error("scan request {} dropped: no fresh {} joint state within {:.1f} s", p.request_id,

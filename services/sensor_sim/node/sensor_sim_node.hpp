@@ -58,6 +58,10 @@ class SensorSimNode {
   dds::StatusPublisher status_;
   std::optional<kinematics::Joints> q_reported_, q_true_;
   double reported_at_s_ = -1e9, true_at_s_ = -1e9;
+  // arm_sim stamps the reported and the true state of one sample alike: a scan uses a pair, never
+  // one state of a sample with the other of the sample before (a bunny scan so taken right after a
+  // fast wrist motion was reported 8 mm / 5.1 deg off its true pose).
+  std::uint64_t reported_stamp_ns_ = 0, true_stamp_ns_ = 0;
   std::deque<Pending> pending_;
   std::set<std::uint64_t> answered_;
   std::uint64_t published_ = 0;

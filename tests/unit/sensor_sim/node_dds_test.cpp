@@ -53,8 +53,12 @@ struct Harness {
     stop = true;
     spinner.join();
   }
-  void send_joints(dds::Writer<msg::JointState>& w, const kinematics::Joints& q) {
-    ASSERT_TRUE(w.write(dds::to_msg(dds::make_header("r", 0, "world"), q, kinematics::Joints::Zero())));
+  // arm_sim stamps the true and the reported state of one sample alike; the node scans only with
+  // such a pair.
+  void send_joints(dds::Writer<msg::JointState>& w, const kinematics::Joints& q, std::uint64_t stamp_ns = 1) {
+    msg::Header header = dds::make_header("r", 0, "world");
+    header.stamp_ns(stamp_ns);
+    ASSERT_TRUE(w.write(dds::to_msg(header, q, kinematics::Joints::Zero())));
   }
   void request(std::uint64_t sequence, std::uint64_t id) {
     msg::ScanRequest m;
@@ -122,6 +126,24 @@ TEST(SensorNode, RejectsMalformedRequestsAndImpossibleJoints) {
   auto m = h.images.wait_take(10s);
   ASSERT_TRUE(m.has_value());
   EXPECT_DOUBLE_EQ(m->joints_rad()[1], q[1]);
+}
+
+// A true state and a reported one of different samples (a request that came between arm_sim's two
+// writes) are never used together: the scan waits for the pair.
+TEST(SensorNode, ScansOnlyWithATrueAndAReportedStateOfOneSample) {
+  Harness h;
+  const kinematics::Joints q = robot::initial_joints(h.scene.setup.robot);
+  kinematics::Joints moved = q;
+  moved[3] += 0.09;  // the last 25 ms of a fast wrist motion
+  h.send_joints(h.truth, moved, 2);
+  h.send_joints(h.reported, q, 1);
+  std::this_thread::sleep_for(200ms);
+  h.request(1, 1);
+  EXPECT_FALSE(h.images.wait_take(500ms).has_value());
+  h.send_joints(h.reported, moved, 2);
+  auto m = h.images.wait_take(10s);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_DOUBLE_EQ(m->joints_rad()[3], moved[3]);
 }
 
 TEST(SensorNode, RequestWithoutJointStateExpires) {
