@@ -405,17 +405,22 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
   EXPECT_EQ(found.iterations.size(), 9u);
 }
 
+// n iterations that each reach a new modelling view, the estimate rising by 0.1 a view.
+void script_modelling_views(ScriptedPipeline& p, int n) {
+  for (int i = 0; i < n; ++i) {
+    p.views.push_back(view_plan(30, 0.1 * i));
+    p.model_plans.push_back(ok_plan());
+    p.motions.push_back(reached());
+  }
+}
+
 // The stall: the model stops at its first scan while the estimate (here scripted) keeps rising.
 // From the fifth modelling scan in a row that fused nothing, every progress line says so; the run
 // ends on its budget and says that its model had stopped growing, and how many scans never fused.
 TEST(Coordinator, AModelThatStopsGrowingIsSaidInEveryLineAndAtTheEnd) {
   ScriptedPipeline p;
   p.model_frozen_after = 1;
-  for (int i = 0; i < 8; ++i) {
-    p.views.push_back(view_plan(30, 0.1 * i));
-    p.model_plans.push_back(ok_plan());
-    p.motions.push_back(reached());
-  }
+  script_modelling_views(p, 8);
   CoordinatorSettings s;
   s.max_views = 8;
   std::vector<IterationRecord> lines;
@@ -442,22 +447,14 @@ TEST(Coordinator, AModelThatStopsGrowingIsSaidInEveryLineAndAtTheEnd) {
 TEST(Coordinator, AModelThatGrowsAgainIsNotStalled) {
   ScriptedPipeline p;
   p.model_frozen_after = 1;
-  for (int i = 0; i < 8; ++i) {
-    p.views.push_back(view_plan(30, 0.1 * i));
-    p.model_plans.push_back(ok_plan());
-    p.motions.push_back(reached());
-  }
+  script_modelling_views(p, 8);
   CoordinatorSettings s;
   s.max_views = 4;
   const RunRecord stalled_short = Coordinator(p, s).run();
   EXPECT_FALSE(stalled_short.model_stalled);  // 3 unfused modelling scans: below model_stall_scans
   EXPECT_EQ(stalled_short.scans_never_fused, 3);
   ScriptedPipeline q;
-  for (int i = 0; i < 8; ++i) {
-    q.views.push_back(view_plan(30, 0.1 * i));
-    q.model_plans.push_back(ok_plan());
-    q.motions.push_back(reached());
-  }
+  script_modelling_views(q, 8);
   s.max_views = 8;
   const RunRecord growing = Coordinator(q, s).run();
   EXPECT_FALSE(growing.model_stalled);
