@@ -406,7 +406,7 @@ TEST(Coordinator, StopsOnViewBudgetAndPlateau) {
 }
 
 // n iterations that each reach a new modelling view, the estimate rising by 0.1 a view.
-void script_modelling_views(ScriptedPipeline& p, int n) {
+static void script_modelling_views(ScriptedPipeline& p, int n) {
   for (int i = 0; i < n; ++i) {
     p.views.push_back(view_plan(30, 0.1 * i));
     p.model_plans.push_back(ok_plan());
