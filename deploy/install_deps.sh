@@ -3,8 +3,12 @@
 # of the reference-reader test (tests/mcap_reference, pinned by its package-lock.json) into that
 # folder's node_modules, never globally.
 # Idempotent: packages already present are left alone. Runs as root or through sudo.
+# One line per step; apt-get's and npm's output goes to <build>/logs/ (deploy/steps.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+step_total=${VANTAGE_STEP_TOTAL:-2}
+# shellcheck source=steps.sh
+. "$root/deploy/steps.sh"
 
 packages=(
   build-essential cmake ninja-build pkg-config ccache git
@@ -28,23 +32,27 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
+install_packages() {
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q && $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install_deps: all ${#packages[@]} packages present"
+  note "Debian packages: all ${#packages[@]} present"
 else
   SUDO=""
   if [ "$(id -u)" -ne 0 ]; then
     command -v sudo >/dev/null || { echo "install_deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
     SUDO="sudo"
   fi
-  echo "install_deps: installing ${#missing[@]} packages: ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  step "installing ${#missing[@]} Debian packages" install_deps install_packages
 fi
 
 # npm ci leaves node_modules/.package-lock.json: reinstall only when the committed lock is newer.
 ref="$root/tests/mcap_reference"
 if [ ! -f "$ref/node_modules/.package-lock.json" ] || [ "$ref/package-lock.json" -nt "$ref/node_modules/.package-lock.json" ]; then
-  echo "install_deps: npm ci in tests/mcap_reference (the MCAP reference reader)"
-  npm ci --prefix "$ref" --ignore-scripts --no-audit --no-fund --loglevel=error
+  step "installing the MCAP reference reader's npm packages (tests/mcap_reference)" npm \
+    npm ci --prefix "$ref" --ignore-scripts --no-audit --no-fund --loglevel=error
+else
+  note "npm packages of the MCAP reference reader: up to date"
 fi

@@ -4,14 +4,22 @@
 //
 // The services are the same binaries a multi-host deployment starts by hand or from unit files
 // (deploy/systemd/); --only and --skip select which run here.
+//
+// It is the front door: everything it is given (flags, the scene with its meshes and arm, the arm's
+// start, the output folder, the DDS domain) is checked before any process starts, and a bad input
+// ends with its message on the terminal and exit code 2 (front_door.hpp). Exit codes: 0 done, 1 the
+// run finished with problems, 2 refused (nothing was started) or stopped because another run
+// publishes on its DDS domain, 4 the model had stopped growing, 130 stopped by a signal.
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -24,8 +32,8 @@
 #include <thread>
 #include <vector>
 
-#include "vantage/config/yaml.hpp"
-#include "vantage/dds/domain.hpp"
+#include "front_door.hpp"
+#include "vantage/dds/participant.hpp"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -48,25 +56,67 @@ struct Child {
 
 fs::path executable_dir() { return fs::canonical("/proc/self/exe").parent_path(); }
 
-// Starts `args` with stdout+stderr to `log` (and, for the coordinator, also to our stdout via tee-like
-// inheritance: we simply leave its stdout on the terminal).
+// Starts `args` with stdout+stderr to `log` (the coordinator's stdout stays on the terminal: its
+// iteration lines are the run's progress).
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool keep_stdout) {
+  // Everything the child needs is made before fork(): DDS threads run in this process, and after a
+  // fork only async-signal-safe calls are safe until exec.
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const std::string log_file = log.string();
+  const pid_t launcher = getpid();
   const pid_t pid = fork();
   if (pid != 0) return pid;
   setpgid(0, 0);  // own process group: the terminal's Ctrl-C reaches only the launcher, which relays it
-  const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  // A service outlives no launcher, however it ends (even SIGKILL): SIGTERM stops it cleanly.
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (getppid() != launcher) _exit(1);  // the launcher died before prctl took effect
+  const int fd = open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd >= 0) {
     if (!keep_stdout) dup2(fd, STDOUT_FILENO);
     dup2(fd, STDERR_FILENO);
     close(fd);
   }
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
   execv(argv[0], argv.data());
   std::fprintf(stderr, "vantage_launch: cannot execute %s: %s\n", argv[0], std::strerror(errno));
   _exit(127);
 }
+
+// Why a process failed, where the user looks first: its name, what happened, and the end of its log.
+void report_failure(const std::string& what, const fs::path& log) {
+  const auto lines = vantage::launch::tail(log, 20);
+  if (lines.empty()) {
+    std::fprintf(stderr, "vantage_launch: %s (its log %s is empty)\n", what.c_str(), log.c_str());
+    return;
+  }
+  std::fprintf(stderr, "vantage_launch: %s; the end of %s:\n", what.c_str(), log.c_str());
+  for (const auto& line : lines) std::fprintf(stderr, "  | %s\n", line.c_str());
+}
+
+// Another run on our DDS domain: its services stamp their status with their own run id. Samples
+// without one are services still starting (the status publisher's first word), ours included.
+class ForeignRunWatch {
+ public:
+  ForeignRunWatch(int domain, std::string run_id)
+      : participant_(vantage::dds::ParticipantOptions().with_name("vantage_launch").with_domain(domain)),
+        status_(participant_.reader(vantage::dds::topics::kStatus)),
+        run_id_(std::move(run_id)) {}
+
+  /// "<service> of run <id>" for the first foreign status seen, else nothing.
+  std::optional<std::string> foreign() {
+    while (auto s = status_.take()) {
+      const std::string id = s->header().run_id().to_string();
+      if (!id.empty() && id != run_id_) return fmt::format("its {} (run {})", s->service().to_string(), id);
+    }
+    return std::nullopt;
+  }
+
+ private:
+  vantage::dds::Participant participant_;
+  vantage::dds::Reader<vantage::msg::ServiceStatus> status_;
+  std::string run_id_;
+};
 
 void reap(std::vector<Child>& children) {
   for (auto& c : children) {
@@ -123,8 +173,8 @@ std::string timestamp() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Vantage: autonomous 3D object modelling. Starts every service as a process, runs one modelling "
-               "run on a scene, stops everything and writes the report."};
+  CLI::App app{"Vantage: autonomous 3D object modelling. Checks the scene and the options, starts every service as a "
+               "process, runs one modelling run on the scene, stops everything and writes the report."};
   std::string scene = "bunny";
   std::string out;
   std::string method = "paper";
@@ -134,44 +184,83 @@ int main(int argc, char** argv) {
   std::vector<std::string> only, skip;
   bool no_report = false;
   bool no_record = false;
+  bool resume = false;
+  const std::vector<std::string> services = {"arm_sim", "sensor_sim", "mapping", "registration", "nbv", "motion"};
+  std::vector<std::string> selectable = services;
+  selectable.insert(selectable.end(), {"coordinator", "recorder"});
   app.add_option("--scene", scene, "scene name (config/scenes/<name>.yaml) or a scene file")->capture_default_str();
-  app.add_option("--out", out, "output folder (default: runs/<scene>-<time>)");
+  app.add_option("--out", out, "output folder (default: runs/<scene>-<time>); must be new or empty unless --resume");
+  app.add_flag("--resume", resume,
+               "continue the model of the earlier run in --out (same scene): registration reloads its "
+               "model/checkpoint.bin; the map, the roadmap and run.json start afresh, the other files are replaced");
   app.add_option("--method", method, "view planner: paper, volumetric or random")
       ->check(CLI::IsMember({"paper", "volumetric", "random"}))
       ->capture_default_str();
-  app.add_option("--max-views", max_views, "view budget (0: the coordinator's default, 150)");
+  app.add_option("--max-views", max_views, "view budget (0: the coordinator's default, 150)")->check(CLI::Range(0, 100000));
   std::optional<double> compute_budget;
   app.add_option("--compute-budget", compute_budget,
                  "planning compute per iteration shared out among the motion requests, s (0: no limit; default 1)")
       ->check(CLI::Range(0.0, 60.0));
-  app.add_option("--domain", domain, "DDS domain id (default: one in 20..232 no other run or test on this host holds)");
+  // Fast DDS's UDP ports are 7400 + 250 x domain + ...: past 232 they leave the 16-bit port range.
+  app.add_option("--domain", domain, "DDS domain id, 0..232 (default: one in 20..232 no other run or test on this host holds)")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            long id = 0;
+            const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), id);
+            if (ec != std::errc() || end != v.data() + v.size()) return "not a whole number: " + v;
+            return id >= 0 && id <= 232 ? std::string()
+                                        : fmt::format("DDS domain {} is outside 0..232 (Fast DDS's UDP ports, "
+                                                      "7400 + 250 x domain, would pass 65535)", id);
+          },
+          "0..232"));
   app.add_option("--seed", seed, "seed for noise and sampling")->capture_default_str();
-  app.add_option("--only", only, "start only these services (others run elsewhere; recorder is one of them)");
-  app.add_option("--skip", skip, "do not start these services (they run elsewhere; recorder is one of them)");
+  app.add_option("--only", only, "start only these services (others run elsewhere; recorder is one of them)")
+      ->check(CLI::IsMember(selectable));
+  app.add_option("--skip", skip, "do not start these services (they run elsewhere; recorder is one of them)")
+      ->check(CLI::IsMember(selectable));
   app.add_flag("--no-report", no_report, "skip the ground-truth evaluation and report");
   app.add_flag("--no-record", no_record, "do not record the run's DDS traffic (run.mcap)");
-  CLI11_PARSE(app, argc, argv);
-
-  fs::path scene_file = scene;
-  if (!fs::exists(scene_file)) scene_file = vantage::config::resolve(fs::path("config/scenes") / (scene + ".yaml"));
-  if (!fs::exists(scene_file)) {
-    std::fprintf(stderr, "vantage_launch: no scene '%s' (looked for %s)\n", scene.c_str(), scene_file.c_str());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help is a "parse error" that exits 0; every real one is a bad input: exit 2, like the checks below.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "vantage_launch: %s (--help lists the options)\n", e.what());
     return 2;
   }
-  scene_file = fs::canonical(scene_file);
-  const std::string scene_name = scene_file.stem().string();
-  const std::string run_id = fmt::format("{}-{}", scene_name, timestamp());
-  fs::path out_dir = out.empty() ? fs::path("runs") / run_id : fs::path(out);
-  fs::create_directories(out_dir / "logs");
-  out_dir = fs::canonical(out_dir);
-  if (domain < 0) domain = vantage::dds::reserve_domain_id(20, 213);  // away from the default domain 0, and from other runs and tests
 
-  const fs::path bin = executable_dir();
-  const std::vector<std::string> services = {"arm_sim", "sensor_sim", "mapping", "registration", "nbv", "motion"};
   const auto selected = [&](const std::string& s) {
     if (!only.empty() && std::find(only.begin(), only.end(), s) == only.end()) return false;
     return std::find(skip.begin(), skip.end(), s) == skip.end();
   };
+  const fs::path bin = executable_dir();
+
+  // The front door: every check before anything is started or written.
+  fs::path scene_file, out_dir;
+  std::string scene_name, run_id;
+  try {
+    scene_file = vantage::launch::find_scene(scene);
+    scene_name = vantage::launch::check_scene(scene_file);
+    run_id = fmt::format("{}-{}", scene_file.stem().string(), timestamp());
+    std::vector<std::pair<std::string, std::string>> needed;  // what is started here, and the flag that leaves it out
+    for (const auto& s : services)
+      if (selected(s)) needed.emplace_back("vantage_" + s, "--skip " + s);
+    if (selected("coordinator")) needed.emplace_back("vantage_coordinator", "--skip coordinator");
+    if (!no_record && selected("recorder")) needed.emplace_back("vantage_record", "--no-record");
+    if (!no_report) needed.emplace_back("vantage_report", "--no-report");
+    for (const auto& [exe, without] : needed) {
+      if (!fs::exists(bin / exe))
+        throw vantage::ConfigError(fmt::format("{} is not built ({}); build it, or run without it ({})", exe,
+                                               (bin / exe).string(), without));
+    }
+    out_dir = vantage::launch::choose_out(out, resume, scene_name, run_id);
+    domain = vantage::launch::choose_domain(domain);
+    vantage::launch::create_out(out_dir);
+  } catch (const vantage::ConfigError& e) {
+    std::fprintf(stderr, "vantage_launch: %s\n", e.what());
+    return 2;
+  }
+
   const std::vector<std::string> common = {"--scene", scene_file.string(), "--out", out_dir.string(), "--domain",
                                            std::to_string(domain), "--run-id", run_id, "--seed", std::to_string(seed)};
 
@@ -179,9 +268,22 @@ int main(int argc, char** argv) {
   setenv("OMP_WAIT_POLICY", "passive", 0);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::printf("vantage: scene %s, method %s, run %s, DDS domain %d\n  output: %s\n", scene_name.c_str(),
-              method.c_str(), run_id.c_str(), domain, out_dir.c_str());
+  std::printf("vantage: scene %s, method %s, run %s, DDS domain %d%s\n  output: %s\n", scene_name.c_str(),
+              method.c_str(), run_id.c_str(), domain, resume ? ", resuming its model" : "", out_dir.c_str());
   std::fflush(stdout);
+
+  std::optional<ForeignRunWatch> watch;
+  try {
+    watch.emplace(domain, run_id);
+  } catch (const vantage::ConfigError& e) {  // e.g. a missing DDS profiles file: the services would fail alike
+    std::fprintf(stderr, "vantage_launch: %s\n", e.what());
+    return 2;
+  }
+  std::optional<std::string> foreign;
+  const auto foreign_run_seen = [&] {
+    if (!foreign) foreign = watch->foreign();
+    return foreign.has_value();
+  };
 
   // The recorder first, so that it misses nothing: once its readers exist (its ready file), every
   // writer that appears later is matched by discovery before the coordinator sends its first request.
@@ -192,44 +294,36 @@ int main(int argc, char** argv) {
     std::vector<std::string> args = {(bin / "vantage_record").string()};
     args.insert(args.end(), common.begin(), common.end());
     args.insert(args.end(), {"--method", method, "--ready-file", ready.string()});
-    if (!fs::exists(args[0])) {
-      std::fprintf(stderr, "vantage_launch: the recorder is not built (%s); --no-record runs without it\n", args[0].c_str());
-      return 2;
-    }
     recorder = Child{"recorder", spawn(args, out_dir / "logs" / "recorder.log", false)};
     const auto deadline = Clock::now() + std::chrono::seconds(10);
     std::vector<Child> just_recorder = {*recorder};
-    while (!fs::exists(ready) && Clock::now() < deadline && g_signal == 0) {
+    while (!fs::exists(ready) && Clock::now() < deadline && g_signal == 0 && !foreign_run_seen()) {
       reap(just_recorder);
       if (just_recorder[0].exited) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     *recorder = just_recorder[0];
     if (recorder->exited) {
-      std::fprintf(stderr, "vantage_launch: the recorder exited with code %d (see %s): this run is not recorded\n",
-                   recorder->exit_code, (out_dir / "logs" / "recorder.log").c_str());
-    } else if (!fs::exists(ready)) {
+      report_failure(fmt::format("the recorder exited at start-up with code {}: this run is not recorded", recorder->exit_code),
+                     out_dir / "logs" / "recorder.log");
+    } else if (!fs::exists(ready) && !foreign) {
       std::fprintf(stderr, "vantage_launch: the recorder is not ready after 10 s: starting the run anyway\n");
     }
     fs::remove(ready);
   }
 
   std::vector<Child> children;
-  for (const auto& s : services) {
-    if (!selected(s)) continue;
-    std::vector<std::string> args = {(bin / ("vantage_" + s)).string()};
-    args.insert(args.end(), common.begin(), common.end());
-    if (!fs::exists(args[0])) {
-      std::fprintf(stderr, "vantage_launch: %s is not built (%s)\n", s.c_str(), args[0].c_str());
-      if (recorder) children.push_back(*recorder);
-      stop_all(children, std::chrono::seconds(3));
-      return 2;
+  if (!foreign) {
+    for (const auto& s : services) {
+      if (!selected(s)) continue;
+      std::vector<std::string> args = {(bin / ("vantage_" + s)).string()};
+      args.insert(args.end(), common.begin(), common.end());
+      children.push_back({s, spawn(args, out_dir / "logs" / (s + ".log"), false)});
     }
-    children.push_back({s, spawn(args, out_dir / "logs" / (s + ".log"), false)});
   }
 
   std::optional<std::size_t> coordinator;
-  if (selected("coordinator")) {
+  if (selected("coordinator") && !foreign) {
     std::vector<std::string> args = {(bin / "vantage_coordinator").string()};
     args.insert(args.end(), common.begin(), common.end());
     args.insert(args.end(), {"--method", method});
@@ -247,7 +341,7 @@ int main(int argc, char** argv) {
 
   // Run until the coordinator ends (or, without one here, until a signal).
   bool early_exit = false;
-  while (true) {
+  while (!foreign) {
     reap(children);
     if (coordinator && children[*coordinator].exited) break;
     if (g_signal != 0) {
@@ -260,13 +354,19 @@ int main(int argc, char** argv) {
     }
     for (const auto& c : children) {
       if (c.exited && !c.signalled_by_us) {
-        std::fprintf(stderr, "vantage_launch: %s exited early with code %d (see %s): stopping the run\n",
-                     c.name.c_str(), c.exit_code, (out_dir / "logs" / (c.name + ".log")).c_str());
+        report_failure(fmt::format("{} exited early with code {}: stopping the run", c.name, c.exit_code),
+                       out_dir / "logs" / (c.name + ".log"));
         early_exit = true;
       }
     }
-    if (early_exit) break;
+    if (early_exit || foreign_run_seen()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (foreign) {
+    std::fprintf(stderr,
+                 "vantage_launch: another run publishes on DDS domain %d: %s; stopping this run (two runs on one "
+                 "domain consume each other's messages: give each its own --domain, or leave --domain out)\n",
+                 domain, foreign->c_str());
   }
   // The coordinator first (it saves what was modelled), then the services write their files.
   if (coordinator && !children[*coordinator].exited) {
@@ -276,21 +376,21 @@ int main(int argc, char** argv) {
   }
   // A run that ended by itself waits for the services' outputs (the registration's mesh of a large
   // model takes a few seconds); one stopped by a signal or a failure is stopped within 5 s.
-  const bool finished = !early_exit && g_signal == 0;
+  const bool finished = !early_exit && !foreign && g_signal == 0;
   stop_all(children, finished ? std::chrono::seconds(20) : std::chrono::seconds(4));
   // The recorder last, once every other process has exited, so their final messages are in.
   if (recorder) {
     std::vector<Child> just_recorder = {*recorder};
     reap(just_recorder);
-    if (just_recorder[0].exited) {
-      std::fprintf(stderr, "vantage_launch: the recorder exited early with code %d (see %s)\n",
-                   just_recorder[0].exit_code, (out_dir / "logs" / "recorder.log").c_str());
+    if (just_recorder[0].exited && !recorder->exited) {
+      report_failure(fmt::format("the recorder exited early with code {}", just_recorder[0].exit_code),
+                     out_dir / "logs" / "recorder.log");
     }
     stop_all(just_recorder, std::chrono::seconds(10));
     children.push_back(just_recorder[0]);
   }
 
-  bool clean = !early_exit;
+  bool clean = !early_exit && !foreign;
   bool model_stalled = false;  // the coordinator's kExitModelStalled: the run ended, its model did not grow
   std::ofstream processes(out_dir / "processes.json");
   processes << "[\n";
@@ -307,15 +407,22 @@ int main(int argc, char** argv) {
   processes << "]\n";
   processes.close();
 
-  if (!no_report && g_signal == 0 && fs::exists(bin / "vantage_report")) {
-    const std::vector<std::string> args = {(bin / "vantage_report").string(), "--scene", scene_file.string(),
-                                           "--run-dir", out_dir.string()};
-    const pid_t pid = spawn(args, out_dir / "logs" / "report.log", true);
-    int status = 0;
-    waitpid(pid, &status, 0);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      std::fprintf(stderr, "vantage_launch: the report failed (see %s)\n", (out_dir / "logs" / "report.log").c_str());
+  if (!no_report && g_signal == 0 && !foreign) {
+    if (!fs::exists(out_dir / "run.json")) {
+      // The report evaluates the coordinator's record; without one its only message would be "no run.json".
+      std::fprintf(stderr, "vantage_launch: no report: the coordinator recorded no run (no %s)\n",
+                   (out_dir / "run.json").c_str());
       clean = false;
+    } else {
+      const std::vector<std::string> args = {(bin / "vantage_report").string(), "--scene", scene_file.string(),
+                                             "--run-dir", out_dir.string()};
+      const pid_t pid = spawn(args, out_dir / "logs" / "report.log", true);
+      int status = 0;
+      waitpid(pid, &status, 0);
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        report_failure("the report failed", out_dir / "logs" / "report.log");
+        clean = false;
+      }
     }
   }
   if (model_stalled)
@@ -323,6 +430,7 @@ int main(int argc, char** argv) {
                 "incomplete. Output in %s\n", out_dir.c_str());
   else
     std::printf("vantage: %s. Output in %s\n", clean ? "done" : "finished with problems", out_dir.c_str());
+  if (foreign) return 2;
   if (g_signal != 0) return 130;
   if (!clean) return 1;
   return model_stalled ? kExitModelStalled : 0;

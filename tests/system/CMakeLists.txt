@@ -15,3 +15,15 @@ target_compile_definitions(system_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_
                                                VANTAGE_MCAP_REFERENCE_DIR="${VANTAGE_SOURCE_DIR}/tests/mcap_reference")
 add_dependencies(system_test vantage_launch vantage_coordinator vantage_report vantage_record)
 gtest_discover_tests(system_test PROPERTIES LABELS system TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The front door: bad inputs refused before anything starts, and the launcher's run-time guards.
+# Short processes on their own temp folders and domains: not serial.
+add_executable(front_door_test front_door_test.cpp)
+target_link_libraries(front_door_test PRIVATE vantage::robot vantage::scene vantage::kinematics vantage::dds coordinator_core
+                      GTest::gtest_main fmt::fmt vantage::warnings)
+target_compile_definitions(front_door_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                   VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
+                                                   VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+add_dependencies(front_door_test vantage_launch vantage_report vantage_arm_sim vantage_sensor_sim vantage_mapping
+                 vantage_registration vantage_nbv vantage_motion vantage_coordinator vantage_record)
+gtest_discover_tests(front_door_test PROPERTIES LABELS system TIMEOUT 300)

@@ -4,9 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <fmt/format.h>
+#include <ios>
 #include <numbers>
+#include <system_error>
 
 namespace vantage::config {
 
@@ -32,13 +36,24 @@ Node& Node::operator=(const Node& other) {
 Node::~Node() { delete impl_; }
 
 Node Node::load_file(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) {
     throw ConfigError(fmt::format("{}: file not found", path.string()));
+  }
+  // A folder opens as a stream and then fails on the first read with std::ios_base::failure,
+  // which no caller expects: refuse it here, by name.
+  if (std::filesystem::is_directory(status)) {
+    throw ConfigError(fmt::format("{}: is a folder, not a file", path.string()));
   }
   try {
     return Node(path, "", YAML::LoadFile(path.string()));
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(fmt::format("{}: cannot be opened: {}", path.string(), std::strerror(errno)));
   } catch (const YAML::Exception& e) {
     throw ConfigError(fmt::format("{}: not valid YAML: {}", path.string(), e.what()));
+  } catch (const std::ios_base::failure& e) {
+    throw ConfigError(fmt::format("{}: cannot be read: {}", path.string(), e.code().message()));
   }
 }
 

@@ -119,6 +119,11 @@ int main(int argc, char** argv) {
       settings.encoder.noise_sigma_rad = 0.0;
     }
     arm_sim::ArmSimulator sim(std::move(*arm), std::move(world), std::move(names), settings, initial);
+    // A start in collision would reject every trajectory: the run would end at once with nothing modelled.
+    if (auto ok = robot::check_start(sim.arm(), sim.world(), initial); !ok) {
+      throw ConfigError(fmt::format("{}: {}: {}", what, initial_deg.empty() ? "robot.initial_joints_deg" : "--initial-deg",
+                                    ok.error().message));
+    }
     const auto& off = sim.calibration_offset_rad();
     log->info("{}: arm {}, {} world bodies; calibration offsets (deg) {:.3f} {:.3f} {:.3f} {:.3f} {:.3f} {:.3f}", what,
               sim.arm().name(), sim.world().world_size(), off[0] * 180 / std::numbers::pi, off[1] * 180 / std::numbers::pi,

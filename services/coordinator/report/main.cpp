@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Vantage run report: ground-truth evaluation of a run folder, JSON and HTML"};
   std::string scene_arg, run_dir;
   bool no_scannable = false;
-  app.add_option("--scene", scene_arg, "scene file or name")->required();
+  app.add_option("--scene", scene_arg, "scene file or name (default: the run's scene, by the name in run.json); must be the run's");
   app.add_option("--run-dir", run_dir, "the run's output folder (holds run.json)")->required()->check(CLI::ExistingDirectory);
   app.add_flag("--no-scannable", no_scannable, "skip the scannable-surface mask (faster)");
   CLI11_PARSE(app, argc, argv);
@@ -56,7 +56,14 @@ int main(int argc, char** argv) {
       log->error("{}: {}", (dir / "run.json").string(), input.error().describe());
       return 2;
     }
+    // The ground truth must be the run's own: another scene's would overwrite a good report with 0 %.
+    if (scene_arg.empty()) scene_arg = input->scene;
     const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
+    if (scene.setup.name != input->scene) {
+      log->error("{}: the run is of scene '{}', not '{}' (--scene {}): give the run's scene", (dir / "run.json").string(),
+                 input->scene, scene.setup.name, scene_arg);
+      return 2;
+    }
     const kinematics::ArmModel arm = robot::make_arm(scene.setup.robot, scene.setup.file);
     // Scannable: seen from some pose the arm can take (IK within limits, any roll, no collision with
     // itself or the scene; whether a path exists is not asked).

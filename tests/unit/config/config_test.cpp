@@ -1,4 +1,8 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 
 #include "vantage/config/yaml.hpp"
 
@@ -44,4 +48,22 @@ TEST(Config, ErrorsNameFileKeyAndValue) {
 TEST(Config, RelativePathsResolveAgainstTheFile) {
   const Node root = Node::parse("mesh: meshes/bunny.ply\n", "/tmp/scenes/bunny.yaml");
   EXPECT_EQ(root["mesh"].as_path(), std::filesystem::path("/tmp/scenes/meshes/bunny.ply"));
+}
+
+// A folder or an unreadable file is a clear ConfigError naming it (a folder once escaped as an
+// uncaught std::ios_base::failure from the YAML reader and aborted three services).
+TEST(Config, FoldersAndUnreadableFilesAreRefusedByName) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vantage_config_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "scene.yaml");
+  const std::string folder = error_of([&] { Node::load_file(dir / "scene.yaml"); });
+  EXPECT_NE(folder.find((dir / "scene.yaml").string()), std::string::npos) << folder;
+  EXPECT_NE(folder.find("is a folder, not a file"), std::string::npos) << folder;
+  const auto file = dir / "locked.yaml";
+  { std::ofstream(file) << "a: 1\n"; }
+  std::filesystem::permissions(file, std::filesystem::perms::none);
+  if (::geteuid() != 0) {  // root reads it anyway
+    const std::string locked = error_of([&] { Node::load_file(file); });
+    EXPECT_NE(locked.find("locked.yaml: cannot be opened: Permission denied"), std::string::npos) << locked;
+  }
+  std::filesystem::remove_all(dir);
 }

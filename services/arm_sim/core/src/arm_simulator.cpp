@@ -4,6 +4,8 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "vantage/robot/robot.hpp"
+
 namespace vantage::arm_sim {
 
 std::string_view to_string(MotionOutcome outcome) {
@@ -40,7 +42,7 @@ ArmSimulator::ArmSimulator(kinematics::ArmModel arm, std::vector<geometry::Trian
   }
   if (!(settings.encoder.noise_sigma_rad >= 0.0)) throw ConfigError("arm_sim: encoder noise_sigma_rad must be >= 0");
   if (!arm_.within_limits(initial_true)) {
-    throw ConfigError("arm_sim: initial joints outside the joint limits or not finite");
+    throw ConfigError("arm_sim: initial joints: " + robot::check_start(arm_, world_, initial_true).error().message);
   }
   if (settings.encoder.calibration_offset_rad) {
     offset_ = *settings.encoder.calibration_offset_rad;

@@ -12,6 +12,10 @@ namespace vantage::dds {
 /// is clamped to 233).
 int reserve_domain_id(int first, int count);
 
+/// Reserves exactly `id` (same lock file as reserve_domain_id). Returns 0 when reserved (or, with no
+/// lock file to open, unreserved), else the id of the process holding it (-1: held, holder unknown).
+int reserve_exact_domain_id(int id);
+
 /// $VANTAGE_DDS_DOMAIN when set, else an id in 100..229 reserved once per process. A test that
 /// spawns helper processes passes its id to them.
 int test_domain_id();

@@ -1,12 +1,14 @@
-#include "vantage/arm_sim/world_collision.hpp"
+#include "vantage/robot/world_collision.hpp"
 
 #include <fcl/narrowphase/collision.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 
 #include "vantage/kinematics/fcl_mesh.hpp"
 
-namespace vantage::arm_sim {
+namespace vantage::robot {
 
 using geometry::Pose;
 using Bvh = kinematics::FclMesh;
@@ -16,6 +18,7 @@ struct WorldCollision::Impl {
   kinematics::RobotCollisionModel robot;
   bool check_self = true;
   std::vector<std::shared_ptr<Bvh>> world;
+  std::vector<geometry::TriangleMesh> world_mesh;  // for enclosed(): FCL's meshes are surfaces
   std::vector<Eigen::AlignedBox3d> world_box;
   std::vector<std::string> names;
   std::array<std::shared_ptr<Bvh>, kinematics::ArmModel::kNumFrames> link;
@@ -56,6 +59,7 @@ WorldCollision::WorldCollision(const kinematics::ArmModel& arm, std::vector<geom
   for (std::size_t w = 0; w < meshes.size(); ++w) {
     if (meshes[w].empty()) continue;
     m.world.push_back(kinematics::make_fcl_mesh(meshes[w]));
+    m.world_mesh.push_back(meshes[w]);
     const Eigen::AlignedBox3f b = meshes[w].bounds();
     m.world_box.emplace_back(b.min().cast<double>(), b.max().cast<double>());
     m.names.push_back(w < names.size() ? names[w] : "obstacle " + std::to_string(w));
@@ -100,10 +104,52 @@ bool WorldCollision::in_collision(const Joints& q) const {
   return hit || (impl_->check_self && impl_->robot.self_collision(q));
 }
 
+std::vector<Contact> WorldCollision::enclosed(const Joints& q) const {
+  // Directions no face of a primitive or an axis-aligned box is parallel to.
+  static const std::array<Eigen::Vector3d, 3> kRays = {Eigen::Vector3d(0.5773, 0.5774, 0.5773).normalized(),
+                                                       Eigen::Vector3d(-0.3122, 0.8165, -0.4851).normalized(),
+                                                       Eigen::Vector3d(0.7071, -0.2673, 0.6547).normalized()};
+  const auto crossings = [](const geometry::TriangleMesh& mesh, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) {
+    int n = 0;
+    for (const auto& t : mesh.triangles) {  // Moller-Trumbore, forward hits only
+      const Eigen::Vector3d a = mesh.vertices[static_cast<std::size_t>(t[0])].cast<double>();
+      const Eigen::Vector3d e1 = mesh.vertices[static_cast<std::size_t>(t[1])].cast<double>() - a;
+      const Eigen::Vector3d e2 = mesh.vertices[static_cast<std::size_t>(t[2])].cast<double>() - a;
+      const Eigen::Vector3d p = dir.cross(e2);
+      const double det = e1.dot(p);
+      if (std::abs(det) < 1e-15) continue;
+      const Eigen::Vector3d s = origin - a;
+      const double u = s.dot(p) / det;
+      if (u < 0.0 || u > 1.0) continue;
+      const Eigen::Vector3d qv = s.cross(e1);
+      const double v = dir.dot(qv) / det;
+      if (v < 0.0 || u + v > 1.0) continue;
+      if (e2.dot(qv) / det > 0.0) ++n;
+    }
+    return n;
+  };
+  std::vector<Contact> out;
+  const auto& frames = impl_->arm.frame_names();
+  kinematics::ArmModel::FramePoses T;
+  impl_->arm.link_poses(q, T);
+  for (int f = 1; f < kinematics::ArmModel::kNumFrames; ++f) {
+    const auto fi = static_cast<std::size_t>(f);
+    if (!impl_->link[fi]) continue;
+    const Eigen::Vector3d c = T[fi] * impl_->link_center[fi];
+    for (std::size_t w = 0; w < impl_->world.size(); ++w) {
+      if (!impl_->world_box[w].contains(c)) continue;
+      const bool inside = std::all_of(kRays.begin(), kRays.end(),
+                                      [&](const Eigen::Vector3d& d) { return crossings(impl_->world_mesh[w], c, d) % 2 == 1; });
+      if (inside) out.push_back(Contact{f, frames[fi], static_cast<int>(w), impl_->names[w]});
+    }
+  }
+  return out;
+}
+
 double WorldCollision::max_displacement_m(const Joints& qa, const Joints& qb) const {
   return impl_->robot.max_displacement_m(qa, qb);
 }
 
 std::size_t WorldCollision::world_size() const { return impl_->world.size(); }
 
-}  // namespace vantage::arm_sim
+}  // namespace vantage::robot
