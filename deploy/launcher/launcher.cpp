@@ -19,6 +19,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <csignal>
@@ -214,6 +215,21 @@ int main(int argc, char** argv) {
           },
           "0..232"));
   app.add_option("--seed", seed, "seed for noise and sampling")->capture_default_str();
+  std::string run_id_arg;
+  app.add_option("--run-id", run_id_arg,
+                 "run id in every message (default: <scene>-<time>); services started by hand on other hosts for "
+                 "this run take the same one, any other is another run's")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            // It also names the default run folder, runs/<run id>.
+            const bool plain = std::all_of(v.begin(), v.end(), [](unsigned char c) {
+              return std::isalnum(c) || c == '-' || c == '_' || c == '.';
+            });
+            return !v.empty() && v.size() <= 64 && plain && v[0] != '.'
+                       ? std::string()
+                       : "a run id is 1 to 64 letters, digits, '-', '_' or '.', not starting with '.'";
+          },
+          "ID"));
   app.add_option("--only", only, "start only these services (others run elsewhere; recorder is one of them)")
       ->check(CLI::IsMember(selectable));
   app.add_option("--skip", skip, "do not start these services (they run elsewhere; recorder is one of them)")
@@ -241,7 +257,7 @@ int main(int argc, char** argv) {
   try {
     scene_file = vantage::launch::find_scene(scene);
     scene_name = vantage::launch::check_scene(scene_file);
-    run_id = fmt::format("{}-{}", scene_file.stem().string(), timestamp());
+    run_id = run_id_arg.empty() ? fmt::format("{}-{}", scene_file.stem().string(), timestamp()) : run_id_arg;
     std::vector<std::pair<std::string, std::string>> needed;  // what is started here, and the flag that leaves it out
     for (const auto& s : services)
       if (selected(s)) needed.emplace_back("vantage_" + s, "--skip " + s);

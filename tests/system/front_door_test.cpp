@@ -269,8 +269,8 @@ TEST(FrontDoor, StartTouchingASupport) {
 }
 
 TEST(FrontDoor, StartInsideAnObstacle) {
-  // A 2 m box swallows the whole arm beyond its base: no link surface crosses the box's; each link
-  // is inside it.
+  // A 1.2 m box round the forearm: some links cross its faces, the forearm lies wholly inside it,
+  // which only the enclosure test sees.
   const ChairArm c;
   expect_refused("start_inside", chair("obstacles:\n", "obstacles:\n  - {name: vault, " + box_on_forearm(c, 1.2).substr(1) + "\n"),
                  {"the arm starts in collision", "is inside obstacle 'vault'"});
@@ -289,21 +289,26 @@ TEST(FrontDoor, StartTouchingTheObject) {
 }
 
 TEST(FrontDoor, StartInSelfCollision) {
-  // A configuration within the limits, clear of the chair scene's bodies, with two links touching:
-  // found on a coarse grid of the elbow and the wrist.
+  // A configuration within the limits, clear of the chair scene's bodies, with links touching each
+  // other: the first on a grid of the shoulder, the elbow and the wrist.
   const ChairArm c;
   const kinematics::RobotCollisionModel self(c.arm);
   const auto world = robot::make_world_collision(c.arm, c.scene.world);
   const auto& L = c.arm.limits();
+  const auto at = [&](int j, double f) { return L.lower_rad[j] + f * (L.upper_rad[j] - L.lower_rad[j]); };
   std::optional<kinematics::Joints> folded;
-  for (double a = 0.05; a <= 0.95 && !folded; a += 0.05) {
-    for (double b = 0.05; b <= 0.95 && !folded; b += 0.05) {
-      kinematics::Joints q = c.q0;
-      q[2] = L.lower_rad[2] + a * (L.upper_rad[2] - L.lower_rad[2]);
-      q[4] = L.lower_rad[4] + b * (L.upper_rad[4] - L.lower_rad[4]);
-      if (!self.self_collision_pairs(q).empty() && world.enclosed(q).empty() &&
-          std::all_of(world.contacts(q).begin(), world.contacts(q).end(), [](const auto& x) { return x.obstacle < 0; })) {
-        folded = q;
+  for (double s1 = 0.0; s1 <= 1.0 && !folded; s1 += 0.1) {
+    for (double e = 0.01; e <= 0.99 && !folded; e += 0.049) {
+      for (double w = 0.01; w <= 0.99 && !folded; w += 0.049) {
+        kinematics::Joints q = c.q0;
+        q[1] = at(1, s1);
+        q[2] = at(2, e);
+        q[4] = at(4, w);
+        const auto contacts = world.contacts(q);
+        if (!self.self_collision_pairs(q).empty() && world.enclosed(q).empty() &&
+            std::all_of(contacts.begin(), contacts.end(), [](const auto& x) { return x.obstacle < 0; })) {
+          folded = q;
+        }
       }
     }
   }
@@ -341,6 +346,8 @@ TEST(FrontDoor, BadFlags) {
   refused({"--only", "mappin"}, "--only");
   refused({"--sene", "bunny"}, "--sene");
   refused({"--compute-budget", "-1"}, "--compute-budget");
+  refused({"--run-id", "../elsewhere"}, "--run-id");
+  refused({"--seed", "-1"}, "--seed");
   const Result help = launch(dir, {"--help"});
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("--resume"), std::string::npos);
@@ -533,20 +540,20 @@ TEST(FrontDoor, AnotherRunOnTheDomainStopsTheRun) {
 
 TEST(FrontDoor, ReportRefusesAnotherScenesGroundTruth) {
   const fs::path dir = case_dir("report_scene");
-  const fs::path run = dir / "run";
+  const fs::path run_dir = dir / "run";
   // A bunny run's record, as the coordinator writes it, and its good report.
   vantage::coordinator::ReportInput record;
   record.run_id = "bunny-1";
   record.scene = "bunny";
   record.run.termination = "view budget";
-  write_text(run / "run.json", vantage::coordinator::report_json(record) + "\n");
-  write_text(run / "report.json", "the good report");
-  const Result r = run({(kBin / "vantage_report").string(), "--scene", "chair", "--run-dir", run.string()}, dir);
+  write_text(run_dir / "run.json", vantage::coordinator::report_json(record) + "\n");
+  write_text(run_dir / "report.json", "the good report");
+  const Result r = run({(kBin / "vantage_report").string(), "--scene", "chair", "--run-dir", run_dir.string()}, dir);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE((r.out + r.err).find("the run is of scene 'bunny', not 'chair' (--scene chair): give the run's scene"),
             std::string::npos) << r.out << r.err;
-  EXPECT_EQ(read_text(run / "report.json"), "the good report");
-  EXPECT_FALSE(fs::exists(run / "report.html"));
+  EXPECT_EQ(read_text(run_dir / "report.json"), "the good report");
+  EXPECT_FALSE(fs::exists(run_dir / "report.html"));
 }
 
 }  // namespace

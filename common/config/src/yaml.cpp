@@ -74,7 +74,16 @@ std::string Node::text() const {
   if (!impl_->node.IsDefined() || impl_->node.IsNull()) return "<none>";
   YAML::Emitter out;
   out << YAML::Flow << impl_->node;
-  std::string s = out.c_str();
+  // One line: a block-style map (kept as parsed) emits several.
+  std::string s;
+  for (const char* c = out.c_str(); *c != '\0'; ++c) {
+    if (*c == '\n') {
+      while (c[1] == ' ') ++c;
+      s += ' ';
+    } else {
+      s += *c;
+    }
+  }
   if (s.size() > 80) s = s.substr(0, 77) + "...";
   return s;
 }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -65,11 +66,16 @@ Expected<void> check_start(const kinematics::ArmModel& arm, const WorldCollision
     }
   }
   if (!problems.empty()) return fail(ErrorCode::kOutOfRange, fmt::format("{}", fmt::join(problems, "; ")));
-  for (const auto& c : world.contacts(q)) {
+  const auto contacts = world.contacts(q);
+  for (const auto& c : contacts) {
     problems.push_back(c.obstacle >= 0 ? fmt::format("link {} touches {}", c.link, c.other)
                                        : fmt::format("link {} touches link {} (self collision)", c.link, c.other));
   }
-  for (const auto& c : world.enclosed(q)) problems.push_back(fmt::format("link {} is inside {}", c.link, c.other));
+  for (const auto& c : world.enclosed(q)) {
+    const bool touching = std::any_of(contacts.begin(), contacts.end(),
+                                      [&](const Contact& t) { return t.frame == c.frame && t.obstacle == c.obstacle; });
+    if (!touching) problems.push_back(fmt::format("link {} is inside {}", c.link, c.other));
+  }
   if (!problems.empty()) return fail(ErrorCode::kInvalidArgument, fmt::format("the arm starts in collision: {}", fmt::join(problems, "; ")));
   return {};
 }
