@@ -254,6 +254,7 @@ int main(int argc, char** argv) {
   // The front door: every check before anything is started or written.
   fs::path scene_file, out_dir;
   std::string scene_name, run_id;
+  std::optional<ForeignRunWatch> watch;
   try {
     scene_file = vantage::launch::find_scene(scene);
     scene_name = vantage::launch::check_scene(scene_file);
@@ -271,6 +272,7 @@ int main(int argc, char** argv) {
     }
     out_dir = vantage::launch::choose_out(out, resume, scene_name, run_id);
     domain = vantage::launch::choose_domain(domain);
+    watch.emplace(domain, run_id);  // throws on a bad DDS profile, which every service would fail on alike
     vantage::launch::create_out(out_dir);
   } catch (const vantage::ConfigError& e) {
     std::fprintf(stderr, "vantage_launch: %s\n", e.what());
@@ -288,13 +290,6 @@ int main(int argc, char** argv) {
               method.c_str(), run_id.c_str(), domain, resume ? ", resuming its model" : "", out_dir.c_str());
   std::fflush(stdout);
 
-  std::optional<ForeignRunWatch> watch;
-  try {
-    watch.emplace(domain, run_id);
-  } catch (const vantage::ConfigError& e) {  // e.g. a missing DDS profiles file: the services would fail alike
-    std::fprintf(stderr, "vantage_launch: %s\n", e.what());
-    return 2;
-  }
   std::optional<std::string> foreign;
   const auto foreign_run_seen = [&] {
     if (!foreign) foreign = watch->foreign();

@@ -27,3 +27,7 @@ target_compile_definitions(front_door_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNT
 add_dependencies(front_door_test vantage_launch vantage_report vantage_arm_sim vantage_sensor_sim vantage_mapping
                  vantage_registration vantage_nbv vantage_motion vantage_coordinator vantage_record)
 gtest_discover_tests(front_door_test PROPERTIES LABELS system TIMEOUT 300)
+
+# What the deploy scripts print (deploy/steps.sh): one line per step, logs, failures.
+add_test(NAME deploy_steps_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy_steps_test.sh ${VANTAGE_SOURCE_DIR})
+set_tests_properties(deploy_steps_test PROPERTIES LABELS unit TIMEOUT 60)

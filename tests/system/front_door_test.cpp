@@ -322,7 +322,7 @@ TEST(FrontDoor, StartInSelfCollision) {
 }
 
 TEST(FrontDoor, TheDefaultScenesPassTheStartCheck) {
-  for (const char* name : {"bunny", "chair"}) {
+  for (const char* name : {"bunny", "chair", "teapot"}) {
     const auto scene = scene::load_scene(scene::resolve_scene_path(name));
     const auto arm = robot::make_arm(scene.setup.robot, scene.setup.file);
     EXPECT_NO_THROW(robot::check_scene_start(scene, arm)) << name;
@@ -375,6 +375,16 @@ TEST(FrontDoor, DomainHeldByAnotherRun) {
   waitpid(holder, nullptr, 0);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find(fmt::format("--domain {}: in use on this host by process {}", id, holder)), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+}
+
+TEST(FrontDoor, MissingDdsProfiles) {
+  const fs::path dir = case_dir("dds_profiles");
+  ::setenv("VANTAGE_DDS_PROFILES", (dir / "none.xml").c_str(), 1);
+  const Result r = launch(dir, {"--scene", "chair"});
+  ::unsetenv("VANTAGE_DDS_PROFILES");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("none.xml"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "run"));
 }
 
