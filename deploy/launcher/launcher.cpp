@@ -104,7 +104,7 @@ class ForeignRunWatch {
         status_(participant_.reader(vantage::dds::topics::kStatus)),
         run_id_(std::move(run_id)) {}
 
-  /// "<service> of run <id>" for the first foreign status seen, else nothing.
+  /// "its <service> (run <id>)" for the first foreign status seen, else nothing.
   std::optional<std::string> foreign() {
     while (auto s = status_.take()) {
       const std::string id = s->header().run_id().to_string();
