@@ -186,6 +186,7 @@ int main(int argc, char** argv) {
   bool no_report = false;
   bool no_record = false;
   bool resume = false;
+  bool deterministic = false;
   const std::vector<std::string> services = {"arm_sim", "sensor_sim", "mapping", "registration", "nbv", "motion"};
   std::vector<std::string> selectable = services;
   selectable.insert(selectable.end(), {"coordinator", "recorder"});
@@ -236,6 +237,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember(selectable));
   app.add_flag("--no-report", no_report, "skip the ground-truth evaluation and report");
   app.add_flag("--no-record", no_record, "do not record the run's DDS traffic (run.mcap)");
+  app.add_flag("--deterministic", deterministic,
+               "every time budget buys a fixed amount of work instead: one seed gives one run, view for view, on any "
+               "machine, loaded or not (passed to every service; docs/deterministic.md)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -279,15 +283,20 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  const std::vector<std::string> common = {"--scene", scene_file.string(), "--out", out_dir.string(), "--domain",
-                                           std::to_string(domain), "--run-id", run_id, "--seed", std::to_string(seed)};
+  std::vector<std::string> common = {"--scene", scene_file.string(), "--out", out_dir.string(), "--domain",
+                                     std::to_string(domain), "--run-id", run_id, "--seed", std::to_string(seed)};
+  if (deterministic) common.push_back("--deterministic");
 
   // Registration's OpenMP threads must not spin-wait: on 2 cores they would starve every other process.
   setenv("OMP_WAIT_POLICY", "passive", 0);
+  // Deterministic mode: OpenMP teams of exactly the threads asked for (a smaller team would split
+  // registration's sums differently).
+  if (deterministic) setenv("OMP_DYNAMIC", "false", 1);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::printf("vantage: scene %s, method %s, run %s, DDS domain %d%s\n  output: %s\n", scene_name.c_str(),
-              method.c_str(), run_id.c_str(), domain, resume ? ", resuming its model" : "", out_dir.c_str());
+  std::printf("vantage: scene %s, method %s, run %s, DDS domain %d%s%s\n  output: %s\n", scene_name.c_str(),
+              method.c_str(), run_id.c_str(), domain, resume ? ", resuming its model" : "",
+              deterministic ? ", deterministic" : "", out_dir.c_str());
   std::fflush(stdout);
 
   std::optional<std::string> foreign;

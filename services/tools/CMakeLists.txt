@@ -10,8 +10,14 @@ target_link_libraries(vantage_msg_json
   PUBLIC vantage::core vantage::dds nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE vantage::warnings)
 
+# Where two recorded runs part (vantage_mcap diff; docs/deterministic.md).
+add_library(vantage_run_diff src/run_diff.cpp)
+add_library(vantage::run_diff ALIAS vantage_run_diff)
+target_include_directories(vantage_run_diff PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vantage_run_diff PUBLIC vantage::core PRIVATE vantage::mcap vantage::msg_json fmt::fmt vantage::warnings)
+
 # The binary is bin/vantage_mcap; the target has another name because the library is vantage_mcap.
 add_executable(vantage_mcap_cli mcap_main.cpp)
 set_target_properties(vantage_mcap_cli PROPERTIES OUTPUT_NAME vantage_mcap)
-target_link_libraries(vantage_mcap_cli PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json CLI11::CLI11 fmt::fmt
-  vantage::warnings)
+target_link_libraries(vantage_mcap_cli PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json vantage::run_diff
+  CLI11::CLI11 fmt::fmt vantage::warnings)

@@ -5,9 +5,11 @@
 //                                                  each message as one JSON line, decoded with this
 //                                                  build's generated types
 //   vantage_mcap verify FILE                       every record, CRC and index; exit 1 on the first problem
+//   vantage_mcap diff A B [--json]                 the first iteration whose requested motion (the
+//                                                  JointTrajectory sent) differs between two runs' recordings
 //
-// Exit codes: 0 done; 1 bad input (the message names the offset and the reason) or, for verify, a
-// truncated file; 2 bad usage. A truncated file is read up to its last complete chunk: info and cat
+// Exit codes: 0 done (diff: the same); 1 bad input (the message names the offset and the reason)
+// or, for verify, a truncated file; 2 bad usage; 3 (diff) the runs diverge. A truncated file is read up to its last complete chunk: info and cat
 // say how many messages were recovered and what was lost (on stderr), and exit 0.
 
 #include <ctime>
@@ -23,6 +25,7 @@
 #include "vantage/idl/schemas.hpp"
 #include "vantage/mcap/mcap.hpp"
 #include "vantage/tools/msg_json.hpp"
+#include "vantage/tools/run_diff.hpp"
 
 namespace {
 
@@ -261,10 +264,45 @@ int verify_file(const std::string& file) {
   return 0;
 }
 
+constexpr int kDiverging = 3;
+
+int diff(const std::string& file_a, const std::string& file_b, bool as_json) {
+  auto a = vantage::tools::read_recorded_run(file_a);
+  if (!a) {
+    std::fprintf(stderr, "error: %s\n", a.error().message.c_str());
+    return 1;
+  }
+  auto b = vantage::tools::read_recorded_run(file_b);
+  if (!b) {
+    std::fprintf(stderr, "error: %s\n", b.error().message.c_str());
+    return 1;
+  }
+  const vantage::tools::Divergence d = vantage::tools::compare_runs(*a, *b);
+  if (as_json) {
+    const nlohmann::ordered_json j = {{"same", d.same},
+                                      {"compared", "JointTrajectory"},
+                                      {"iteration", d.iteration},
+                                      {"iterations_a", d.iterations_a},
+                                      {"iterations_b", d.iterations_b},
+                                      {"reason", d.reason},
+                                      {"max_joint_difference_rad", d.max_joint_difference_rad}};
+    fmt::print("{}\n", j.dump());
+  } else if (d.same) {
+    fmt::print("same: the {} iterations request the same motions (every JointTrajectory sent, bit for bit)\n",
+               d.iterations_a);
+  } else {
+    fmt::print("diverging at iteration {}: its requested motion (the JointTrajectory sent) differs: {}{}\n", d.iteration,
+               d.reason,
+               d.max_joint_difference_rad > 0.0 ? fmt::format(" (at most {:.3g} rad apart)", d.max_joint_difference_rad) : "");
+    fmt::print("A: {} ({} iterations), B: {} ({} iterations)\n", file_a, d.iterations_a, file_b, d.iterations_b);
+  }
+  return d.same ? 0 : kDiverging;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Inspect and check MCAP recordings (info, cat, verify)"};
+  CLI::App app{"Inspect, check and compare MCAP recordings (info, cat, verify, diff)"};
   app.require_subcommand(1);
   std::string file;
   auto* info_cmd = app.add_subcommand("info", "what the file holds: channels, counts, rates, chunks, attachments, metadata");
@@ -282,6 +320,14 @@ int main(int argc, char** argv) {
                     "decode even when the file's IDL differs from this build's (the layout may not match)");
   auto* verify_cmd = app.add_subcommand("verify", "stream the whole file and check every record, CRC and index");
   verify_cmd->add_option("file", file, "MCAP file")->required();
+  auto* diff_cmd = app.add_subcommand(
+      "diff", "the first iteration whose requested motion (the JointTrajectory sent) differs between two runs' recordings; "
+              "exit 0 the same, 3 diverging");
+  std::string file_b;
+  bool as_json = false;
+  diff_cmd->add_option("a", file, "MCAP recording of a run")->required();
+  diff_cmd->add_option("b", file_b, "MCAP recording of another run")->required();
+  diff_cmd->add_flag("--json", as_json, "one JSON object instead of text");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -290,5 +336,6 @@ int main(int argc, char** argv) {
 
   if (info_cmd->parsed()) return info(file);
   if (cat_cmd->parsed()) return cat(file, topics, limit, full, allow_mismatch);
+  if (diff_cmd->parsed()) return diff(file, file_b, as_json);
   return verify_file(file);
 }

@@ -235,6 +235,7 @@ inline std::vector<Sample> samples() {
   }
   plan.map_version(12);
   plan.planning_time_s(0.39);
+  plan.work_s(0.375);
   add(out, topics::kPlanResult, plan);
 
   msg::ServiceStatus status;

@@ -420,6 +420,7 @@ Expected<void> validate(const msg::PlanResult& m) {
     if (auto ok = in("goal_T_world_sensor", validate(m.goal_T_world_sensor())); !ok) return ok;
   }
   if (auto ok = trajectory("trajectory", m.trajectory()); !ok) return ok;
+  if (auto ok = finite_non_negative("work_s", m.work_s()); !ok) return ok;
   return finite_non_negative("planning_time_s", m.planning_time_s());
 }
 

@@ -81,6 +81,8 @@ int main(int argc, char** argv) {
   app.add_option("--check-resolution", settings.check_resolution_m, "max link travel between collision checks [m] (< 0.005)")
       ->check(CLI::Range(1e-4, 0.00499));
   app.add_flag("--no-encoder-error", no_encoder_error, "report the true joints (no offset, no noise)");
+  app.add_flag("--deterministic", settings.encoder.hold_noise,
+               "encoder noise drawn once per rest, not per reading (docs/deterministic.md)");
   app.add_option("--initial-deg", initial_deg, "initial joints in degrees (default: the scene's)");
   app.add_option("--move-to-deg", move_deg, "one move without DDS: target joints in degrees");
   app.add_option("--duration", duration, "one move: duration [s] (default: as fast as the limits allow)");

@@ -332,6 +332,7 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
     if (f == msg::kGoalNoIk || f == msg::kGoalInCollision) plan.infeasible_candidates.push_back(static_cast<int>(i));
   }
   plan.path_search_s = reply.planning_time_s();
+  plan.work_s = reply.work_s();
   if (auto goal = dds::to_pose(reply.goal_T_world_sensor())) plan.goal_T_world_sensor = *goal;
   for (const auto& p : reply.trajectory()) {
     plan.trajectory.points.push_back(p.positions_rad());

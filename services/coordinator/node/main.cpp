@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
                  "planning compute an iteration may spend, shared out among its motion requests, s (0: no limit)")
       ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
+  app.add_flag("--deterministic", settings.deterministic,
+               "share the compute budget out from fixed figures, not measured times (docs/deterministic.md)");
   CLI11_PARSE(app, argc, argv);
   if (max_views > 0) settings.max_views = max_views;
   auto log = logging::get("coordinator");
@@ -65,6 +67,7 @@ int main(int argc, char** argv) {
     record.run_id = run_id;
     record.scene = setup.name;
     record.method = method;
+    record.deterministic = settings.deterministic;
     const auto save = [&](const coordinator::RunRecord& run) {
       record.run = run;
       std::filesystem::create_directories(out_dir);

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <limits>
 
 #include "mapping_node.hpp"
 #include "vantage/config/yaml.hpp"
@@ -28,6 +29,9 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id");
   app.add_option("--run-id", run_id, "run id for message headers");
   app.add_option("--seed", seed, "unused (the launcher passes it to every service)");
+  bool deterministic = false;
+  app.add_flag("--deterministic", deterministic,
+               "with use_registered_pose, wait for registration without a timeout (docs/deterministic.md)");
   CLI11_PARSE(app, argc, argv);
   auto log = logging::get("mapping");
   try {
@@ -39,6 +43,9 @@ int main(int argc, char** argv) {
       if (root.has("mapping")) settings = mapping::MappingSettings::from_yaml(root["mapping"]);
     }
     settings.integrator.max_range_m = std::min(settings.integrator.max_range_m, setup.sensor.spec.max_range_m);
+    // A scan integrated at its measured pose because registration was slow would make the map
+    // depend on the machine's load.
+    if (deterministic) settings.registered_pose_timeout_s = std::numeric_limits<double>::infinity();
 
     map::GridSpec grid;
     grid.origin_m = setup.workspace.origin_m;

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   app.add_option("--run-id", run_id, "run id for message headers");
   app.add_option("--seed", seed, "roadmap sampling seed");
   app.add_option("--samples", settings.roadmap.sample_count, "roadmap samples")->capture_default_str();
+  app.add_flag("--deterministic", settings.deterministic,
+               "budgets buy a fixed amount of work instead of time: one seed, one run (docs/deterministic.md)");
   // The coordinator's iteration budget is 1 s: a scan that opens much space (up to 4000 edge
   // checks, 1.1 s on the chair) leaves the rest for while the arm moves.
   settings.roadmap.update_budget_s = 0.2;
@@ -30,6 +32,9 @@ int main(int argc, char** argv) {
   settings.roadmap.seed = seed;
   settings.planner.seed = seed;
   auto log = logging::get("motion");
+  // Before any OMPL object exists: RRTConnect, shortcutting and the nearest-neighbour pivots then
+  // draw the same numbers in every run.
+  if (settings.deterministic) motion::seed_ompl(seed);
   try {
     dds::install_signal_handlers();
     const scene::SceneSetup setup = scene::load_scene_setup(scene::resolve_scene_path(scene_arg));

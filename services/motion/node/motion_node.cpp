@@ -69,7 +69,8 @@ MotionNode::MotionNode(dds::Participant& participant, const scene::SceneSetup& s
       robot_(arm_),
       replica_(grid_of(setup.workspace)),
       checker_(replica_.map(), robot_),
-      roadmap_(checker_, arm_.limits().lower_rad, arm_.limits().upper_rad, settings.roadmap),
+      clock_(settings.deterministic),
+      roadmap_(checker_, arm_.limits().lower_rad, arm_.limits().upper_rad, settings.roadmap, clock_),
       planner_(arm_, checker_, roadmap_, setup.sensor.spec, settings.planner),
       deltas_(participant.reader(dds::topics::kMapDelta)),
       snapshots_(participant.reader(dds::topics::kMapSnapshot)),
@@ -209,8 +210,11 @@ void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan&
   // roadmap did not reach (part of the time); then, since exploration views come in runs, the
   // roadmap is densified where the arm will be, ahead of the next request from there; then the
   // edge checks that roadmap updates had no time for.
+  // The deadlines are on the work clock: in deterministic mode the motion's duration buys a fixed
+  // amount of work, however long it takes (the next delta then waits for it).
   const auto start = Clock::now();
-  const auto after = [&](double s) { return start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
+  const auto w0 = clock_.now();
+  const auto after = [&](double s) { return w0 + WorkClock::seconds(s); };
   const auto until = after(motion_s);
   // The next request, from where the arm stops, will likely ask for those views again.
   motion::ConnectStats connect;
@@ -267,6 +271,7 @@ void MotionNode::answer(const msg::PlanRequest& request) {
   result.reason(plan.reason.substr(0, 255));
   result.map_version(plan.map_version != 0 ? plan.map_version : replica_.version());
   result.planning_time_s(plan.seconds);
+  result.work_s(plan.work_s);
   result.chosen_goal_index(plan.status == motion::PlanStatus::kOk && !plan.exploration
                                ? static_cast<std::int32_t>(plan.view_index)
                                : -1);

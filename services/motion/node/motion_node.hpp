@@ -31,6 +31,9 @@ struct NodeSettings {
   /// Share of the arm's motion time for RRTConnect to better views' unreached goals (the rest
   /// densifies and checks deferred edges); 0: off.
   double connect_share = 0.5;
+  /// Deterministic mode (docs/deterministic.md): every budget and deadline is read on a work
+  /// clock that only the planner's and the roadmap's work advance.
+  bool deterministic = false;
   std::string run_id;
 };
 
@@ -58,6 +61,7 @@ class MotionNode {
   kinematics::RobotCollisionModel robot_;
   map::MapReplica replica_;
   motion::MapChecker checker_;
+  WorkClock clock_;  // the roadmap's and the planner's deadlines
   motion::Roadmap roadmap_;
   motion::MotionPlanner planner_;
   dds::Reader<msg::MapDelta> deltas_;

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "nbv settings YAML (services/nbv/nbv.yaml format)");
   app.add_option("--method", method, "default method when a request does not say")
       ->check(CLI::IsMember({"target_cones", "random", "information_gain"}));
+  bool deterministic = false;  // the request's budget is only a wait for versions: accepted like every service
+  app.add_flag("--deterministic", deterministic, "accepted like every service: the NBV's work is fixed already");
   CLI11_PARSE(app, argc, argv);
   auto log = logging::get("nbv");
   try {

@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "unused (the launcher passes it to every service)");
   app.add_option("--on-failure", policy, "hold_back | fuse_at_reported | discard");
   app.add_option("--voxel", voxel_m, "model voxel edge in metres");
+  bool deterministic = false;  // nothing here is bounded by time: accepted like every service
+  app.add_flag("--deterministic", deterministic, "accepted like every service: registration's work is fixed already");
   CLI11_PARSE(app, argc, argv);
   auto log = logging::get("registration");
   try {

@@ -92,6 +92,8 @@ int main(int argc, char** argv) {
   app.add_option("--run-id", run_id, "run id for message headers");
   app.add_option("--seed", seed, "noise seed (default: the scene's)");
   app.add_flag("--no-noise", no_noise, "exact ranges");
+  app.add_flag("--deterministic", settings.states_after_request,
+               "scan from joint states received after the request (docs/deterministic.md)");
   app.add_flag("--true-from-reported", settings.true_from_reported,
                "cast from the reported joints (no arm_sim truth topic)");
   app.add_option("--joints-deg", joints_deg, "file mode: true joint angles in degrees, comma separated");

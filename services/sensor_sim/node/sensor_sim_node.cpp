@@ -1,5 +1,6 @@
 #include "sensor_sim_node.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "convert.hpp"
@@ -11,6 +12,11 @@ namespace {
 
 double steady_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+bool at_rest(const msg::JointState& m) {
+  const auto& v = m.velocities_rad_s();
+  return std::all_of(v.begin(), v.end(), [](double x) { return x == 0.0; });
 }
 
 }  // namespace
@@ -63,6 +69,7 @@ void SensorSimNode::on_reported(const msg::JointState& m) {
   q_reported_ = *q;
   reported_at_s_ = steady_s();
   reported_stamp_ns_ = m.header().stamp_ns();
+  reported_at_rest_ = at_rest(m);
   serve();
 }
 
@@ -75,6 +82,7 @@ void SensorSimNode::on_true(const msg::JointState& m) {
   q_true_ = *q;
   true_at_s_ = steady_s();
   true_stamp_ns_ = m.header().stamp_ns();
+  true_at_rest_ = at_rest(m);
   serve();
 }
 
@@ -83,9 +91,12 @@ void SensorSimNode::serve() {
   while (!pending_.empty()) {
     const Pending p = pending_.front();
     const double now = steady_s();
-    const bool reported_fresh = q_reported_ && now - reported_at_s_ <= settings_.max_state_age_s;
+    const bool after = settings_.states_after_request;
+    const bool reported_fresh = q_reported_ && now - reported_at_s_ <= settings_.max_state_age_s &&
+                                (!after || (reported_at_s_ >= p.received_s && reported_at_rest_));
     const bool truth_fresh = settings_.true_from_reported ||
-                             (q_true_ && now - true_at_s_ <= settings_.max_state_age_s && true_stamp_ns_ == reported_stamp_ns_);
+                             (q_true_ && now - true_at_s_ <= settings_.max_state_age_s && true_stamp_ns_ == reported_stamp_ns_ &&
+                              (!after || (true_at_s_ >= p.received_s && true_at_rest_)));
     if (!reported_fresh || !truth_fresh) {
       if (now - p.received_s > settings_.state_wait_s) {
         log->error("scan request {} dropped: no fresh {} joint state within {:.1f} s", p.request_id,

@@ -21,6 +21,10 @@ struct NodeSettings {
   double max_state_age_s = 2.0;    ///< a joint state older than this (receive time) is stale: the scan waits
   double state_wait_s = 5.0;       ///< how long a request waits for a fresh joint state before it is dropped
   bool true_from_reported = false; ///< no truth topic (hardware replay, no arm_sim): cast from the reported joints
+  /// Deterministic mode (docs/deterministic.md): a scan waits for joint states at rest (zero
+  /// velocities) received after its request (the arm publishes every 50 ms), never one from the
+  /// motion the request follows, which may still be the latest when the request arrives.
+  bool states_after_request = false;
 };
 
 class SensorSimNode {
@@ -62,6 +66,7 @@ class SensorSimNode {
   // one state of a sample with the other of the sample before (a bunny scan so taken right after a
   // fast wrist motion was reported 8 mm / 5.1 deg off its true pose).
   std::uint64_t reported_stamp_ns_ = 0, true_stamp_ns_ = 0;
+  bool reported_at_rest_ = false, true_at_rest_ = false;
   std::deque<Pending> pending_;
   std::set<std::uint64_t> answered_;
   std::uint64_t published_ = 0;

@@ -258,7 +258,8 @@ json to_json(const msg::PlanResult& m, const JsonOptions& o) {
           {"trajectory", arr(m.trajectory(), [&](const auto& p) { return trajectory_point(p, o); }, o)},
           {"goal_results", arr(m.goal_results(), goal_result, o)},
           {"map_version", u64(m.map_version(), o)},
-          {"planning_time_s", num(m.planning_time_s())}};
+          {"planning_time_s", num(m.planning_time_s())},
+          {"work_s", num(m.work_s())}};
 }
 
 json to_json(const msg::ServiceStatus& m, const JsonOptions& o) {

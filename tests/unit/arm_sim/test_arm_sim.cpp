@@ -219,5 +219,35 @@ TEST(ArmSim, EncodersCarryOffsetAndNoiseSoTheSensorPoseIsOffByMillimetres) {
   }
 }
 
+// Deterministic mode: what the encoders read at rest depends on the seed and the motions done, not
+// on how often they were read; each rest has its own noise, about sigma.
+TEST(ArmSim, HeldNoiseIsTheSameHoweverOftenTheEncodersAreRead) {
+  ArmSimSettings s;
+  s.encoder.hold_noise = true;
+  ArmSimulator a(kr5(), {}, {}, s, start_q());
+  ArmSimulator b(kr5(), {}, {}, s, start_q());
+  const Joints first = a.reported_joints();
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(a.reported_joints(), first);  // b is not read at all meanwhile
+  const Joints noise0 = first - a.commanded_joints();
+  EXPECT_GT(noise0.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT(noise0.cwiseAbs().maxCoeff(), 6.0 * s.encoder.noise_sigma_rad);
+  const Trajectory t = sweep(a.calibration_offset_rad());
+  // a advances in many small steps (reading its encoders after each), b in one.
+  ASSERT_FALSE(a.start(t));
+  std::optional<MotionReport> ra;
+  while (!ra) {
+    ra = a.advance(0.05);
+    (void)a.reported_joints();
+  }
+  const MotionReport rb = b.execute(t);
+  ASSERT_EQ(ra->outcome, MotionOutcome::kReached);
+  ASSERT_EQ(rb.outcome, MotionOutcome::kReached);
+  EXPECT_EQ(a.true_joints(), b.true_joints());
+  EXPECT_EQ(a.reported_joints(), b.reported_joints());
+  const Joints noise1 = a.reported_joints() - a.commanded_joints();
+  EXPECT_NE(noise1, noise0);  // a new rest, a new draw
+  EXPECT_LT(noise1.cwiseAbs().maxCoeff(), 6.0 * s.encoder.noise_sigma_rad);
+}
+
 }  // namespace
 }  // namespace vantage::arm_sim

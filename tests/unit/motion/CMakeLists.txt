@@ -18,4 +18,9 @@ if(TARGET vantage::sensor_sim_core AND TARGET vantage::arm_sim_core AND TARGET v
                         vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
                         vantage::warnings)
   gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
+  add_executable(test_motion_determinism test_determinism.cpp)
+  target_link_libraries(test_motion_determinism PRIVATE vantage::motion_core vantage::sensor_sim_core
+                        vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
+                        vantage::warnings)
+  gtest_discover_tests(test_motion_determinism TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
 endif()

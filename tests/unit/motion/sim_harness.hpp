@@ -49,7 +49,8 @@ struct SimHarness {
   UpdateStats last_update;
 
   explicit SimHarness(const std::string& scene_name, RoadmapSettings rs = {}, PlannerSettings ps = {},
-                      double start_margin_m = mapping::MappingSettings{}.seed_padding_m)
+                      double start_margin_m = mapping::MappingSettings{}.seed_padding_m,
+                      const WorkClock& clock = WorkClock::wall())
       : scene(scene::load_scene(scene::resolve_scene_path(scene_name))),
         arm(robot::make_arm(scene.setup.robot, scene.setup.file)),
         robot(arm),
@@ -59,7 +60,7 @@ struct SimHarness {
         primary(grid_of(scene.setup.workspace)),
         replica(grid_of(scene.setup.workspace)),
         checker(replica.map(), robot),
-        roadmap(checker, arm.limits().lower_rad, arm.limits().upper_rad, rs),
+        roadmap(checker, arm.limits().lower_rad, arm.limits().upper_rad, rs, clock),
         planner(arm, checker, roadmap, scene.setup.sensor.spec, ps),
         q_initial(robot::initial_joints(scene.setup.robot)) {
     for (const auto& body : {scene.world.object})

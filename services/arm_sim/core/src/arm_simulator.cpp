@@ -55,6 +55,17 @@ ArmSimulator::ArmSimulator(kinematics::ArmModel arm, std::vector<geometry::Trian
       offset_[i] = sign(rng_) ? m : -m;
     }
   }
+  begin_rest();
+}
+
+void ArmSimulator::begin_rest() {
+  if (!settings_.encoder.hold_noise) return;
+  // Its own generator per rest: the readings between (how many there were) draw nothing.
+  std::mt19937_64 rng(settings_.encoder.seed * 0x9E3779B97F4A7C15ULL + ++rests_);
+  std::normal_distribution<double> noise(0.0, settings_.encoder.noise_sigma_rad);
+  held_noise_.setZero();
+  if (settings_.encoder.noise_sigma_rad > 0.0)
+    for (int i = 0; i < 6; ++i) held_noise_[i] = noise(rng);
 }
 
 Expected<void> ArmSimulator::validate(const Trajectory& tr) const {
@@ -163,6 +174,7 @@ std::optional<MotionReport> ArmSimulator::advance(double dt_s) {
         r.final_true_rad = q_true_;
         r.duration_s = stop_tau;
         active_.reset();
+        begin_rest();
         return r;
       }
     }
@@ -176,6 +188,7 @@ std::optional<MotionReport> ArmSimulator::advance(double dt_s) {
     r.final_true_rad = q_true_;
     r.duration_s = t_end;
     active_.reset();
+    begin_rest();
     return r;
   }
   return std::nullopt;
@@ -196,6 +209,7 @@ std::optional<MotionReport> ArmSimulator::abort(std::string reason) {
   r.final_true_rad = q_true_;
   r.duration_s = active_->tau_s;
   active_.reset();
+  begin_rest();
   return r;
 }
 
@@ -208,6 +222,7 @@ Joints ArmSimulator::true_velocities() const {
 }
 
 Joints ArmSimulator::reported_joints() {
+  if (settings_.encoder.hold_noise) return q_true_ + offset_ + held_noise_;
   std::normal_distribution<double> noise(0.0, settings_.encoder.noise_sigma_rad);
   Joints q = q_true_ + offset_;
   if (settings_.encoder.noise_sigma_rad > 0.0) {

@@ -134,6 +134,7 @@ RunRecord Coordinator::run() {
     record.registration_s = scan->registration_s;
     record.roadmap_update_s = scan->roadmap_update_s;
     record.registered = scan->registered;
+    record.map_version = scan->map_version;
     record.model_version = scan->model_version;
     {
       // Only modelling scans are meant to see the object: an exploration scan that fuses nothing
@@ -220,7 +221,11 @@ RunRecord Coordinator::run() {
     state_ = State::kPlanModelling;
     // The iteration's compute budget: what the stages so far left of it (when there is one).
     const bool budgeted = settings_.compute_budget_s > 0.0;
-    const auto left_s = [&] { return settings_.compute_budget_s - settings_.budget_margin_s - rec.planning_compute_s(); };
+    double planned_work_s = 0.0;  // deterministic mode: the motion requests' work so far
+    const auto spent_s = [&] {
+      return settings_.deterministic ? settings_.deterministic_stages_s + planned_work_s : rec.planning_compute_s();
+    };
+    const auto left_s = [&] { return settings_.compute_budget_s - settings_.budget_margin_s - spent_s(); };
     const auto modelling_budget = [&](double cap) {
       return budgeted ? std::clamp(left_s() - settings_.explore_reserve_s, settings_.min_plan_budget_s, cap) : cap;
     };
@@ -230,6 +235,7 @@ RunRecord Coordinator::run() {
     const auto account = [&](const Expected<MotionPlan>& p) {
       if (!p) return;
       rec.path_search_s += p->path_search_s;
+      planned_work_s += p->work_s;
       if (p->roadmap_update_s > 0.0) rec.roadmap_update_s = p->roadmap_update_s;
     };
     const auto plan_modelling = [&](const std::vector<ViewCandidate>& candidates, Seconds budget) {

@@ -132,6 +132,7 @@ std::string report_json(const ReportInput& in) {
   j["run_id"] = in.run_id;
   j["scene"] = in.scene;
   j["method"] = in.method;
+  j["deterministic"] = in.deterministic;
   j["termination"] = in.run.termination;
   j["aborted"] = in.run.aborted;
   j["views"] = in.run.iterations.size();
@@ -159,6 +160,7 @@ std::string report_json(const ReportInput& in) {
     json it = {{"iteration", r.iteration},         {"phase", std::string(to_string(r.phase))},
                {"scan_sequence", r.scan_sequence}, {"targets", r.targets},
                {"coverage_estimate", r.coverage_estimate}, {"registered", r.registered},
+               {"map_version", r.map_version},
                {"model_version", r.model_version}, {"modelling_scans_unfused", r.modelling_scans_unfused},
                {"note", r.note},                   {"scan_s", r.scan_s},
                {"registration_s", r.registration_s}, {"nbv_s", r.nbv_s},
@@ -234,6 +236,7 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
     in.run_id = j.at("run_id").get<std::string>();
     in.scene = j.at("scene").get<std::string>();
     in.method = j.at("method").get<std::string>();
+    in.deterministic = j.value("deterministic", false);
     in.run.termination = j.at("termination").get<std::string>();
     in.run.aborted = j.at("aborted").get<bool>();
     in.run.collisions = j.at("collisions").get<int>();
@@ -252,6 +255,7 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
       r.targets = it.at("targets").get<int>();
       r.coverage_estimate = it.at("coverage_estimate").get<double>();
       r.registered = it.at("registered").get<bool>();
+      r.map_version = it.value("map_version", std::uint64_t{0});
       r.model_version = it.at("model_version").get<std::uint64_t>();
       r.modelling_scans_unfused = it.at("modelling_scans_unfused").get<int>();
       r.note = it.at("note").get<std::string>();

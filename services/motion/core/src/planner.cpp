@@ -6,6 +6,7 @@
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateValidityChecker.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/base/terminationconditions/IterationTerminationCondition.h>
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
@@ -344,7 +345,7 @@ struct MotionPlanner::Simplifier {
 
 MotionPlanner::MotionPlanner(const kinematics::ArmModel& arm, const MapChecker& checker, Roadmap& roadmap,
                              const sensor_model::SensorSpec& sensor, PlannerSettings settings)
-    : arm_(arm), checker_(checker), roadmap_(roadmap), sensor_(sensor), settings_(settings),
+    : arm_(arm), checker_(checker), roadmap_(roadmap), clock_(roadmap.clock()), sensor_(sensor), settings_(settings),
       simplifier_(std::make_unique<Simplifier>(checker, arm.limits())),
       rays_(std::make_unique<sensor_model::RayTable>(sensor)) {}
 
@@ -352,6 +353,7 @@ MotionPlanner::~MotionPlanner() = default;
 
 bool MotionPlanner::path_is_free(std::span<const Joints> path) const {
   if (path.empty()) return false;
+  clock_.charge(settings_.work.path_check_s, path.size() - 1);
   if (!config_free(checker_, path.front())) return false;
   for (std::size_t i = 1; i < path.size(); ++i) {
     // The map at the map's step, the links against each other at the finer self step (the coarse
@@ -388,11 +390,13 @@ std::optional<std::vector<Joints>> MotionPlanner::finish_path(std::vector<Joints
   if (settings_.simplify && path.size() > 2) {
     og::PathGeometric p = to_ompl(simplifier_->si, path);
     auto& ps = simplifier_->simplifier;
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = clock_.now();
     ps.reduceVertices(p);
-    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < settings_.simplify_time_s &&
-           std::chrono::steady_clock::now() < deadline) {
-      if (!ps.shortcutPath(p, 20, 10)) break;
+    clock_.charge(settings_.work.shortcut_round_s);
+    while (std::chrono::duration<double>(clock_.now() - t0).count() < settings_.simplify_time_s && clock_.now() < deadline) {
+      const bool shorter = ps.shortcutPath(p, 20, 10);
+      clock_.charge(settings_.work.shortcut_round_s);
+      if (!shorter) break;
     }
     ps.collapseCloseVertices(p);
     std::vector<Joints> s = from_ompl(p);
@@ -478,7 +482,6 @@ std::vector<Joints> MotionPlanner::local_samples(const Joints& center, std::size
 
 std::size_t MotionPlanner::add_samples_until(std::span<const Joints> samples,
                                             std::chrono::steady_clock::time_point deadline, bool first_chunk_always) {
-  using Clock = std::chrono::steady_clock;
   // Small chunks: the cost per sample varies several-fold (how many of its neighbours' edges are
   // free to check), so a chunk sized by the slowest rate so far can still run long. In open space
   // a first chunk of 20 took 0.19 s of an exploration's 0.25 s budget (its phase's share was
@@ -489,14 +492,14 @@ std::size_t MotionPlanner::add_samples_until(std::span<const Joints> samples,
   for (std::size_t i = 0; i < samples.size();) {
     std::size_t n = std::min(kChunk, samples.size() - i);
     if (!(i == 0 && first_chunk_always)) {
-      const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
+      const double left_s = std::chrono::duration<double>(deadline - clock_.now()).count();
       // No chunk that would end past the deadline: as many samples as the time left holds.
       if (per_sample_s > 0.0) n = std::min(n, static_cast<std::size_t>(std::max(0.0, left_s / per_sample_s)));
       if (left_s <= 0.0 || n == 0) return i;
     }
-    const auto t = Clock::now();
+    const auto t = clock_.now();
     roadmap_.add_samples(samples.subspan(i, n));
-    const double chunk_s = std::chrono::duration<double>(Clock::now() - t).count();
+    const double chunk_s = std::chrono::duration<double>(clock_.now() - t).count();
     per_sample_s = std::max(per_sample_s, chunk_s / static_cast<double>(n));
     i += n;
   }
@@ -510,12 +513,14 @@ double capped(double settings_s, double request_s) { return request_s > 0.0 ? st
 Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const auto w0 = clock_.now();
   const double budget = capped(settings_.time_budget_s, budget_s);
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(budget));
+  const auto deadline = w0 + WorkClock::seconds(budget);
   Plan plan;
   plan.map_version = checker_.map().version();
   auto done = [&](Plan& p) -> Plan& {
     p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    p.work_s = std::chrono::duration<double>(clock_.now() - w0).count();
     return p;
   };
   if (views.empty()) {
@@ -584,7 +589,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   for (std::size_t v = 0; v < views.size(); ++v) {
     CandidateReport rep;
     rep.view_index = v;
-    if (Clock::now() > deadline) {
+    if (clock_.now() > deadline) {
       rep.status = PlanStatus::kTimeout;
       rep.reason = "time budget spent before this candidate";
       plan.candidates.push_back(rep);
@@ -599,6 +604,8 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     const auto t_goals = Clock::now();
     int ik_status = 0;
     auto goals = goals_for_view(views[v], start, &ik_status);
+    clock_.charge(settings_.work.ik_roll_s, views[v].roll_free ? static_cast<std::size_t>(std::max(1, settings_.rolls)) : 1);
+    clock_.charge(settings_.work.goal_check_s, goals.size());
     rep.ik_solutions = static_cast<int>(goals.size());
     if (goals.empty()) {
       rep.status = PlanStatus::kNoIk;
@@ -653,7 +660,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     auto res = roadmap_.query(start, qs, deadline);
     queries_s += seconds_since(t_phase);
     if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0 &&
-        densified < settings_.densify_candidates && Clock::now() < deadline) {
+        densified < settings_.densify_candidates && clock_.now() < deadline) {
       // Densify where this query needs it (around the start and the nearest goals), then retry:
       // the free goals themselves join the roadmap (Algorithm 2: "Add q_g to the Roadmap"). In
       // chunks until the deadline.
@@ -682,17 +689,16 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   }
   // OMPL's RRTConnect in the same known free space, candidates in order, their two nearest goals;
   // its vertices join the roadmap so that the next query finds the way directly.
-  const auto rrt_deadline = std::min(deadline, Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                                   std::chrono::duration<double>(settings_.rrt_fallback_total_s)));
+  const auto rrt_deadline = std::min(deadline, clock_.now() + WorkClock::seconds(settings_.rrt_fallback_total_s));
   for (const auto& u : unreached) {
     bool tried = false;
     for (std::size_t g = 0; g < std::min<std::size_t>(u.free_goals.size(), 2); ++g) {
-      const double left = std::chrono::duration<double>(rrt_deadline - Clock::now()).count();
+      const double left = std::chrono::duration<double>(rrt_deadline - clock_.now()).count();
       if (settings_.rrt_fallback_s <= 0.0 || left <= 0.05) break;
       tried = true;
       const auto t_rrt = Clock::now();
       RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, u.free_goals[g].first,
-                                  std::min(settings_.rrt_fallback_s, left), false);
+                                  std::min(settings_.rrt_fallback_s, left), false, clock_, settings_.work.rrt_iteration_s);
       rrt_s += seconds_since(t_rrt);
       if (!rrt.solved) continue;
       roadmap_.add_samples(rrt.path);
@@ -729,15 +735,16 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   const bool views_only = weights_for == ExploreWeights::kViewsOnly;
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const auto w0 = clock_.now();
   const double budget = capped(settings_.explore_time_budget_s, budget_s);
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(budget));
+  const auto deadline = w0 + WorkClock::seconds(budget);
   // Each phase has its share of what is left when it starts, so that a slow one (ranking many
   // views for a large arm) cannot leave nothing for those after it, and a short budget (what the
   // iteration has left) still reaches every phase: ranking 30 %, weights 35 % of the rest, aiming
   // 40 % and scoring 80 % of what is left then, the path to the chosen view the rest. Each phase
   // does its first item whatever the time.
   const auto share_of_rest = [&](double fraction) {
-    const auto now = Clock::now();
+    const auto now = clock_.now();
     return now + std::chrono::duration_cast<Clock::duration>(fraction * std::max(deadline - now, Clock::duration::zero()));
   };
   Plan plan;
@@ -745,6 +752,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   plan.map_version = checker_.map().version();
   auto done = [&](Plan& p) -> Plan& {
     p.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    p.work_s = std::chrono::duration<double>(clock_.now() - w0).count();
     return p;
   };
   const auto resolved = resolve_start(measured_start);
@@ -839,8 +847,12 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // Views are independent: ranked on two threads, each into its own slot (same result either way).
   const int workers = settings_.threads > 1 && checker_.concurrent() ? 2 : 1;
   std::vector<std::optional<ExploreView>> rank_slots(std::min(views.size(), settings_.explore_views_ranked));
+  // (Deterministic mode: which views are ranked follows from their index, see WorkClock::past.)
+  const auto rank_start = clock_.now();
+  std::atomic<std::size_t> views_tried{0};
   parallel_for(workers, rank_slots.size(), [&](int, std::size_t v) {
-    if (v > 0 && Clock::now() > rank_deadline) return;
+    if (v > 0 && clock_.past(rank_deadline, rank_start, v, settings_.work.rank_view_s)) return;
+    ++views_tried;
     if (!geometry::is_finite(views[v].T_world_sensor)) return;
     thread_local std::vector<kinematics::Sphere> sp;
     ExploreView ev{std::numeric_limits<double>::infinity(), v, {}};
@@ -867,6 +879,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     ev.rank = ev.goals.front().rank + settings_.explore_view_order_weight * static_cast<double>(v);
     rank_slots[v] = std::move(ev);
   });
+  clock_.charge(settings_.work.rank_view_s, views_tried);
   std::vector<ExploreView> ranked;
   for (auto& slot : rank_slots)
     if (slot) ranked.push_back(std::move(*slot));
@@ -885,8 +898,9 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   for (std::size_t r = 0; r < ranked.size(); ++r)
     for (std::size_t g = 0; g < ranked[r].goals.size(); ++g) goal_refs.emplace_back(r, g);
   std::vector<GoalUnknown> goal_unknown(goal_refs.size());
+  const auto weigh_start = clock_.now();
   parallel_for(workers, goal_refs.size(), [&](int, std::size_t k) {
-    if (k > 0 && Clock::now() > weigh_deadline) return;
+    if (k > 0 && clock_.past(weigh_deadline, weigh_start, k, settings_.work.weigh_goal_s)) return;
     thread_local std::vector<kinematics::Sphere> sp;
     thread_local std::optional<VoxelSet> seen;
     if (!seen || seen->voxel_count() != spec.voxel_count()) seen.emplace(spec.voxel_count());
@@ -911,6 +925,8 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     seen->erase(out.voxels);
     out.done = true;
   });
+  clock_.charge(settings_.work.weigh_goal_s,
+                static_cast<std::size_t>(std::count_if(goal_unknown.begin(), goal_unknown.end(), [](const GoalUnknown& g) { return g.done; })));
   for (std::size_t k = 0; k < goal_refs.size(); ++k) {
     const GoalUnknown& gu = goal_unknown[k];
     if (!gu.done) continue;
@@ -985,9 +1001,11 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
           }
           wrist.emplace_back(q, arm_.forward(q));
         }
+    clock_.charge(settings_.work.wrist_grid_s);
     std::vector<char> tried(wrist.size(), 0), usable(wrist.size(), 0);
     for (std::size_t t = 0; t < look_targets.size(); ++t) {
-      if (t > 0 && Clock::now() > aim_deadline) break;
+      if (t > 0 && clock_.now() > aim_deadline) break;
+      clock_.charge(settings_.work.aim_target_s);
       const Eigen::Vector3d& target = look_targets[t];
       // Well aimed (within a quarter of the field of view) nearest in joint space first, then the
       // rest of the field of view best aligned first; the first that is free and reached by a
@@ -1004,9 +1022,10 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       for (const auto& [c, w] : order) {
         // Inside a target too: one whose wrist views mostly failed their checks took 0.3 s past
         // the share (six iterations in a row of a bunny run).
-        if (t > 0 && Clock::now() > aim_deadline) break;
+        if (t > 0 && clock_.now() > aim_deadline) break;
         if (!tried[w]) {
           tried[w] = 1;
+          clock_.charge(settings_.work.wrist_check_s);
           const Joints& q = wrist[w].first;
           usable[w] = !checker_.self_collision(q) && !checker_.motion_self_collision(start, q) &&
                       checker_.check_motion(start, q, nullptr).status == Status::kFree;
@@ -1032,11 +1051,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // Until one candidate sees something, scoring goes on whatever the time: all ~100 candidates
   // take 0.1-0.16 s on the chair, a retry of the whole request over the budget up to 1.4 s.
   std::atomic<bool> scoring_timed_out{false}, any_gain{false};
-  parallel_for(workers, cand.size(), [&](int, std::size_t ci) {
-    if (any_gain && Clock::now() > score_deadline) {
-      scoring_timed_out = true;
-      return;
-    }
+  const auto score = [&](std::size_t ci) {
     const geometry::Pose T = arm_.forward(cand[ci].q);
     if (geometry::translation_distance(T, T_start) < settings_.min_view_change_m &&
         geometry::rotation_angle(T, T_start) < settings_.min_view_change_rad)
@@ -1060,7 +1075,31 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
       score_slots[ci] = Scored{ci, gain, seen_from.weighted_seen};
       any_gain = true;
     }
-  });
+  };
+  if (!clock_.deterministic()) {
+    parallel_for(workers, cand.size(), [&](int, std::size_t ci) {
+      if (any_gain && clock_.now() > score_deadline) {
+        scoring_timed_out = true;
+        return;
+      }
+      score(ci);
+    });
+  } else {
+    // The same rule in index order: the candidates the share holds, then, while none of them sees
+    // anything, the rest a few at a time (the threads' timing decides nothing).
+    const auto score_range = [&](std::size_t first, std::size_t n) {
+      parallel_for(workers, n, [&](int, std::size_t k) { score(first + k); });
+      clock_.charge(settings_.work.score_s, n);
+    };
+    std::size_t scored_n = clock_.fit(score_deadline, cand.size(), settings_.work.score_s);
+    score_range(0, scored_n);
+    while (!any_gain && scored_n < cand.size()) {
+      const std::size_t n = std::min<std::size_t>(4 * static_cast<std::size_t>(workers), cand.size() - scored_n);
+      score_range(scored_n, n);
+      scored_n += n;
+    }
+    scoring_timed_out = scored_n < cand.size();
+  }
   std::vector<Scored> scored;
   for (const auto& slot : score_slots)
     if (slot) scored.push_back(*slot);
@@ -1080,7 +1119,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   constexpr std::size_t kPlannedWhateverTheTime = 3;
   for (const auto& s : scored) {
     const bool whatever_the_time = static_cast<std::size_t>(&s - scored.data()) < kPlannedWhateverTheTime;
-    if (!whatever_the_time && Clock::now() > deadline) {
+    if (!whatever_the_time && clock_.now() > deadline) {
       plan.status = PlanStatus::kTimeout;
       plan.reason = "time budget spent while planning to the exploration view; " + phases();
       return done(plan);
@@ -1089,7 +1128,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     std::optional<std::vector<Joints>> finished;
     if (c.node) {
       const auto query_deadline =
-          whatever_the_time ? std::max(deadline, Clock::now() + std::chrono::milliseconds(50)) : deadline;
+          whatever_the_time ? std::max(deadline, clock_.now() + std::chrono::milliseconds(50)) : deadline;
       auto res = roadmap_.query(start, std::span<const Joints>(&c.q, 1), query_deadline);
       if (!res) continue;
       finished = finish_path(std::move(res->path), deadline);
@@ -1127,20 +1166,21 @@ ConnectStats MotionPlanner::connect_goals(const Joints& from, std::span<const Jo
                                          std::chrono::steady_clock::time_point deadline) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const auto w0 = clock_.now();
   ConnectStats stats;
   // A roadmap edge joins k nearest samples within max_edge_rad: a path's configurations a quarter
   // of that apart are each other's nearest where the path runs through a gap in the samples.
   const double spacing = 0.25 * roadmap_.settings().max_edge_rad;
   for (std::size_t i = 0; i < goals.size(); ++i) {
     const Joints& goal = goals[i];
-    const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+    const double left = std::chrono::duration<double>(deadline - clock_.now()).count();
     if (left <= 0.02) break;
     if (checker_.config_status(goal) != Status::kFree) continue;  // the map changed since the request
     ++stats.tried;
     // An equal share of what is left for each goal still to try: one that has no way in (a chair
     // run asked for the same one 60 times) must not take the time of the others.
     const double share = std::max(0.02, left / static_cast<double>(goals.size() - i));
-    const RrtResult rrt = rrt_connect(checker_, arm_.limits(), from, goal, share, false);
+    const RrtResult rrt = rrt_connect(checker_, arm_.limits(), from, goal, share, false, clock_, settings_.work.rrt_iteration_s);
     if (!rrt.solved) continue;
     std::vector<Joints> dense;
     for (std::size_t k = 1; k < rrt.path.size(); ++k) {
@@ -1155,6 +1195,7 @@ ConnectStats MotionPlanner::connect_goals(const Joints& from, std::span<const Jo
     if (roadmap_.query(from, goals_one)) ++stats.connected;  // the check takes milliseconds: past the deadline too
   }
   stats.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  stats.work_s = std::chrono::duration<double>(clock_.now() - w0).count();
   return stats;
 }
 
@@ -1168,7 +1209,7 @@ bool MotionPlanner::prepare_exploration_from(const Joints& q, std::chrono::stead
 }
 
 RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLimits& limits, const Joints& start,
-                      const Joints& goal, double time_s, bool simplify) {
+                      const Joints& goal, double time_s, bool simplify, const WorkClock& clock, double iteration_s) {
   RrtResult out;
   const auto t0 = std::chrono::steady_clock::now();
   auto si = make_space(checker, limits.lower_rad, limits.upper_rad);
@@ -1180,7 +1221,16 @@ RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLi
   og::RRTConnect planner(si);
   planner.setProblemDefinition(pdef);
   planner.setup();
-  const auto solved = planner.solve(ob::timedPlannerTerminationCondition(time_s));
+  ob::PlannerStatus solved;
+  if (!clock.deterministic()) {
+    solved = planner.solve(ob::timedPlannerTerminationCondition(time_s));
+  } else {
+    // A number of iterations instead of a time (each evaluation of the condition is one).
+    const double n = iteration_s > 0.0 ? std::floor(time_s / iteration_s) : 1.0;
+    ob::IterationTerminationCondition iterations(static_cast<unsigned>(std::clamp(n, 1.0, 1e9)));
+    solved = planner.solve(iterations);
+    clock.charge(iteration_s, iterations.getTimesCalled());
+  }
   if (solved == ob::PlannerStatus::EXACT_SOLUTION) {
     auto* p = pdef->getSolutionPath()->as<og::PathGeometric>();
     if (simplify) {
@@ -1196,5 +1246,7 @@ RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLi
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
+
+void seed_ompl(std::uint32_t seed) { ompl::RNG::setSeed(seed); }
 
 }  // namespace vantage::motion

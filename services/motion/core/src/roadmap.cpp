@@ -156,6 +156,7 @@ struct Roadmap::Impl {
   const WorkspaceChecker& checker;
   Joints lower, upper;
   RoadmapSettings settings;
+  const WorkClock& clock;  // deadlines are read on it; work charges it (deterministic mode)
 
   std::vector<SampleData> samples;
   std::vector<EdgeData> edges;
@@ -174,8 +175,8 @@ struct Roadmap::Impl {
   std::unique_ptr<SelfWorker> worker;  // null: self-collision on demand only
   std::vector<std::pair<std::uint32_t, std::int8_t>> self_results;
 
-  Impl(const WorkspaceChecker& c, const Joints& lo, const Joints& hi, RoadmapSettings s)
-      : checker(c), lower(lo), upper(hi), settings(s), watchers(c.brick_count()) {
+  Impl(const WorkspaceChecker& c, const Joints& lo, const Joints& hi, RoadmapSettings s, const WorkClock& wc)
+      : checker(c), lower(lo), upper(hi), settings(s), clock(wc), watchers(c.brick_count()) {
     if (settings.background_self_checks && checker.concurrent()) worker = std::make_unique<SelfWorker>(checker);
     nn.setDistanceFunction([this](const std::uint32_t& x, const std::uint32_t& y) {
       return (point(x) - point(y)).norm();
@@ -397,13 +398,14 @@ struct Roadmap::Impl {
     }
     const std::size_t nodes = live.size();
     live.insert(live.end(), waiting.begin(), waiting.end());
-    const auto now = Clock::now();
+    const auto now = clock.now();
     const auto samples_deadline = deadline == Clock::time_point::max() ? deadline : now + (deadline - now) / 2;
     constexpr std::size_t kChunk = 32;  // ~10 ms of checks on two threads
     std::size_t sampled = 0;
-    while (sampled < live.size() && (sampled < nodes || Clock::now() < samples_deadline)) {
+    while (sampled < live.size() && (sampled < nodes || clock.now() < samples_deadline)) {
       const std::size_t n = sampled < nodes ? nodes - sampled : std::min(kChunk, live.size() - sampled);
       run_parallel(n, [&](std::size_t k) { compute_sample(live[sampled + k], checked[k]); });
+      clock.charge(settings.work.sample_check_s, n);
       for (std::size_t k = 0; k < n; ++k) {
         const std::uint32_t i = live[sampled + k];
         const SampleState before = apply_sample(i, checked[k], st);
@@ -458,9 +460,10 @@ struct Roadmap::Impl {
   std::size_t check_until(const std::vector<std::uint32_t>& queue, Clock::time_point deadline, UpdateStats& st) {
     constexpr std::size_t kChunk = 16;  // ~5 ms of checks: the deadline overruns by little
     std::size_t done = 0;
-    for (; done < queue.size() && (done == 0 || Clock::now() < deadline); done += kChunk) {
+    for (; done < queue.size() && (done == 0 || clock.now() < deadline); done += kChunk) {
       const std::size_t n = std::min(kChunk, queue.size() - done);
       run_parallel(n, [&](std::size_t k) { compute_edge(queue[done + k], checked[k]); });
+      clock.charge(settings.work.edge_check_s, n);
       for (std::size_t k = 0; k < n; ++k) apply_edge(queue[done + k], &checked[k], st);
     }
     return std::min(done, queue.size());
@@ -512,6 +515,7 @@ struct Roadmap::Impl {
   }
 
   bool motion_free(const Joints& a, const Joints& b) const {
+    clock.charge(settings.work.motion_check_s);
     if (checker.check_motion(a, b, nullptr).status != Status::kFree) return false;
     return !checker.motion_self_collision(a, b);
   }
@@ -522,7 +526,7 @@ struct Roadmap::Impl {
     std::vector<std::pair<std::uint32_t, double>> out;
     std::vector<int> seen;
     for (std::uint32_t s : nearest(q, settings.connect_tries)) {
-      if (Clock::now() > deadline) {
+      if (clock.now() > deadline) {
         timed_out = true;
         break;
       }
@@ -540,8 +544,8 @@ struct Roadmap::Impl {
 };
 
 Roadmap::Roadmap(const WorkspaceChecker& checker, const Joints& lower_rad, const Joints& upper_rad,
-                 RoadmapSettings settings)
-    : impl_(std::make_unique<Impl>(checker, lower_rad, upper_rad, settings)) {}
+                 RoadmapSettings settings, const WorkClock& clock)
+    : impl_(std::make_unique<Impl>(checker, lower_rad, upper_rad, settings, clock)) {}
 
 Roadmap::~Roadmap() = default;
 
@@ -603,6 +607,7 @@ UpdateStats Roadmap::rebuild() {
 UpdateStats Roadmap::update(const BrickChange& change) {
   auto& m = *impl_;
   const auto t0 = Clock::now();
+  const auto w0 = m.clock.now();  // the budget's start (t0 times the update)
   UpdateStats st;
   if (m.worker) m.worker->pause(true);  // the update may use both cores
   m.absorb_self();
@@ -664,19 +669,18 @@ UpdateStats Roadmap::update(const BrickChange& change) {
     i = j;
   }
   st.free_items_suspect = ranges.size();
-  const auto deadline = m.settings.update_budget_s > 0.0
-                            ? t0 + std::chrono::duration_cast<Clock::duration>(
-                                       std::chrono::duration<double>(m.settings.update_budget_s))
-                            : Clock::time_point::max();
+  const auto deadline = m.settings.update_budget_s > 0.0 ? w0 + WorkClock::seconds(m.settings.update_budget_s)
+                                                         : Clock::time_point::max();
   // The tests take half the budget at most (up to 39,000 of them took 0.3 s late in a bunny run).
   // A free edge left untested is unused until it is checked again (kNotTested below).
-  const auto test_deadline = m.settings.update_budget_s > 0.0 ? t0 + (deadline - t0) / 2 : deadline;
+  const auto test_deadline = m.settings.update_budget_s > 0.0 ? w0 + (deadline - w0) / 2 : deadline;
   constexpr std::uint8_t kTouched = 1, kNotTested = 2;
   std::vector<std::uint8_t> fire(ranges.size(), kTouched);
   // Without the voxel list (a change built by hand) every suspect is fully re-checked.
   if (!change.lost_voxels.empty()) {
+    const auto tests_start = m.clock.now();
     m.run_parallel(ranges.size(), [&](std::size_t k) {
-      if (Clock::now() > test_deadline) {
+      if (m.clock.past(test_deadline, tests_start, k, m.settings.work.suspect_test_s)) {
         fire[k] = kNotTested;
         return;
       }
@@ -697,6 +701,8 @@ UpdateStats Roadmap::update(const BrickChange& change) {
         fire[k] = m.checker.config_touches(m.samples[id].q, voxels) ? 1 : 0;
       }
     });
+    m.clock.charge(m.settings.work.suspect_test_s,
+                   static_cast<std::size_t>(std::count_if(fire.begin(), fire.end(), [](std::uint8_t f) { return f != kNotTested; })));
   }
   for (std::size_t k = 0; k < ranges.size(); ++k) {
     if (!fire[k]) continue;
@@ -759,6 +765,7 @@ std::pair<std::size_t, std::size_t> Roadmap::add_samples(std::span<const Joints>
   m.nn.add(ids);
   const std::size_t first_edge = m.edges.size();
   for (std::uint32_t i = first; i < last; ++i) m.link_neighbours(i);
+  m.clock.charge(m.settings.work.sample_add_s, last - first);
   UpdateStats st;
   m.begin_round();
   std::vector<std::uint32_t> sq, eq;
@@ -786,7 +793,7 @@ std::expected<QueryResult, QueryFailure> Roadmap::query(const Joints& start, std
   // A direct free motion needs no roadmap. Each test is a whole motion's check (up to 24 goals):
   // the deadline is watched between them.
   for (std::size_t g = 0; g < goals.size(); ++g) {
-    if (g > 0 && Clock::now() > deadline) return std::unexpected(QueryFailure::kTimeout);
+    if (g > 0 && m.clock.now() > deadline) return std::unexpected(QueryFailure::kTimeout);
     if ((goals[g] - start).norm() <= m.settings.max_edge_rad && m.motion_free(start, goals[g])) {
       QueryResult r;
       r.path = {start, goals[g]};
@@ -795,7 +802,7 @@ std::expected<QueryResult, QueryFailure> Roadmap::query(const Joints& start, std
       return r;
     }
   }
-  if (Clock::now() > deadline) return std::unexpected(QueryFailure::kTimeout);
+  if (m.clock.now() > deadline) return std::unexpected(QueryFailure::kTimeout);
 
   std::vector<int> comp;
   std::vector<std::size_t> sizes;
@@ -848,7 +855,10 @@ std::expected<QueryResult, QueryFailure> Roadmap::query(const Joints& start, std
     open.pop();
     if (f >= best_total) break;
     if (f > g_cost[u] + h(u) + 1e-12) continue;  // stale entry
-    if ((++expanded & 255u) == 0 && Clock::now() > deadline) return std::unexpected(QueryFailure::kTimeout);
+    if ((++expanded & 255u) == 0) {
+      m.clock.charge(m.settings.work.expansions_s);
+      if (m.clock.now() > deadline) return std::unexpected(QueryFailure::kTimeout);
+    }
     for (const auto& [goal, cost] : to_goal[u]) {
       if (g_cost[u] + cost < best_total) {
         best_total = g_cost[u] + cost;
@@ -927,6 +937,7 @@ RoadmapStats Roadmap::stats() const {
 }
 
 const RoadmapSettings& Roadmap::settings() const { return impl_->settings; }
+const WorkClock& Roadmap::clock() const { return impl_->clock; }
 std::size_t Roadmap::sample_count() const { return impl_->samples.size(); }
 const Joints& Roadmap::sample(std::size_t i) const { return impl_->samples[i].q; }
 SampleState Roadmap::sample_state(std::size_t i) const { return impl_->samples[i].state; }

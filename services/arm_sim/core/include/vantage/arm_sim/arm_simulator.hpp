@@ -42,6 +42,10 @@ struct EncoderSettings {
   double offset_min_rad = 0.05 * 3.14159265358979323846 / 180.0;
   double offset_max_rad = 0.15 * 3.14159265358979323846 / 180.0;
   std::uint64_t seed = 1;
+  /// Deterministic mode (docs/deterministic.md): the noise is drawn once per rest (from the seed
+  /// and the number of motions ended), not per reading, so that what the encoders read at rest
+  /// does not depend on how often or when they were read.
+  bool hold_noise = false;
 };
 
 struct ArmSimSettings {
@@ -88,7 +92,8 @@ class ArmSimulator {
   double time_s() const { return time_s_; }
   const Joints& true_joints() const { return q_true_; }
   Joints true_velocities() const;
-  /// What the encoders read now: true + offset + fresh noise (advances the noise generator).
+  /// What the encoders read now: true + offset + fresh noise (advances the noise generator), or
+  /// with EncoderSettings::hold_noise the noise drawn when the last motion ended.
   Joints reported_joints();
   /// Commanded (= noise-free encoder) joints: true + offset.
   Joints commanded_joints() const { return q_true_ + offset_; }
@@ -105,6 +110,8 @@ class ArmSimulator {
     MotionReport report;
   };
   Joints command_at(const Active& a, double tau) const;
+  // A motion ended (or none has begun): the noise held until the next one ends (hold_noise).
+  void begin_rest();
 
   kinematics::ArmModel arm_;
   WorldCollision world_;
@@ -112,6 +119,8 @@ class ArmSimulator {
   Joints q_true_;
   Joints offset_;
   std::mt19937_64 rng_;
+  std::uint64_t rests_ = 0;
+  Joints held_noise_ = Joints::Zero();
   std::optional<Active> active_;
   double time_s_ = 0.0;
 };

@@ -35,6 +35,14 @@ struct CoordinatorSettings {
   double explore_reserve_s = 0.45;
   double min_plan_budget_s = 0.1;
   double budget_margin_s = 0.1;   ///< kept back for the stages' overrun of their deadlines (up to one check each)
+  /// Deterministic mode (docs/deterministic.md): the budget is shared out from fixed figures, not
+  /// measured times. The stages before the motion requests (registration, map, NBV, roadmap
+  /// update) count as deterministic_stages_s whatever they took, each motion request as the work
+  /// its planner reports (MotionPlan::work_s); the services do a fixed amount of work in this mode.
+  bool deterministic = false;
+  /// About their median in bunny runs (0.37-0.40 s: registration 0.08, NBV 0.12, map 0.01,
+  /// roadmap update 0.15-0.20).
+  double deterministic_stages_s = 0.35;
   /// Stop when the estimate grew < plateau_gain over this many modelling views and the targets
   /// did not grow. 6 ended bunny runs at 92-94 % still growing; 10 ended one at 94.1 % (the
   /// estimate can stay flat while the ground truth grows: 94.7 -> 97.2 % over 12 views of another).
@@ -80,6 +88,7 @@ struct IterationRecord {
   int targets = 0;
   double coverage_estimate = 0.0;
   bool registered = false;
+  std::uint64_t map_version = 0;       ///< after this scan
   std::uint64_t model_version = 0;     ///< after this scan (and any held-back scans it let in)
   /// Modelling scans in a row, up to this one, after which the model version did not move.
   int modelling_scans_unfused = 0;

@@ -72,6 +72,9 @@ struct MotionPlan {
   Trajectory trajectory;
   geometry::Pose goal_T_world_sensor = geometry::Pose::Identity();  ///< the sensor pose the trajectory ends at
   double path_search_s = 0.0;
+  /// The request on the planner's work clock: path_search_s again, or in deterministic mode the
+  /// nominal work it did (the same on any machine).
+  double work_s = 0.0;
   double roadmap_update_s = 0.0;       ///< the planner's last roadmap update, when it reports one here
   double joint_path_rad = 0.0;         ///< sum of |dq| along the path
   double cartesian_path_m = 0.0;       ///< sensor travel along the path

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "vantage/core/work_clock.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/kinematics/arm_model.hpp"
 #include "vantage/motion/map_checker.hpp"
@@ -107,6 +108,22 @@ struct PlannerSettings {
   std::size_t query_local_samples = 24; ///< added around start and goals when a first query fails
   double local_travel_m = 0.4;          ///< their largest typical link travel (scales /1, /2, /4, /8), m
   std::uint32_t seed = 7;
+  /// Deterministic mode (docs/deterministic.md): what each unit of work charges the work clock
+  /// the budgets are read on, s (about what it takes on two cores of the development machine;
+  /// the roadmap's own work is RoadmapSettings::work).
+  struct Work {
+    double ik_roll_s = 2.0e-5;       ///< closed-form IK of one roll of a view
+    double goal_check_s = 1.5e-4;    ///< a goal's self-collision, map and self-occlusion tests
+    double rank_view_s = 1.5e-3;     ///< exploration: ranking one requested view (its goals and their routes)
+    double weigh_goal_s = 1.0e-3;    ///< exploration: one goal's unknown voxels and look targets
+    double wrist_grid_s = 5.0e-3;    ///< exploration: the aimed views' wrist grid (forward kinematics)
+    double aim_target_s = 2.0e-4;    ///< exploration: ordering the wrist grid for one look target
+    double wrist_check_s = 3.0e-4;   ///< exploration: one aimed view's checks
+    double score_s = 1.5e-3;         ///< exploration: scoring one candidate (its visibility rays)
+    double shortcut_round_s = 5.0e-3;  ///< one round of OMPL's shortcutting (or vertex reduction)
+    double path_check_s = 5.0e-4;    ///< the final known-free check of one path segment
+    double rrt_iteration_s = 5.0e-4;   ///< one iteration of RRTConnect
+  } work;
 };
 
 /// What an exploration scan should resolve: the unknown space that holds back the requested
@@ -128,6 +145,9 @@ struct Plan {
   /// MotionPlanner::connect_goals); empty for exploration.
   std::vector<Joints> unreached_goals;
   double seconds = 0.0;
+  /// The request's time on the planner's work clock: `seconds` again, or in deterministic mode
+  /// the nominal work it did (the same on any machine).
+  double work_s = 0.0;
   std::uint64_t map_version = 0;
 };
 
@@ -136,6 +156,7 @@ struct ConnectStats {
   std::size_t connected = 0;  ///< of them, goals the roadmap now reaches from the start
   std::size_t samples = 0;    ///< configurations of the paths added to the roadmap
   double seconds = 0.0;
+  double work_s = 0.0;        ///< on the work clock (see Plan::work_s)
 };
 
 /// Joint-space trajectory with time stamps from the velocity limits.
@@ -149,7 +170,8 @@ JointTrajectory time_parametrize(std::span<const Joints> path, const kinematics:
 
 class MotionPlanner {
  public:
-  /// All references must outlive the planner.
+  /// All references must outlive the planner. Budgets and deadlines are points on the roadmap's
+  /// work clock (Roadmap::clock), which the planner's work charges too.
   MotionPlanner(const kinematics::ArmModel& arm, const MapChecker& checker, Roadmap& roadmap,
                 const sensor_model::SensorSpec& sensor, PlannerSettings settings = {});
   ~MotionPlanner();
@@ -168,14 +190,14 @@ class MotionPlanner {
 
   /// Densifies the roadmap around `q` (local_samples of them) ahead of an exploration request
   /// from there, which then skips that step: the motion service calls it while the arm moves to
-  /// the view it planned, so the next iteration does not wait for it. Stops at `deadline` (the
-  /// end of the motion: past it, the next scan's registration and map update need the cores);
-  /// false if it did, and the request from there then densifies as if unprepared.
+  /// the view it planned, so the next iteration does not wait for it. Stops at `deadline` (on
+  /// the work clock; the end of the motion: past it, the next scan's registration and map update
+  /// need the cores); false if it did, and the request from there then densifies as if unprepared.
   bool prepare_exploration_from(const Joints& q, std::chrono::steady_clock::time_point deadline =
                                                      std::chrono::steady_clock::time_point::max());
 
   /// RRTConnect from `from` to each of `goals` in turn (a plan's unreached_goals) until
-  /// `deadline`; every path found joins the roadmap, densified so that its consecutive
+  /// `deadline` (on the work clock); every path found joins the roadmap, densified so that its consecutive
   /// configurations are candidate edges. The roadmap's samples miss narrow ways in, such as
   /// between a chair's legs under its seat: the motion service calls this while the arm moves,
   /// so that the next request, from where the arm stops, finds the views the NBV still asks for.
@@ -189,6 +211,7 @@ class MotionPlanner {
                                                         int* ik_status = nullptr) const;
 
   const PlannerSettings& settings() const { return settings_; }
+  const WorkClock& clock() const { return clock_; }
 
  private:
   // The path without repeated points, simplified when the simplified one checks free (the
@@ -222,6 +245,7 @@ class MotionPlanner {
   const kinematics::ArmModel& arm_;
   const MapChecker& checker_;
   Roadmap& roadmap_;
+  const WorkClock& clock_;  // the roadmap's
   sensor_model::SensorSpec sensor_;
   PlannerSettings settings_;
   struct Simplifier;
@@ -232,7 +256,8 @@ class MotionPlanner {
 };
 
 /// OMPL's RRTConnect with the same validity (map + self-collision through `checker`), for the
-/// benchmark: a path start -> goal or a failure, within `time_s`.
+/// benchmark: a path start -> goal or a failure, within `time_s`. On a deterministic `clock`,
+/// `time_s` buys time_s / iteration_s iterations (at least one), charged to it as they run.
 struct RrtResult {
   bool solved = false;
   std::vector<Joints> path;
@@ -240,7 +265,13 @@ struct RrtResult {
   double seconds = 0.0;
 };
 RrtResult rrt_connect(const WorkspaceChecker& checker, const kinematics::JointLimits& limits, const Joints& start,
-                      const Joints& goal, double time_s, bool simplify);
+                      const Joints& goal, double time_s, bool simplify, const WorkClock& clock = WorkClock::wall(),
+                      double iteration_s = 5.0e-4);
+
+/// Seeds OMPL's process-wide generator, from which every OMPL object without a seed of its own
+/// draws (RRTConnect, path shortcutting, the nearest-neighbour structure's pivots): deterministic
+/// mode calls it once, before any roadmap or planner exists. Otherwise OMPL seeds from the time.
+void seed_ompl(std::uint32_t seed);
 
 double path_length(std::span<const Joints> path);
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "vantage/core/work_clock.hpp"
 #include "vantage/motion/workspace_checker.hpp"
 
 namespace vantage::motion {
@@ -41,6 +42,16 @@ struct RoadmapSettings {
   /// work_deferred() drops the brick index's stale entries once there are more than twice the
   /// live ones of its last pass plus this many.
   std::size_t watch_compaction_slack = std::size_t{1} << 20;
+  /// Deterministic mode (docs/deterministic.md): what each unit of work charges the work clock
+  /// its deadlines are read on, s (about what it takes on two cores of the development machine).
+  struct Work {
+    double sample_check_s = 2.5e-4;  ///< a sample's map check (in chunks on two threads)
+    double edge_check_s = 3.0e-4;    ///< an edge's map check, and its self-collision when needed
+    double suspect_test_s = 1.0e-5;  ///< a free item tested against the voxels a change took from free space
+    double motion_check_s = 4.0e-4;  ///< a query's straight-motion check (start or goal to a node)
+    double expansions_s = 2.0e-4;    ///< 256 expansions of a query's A*
+    double sample_add_s = 1.0e-4;    ///< linking one added sample to its nearest samples
+  } work;
 };
 
 enum class SampleState : std::uint8_t { kNode, kWaiting, kDropped };
@@ -104,9 +115,10 @@ class Roadmap {
  public:
   using Clock = std::chrono::steady_clock;
 
-  /// `checker` must outlive the roadmap. Limits in radians.
+  /// `checker` and `clock` must outlive the roadmap. Limits in radians. Every deadline given to
+  /// or derived by the roadmap (update_budget_s) is a point on `clock`, which its work charges.
   Roadmap(const WorkspaceChecker& checker, const Joints& lower_rad, const Joints& upper_rad,
-          RoadmapSettings settings = {});
+          RoadmapSettings settings = {}, const WorkClock& clock = WorkClock::wall());
   ~Roadmap();
   Roadmap(const Roadmap&) = delete;
   Roadmap& operator=(const Roadmap&) = delete;
@@ -140,6 +152,7 @@ class Roadmap {
 
   RoadmapStats stats() const;
   const RoadmapSettings& settings() const;
+  const WorkClock& clock() const;
 
   // Read access for exploration and tests.
   std::size_t sample_count() const;
