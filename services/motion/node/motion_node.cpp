@@ -102,6 +102,10 @@ void MotionNode::run() {
   status_.set_state(msg::kStateStopping);
 }
 
+std::string MotionNode::work_note(double work_s) const {
+  return clock_.deterministic() ? fmt::format(" (work {:.3f} s)", work_s) : "";
+}
+
 void MotionNode::on_delta(msg::MapDelta&& message) {
   auto log = logging::get("motion");
   auto delta = map::decode(std::span<const std::uint8_t>(message.payload().data(), message.payload().size()));
@@ -124,10 +128,10 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     const auto stats = roadmap_.update(change);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     status_.record("roadmap_update", seconds);
-    log->info("map {}: roadmap updated in {:.1f} ms (map checker {:.1f} ms, triage {:.1f} ms over {} of {} watches; "
+    log->info("map {}: roadmap updated in {:.1f} ms{} (map checker {:.1f} ms, triage {:.1f} ms over {} of {} watches; "
               "{} nodes added, {} lost, {} samples dropped; {} samples ({} deferred), {} edges checked ({} free) in {:.1f} ms, {} deferred, {} edge "
               "self-collision checks, {} free items suspect, {} free edges of them left untested)",
-              replica_.version(), 1e3 * seconds, 1e3 * (seconds - stats.seconds), 1e3 * stats.triage_s,
+              replica_.version(), 1e3 * seconds, work_note(stats.work_s), 1e3 * (seconds - stats.seconds), 1e3 * stats.triage_s,
               stats.watches_scanned, stats.watches, stats.nodes_added, stats.nodes_lost, stats.samples_dropped,
               stats.samples_checked, stats.samples_deferred, stats.edges_checked, stats.free_edges_checked,
               1e3 * stats.edge_checks_s,
@@ -232,10 +236,11 @@ void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan&
   if (plan.exploration || deferred > 0 || deferred_samples > 0 || connect.tried > 0) {
     logging::get("motion")->info(
         "request {}: while the arm moves ({:.2f} s): {} of {} unreached goals connected ({} samples) in {:.3f} s, "
-        "roadmap densified in {:.3f} s{}, {} of {} deferred edges and {} of {} samples checked in {:.3f} s; {} watches",
+        "roadmap densified in {:.3f} s{}, {} of {} deferred edges and {} of {} samples checked in {:.3f} s; {} watches{}",
         request_id, motion_s, connect.connected, connect.tried, connect.samples, connect.seconds,
         std::chrono::duration<double>(densified - densifying).count(), prepared ? "" : " (cut short)",
-        stats.edges_checked, deferred, stats.samples_checked, deferred_samples, stats.seconds, stats.watches);
+        stats.edges_checked, deferred, stats.samples_checked, deferred_samples, stats.seconds, stats.watches,
+        clock_.deterministic() ? fmt::format("; work {:.3f} s of {:.3f} s", std::chrono::duration<double>(clock_.now() - w0).count(), motion_s) : "");
   }
 }
 
@@ -301,14 +306,14 @@ void MotionNode::answer(const msg::PlanRequest& request) {
       result.trajectory().push_back(p);
     }
     result.goal_T_world_sensor(dds::to_msg(arm_.forward(plan.path.back())));
-    log->info("request {}: {} in {:.3f} s, {} waypoints, {:.2f} rad{}", request.request_id(),
-              plan.exploration ? "exploration view" : plan.reason, plan.seconds,
+    log->info("request {}: {} in {:.3f} s{}, {} waypoints, {:.2f} rad{}", request.request_id(),
+              plan.exploration ? "exploration view" : plan.reason, plan.seconds, work_note(plan.work_s),
               plan.path.size(), plan.length_rad,
               plan.exploration ? fmt::format(", gain {:.1f} ({} unknown items); {}", plan.gain, plan.gain_items, plan.reason)
                                : tally_failures(plan.candidates, "; the views before it: "));
   } else {
-    log->info("request {}: {} after {:.3f} s, {} candidates: {}{}", request.request_id(), motion::to_string(plan.status),
-              plan.seconds, request.goals().size(), plan.reason, tally_failures(plan.candidates, "; "));
+    log->info("request {}: {} after {:.3f} s{}, {} candidates: {}{}", request.request_id(), motion::to_string(plan.status),
+              plan.seconds, work_note(plan.work_s), request.goals().size(), plan.reason, tally_failures(plan.candidates, "; "));
     // The reply's reasons are cut to fit the message: the log keeps the first candidates' whole.
     for (std::size_t c = 0; c < plan.candidates.size() && c < 3; ++c)
       log->info("  view {}: {}", plan.candidates[c].view_index, plan.candidates[c].reason);

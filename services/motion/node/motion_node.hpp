@@ -54,6 +54,8 @@ class MotionNode {
   void answer(const msg::PlanRequest& request);
   void work_while_moving(std::uint64_t request_id, const motion::Plan& plan, double motion_s);
   void reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason);
+  // " (work 0.123 s)" in deterministic mode, for the log; else "".
+  std::string work_note(double work_s) const;
 
   NodeSettings settings_;
   scene::SceneSetup setup_;

@@ -508,6 +508,12 @@ std::size_t MotionPlanner::add_samples_until(std::span<const Joints> samples,
 
 namespace {
 double capped(double settings_s, double request_s) { return request_s > 0.0 ? std::min(settings_s, request_s) : settings_s; }
+
+// A phase's time for the log: seconds, and in deterministic mode also the work charged for it
+// (what the budget's shares saw).
+std::string phase_time(const WorkClock& clock, double real_s, double work_s) {
+  return clock.deterministic() ? fmt::format("{:.2f} s (work {:.2f})", real_s, work_s) : fmt::format("{:.2f} s", real_s);
+}
 }  // namespace
 
 Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const ViewGoal> views, double budget_s) {
@@ -581,10 +587,13 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
   std::size_t densified = 0;
   // Where the time went, for the log: goals (IK, their checks), roadmap queries, densifying, RRTConnect.
   double goals_s = 0.0, queries_s = 0.0, densify_s = 0.0, rrt_s = 0.0;
+  double goals_w = 0.0, queries_w = 0.0, densify_w = 0.0, rrt_w = 0.0;  // on the work clock
   const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto work_since = [&](Clock::time_point w) { return std::chrono::duration<double>(clock_.now() - w).count(); };
   const auto phases = [&] {
-    return fmt::format("goals {:.2f} s, queries {:.2f} s, densified {:.2f} s, RRTConnect {:.2f} s of a {:.2f} s budget",
-                       goals_s, queries_s, densify_s, rrt_s, budget);
+    return fmt::format("goals {}, queries {}, densified {}, RRTConnect {} of a {:.2f} s budget",
+                       phase_time(clock_, goals_s, goals_w), phase_time(clock_, queries_s, queries_w),
+                       phase_time(clock_, densify_s, densify_w), phase_time(clock_, rrt_s, rrt_w), budget);
   };
   for (std::size_t v = 0; v < views.size(); ++v) {
     CandidateReport rep;
@@ -602,6 +611,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       continue;
     }
     const auto t_goals = Clock::now();
+    const auto w_goals = clock_.now();
     int ik_status = 0;
     auto goals = goals_for_view(views[v], start, &ik_status);
     clock_.charge(settings_.work.ik_roll_s, views[v].roll_free ? static_cast<std::size_t>(std::max(1, settings_.rolls)) : 1);
@@ -612,6 +622,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       rep.reason = std::string(kinematics::to_string(static_cast<kinematics::IkStatus>(ik_status)));
       plan.candidates.push_back(rep);
       goals_s += seconds_since(t_goals);
+      goals_w += work_since(w_goals);
       continue;
     }
     std::vector<std::pair<Joints, double>> free_goals;
@@ -641,6 +652,7 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       }
     }
     goals_s += seconds_since(t_goals);
+    goals_w += work_since(w_goals);
     if (free_goals.empty()) {
       rep.status = rep.unknown_goals > 0 ? PlanStatus::kGoalsUnknown : PlanStatus::kGoalsInCollision;
       rep.reason = std::to_string(rep.unknown_goals) + " goals touch unknown space, " +
@@ -657,8 +669,10 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
     std::vector<Joints> qs;
     for (const auto& g : free_goals) qs.push_back(g.first);
     auto t_phase = Clock::now();
+    auto w_phase = clock_.now();
     auto res = roadmap_.query(start, qs, deadline);
     queries_s += seconds_since(t_phase);
+    queries_w += work_since(w_phase);
     if (!res && res.error() != QueryFailure::kTimeout && settings_.query_local_samples > 0 &&
         densified < settings_.densify_candidates && clock_.now() < deadline) {
       // Densify where this query needs it (around the start and the nearest goals), then retry:
@@ -671,11 +685,15 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
         local.insert(local.end(), around.begin(), around.end());
       }
       t_phase = Clock::now();
+      w_phase = clock_.now();
       add_samples_until(local, deadline, false);
       densify_s += seconds_since(t_phase);
+      densify_w += work_since(w_phase);
       t_phase = Clock::now();
+      w_phase = clock_.now();
       res = roadmap_.query(start, qs, deadline);
       queries_s += seconds_since(t_phase);
+      queries_w += work_since(w_phase);
     }
     if (!res) {
       rep.status = res.error() == QueryFailure::kTimeout ? PlanStatus::kTimeout : PlanStatus::kUnreachable;
@@ -697,9 +715,11 @@ Plan MotionPlanner::plan_to_views(const Joints& measured_start, std::span<const 
       if (settings_.rrt_fallback_s <= 0.0 || left <= 0.05) break;
       tried = true;
       const auto t_rrt = Clock::now();
+      const auto w_rrt = clock_.now();
       RrtResult rrt = rrt_connect(checker_, arm_.limits(), start, u.free_goals[g].first,
                                   std::min(settings_.rrt_fallback_s, left), false, clock_, settings_.work.rrt_iteration_s);
       rrt_s += seconds_since(t_rrt);
+      rrt_w += work_since(w_rrt);
       if (!rrt.solved) continue;
       roadmap_.add_samples(rrt.path);
       QueryResult q;
@@ -824,6 +844,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   // that proportionally less.
   const std::size_t view_limit = std::min(views.size(), settings_.explore_views);
   const auto t_prepared = Clock::now();
+  const auto w_prepared = clock_.now();
   const auto rank_deadline = share_of_rest(0.3);
   // Where the sensor should look: per goal and link, the centre of the link's spheres that touch
   // unknown space. Exploration views aimed at them join the candidates below: the roadmap's
@@ -886,6 +907,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.rank < b.rank; });
   if (ranked.size() > view_limit) ranked.resize(view_limit);
   const auto t_ranked = Clock::now();
+  const auto w_ranked = clock_.now();
   const auto weigh_deadline = share_of_rest(0.35);
   // Goals are independent: each one's unknown voxels (de-duplicated) and look targets are found on
   // two threads into its own slot, then merged in rank order (the same result either way).
@@ -955,6 +977,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
 
   const auto t_weighed = Clock::now();
+  const auto w_weighed = clock_.now();
   const auto aim_deadline = share_of_rest(0.4), score_deadline = share_of_rest(0.8);
   // Candidate configurations: reachable nodes (a seeded subset when many), and views from the
   // sensor's place aimed at the look targets that a straight known-free motion reaches.
@@ -1040,6 +1063,7 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
   }
   for (std::size_t n : reach_subset) cand.push_back({roadmap_.sample(n), n});
   const auto t_aimed = Clock::now();
+  const auto w_aimed = clock_.now();
   const geometry::Pose T_start = arm_.forward(start);
   struct Scored {
     std::size_t index;  // into cand
@@ -1105,13 +1129,15 @@ Plan MotionPlanner::plan_exploration(const Joints& measured_start, std::span<con
     if (slot) scored.push_back(*slot);
   std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.gain > b.gain; });
   const auto t_scored = Clock::now();
+  const auto w_scored = clock_.now();
   // Where the time went, for the log: the phases' shares of the budget are tuned from it.
   const auto phases = [&] {
     const auto s = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-    return fmt::format("prepared {:.2f} s, ranked {} views {:.2f} s, weights {:.2f} s, aimed {:.2f} s, scored {:.2f} s, "
-                       "path {:.2f} s",
-                       s(t0, t_prepared), ranked.size(), s(t_prepared, t_ranked), s(t_ranked, t_weighed), s(t_weighed, t_aimed),
-                       s(t_aimed, t_scored), s(t_scored, Clock::now()));
+    const auto t = [&](auto a, auto b, auto wa, auto wb) { return phase_time(clock_, s(a, b), s(wa, wb)); };
+    return fmt::format("prepared {}, ranked {} views {}, weights {}, aimed {}, scored {}, path {}",
+                       t(t0, t_prepared, w0, w_prepared), ranked.size(), t(t_prepared, t_ranked, w_prepared, w_ranked),
+                       t(t_ranked, t_weighed, w_ranked, w_weighed), t(t_weighed, t_aimed, w_weighed, w_aimed),
+                       t(t_aimed, t_scored, w_aimed, w_scored), t(t_scored, Clock::now(), w_scored, clock_.now()));
   };
   // The best three are planned whatever the time, each query given 50 ms past the deadline at
   // least: a retry of the request over the budget costs 0.4-0.5 s (a path can fail its final check).

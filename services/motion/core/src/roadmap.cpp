@@ -725,12 +725,14 @@ UpdateStats Roadmap::update(const BrickChange& change) {
   st.watches = m.watch_count;
   if (m.worker) m.worker->pause(false);
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  st.work_s = std::chrono::duration<double>(m.clock.now() - w0).count();
   return st;
 }
 
 UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
   auto& m = *impl_;
   const auto t0 = Clock::now();
+  const auto w0 = m.clock.now();
   UpdateStats st;
   m.compact_watches_if_grown();  // off the critical path too (the arm is moving)
   if (!m.deferred.empty() || !m.deferred_samples.empty()) {
@@ -742,6 +744,7 @@ UpdateStats Roadmap::work_deferred(Clock::time_point deadline) {
   }
   st.watches = m.watch_count;
   st.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  st.work_s = std::chrono::duration<double>(m.clock.now() - w0).count();
   return st;
 }
 

@@ -40,9 +40,9 @@ struct CoordinatorSettings {
   /// update) count as deterministic_stages_s whatever they took, each motion request as the work
   /// its planner reports (MotionPlan::work_s); the services do a fixed amount of work in this mode.
   bool deterministic = false;
-  /// About their median in bunny runs (0.37-0.40 s: registration 0.08, NBV 0.12, map 0.01,
-  /// roadmap update 0.15-0.20).
-  double deterministic_stages_s = 0.35;
+  /// Between what they take in a bunny run's first iterations (0.15-0.20 s) and later (median
+  /// 0.37-0.40 s: registration 0.08, NBV 0.12, map 0.01, roadmap update 0.15-0.20).
+  double deterministic_stages_s = 0.25;
   /// Stop when the estimate grew < plateau_gain over this many modelling views and the targets
   /// did not grow. 6 ended bunny runs at 92-94 % still growing; 10 ended one at 94.1 % (the
   /// estimate can stay flat while the ground truth grows: 94.7 -> 97.2 % over 12 views of another).

@@ -113,13 +113,13 @@ struct PlannerSettings {
   /// the roadmap's own work is RoadmapSettings::work).
   struct Work {
     double ik_roll_s = 2.0e-5;       ///< closed-form IK of one roll of a view
-    double goal_check_s = 1.5e-4;    ///< a goal's self-collision, map and self-occlusion tests
+    double goal_check_s = 2.0e-5;    ///< a goal's self-collision, map and self-occlusion tests
     double rank_view_s = 1.5e-3;     ///< exploration: ranking one requested view (its goals and their routes)
-    double weigh_goal_s = 1.0e-3;    ///< exploration: one goal's unknown voxels and look targets
+    double weigh_goal_s = 3.5e-3;    ///< exploration: one goal's unknown voxels and look targets
     double wrist_grid_s = 5.0e-3;    ///< exploration: the aimed views' wrist grid (forward kinematics)
-    double aim_target_s = 2.0e-4;    ///< exploration: ordering the wrist grid for one look target
+    double aim_target_s = 1.0e-3;    ///< exploration: ordering the wrist grid for one look target
     double wrist_check_s = 3.0e-4;   ///< exploration: one aimed view's checks
-    double score_s = 1.5e-3;         ///< exploration: scoring one candidate (its visibility rays)
+    double score_s = 8.0e-4;         ///< exploration: scoring one candidate (its visibility rays)
     double shortcut_round_s = 5.0e-3;  ///< one round of OMPL's shortcutting (or vertex reduction)
     double path_check_s = 5.0e-4;    ///< the final known-free check of one path segment
     double rrt_iteration_s = 5.0e-4;   ///< one iteration of RRTConnect

@@ -45,9 +45,9 @@ struct RoadmapSettings {
   /// Deterministic mode (docs/deterministic.md): what each unit of work charges the work clock
   /// its deadlines are read on, s (about what it takes on two cores of the development machine).
   struct Work {
-    double sample_check_s = 2.5e-4;  ///< a sample's map check (in chunks on two threads)
+    double sample_check_s = 2.5e-5;  ///< a sample's map check (in chunks on two threads)
     double edge_check_s = 3.0e-4;    ///< an edge's map check, and its self-collision when needed
-    double suspect_test_s = 1.0e-5;  ///< a free item tested against the voxels a change took from free space
+    double suspect_test_s = 3.0e-6;  ///< a free item tested against the voxels a change took from free space
     double motion_check_s = 4.0e-4;  ///< a query's straight-motion check (start or goal to a node)
     double expansions_s = 2.0e-4;    ///< 256 expansions of a query's A*
     double sample_add_s = 1.0e-4;    ///< linking one added sample to its nearest samples
@@ -94,6 +94,7 @@ struct UpdateStats {
   std::size_t watches = 0;            ///< watch-list entries held after the update
   double edge_checks_s = 0.0;         ///< of `seconds`, the edge checks (free edges first, then the rest)
   std::size_t free_edges_checked = 0; ///< of edges_checked, free edges the change touched
+  double work_s = 0.0;                ///< update() and work_deferred(): the call on the work clock (see Roadmap::clock)
 };
 
 enum class QueryFailure : std::uint8_t {
