@@ -69,6 +69,8 @@ int main(int argc, char** argv) {
   app.add_option("--scene", scene_arg, "scene file or name: attached (with the robot's URDF and meshes), named in the metadata");
   app.add_option("--seed", seed, "the run's seed, for the metadata");
   app.add_option("--method", method, "the run's view planner, for the metadata");
+  bool deterministic = false;
+  app.add_flag("--deterministic", deterministic, "the run is in deterministic mode, for the metadata");
   app.add_option("--topics", topics, "record only these topics (default: every topic)");
   app.add_option("--compression", compression, "chunk compression")
       ->check(CLI::IsMember({"zstd", "lz4", "none"}))
@@ -95,7 +97,7 @@ int main(int argc, char** argv) {
     auto recording = recorder::Recording::create(path, options);
     if (!recording) throw ConfigError(recording.error().message);
 
-    recorder::RunInfo info{run_id, "", "", seed, method, "", VANTAGE_VERSION, host_name()};
+    recorder::RunInfo info{run_id, "", "", seed, method, "", VANTAGE_VERSION, host_name(), deterministic};
     std::vector<std::pair<fs::path, std::string>> attachments;  // file, attachment name
     if (!scene_arg.empty()) {
       const fs::path scene_file = scene::resolve_scene_path(scene_arg);

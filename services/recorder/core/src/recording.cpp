@@ -53,7 +53,8 @@ Expected<void> Recording::write_run_info(const RunInfo& info) {
                                         {"method", info.method},
                                         {"robot", info.robot},
                                         {"version", info.version},
-                                        {"host", info.host}});
+                                        {"host", info.host},
+                                        {"deterministic", info.deterministic ? "true" : "false"}});
 }
 
 Expected<void> Recording::attach_file(const std::filesystem::path& file, const std::string& name,

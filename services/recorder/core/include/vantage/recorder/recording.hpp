@@ -35,6 +35,7 @@ struct RunInfo {
   std::string robot;            ///< URDF file name or built-in arm name
   std::string version;          ///< project version and git describe
   std::string host;
+  bool deterministic = false;   ///< the run was in deterministic mode (docs/deterministic.md)
 };
 
 struct RecordingOptions {
