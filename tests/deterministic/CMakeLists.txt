@@ -20,7 +20,7 @@ target_compile_definitions(deterministic_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_R
                                                       VANTAGE_DETERMINISTIC_VIEWS=${det_views})
 add_dependencies(deterministic_test vantage_launch vantage_record vantage_mcap_cli)
 
-set(det_replay_tests AnotherSeedIsReportedDivergingAtTheRightIteration)
+set(det_replay_tests AnotherSeedIsReportedDivergingAtTheRightIteration AShorterRunIsReportedDivergingWhereItStopped)
 if(TARGET vantage_replay)
   add_dependencies(deterministic_test vantage_replay)
   list(APPEND det_replay_tests TheRecordedSensorReproducesTheRecordedViews)

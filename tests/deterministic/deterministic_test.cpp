@@ -5,7 +5,8 @@
 //  - replay test 4: the pipeline without its sensor, vantage_replay --as sensor_sim answering from
 //    the recording, reproduces the recorded views (checked by the divergence check and run.json);
 //  - replay test 5: another seed is reported diverging, at the first iteration whose trajectory
-//    differs in the two runs' run.json files.
+//    differs in the two runs' run.json files; and a run of the same seed with a smaller view
+//    budget, the same up to its last iteration, is reported diverging there.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -92,8 +93,8 @@ struct DeterministicRun : ::testing::Test {
   }
 
   // vantage_launch with `extra` arguments; fails the test unless it ends with exit code 0.
-  void launch(const fs::path& out, const std::vector<std::string>& extra) {
-    std::vector<std::string> args = {"--scene", "bunny", "--max-views", kViews, "--deterministic", "--no-report", "--out", out.string()};
+  void launch(const fs::path& out, const std::vector<std::string>& extra, const std::string& views = kViews) {
+    std::vector<std::string> args = {"--scene", "bunny", "--max-views", views, "--deterministic", "--no-report", "--out", out.string()};
     args.insert(args.end(), extra.begin(), extra.end());
     ChildProcess run(kBin + "/vantage_launch", args);
     int code = run.wait(300s);
@@ -173,6 +174,26 @@ TEST_F(DeterministicRun, AnotherSeedIsReportedDivergingAtTheRightIteration) {
   const json self = diff(kRecordedRun / "run.mcap", kRecordedRun / "run.mcap", code);
   EXPECT_EQ(code, 0);
   EXPECT_TRUE(self.value("same", false));
+}
+
+// A run that parts later: the same seed with a smaller view budget is the same run up to its last
+// iteration, which ends the run instead of moving. The check names that iteration, as run.json does.
+TEST_F(DeterministicRun, AShorterRunIsReportedDivergingWhereItStopped) {
+  const int views = VANTAGE_DETERMINISTIC_VIEWS - 3;
+  const fs::path shorter = tmp / "shorter";
+  launch(shorter, {"--seed", "1"}, std::to_string(views));
+  const json a = read_json(kRecordedRun / "run.json");
+  const json b = read_json(shorter / "run.json");
+  ASSERT_EQ(b.at("iterations").size(), static_cast<std::size_t>(views));
+  const std::size_t expected = first_different_trajectory(a, b);
+  ASSERT_GT(expected, 1u) << "the runs part at once: the shorter one is not the same run up to its end";
+  int code = -1;
+  const json d = diff(kRecordedRun / "run.mcap", shorter / "run.mcap", code);
+  EXPECT_EQ(code, 3) << d.dump();
+  EXPECT_EQ(d.value("iteration", 0u), expected) << d.dump();
+  EXPECT_EQ(d.value("iterations_b", 0), views) << d.dump();
+  std::printf("%d views: the same as %d views up to iteration %zu: %s\n", views, VANTAGE_DETERMINISTIC_VIEWS, expected - 1,
+              d.value("reason", std::string()).c_str());
 }
 
 }  // namespace

@@ -139,12 +139,25 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
   } else if (*outcome == map::MapReplica::Outcome::kHeld) {
     log->warn("map version gap (have {}, delta from {}): waiting for a snapshot", replica_.version(),
               message.base_version());
+    if (kept_snapshot_) {  // deterministic mode: the snapshot kept for a gap
+      msg::MapSnapshot kept = std::move(*kept_snapshot_);
+      kept_snapshot_.reset();
+      on_snapshot(std::move(kept));
+    }
   }
   status_.set_versions(replica_.version(), 0);
   serve_pending();
 }
 
 void MotionNode::on_snapshot(msg::MapSnapshot&& message) {
+  // Deterministic mode: a replica that misses no delta takes no snapshot, only keeps the latest
+  // for a gap. Whether a snapshot or the delta to the same version came first is timing (at start
+  // the empty map's snapshot and the seed delta race), and a snapshot rebuilds the roadmap where
+  // the delta updates it: with the rule, both orders end in the same roadmap.
+  if (settings_.deterministic && !replica_.needs_snapshot()) {
+    kept_snapshot_ = std::move(message);
+    return;
+  }
   auto outcome = replica_.on_snapshot(std::span<const std::uint8_t>(message.payload().data(), message.payload().size()));
   if (!outcome) {
     logging::get("motion")->warn("map snapshot rejected: {}", outcome.error().describe());

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <deque>
+#include <optional>
 #include <string>
 
 #include <vantage/msg/map.h>
@@ -73,6 +74,7 @@ class MotionNode {
   dds::WaitLoop loop_;
   dds::StatusPublisher status_;
   std::deque<Pending> pending_;
+  std::optional<msg::MapSnapshot> kept_snapshot_;  // deterministic mode: the latest, for a gap
   std::vector<motion::Joints> unreached_goals_;  // of the view requests since the arm last moved: connect_goals() then
 };
 
