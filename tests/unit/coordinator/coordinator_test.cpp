@@ -258,6 +258,43 @@ TEST(Coordinator, SharesTheIterationsComputeBudgetAmongItsPlanRequests) {
   EXPECT_EQ(r.explore_budgets_s.at(0), off.plan_timeout_s);
 }
 
+// Deterministic mode: the budget is shared out from fixed figures: the stages before the motion
+// requests count deterministic_stages_s whatever they took, each request the work its planner
+// reports, so that the measured times change no request.
+TEST(Coordinator, DeterministicModeSharesTheBudgetOutFromFixedFigures) {
+  CoordinatorSettings s;
+  s.deterministic = true;
+  MotionPlan unreachable;
+  unreachable.status = PlanStatus::kUnreachable;
+  unreachable.work_s = 0.05;
+  const auto run_with = [&](double registration_s, double nbv_s, double path_search_s) {
+    ScriptedPipeline p;
+    p.registration_s = registration_s;
+    p.nbv_s = nbv_s;
+    p.views = {view_plan(50, 0.3), view_plan(0, 0.9)};
+    p.near_views = {view_plan(50, 0.3)};
+    MotionPlan first = unreachable;
+    first.path_search_s = path_search_s;
+    p.model_plans = {first, unreachable};
+    p.explore_plans = {ok_plan()};
+    p.motions = {reached()};
+    (void)Coordinator(p, s).run();
+    return p;
+  };
+  const ScriptedPipeline fast = run_with(0.01, 0.01, 0.01);
+  const ScriptedPipeline slow = run_with(0.6, 0.5, 0.9);  // measured times that would leave nothing
+  for (const ScriptedPipeline* p : {&fast, &slow}) {
+    ASSERT_EQ(p->plan_budgets_s.size(), 2u);  // the near-view request too: 0.05 s of work left room for it
+    EXPECT_NEAR(p->plan_budgets_s[0], s.compute_budget_s - s.budget_margin_s - s.deterministic_stages_s - s.explore_reserve_s,
+                1e-12);
+    EXPECT_EQ(p->near_requests, 1);
+    ASSERT_EQ(p->explore_budgets_s.size(), 1u);
+    EXPECT_NEAR(p->explore_budgets_s[0], s.compute_budget_s - s.budget_margin_s - s.deterministic_stages_s - 0.05 - 0.05, 1e-12);
+  }
+  EXPECT_EQ(fast.plan_budgets_s, slow.plan_budgets_s);
+  EXPECT_EQ(fast.explore_budgets_s, slow.explore_budgets_s);
+}
+
 // A view the arm reached is not offered again (the planner would propose it over and over when
 // the scan from it did not remove its targets); the run explores instead.
 TEST(Coordinator, DoesNotRetakeAView) {
