@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <numbers>
+#include <string>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -38,7 +41,8 @@ TEST(Output, CloudAndMeshFilesParseAndTheMeshCoversWhatTheCloudCovers) {
         << i << ": " << out.scan.reason_text;
   }
   const auto points = reg.model().points();
-  const auto dir = std::filesystem::temp_directory_path() / "vantage_registration_output_test";
+  // Per process: two test runs on one machine (two checkouts) must not share the folder.
+  const auto dir = std::filesystem::temp_directory_path() / ("vantage_registration_output_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
 
   ASSERT_TRUE(save_cloud_ply(dir / "model.ply", points).has_value());
