@@ -3,4 +3,4 @@
 add_library(vantage_node src/runtime.cpp)
 add_library(vantage::node ALIAS vantage_node)
 target_include_directories(vantage_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vantage_node PUBLIC vantage::core CLI11::CLI11 PRIVATE fmt::fmt vantage::warnings)
+target_link_libraries(vantage_node PUBLIC vantage::core CLI11::CLI11 PRIVATE vantage::dds_security fmt::fmt vantage::warnings)

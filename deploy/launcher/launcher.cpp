@@ -37,6 +37,7 @@
 #include "host_plan.hpp"
 #include "vantage/config/yaml.hpp"
 #include "vantage/dds/participant.hpp"
+#include "vantage/dds/security.hpp"
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -128,8 +129,9 @@ void report_failure(const std::string& what, const fs::path& log) {
 // It also sees our run's coordinator stop, which ends the run on a host that does not run it.
 class ForeignRunWatch {
  public:
-  ForeignRunWatch(int domain, std::string run_id)
-      : participant_(vantage::dds::ParticipantOptions().with_name("vantage_launch").with_domain(domain)),
+  ForeignRunWatch(int domain, std::string run_id, const fs::path& identity)
+      : participant_(vantage::dds::ParticipantOptions().with_name("vantage_launch").with_domain(domain).with_security_dir(
+            identity.string())),
         status_(participant_.reader(vantage::dds::topics::kStatus)),
         run_id_(std::move(run_id)) {}
 
@@ -209,6 +211,37 @@ void stop_all(std::vector<Child>& children, std::chrono::milliseconds grace) {
       c.exit_code = 128 + SIGKILL;
     }
   }
+}
+
+// The identity folders of a secure run (docs/security.md): `dir`'s, made by make_identities.sh
+// (a new CA and every identity) when they are not all there and `dir` may be written: the default
+// folder, a new or empty one, or one that holds its CA. A host of a plan is given its folders
+// copied from the machine that made them, without the CA's key: a missing one is then an error.
+void prepare_identities(const fs::path& dir, const std::vector<std::string>& identities, const fs::path& bin,
+                        const fs::path& log) {
+  std::vector<std::string> missing;
+  for (const auto& id : identities) {
+    if (vantage::dds::security::find_grant(id) == nullptr)
+      throw vantage::ConfigError(fmt::format("no DDS Security identity is defined for {} (common/dds/src/security.cpp)", id));
+    if (!fs::exists(dir / id / "permissions.p7s")) missing.push_back(id);
+  }
+  if (!missing.empty()) {
+    std::error_code ec;
+    const bool writable = !fs::exists(dir) || fs::is_empty(dir, ec) || fs::exists(dir / "ca" / "ca.key");
+    if (!writable) {
+      throw vantage::ConfigError(fmt::format("--security-dir {}: no identity folder for {} and no CA key to make one "
+                                             "(copy it from the machine that made the identities; deploy/README.md)",
+                                             dir.string(), fmt::join(missing, ", ")));
+    }
+    const fs::path script = vantage::config::resolve("deploy/security/make_identities.sh");
+    const std::string command = fmt::format("'{}' '{}' --bin '{}' > '{}' 2>&1", script.string(), dir.string(),
+                                            bin.string(), log.string());
+    if (std::system(command.c_str()) != 0) {
+      throw vantage::ConfigError(fmt::format("cannot make the DDS Security identities in {}: {} failed ({})",
+                                             dir.string(), script.string(), log.string()));
+    }
+  }
+  for (const auto& id : identities) vantage::dds::security::identity_files(dir / id);  // throws naming the file
 }
 
 std::string timestamp() {
@@ -296,6 +329,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember(selectable));
   app.add_option("--skip", skip, "do not start these services (they run elsewhere; recorder is one of them)")
       ->check(CLI::IsMember(selectable));
+  bool secure = false;
+  std::string security_dir_arg;
+  app.add_flag("--secure", secure,
+               "DDS Security: every process authenticated by its own certificate, allowed only its own topics, all "
+               "traffic encrypted (docs/security.md); identities made in <out>/security unless --security-dir");
+  app.add_option("--security-dir", security_dir_arg,
+                 "with --secure: the identity folders (deploy/security/make_identities.sh DIR); made there when "
+                 "new or empty, reused otherwise");
   std::string host_plan_arg, host_name;
   app.add_option("--host-plan", host_plan_arg,
                  "several hosts: the plan of which services run where (config/hosts/<name>.yaml or a file); with --host, "
@@ -359,11 +400,12 @@ int main(int argc, char** argv) {
   const fs::path bin = executable_dir();
 
   // The front door: every check before anything is started or written.
-  fs::path scene_file, out_dir, discovery_server;
+  fs::path scene_file, out_dir, discovery_server, security_dir;
   std::string scene_name, run_id;
   std::optional<ForeignRunWatch> watch;
   try {
     if (print_env && host_plan_arg.empty()) throw vantage::ConfigError("--print-env: give --host-plan and --host");
+    if (!security_dir_arg.empty() && !secure) throw vantage::ConfigError("--security-dir: give --secure with it");
     if (host_plan_arg.empty() != host_name.empty())
       throw vantage::ConfigError(host_name.empty() ? "--host-plan: give this host's name in it too (--host NAME)"
                                                    : "--host: give the host plan it names (--host-plan FILE)");
@@ -388,6 +430,11 @@ int main(int argc, char** argv) {
         std::printf("VANTAGE_ROOT=%s\nVANTAGE_DDS_PROFILES=%s\nVANTAGE_BIN=%s\nVANTAGE_RUNS=/var/lib/vantage/runs\n",
                     vantage::config::source_root().c_str(),
                     (vantage::config::source_root() / "config" / "dds" / "profiles.xml").c_str(), bin.c_str());
+        // vantage-service gives each service its own folder under it (--security-dir DIR/<service>).
+        if (secure) {
+          if (security_dir_arg.empty()) throw vantage::ConfigError("--print-env --secure: give --security-dir, this host's identity folders");
+          std::printf("VANTAGE_SECURITY_DIR=%s\n", fs::absolute(security_dir_arg).c_str());
+        }
         return 0;
       }
       // A plan's host that is not this machine would start the wrong services, or announce an
@@ -434,8 +481,24 @@ int main(int argc, char** argv) {
     }
     out_dir = vantage::launch::choose_out(out, resume, scene_name, run_id);
     domain = vantage::launch::choose_domain(domain);
-    watch.emplace(domain, run_id);  // throws on a bad DDS profile, which every service would fail on alike
+    if (!secure) watch.emplace(domain, run_id, fs::path());  // throws on a bad DDS profile, which every service would fail on alike
     vantage::launch::create_out(out_dir);
+    if (secure) {
+      security_dir = fs::absolute(security_dir_arg.empty() ? out_dir / "security" : fs::path(security_dir_arg));
+      std::vector<std::string> identities = {"launcher"};
+      for (const auto& s : services)
+        if (selected(s)) identities.push_back(s);
+      if (selected("coordinator")) identities.push_back("coordinator");
+      if (!no_record && selected("recorder")) identities.push_back("recorder");
+      try {
+        prepare_identities(security_dir, identities, bin, out_dir / "logs" / "make_identities.log");
+        watch.emplace(domain, run_id, security_dir / "launcher");
+      } catch (const vantage::ConfigError&) {
+        // Refused: leave no half-made run folder behind (a resumed run's folder is the earlier run's).
+        if (!resume) fs::remove_all(out_dir);
+        throw;
+      }
+    }
   } catch (const vantage::ConfigError& e) {
     std::fprintf(stderr, "vantage_launch: %s\n", e.what());
     return 2;
@@ -444,6 +507,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> common = {"--scene", scene_file.string(), "--out", out_dir.string(), "--domain",
                                      std::to_string(domain), "--run-id", run_id, "--seed", std::to_string(seed)};
   if (deterministic) common.push_back("--deterministic");
+  // Secure: each process its own identity, nothing else (docs/security.md).
+  const auto with_identity = [&](std::vector<std::string>& args, const std::string& identity) {
+    if (!security_dir.empty()) args.insert(args.end(), {"--security-dir", (security_dir / identity).string()});
+  };
 
   // Registration's OpenMP threads must not spin-wait: on 2 cores they would starve every other process.
   setenv("OMP_WAIT_POLICY", "passive", 0);
@@ -455,6 +522,8 @@ int main(int argc, char** argv) {
   std::printf("vantage: scene %s, method %s, run %s, DDS domain %d%s%s\n  output: %s\n", scene_name.c_str(),
               method.c_str(), run_id.c_str(), domain, resume ? ", resuming its model" : "",
               deterministic ? ", deterministic" : "", out_dir.c_str());
+  if (!security_dir.empty())
+    std::printf("  DDS Security: authenticated, access-controlled, encrypted; identities in %s\n", security_dir.c_str());
   if (here != nullptr) {
     std::string list;
     for (const auto& s : here->services) list += (list.empty() ? "" : ", ") + s;
@@ -487,6 +556,7 @@ int main(int argc, char** argv) {
     fs::remove(ready);
     std::vector<std::string> args = {(bin / "vantage_record").string()};
     args.insert(args.end(), common.begin(), common.end());
+    with_identity(args, "recorder");
     args.insert(args.end(), {"--method", method, "--ready-file", ready.string()});
     recorder = Child{"recorder", spawn(args, out_dir / "logs" / "recorder.log", false)};
     const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -512,6 +582,7 @@ int main(int argc, char** argv) {
       if (!selected(s)) continue;
       std::vector<std::string> args = {(bin / ("vantage_" + s)).string()};
       args.insert(args.end(), common.begin(), common.end());
+      with_identity(args, s);
       if (s == "scip_emulator") {
         args.insert(args.end(), {"--model", sensor_model});
         if (emulator_port > 0) {
@@ -540,6 +611,7 @@ int main(int argc, char** argv) {
   if (selected("coordinator") && !foreign) {
     std::vector<std::string> args = {(bin / "vantage_coordinator").string()};
     args.insert(args.end(), common.begin(), common.end());
+    with_identity(args, "coordinator");
     args.insert(args.end(), {"--method", method});
     if (max_views > 0) args.insert(args.end(), {"--max-views", std::to_string(max_views)});
     if (compute_budget) args.insert(args.end(), {"--compute-budget", fmt::format("{}", *compute_budget)});

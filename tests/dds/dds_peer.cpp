@@ -173,9 +173,12 @@ int main(int argc, char** argv) {
   app.add_option("--profile", profile, "participant profile");
   app.add_option("--seed", seed, "image pattern seed");
   app.add_option("--count", count, "number of images");
+  std::string security_dir;
+  app.add_option("--security-dir", security_dir, "DDS Security identity folder (default: plain DDS)");
   CLI11_PARSE(app, argc, argv);
   try {
-    Participant participant(vantage::dds::ParticipantOptions().with_name("dds_peer_" + mode).with_domain(domain).with_profile(profile));
+    Participant participant(vantage::dds::ParticipantOptions().with_name("dds_peer_" + mode).with_domain(domain).with_profile(profile)
+                                .with_security_dir(security_dir));
     if (mode == "send-image") return send_images(participant, seed, count);
     if (mode == "receive-image") return receive_images(participant, seed, count);
     if (mode == "guard") return guard(participant);

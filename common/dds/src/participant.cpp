@@ -21,6 +21,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fmt/format.h>
 
+#include "vantage/dds/security.hpp"
 #include "vantage/logging/log.hpp"
 
 #ifndef VANTAGE_DDS_DEFAULT_PROFILES
@@ -92,6 +93,7 @@ struct ParticipantImpl {
   fdds::Subscriber* subscriber = nullptr;
   int domain_id = 0;
   std::string profile;
+  std::string security_dir;
   std::shared_ptr<Notifier> notifier = std::make_shared<Notifier>();
   std::mutex mutex;                                   // guards the two maps
   std::map<std::string, fdds::TypeSupport> types;     // by type name
@@ -216,6 +218,11 @@ std::shared_ptr<WriterImpl> make_writer(const std::shared_ptr<ParticipantImpl>& 
     impl->writer = participant->publisher->create_datawriter_with_profile(t, profile, impl.get());
   }
   if (impl->writer == nullptr) {
+    if (!participant->security_dir.empty()) {
+      throw ConfigError(fmt::format("cannot create a DataWriter for {}: the permissions of identity {} do not let it publish "
+                                    "that topic (docs/security.md), or profile {} is bad", topic,
+                                    participant->security_dir, profile));
+    }
     throw ConfigError(fmt::format("cannot create a DataWriter for {} with profile {} (check config/dds/profiles.xml)",
                                   topic, profile));
   }
@@ -231,6 +238,11 @@ std::shared_ptr<ReaderImpl> make_reader(const std::shared_ptr<ParticipantImpl>& 
   const std::string profile = fmt::format("{}.reader", role);
   impl->reader = participant->subscriber->create_datareader_with_profile(t, profile, impl.get());
   if (impl->reader == nullptr) {
+    if (!participant->security_dir.empty()) {
+      throw ConfigError(fmt::format("cannot create a DataReader for {}: the permissions of identity {} do not let it subscribe to "
+                                    "that topic (docs/security.md), or profile {} is bad", topic,
+                                    participant->security_dir, profile));
+    }
     throw ConfigError(fmt::format("cannot create a DataReader for {} with profile {} (check config/dds/profiles.xml)",
                                   topic, profile));
   }
@@ -318,8 +330,21 @@ Participant::Participant(const ParticipantOptions& options) : impl_(std::make_sh
     throw ConfigError(fmt::format("{}: no participant profile '{}' (VANTAGE_DDS_PARTICIPANT)", file, impl_->profile));
   }
   qos.name(options.name.empty() ? std::string("vantage") : options.name);
+  if (!options.plain) impl_->security_dir = !options.security_dir.empty() ? options.security_dir : env_or(security::kSecurityDirEnv, "");
+  if (!impl_->security_dir.empty()) {
+    for (auto& [name, value] : security::participant_properties(impl_->security_dir)) {
+      qos.properties().properties().emplace_back(std::move(name), std::move(value));
+    }
+  }
   impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(impl_->domain_id), qos);
   if (impl_->participant == nullptr) {
+    if (!impl_->security_dir.empty()) {
+      // Fast DDS logs the plugin's own reason (a bad signature, an expired or foreign certificate,
+      // a subject its permissions do not name) just before.
+      throw ConfigError(fmt::format("{}: DDS Security refused this participant on domain {} (identity folder {}: its "
+                                    "certificate, key, governance or permissions; Fast DDS's error above says which)",
+                                    impl_->security_dir, impl_->domain_id, impl_->security_dir));
+    }
     throw ConfigError(fmt::format("{}: cannot create a participant on domain {} with profile '{}'", file,
                                   impl_->domain_id, impl_->profile));
   }
@@ -336,6 +361,7 @@ Participant& Participant::operator=(Participant&&) noexcept = default;
 
 int Participant::domain_id() const { return impl_->domain_id; }
 const std::string& Participant::profile() const { return impl_->profile; }
+const std::string& Participant::security_dir() const { return impl_->security_dir; }
 const std::shared_ptr<Notifier>& Participant::notifier() const { return impl_->notifier; }
 fdds::DomainParticipant* Participant::native() const { return impl_->participant; }
 

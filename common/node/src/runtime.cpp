@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 
 #include "vantage/core/error.hpp"
+#include "vantage/dds/security.hpp"
 
 namespace vantage::node {
 
@@ -20,6 +22,12 @@ void add_common_options(CLI::App& app, CommonOptions& o, const CommonHelp& help)
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--deterministic", o.deterministic,
                or_default(help.deterministic, "accepted like every service: this one's work is fixed already"));
+  // The environment, not an argument, carries it to the participants: they are made deep in each
+  // service's node code, and the name is the one tools and tests set (dds/security.hpp).
+  app.add_option("--security-dir", o.security_dir,
+                 "DDS Security identity folder of this process (deploy/security/make_identities.sh; default: plain DDS)")
+      ->check(CLI::ExistingDirectory)
+      ->each([](const std::string& dir) { ::setenv(dds::security::kSecurityDirEnv, dir.c_str(), 1); });
 }
 
 std::optional<int> parse(CLI::App& app, int argc, char** argv) {

@@ -45,11 +45,17 @@ struct ParticipantOptions {
   int domain_id = -1;          ///< < 0: $VANTAGE_DDS_DOMAIN, else $VANTAGE_DOMAIN, else 0
   std::string profile;         ///< "": $VANTAGE_DDS_PARTICIPANT, else "vantage.local" (SHM + UDP)
   std::string profiles_file;   ///< "": $VANTAGE_DDS_PROFILES, else <source>/config/dds/profiles.xml
+  /// DDS Security identity folder (security.hpp, docs/security.md); "": $VANTAGE_DDS_SECURITY_DIR,
+  /// else none (plain DDS). Set, the participant authenticates, is access-controlled and encrypts.
+  std::string security_dir;
+  bool plain = false;          ///< true: no security even if $VANTAGE_DDS_SECURITY_DIR is set (tests)
 
   ParticipantOptions& with_name(std::string value) { name = std::move(value); return *this; }
   ParticipantOptions& with_domain(int value) { domain_id = value; return *this; }
   ParticipantOptions& with_profile(std::string value) { profile = std::move(value); return *this; }
   ParticipantOptions& with_profiles_file(std::string value) { profiles_file = std::move(value); return *this; }
+  ParticipantOptions& with_security_dir(std::string value) { security_dir = std::move(value); return *this; }
+  ParticipantOptions& without_security() { plain = true; return *this; }
 };
 
 /// The XML profiles file the options resolve to (for logs and tests).
@@ -224,6 +230,8 @@ class Participant {
 
   int domain_id() const;
   const std::string& profile() const;
+  /// The identity folder this participant was secured with; empty for plain DDS.
+  const std::string& security_dir() const;
   /// Woken by every reader of this participant when data arrives.
   const std::shared_ptr<Notifier>& notifier() const;
   eprosima::fastdds::dds::DomainParticipant* native() const;

@@ -29,6 +29,10 @@ struct CommonOptions {
   std::string run_id;                  ///< --run-id: one id shared by every process and host of a run (empty: none given)
   std::optional<std::uint64_t> seed;   ///< --seed (each service says what it seeds; unset: its default)
   bool deterministic = false;          ///< --deterministic (docs/deterministic.md)
+  /// --security-dir: this process's DDS Security identity folder (docs/security.md); empty: plain
+  /// DDS. Given, it is put in $VANTAGE_DDS_SECURITY_DIR, where every dds::Participant of the
+  /// process takes it from, so a service's own code needs nothing for it.
+  std::filesystem::path security_dir;
 };
 
 /// What the common flags mean to one service (help texts; empty: a generic text).
@@ -40,7 +44,8 @@ struct CommonHelp {
   bool scene_required = true;
 };
 
-/// Adds --scene, --out, --domain, --run-id, --seed and --deterministic to `app`, bound to `options`.
+/// Adds --scene, --out, --domain, --run-id, --seed, --deterministic and --security-dir to `app`,
+/// bound to `options`.
 void add_common_options(CLI::App& app, CommonOptions& options, const CommonHelp& help = {});
 
 /// Parses the command line. nullopt: go on; else the code to exit with (0 after --help, 2 for a
