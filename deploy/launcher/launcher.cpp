@@ -215,8 +215,8 @@ void stop_all(std::vector<Child>& children, std::chrono::milliseconds grace) {
 
 // The identity folders of a secure run (docs/security.md): `dir`'s, made by make_identities.sh
 // (a new CA and every identity) when they are not all there and `dir` may be written: the default
-// folder, a new or empty one, or one that holds its CA. A host of a plan is given its folders
-// copied from the machine that made them, without the CA's key: a missing one is then an error.
+// folder, a new or empty one, or one that holds its CA. A folder of identities without the CA's key
+// (made elsewhere and copied) must hold every one needed.
 void prepare_identities(const fs::path& dir, const std::vector<std::string>& identities, const fs::path& bin,
                         const fs::path& log) {
   std::vector<std::string> missing;
@@ -230,8 +230,8 @@ void prepare_identities(const fs::path& dir, const std::vector<std::string>& ide
     const bool writable = !fs::exists(dir) || fs::is_empty(dir, ec) || fs::exists(dir / "ca" / "ca.key");
     if (!writable) {
       throw vantage::ConfigError(fmt::format("--security-dir {}: no identity folder for {} and no CA key to make one "
-                                             "(copy it from the machine that made the identities; deploy/README.md)",
-                                             dir.string(), fmt::join(missing, ", ")));
+                                             "(make them with deploy/security/make_identities.sh {}, or give a new folder)",
+                                             dir.string(), fmt::join(missing, ", "), dir.string()));
     }
     const fs::path script = vantage::config::resolve("deploy/security/make_identities.sh");
     const std::string command = fmt::format("'{}' '{}' --bin '{}' > '{}' 2>&1", script.string(), dir.string(),
@@ -406,6 +406,12 @@ int main(int argc, char** argv) {
   try {
     if (print_env && host_plan_arg.empty()) throw vantage::ConfigError("--print-env: give --host-plan and --host");
     if (!security_dir_arg.empty() && !secure) throw vantage::ConfigError("--security-dir: give --secure with it");
+    // Checked with Fast DDS 2.9.1 (docs/security.md): behind a discovery server secure participants
+    // never match (authentication replaces the server's well-known GUID prefix, by which its clients
+    // know it) and, with RTPS protection, abort on an assertion in SecurityManager::encode_rtps_message.
+    if (secure && !host_plan_arg.empty())
+      throw vantage::ConfigError("--secure with --host-plan: Fast DDS 2.9.1's discovery server does not work with DDS "
+                                 "Security (docs/security.md, \"Several hosts\"); secure mode runs on one host");
     if (host_plan_arg.empty() != host_name.empty())
       throw vantage::ConfigError(host_name.empty() ? "--host-plan: give this host's name in it too (--host NAME)"
                                                    : "--host: give the host plan it names (--host-plan FILE)");
@@ -430,11 +436,6 @@ int main(int argc, char** argv) {
         std::printf("VANTAGE_ROOT=%s\nVANTAGE_DDS_PROFILES=%s\nVANTAGE_BIN=%s\nVANTAGE_RUNS=/var/lib/vantage/runs\n",
                     vantage::config::source_root().c_str(),
                     (vantage::config::source_root() / "config" / "dds" / "profiles.xml").c_str(), bin.c_str());
-        // vantage-service gives each service its own folder under it (--security-dir DIR/<service>).
-        if (secure) {
-          if (security_dir_arg.empty()) throw vantage::ConfigError("--print-env --secure: give --security-dir, this host's identity folders");
-          std::printf("VANTAGE_SECURITY_DIR=%s\n", fs::absolute(security_dir_arg).c_str());
-        }
         return 0;
       }
       // A plan's host that is not this machine would start the wrong services, or announce an

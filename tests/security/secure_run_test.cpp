@@ -112,10 +112,15 @@ TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
 }
 
 // What the launcher refuses before it starts anything.
-TEST(SecureRun, TheLauncherRefusesASecurityDirWithoutSecureOrWithoutItsIdentities) {
+TEST(SecureRun, TheLauncherRefusesWhatSecureModeCannotDo) {
   const fs::path out = fs::path(VANTAGE_TEST_TMP) / "secure_refused";
   fs::remove_all(out);
   EXPECT_EQ(launch({"--security-dir", "/tmp", "--out", out.string()}, std::chrono::seconds(60)), 2);
+  EXPECT_FALSE(fs::exists(out));
+  // Several hosts: Fast DDS 2.9.1's discovery server does not work with DDS Security (docs/security.md).
+  EXPECT_EQ(launch({"--secure", "--host-plan", "two-hosts", "--host", "robot", "--run-id", "x", "--out", out.string()},
+                   std::chrono::seconds(60)),
+            2);
   EXPECT_FALSE(fs::exists(out));
   // A folder of other things, without a CA to make identities with: refused, nothing written.
   const fs::path copied = fs::path(VANTAGE_TEST_TMP) / "secure_refused_ids";

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -88,4 +90,25 @@ TEST(NodeRuntime, AFailureIsOneLineNamingTheProcess) {
   node::run("mapping", []() -> int { throw std::runtime_error("cannot create the participant"); });
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_EQ(err, "vantage_mapping: unexpected: cannot create the participant\n");
+}
+
+// --security-dir reaches every participant of the process through the environment (dds/security.hpp).
+TEST(NodeRuntime, SecurityDirIsPutInTheEnvironmentAndMustExist) {
+  ::unsetenv("VANTAGE_DDS_SECURITY_DIR");
+  node::CommonOptions plain;
+  EXPECT_FALSE(parse(plain, {"--scene", "bunny"}).has_value());
+  EXPECT_TRUE(plain.security_dir.empty());
+  EXPECT_EQ(std::getenv("VANTAGE_DDS_SECURITY_DIR"), nullptr);
+
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  node::CommonOptions o;
+  EXPECT_FALSE(parse(o, {"--scene", "bunny", "--security-dir", dir.string()}).has_value());
+  EXPECT_EQ(o.security_dir, dir);
+  ASSERT_NE(std::getenv("VANTAGE_DDS_SECURITY_DIR"), nullptr);
+  EXPECT_EQ(std::string(std::getenv("VANTAGE_DDS_SECURITY_DIR")), dir.string());
+  ::unsetenv("VANTAGE_DDS_SECURITY_DIR");
+
+  node::CommonOptions missing;
+  EXPECT_EQ(parse(missing, {"--scene", "bunny", "--security-dir", "/nonexistent/identity"}), node::kExitConfig);
+  EXPECT_EQ(std::getenv("VANTAGE_DDS_SECURITY_DIR"), nullptr);
 }
