@@ -11,7 +11,7 @@ target_compile_definitions(security_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIM
                                                  VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
                                                  VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
 add_dependencies(security_test vantage_security_policy vantage_arm_sim vantage_sensor_sim)
-gtest_discover_tests(security_test PROPERTIES LABELS "dds;security" TIMEOUT 120)
+gtest_discover_tests(security_test PROPERTIES LABELS dds TIMEOUT 120)
 
 if(TARGET vantage_launch AND TARGET vantage_coordinator)
   add_executable(secure_run_test secure_run_test.cpp)
@@ -19,5 +19,5 @@ if(TARGET vantage_launch AND TARGET vantage_coordinator)
   target_compile_definitions(secure_run_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                      VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(secure_run_test vantage_launch vantage_coordinator vantage_report vantage_record vantage_security_policy)
-  gtest_discover_tests(secure_run_test PROPERTIES LABELS "system;security" TIMEOUT 600 RUN_SERIAL TRUE)
+  gtest_discover_tests(secure_run_test PROPERTIES LABELS system TIMEOUT 600 RUN_SERIAL TRUE)
 endif()

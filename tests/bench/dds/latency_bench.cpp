@@ -191,6 +191,9 @@ int main(int argc, char** argv) {
   bool no_secure = false;
   app.add_option("--stream", stream, "images sent one way per profile for the throughput (0: none)");
   app.add_flag("--no-secure", no_secure, "plain DDS only (no secured rows)");
+  std::string security_dir;
+  app.add_option("--security-dir", security_dir,
+                 "identities made by make_identities.sh --test (default: a CA made for this run), e.g. to try another governance");
   CLI11_PARSE(app, argc, argv);
 
   // What validation alone costs per image (it is inside every one-way figure, at the receiver).
@@ -211,7 +214,9 @@ int main(int argc, char** argv) {
   std::printf("%-15s %8s %12s %12s %12s %12s %14s %8s\n", "profile", "samples", "median_us", "p99_us", "min_us",
               "max_us", "reference_us", "ratio");
   bool ok = valid == 100;
-  const std::filesystem::path security = no_secure ? std::filesystem::path() : make_bench_identities();
+  const std::filesystem::path security = no_secure               ? std::filesystem::path()
+                                         : !security_dir.empty() ? std::filesystem::path(security_dir)
+                                                                 : make_bench_identities();
   if (!no_secure && security.empty()) return 1;
   std::vector<std::filesystem::path> modes = {std::filesystem::path()};
   if (!no_secure) modes.push_back(security);
@@ -263,7 +268,7 @@ int main(int argc, char** argv) {
       }
     }
   }
-  if (!security.empty()) {
+  if (!security.empty() && security_dir.empty()) {
     std::filesystem::remove_all(security);
     std::filesystem::remove(security.string() + ".log");
   }
