@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs Vantage's build and run dependencies from Debian 12 packages only, then the npm packages
-# of the reference-reader test (tests/mcap_reference, pinned by its package-lock.json) into that
-# folder's node_modules, never globally.
+# of the reference-reader test (tests/mcap_reference), of the report's 3D view (three.js and
+# esbuild, services/coordinator/report/web) and of the browser test (playwright-core,
+# tests/browser), each pinned by its package-lock.json, into that folder's node_modules, never
+# globally.
 # Idempotent: packages already present are left alone. Runs as root or through sudo.
 # One line per step; apt-get's and npm's output goes to <build>/logs/ (deploy/steps.sh).
 set -euo pipefail
@@ -21,6 +23,7 @@ packages=(
   # the multi-host tests (tests/multihost): network namespaces, their driver, the units' check
   iproute2 python3 systemd
   cyclonedds-dev cyclonedds-tools   # the second DDS of tests/cyclone (idlc and libddsc; optional in the build)
+  chromium fonts-dejavu-core        # the browser test of the run report (tests/browser), headless
 )
 
 # Node.js runs the MCAP reference reader (tests/mcap_reference): Debian's nodejs and npm, unless a
@@ -52,10 +55,22 @@ else
 fi
 
 # npm ci leaves node_modules/.package-lock.json: reinstall only when the committed lock is newer.
-ref="$root/tests/mcap_reference"
-if [ ! -f "$ref/node_modules/.package-lock.json" ] || [ "$ref/package-lock.json" -nt "$ref/node_modules/.package-lock.json" ]; then
-  step "installing the MCAP reference reader's npm packages (tests/mcap_reference)" npm \
-    npm ci --prefix "$ref" --ignore-scripts --no-audit --no-fund --loglevel=error
+# One step for the three folders (the deploy scripts number their steps as one sequence).
+npm_folders=()
+for folder in tests/mcap_reference services/coordinator/report/web tests/browser; do
+  dir="$root/$folder"
+  if [ ! -f "$dir/node_modules/.package-lock.json" ] || [ "$dir/package-lock.json" -nt "$dir/node_modules/.package-lock.json" ]; then
+    npm_folders+=("$folder")
+  fi
+done
+npm_install() {
+  for folder in "${npm_folders[@]}"; do
+    echo "== $folder"
+    npm ci --prefix "$root/$folder" --ignore-scripts --no-audit --no-fund --loglevel=error
+  done
+}
+if [ ${#npm_folders[@]} -gt 0 ]; then
+  step "installing npm packages (${npm_folders[*]})" npm npm_install
 else
-  note "npm packages of the MCAP reference reader: up to date"
+  note "npm packages (the MCAP reference reader, the report's 3D view, the browser test): up to date"
 fi

@@ -1,6 +1,8 @@
 // vantage_monitor: a live view of the pipeline. Prints every service's latest heartbeat
 // (vantage/status: state, last scan, versions, counts, stage timings) and how many samples went
-// by on the main topics, every --period seconds, until SIGINT/SIGTERM (or after --duration).
+// by on the main topics, every --period seconds, until SIGINT/SIGTERM (or after --duration). The
+// first line is the run's progress, from the coordinator's heartbeat: iteration, phase, coverage
+// estimate, targets and the last iteration's reason in short.
 //
 //   vantage_monitor [--domain N] [--period 2] [--duration 0]
 
@@ -69,6 +71,11 @@ int main(int argc, char** argv) {
 
   auto report = [&] {
     std::printf("--- domain %d, %zu services alive\n", participant.domain_id(), status.alive_writers());
+    if (const auto c = services.find("coordinator"); c != services.end()) {
+      std::printf("run %s: %s\n", c->second.header().run_id().to_string().c_str(), c->second.detail().to_string().c_str());
+    } else {
+      std::printf("run: no coordinator heard yet\n");
+    }
     std::printf("%-14s %-10s %8s %8s %8s %10s %9s  %s\n", "service", "state", "scan", "map_v", "model_v", "processed",
                 "rejected", "stages (last/mean s)");
     for (const auto& [name, s] : services) {
@@ -79,7 +86,8 @@ int main(int argc, char** argv) {
       std::printf("%-14s %-10s %8llu %8llu %8llu %10llu %9llu  %s%s\n", name.c_str(), state.c_str(), static_cast<unsigned long long>(s.last_sequence()),
                   static_cast<unsigned long long>(s.map_version()), static_cast<unsigned long long>(s.model_version()),
                   static_cast<unsigned long long>(s.processed_count()), static_cast<unsigned long long>(s.rejected_count()),
-                  stages.c_str(), s.detail().to_string().empty() ? "" : (" | " + s.detail().to_string()).c_str());
+                  stages.c_str(),
+                  s.detail().to_string().empty() || name == "coordinator" ? "" : (" | " + s.detail().to_string()).c_str());
     }
     auto line = [](const char* topic, const auto& c) {
       std::printf("  %-32s %8llu samples, last scan %llu, rejected %llu\n", topic, static_cast<unsigned long long>(c.count),

@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
       return dds::stop_requested() ? node::kExitOk : node::kExitRunFailed;
     }
     log->info("ready");
+    status.set_state(msg::kStateBusy, "iteration 1: scanning");
 
     coordinator::ReportInput record;
     record.run_id = run_id;
@@ -98,9 +99,11 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       partial.iterations.push_back(r);
       save(partial);
+      status.set_state(msg::kStateBusy, coordinator::progress_line(r, settings.max_views));  // vantage_monitor shows it
     });
     const coordinator::RunRecord run = machine.run();
     save(run);
+    status.set_state(msg::kStateBusy, fmt::format("ended after {} views: {}", run.iterations.size(), run.termination));
     if (auto saved = pipeline.save_model_cloud(out_dir / "model" / "views" / "final.ply"); !saved)
       log->warn("the final model cloud was not saved: {}", saved.error().describe());
     std::printf("coordinator: %s after %zu views (%d exploration), %d collisions, %d scans never fused, %.1f s\n",

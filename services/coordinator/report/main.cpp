@@ -2,7 +2,9 @@
 // ground truth (like the evaluator, which it uses) to put ground-truth coverage and accuracy
 // beside the model-only estimate. Reads run.json (the coordinator's record), the per-scan model
 // clouds, the final model, processes.json and the recording's summary (run.mcap); writes
-// report.json and report.html.
+// report.json and report.html. The 3D view takes the scene's supports and obstacles, the arm at
+// each scan, the model coloured by the view that first held each point, the map's unknown space
+// near the object and, as the evaluator, the ground truth the model missed.
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -16,7 +18,9 @@
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
+#include "vantage/map/octomap_io.hpp"
 #include "vantage/mcap/reader.hpp"
+#include "vantage/report/assets.hpp"
 #include "vantage/robot/robot.hpp"
 #include "vantage/scene/cloud_io.hpp"
 #include "vantage/scene/scene.hpp"
@@ -31,6 +35,83 @@ std::string read_text(const fs::path& file) {
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+// Voxels whose cube is this small carry the model's points and the ground truth in the 3D view.
+constexpr double kPointCell_m = 0.003;
+constexpr std::size_t kMaxModelPoints = 60000;
+constexpr std::size_t kMaxMissedPoints = 30000;
+constexpr std::size_t kMaxUnknownVoxels = 30000;
+
+// The scene, the arm along the run and the sensor's path (the model and ground-truth parts are
+// added where the clouds are read).
+coordinator::View3D scene_view(const scene::Scene& scene, const kinematics::ArmModel& arm,
+                               const coordinator::RunRecord& run) {
+  coordinator::View3D view;
+  view.center_m = scene.setup.roi.center_m;
+  view.radius_m = scene.setup.roi.radius_m;
+  for (const auto& b : scene.world.obstacles) {
+    view.bodies.push_back({b.name, b.kind == scene::BodyKind::kSupport ? "support" : "obstacle",
+                           coordinator::decimate_mesh(b.mesh_world, 0.01, 20000)});
+  }
+  for (int f = 0; f < kinematics::ArmModel::kNumFrames; ++f) {
+    view.links.push_back({arm.frame_names().at(static_cast<std::size_t>(f)), "link",
+                          coordinator::decimate_mesh(arm.shape(f).mesh, 0.004, 8000)});
+  }
+  // Each scan is taken where the motion of the iteration before left the arm (the first at the start).
+  kinematics::Joints q = robot::initial_joints(scene.setup.robot);
+  const auto joints_of = [](const coordinator::Joints& a) { return kinematics::Joints(Eigen::Map<const kinematics::Joints>(a.data())); };
+  std::vector<geometry::Pose> poses;
+  for (const auto& it : run.iterations) {
+    arm.link_poses(q, poses);
+    view.link_poses.push_back(poses);
+    view.scan_poses.push_back(arm.forward(q));
+    std::vector<Eigen::Vector3f> path;
+    if (it.moved && !it.trajectory.points.empty()) {
+      // The trajectory's waypoints, each segment cut in joint space so the path follows the arm.
+      kinematics::Joints from = q;
+      const std::size_t steps = std::max<std::size_t>(1, 240 / it.trajectory.points.size());
+      path.push_back(arm.forward(from).translation().cast<float>());
+      for (const auto& point : it.trajectory.points) {
+        const kinematics::Joints to = joints_of(point);
+        for (std::size_t k = 1; k <= steps; ++k) {
+          const double t = static_cast<double>(k) / static_cast<double>(steps);
+          path.push_back(arm.forward(from + t * (to - from)).translation().cast<float>());
+        }
+        from = to;
+      }
+      q = from;
+    }
+    view.sensor_path.push_back(std::move(path));
+  }
+  return view;
+}
+
+// Unknown voxels near the object that border known free space: the surface of what the run never
+// saw (the object's inside, walled by occupied voxels, is left out).
+std::vector<Eigen::Vector3f> unknown_near_object(const map::ProbabilisticMap& map, const scene::RegionOfInterest& roi) {
+  const map::OccupancyMap& occ = map.occupancy();
+  const map::GridSpec& g = occ.spec();
+  const Eigen::Vector3d half = roi.half_extents_m ? (*roi.half_extents_m * 1.3).eval()
+                                                  : Eigen::Vector3d::Constant(roi.radius_m * 1.3);
+  const Eigen::Vector3i lo = g.key_at(roi.center_m - half - Eigen::Vector3d::Constant(0.05)).cwiseMax(1);
+  const Eigen::Vector3i hi = g.key_at(roi.center_m + half + Eigen::Vector3d::Constant(0.05)).cwiseMin(g.dims - Eigen::Vector3i::Ones() * 2);
+  std::vector<Eigen::Vector3f> out;
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int x = lo.x(); x <= hi.x(); ++x) {
+        const Eigen::Vector3i key(x, y, z);
+        if (occ.at_index(g.index(key)) != map::Occupancy::kUnknown) continue;
+        bool borders_free = false;
+        for (int a = 0; a < 3 && !borders_free; ++a)
+          for (const int d : {-1, 1}) {
+            Eigen::Vector3i n = key;
+            n[a] += d;
+            if (occ.at_index(g.index(n)) == map::Occupancy::kFree) borders_free = true;
+          }
+        if (borders_free) out.push_back(g.center(key).cast<float>());
+      }
+  return out;
 }
 
 }  // namespace
@@ -85,21 +166,59 @@ int main(int argc, char** argv) {
       g.underside_coverage = r.underside_coverage;
       return g;
     };
+    coordinator::View3D view = scene_view(scene, arm, input->run);
+    std::optional<std::vector<Eigen::Vector3f>> final_model;
+    for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+      if (auto cloud = scene::read_cloud(final_cloud)) {
+        final_model = std::move(*cloud);
+        break;
+      }
+    }
+    if (final_model) view.model_points = coordinator::decimate_points(*final_model, kPointCell_m, kMaxModelPoints);
+    coordinator::FirstSeen first_seen(view.model_points, kPointCell_m);
     input->ground_truth.clear();
     for (const auto& it : input->run.iterations) {
       auto cloud = scene::read_cloud(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence));
       input->ground_truth.push_back(cloud ? std::optional(sample(evaluator.evaluate(*cloud))) : std::nullopt);
+      if (cloud) first_seen.add_view(static_cast<std::uint16_t>(std::clamp(it.iteration, 1, 65535)), *cloud);
     }
+    view.first_view = first_seen.views();
     // The final model (the registration service's) is what the last entry reports, when present;
     // it is also measured after registration to the object (the protocol's accuracy).
-    for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
-      auto cloud = scene::read_cloud(final_cloud);
-      if (!cloud || input->ground_truth.empty()) continue;
-      input->ground_truth.back() = sample(evaluator.evaluate(*cloud));
+    if (final_model && !input->ground_truth.empty()) {
+      const auto& cloud = final_model;
+      const evaluator::Report final_report = evaluator.evaluate(*cloud);
+      input->ground_truth.back() = sample(final_report);
+      std::vector<Eigen::Vector3f> missed;
+      for (std::size_t i = 0; i < final_report.covered.size(); ++i) {
+        const bool scannable = !settings.compute_scannable || evaluator.scannable()[i];
+        if (scannable && !final_report.covered[i]) missed.push_back(evaluator.ground_truth().points[i]);
+      }
+      view.missed_points = coordinator::decimate_points(missed, kPointCell_m, kMaxMissedPoints);
       const auto [a, r] = evaluator.evaluate_registered(*cloud);
       input->registered = coordinator::RegisteredModel{sample(r), a.translation_m, a.rotation_rad};
-      break;
     }
+    if (const fs::path map_file = dir / "map.bt"; fs::exists(map_file)) {
+      map::GridSpec grid;
+      grid.origin_m = scene.setup.workspace.origin_m;
+      grid.voxel_m = scene.setup.workspace.voxel_m;
+      grid.dims = scene.setup.workspace.dims();
+      if (auto map = map::read_octomap(map_file, grid)) {
+        const auto unknown = unknown_near_object(*map, scene.setup.roi);
+        view.unknown_voxels = coordinator::decimate_points(unknown, grid.voxel_m * 0.99, kMaxUnknownVoxels);
+        // Decimation coarsens the cells: each drawn voxel as big as the space it stands for.
+        view.unknown_voxel_m =
+            view.unknown_voxels.empty()
+                ? grid.voxel_m
+                : grid.voxel_m * std::max(1.0, std::cbrt(static_cast<double>(unknown.size()) /
+                                                         static_cast<double>(view.unknown_voxels.size())));
+      } else {
+        log->warn("{}: the 3D view has no unknown space: {}", map_file.string(), map.error().describe());
+      }
+    }
+    std::printf("3D view: %zu model points, %zu unknown voxels, %zu ground-truth points missed (decimated)\n",
+                view.model_points.size(), view.unknown_voxels.size(), view.missed_points.size());
+    input->view = std::move(view);
     // Scans from beneath the object, looking up: each iteration's scan is taken where the one
     // before moved the sensor.
     {
@@ -187,7 +306,7 @@ int main(int argc, char** argv) {
                                      std::pair{"logs", "logs/"}}) {
       if (fs::exists(dir / rel)) input->outputs.emplace_back(label, rel);
     }
-    if (auto ok = coordinator::write_report(*input, dir); !ok) {
+    if (auto ok = coordinator::write_report(*input, dir, {report::style_sheet(), report::view_script()}); !ok) {
       log->error("{}", ok.error().describe());
       return 1;
     }

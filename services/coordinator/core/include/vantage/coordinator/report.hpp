@@ -6,10 +6,12 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "vantage/coordinator/coordinator.hpp"
 #include "vantage/coordinator/render.hpp"
+#include "vantage/coordinator/report_view.hpp"
 
 namespace vantage::coordinator {
 
@@ -65,6 +67,15 @@ struct ReportInput {
   std::vector<ProcessExit> processes;
   std::vector<std::pair<std::string, std::string>> outputs;    ///< label, relative path
   std::optional<RecordingSummary> recording;                   ///< when the run was recorded
+  std::optional<View3D> view;                                  ///< what the 3D view draws (not in report.json)
+};
+
+/// The page's style sheet and the 3D view's script (three.js bundled with report.js), embedded
+/// by the report tool at build time. Without a script the page has no 3D view; without a style
+/// sheet it is unstyled.
+struct ReportAssets {
+  std::string_view css;
+  std::string_view script;
 };
 
 /// The paper's Table I, seconds per iteration (Pentium 4, 3 GHz).
@@ -78,7 +89,18 @@ const std::vector<PaperStage>& paper_table();
 std::vector<double> stage_means(const RunRecord& run);
 
 /// Writes report.json and report.html into `folder` (created if missing).
-Expected<void> write_report(const ReportInput& input, const std::filesystem::path& folder);
+Expected<void> write_report(const ReportInput& input, const std::filesystem::path& folder, const ReportAssets& assets = {});
+
+/// The HTML page alone (what report.html holds).
+std::string report_html(const ReportInput& input, const ReportAssets& assets = {});
+
+/// The views (1-based) an axis of `n` views labels: 1 and the multiples of a step of 1, 2, 5, 10,
+/// 20, 25, 50, ... chosen so that at most `max_labels` are drawn.
+std::vector<int> axis_ticks(int n, int max_labels = 16);
+
+/// The run's progress in one line for the coordinator's heartbeat (its status detail, which
+/// vantage_monitor shows): iteration, phase, coverage estimate, targets and the short reason.
+std::string progress_line(const IterationRecord& r, int max_views);
 
 /// The JSON text alone (also what report.json holds).
 std::string report_json(const ReportInput& input);
