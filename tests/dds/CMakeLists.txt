@@ -28,3 +28,12 @@ target_link_libraries(dds_two_process_test PRIVATE vantage_dds_testing vantage::
 target_compile_definitions(dds_two_process_test PRIVATE VANTAGE_DDS_PEER="$<TARGET_FILE:dds_peer>")
 add_dependencies(dds_two_process_test dds_peer)
 gtest_discover_tests(dds_two_process_test PROPERTIES LABELS dds TIMEOUT 90 ${VANTAGE_DDS_TEST_ENV})
+
+# vantage_monitor, the process, reading a coordinator's heartbeat (the run's progress).
+if(TARGET vantage_monitor)
+  add_executable(dds_monitor_test monitor_test.cpp)
+  target_link_libraries(dds_monitor_test PRIVATE vantage::dds coordinator_core GTest::gtest_main fmt::fmt vantage::warnings)
+  target_compile_definitions(dds_monitor_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  add_dependencies(dds_monitor_test vantage_monitor)
+  gtest_discover_tests(dds_monitor_test PROPERTIES LABELS dds TIMEOUT 60 ${VANTAGE_DDS_TEST_ENV})
+endif()
