@@ -150,6 +150,12 @@ try {
     const drawn = await page.waitForFunction(() => document.getElementById('view3d')?.dataset.drawn === 'true', null,
       { timeout: 60000 }).then(() => true, () => false);
     result.first_frame_ms = Math.round(performance.now() - start);
+    Object.assign(result, await page.evaluate(() => {
+      const nav = performance.getEntriesByType('navigation')[0];
+      return { page_dom_content_loaded_ms: Math.round(nav.domContentLoadedEventStart),
+        page_load_event_ms: Math.round(nav.loadEventStart),
+        view_build_ms: Math.round(window.vantageView?.build_ms ?? -1) };
+    }));
     if (!drawn) problems.push('the 3D view did not draw (no data-drawn on #view3d within 60 s)');
     const canvas = page.locator('#view3d canvas');
     if (drawn && (await canvas.count()) === 1) {

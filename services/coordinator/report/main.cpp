@@ -56,7 +56,7 @@ coordinator::View3D scene_view(const scene::Scene& scene, const kinematics::ArmM
   }
   for (int f = 0; f < kinematics::ArmModel::kNumFrames; ++f) {
     view.links.push_back({arm.frame_names().at(static_cast<std::size_t>(f)), "link",
-                          coordinator::decimate_mesh(arm.shape(f).mesh, 0.004, 8000)});
+                          coordinator::decimate_mesh(arm.shape(f).mesh, 0.004, 3000)});
   }
   // Each scan is taken where the motion of the iteration before left the arm (the first at the start).
   kinematics::Joints q = robot::initial_joints(scene.setup.robot);
@@ -70,7 +70,7 @@ coordinator::View3D scene_view(const scene::Scene& scene, const kinematics::ArmM
     if (it.moved && !it.trajectory.points.empty()) {
       // The trajectory's waypoints, each segment cut in joint space so the path follows the arm.
       kinematics::Joints from = q;
-      const std::size_t steps = std::max<std::size_t>(1, 240 / it.trajectory.points.size());
+      const std::size_t steps = std::max<std::size_t>(1, 60 / it.trajectory.points.size());
       path.push_back(arm.forward(from).translation().cast<float>());
       for (const auto& point : it.trajectory.points) {
         const kinematics::Joints to = joints_of(point);

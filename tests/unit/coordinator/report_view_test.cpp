@@ -101,7 +101,9 @@ TEST(ReportView, ShortReasonKeepsTheClausesAndDropsTheirDetails) {
       "in the known free space (best of 100 candidates; goals 0.02 s, queries 0.01 s); goal 0: 10 goals touch unknown)";
   const auto r = short_reason(false, true, true, note);
   EXPECT_EQ(r.status, "not fused, explored");
-  EXPECT_EQ(r.line, "registration refused: discarded; no budget left for views within 0.25 m; no modelling view reachable");
+  EXPECT_EQ(r.line,
+            "registration refused: discarded (too_few_points); no budget left for views within 0.25 m; no modelling view "
+            "reachable");
   EXPECT_EQ(short_reason(true, false, true, "").status, "fused, moved");
   EXPECT_EQ(short_reason(true, false, false, "x; motion rejected: joint 3 beyond its limit").status,
             "fused, motion rejected");
@@ -175,8 +177,9 @@ TEST(ReportView, PageCarriesTheViewDataAndASafeScript) {
   ASSERT_NE(begin, std::string::npos);
   const auto start = html.find('>', begin) + 1;
   const auto j = nlohmann::json::parse(html.substr(start, html.find("</script>", start) - start));
-  const auto firsts = typed<std::uint16_t>(j.at("first_view").get<std::string>());
-  EXPECT_EQ(firsts, (std::vector<std::uint16_t>{2, 7, 0}));  // sorted by first view, never-seen last
+  // Sorted by first view (2, then 7), the never-seen point last: one point each for views 2 and 7.
+  const auto per_view = typed<std::uint32_t>(j.at("first_view_counts").get<std::string>());
+  EXPECT_EQ(per_view, (std::vector<std::uint32_t>{0, 1, 0, 0, 0, 0, 1}));
   const auto q = typed<std::int16_t>(j.at("points").get<std::string>());
   ASSERT_EQ(q.size(), 9u);
   const double quantum = j.at("quantum_m").get<double>();

@@ -54,7 +54,7 @@ constexpr int kPlotW = 940, kLeft = 62, kRight = 62, kTop = 40, kBottom = 46;
 double nice_ceiling(double v) {
   if (!(v > 0.0) || !std::isfinite(v)) return 1.0;
   const double e = std::pow(10.0, std::floor(std::log10(v)));
-  for (const double m : {1.0, 2.0, 2.5, 5.0, 10.0}) {
+  for (const double m : {1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0}) {
     if (m * e >= v * (1.0 - 1e-9)) return m * e;
   }
   return 10.0 * e;

@@ -174,9 +174,19 @@ ShortReason short_reason(bool registered, bool exploration, bool moved, const st
   const auto flush = [&] {
     std::string c = current;
     current.clear();
-    if (const auto p = c.find(" ("); p != std::string::npos) c.resize(p);
-    if (c.size() > 48) {
-      if (const auto p = c.find(": "); p != std::string::npos) c.resize(p);
+    // A one-word parenthesis is a code worth keeping ("discarded (too_few_points)"); others are details.
+    std::size_t kept = 0;  // past the last code kept
+    for (auto p = c.find(" ("); p != std::string::npos; p = c.find(" (", p + 2)) {
+      const auto close = c.find(')', p);
+      const bool code = close != std::string::npos && close - p <= 26 && c.substr(p + 2, close - p - 2).find(' ') == std::string::npos;
+      if (!code) {
+        c.resize(p);
+        break;
+      }
+      kept = close + 1;
+    }
+    if (c.size() > 56) {
+      if (const auto p = c.find(": ", kept); p != std::string::npos) c.resize(p);
     }
     while (!c.empty() && (c.back() == ' ' || c.back() == ',')) c.pop_back();
     if (!c.empty() && std::find(clauses.begin(), clauses.end(), c) == clauses.end()) clauses.push_back(c);
@@ -239,13 +249,16 @@ std::string view3d_json(const View3D& view) {
   };
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return first(a) < first(b); });
   std::vector<Eigen::Vector3f> points;
-  std::vector<std::uint16_t> firsts;
+  std::vector<std::uint32_t> per_view;  // [v - 1]: the points view v held first; the never-held ones come last
   for (const std::size_t i : order) {
     points.push_back(view.model_points[i]);
-    firsts.push_back(i < view.first_view.size() ? view.first_view[i] : 0);
+    const std::uint16_t v = i < view.first_view.size() ? view.first_view[i] : 0;
+    if (v == 0) continue;
+    if (per_view.size() < v) per_view.resize(v, 0);
+    ++per_view[v - 1];
   }
   j["points"] = quantised(points, view.center_m);
-  j["first_view"] = typed_base64(firsts);
+  j["first_view_counts"] = typed_base64(per_view);
   j["unknown"] = quantised(view.unknown_voxels, view.center_m);
   j["unknown_voxel_m"] = view.unknown_voxel_m;
   j["missed"] = quantised(view.missed_points, view.center_m);

@@ -32,6 +32,7 @@ function element(tag, attrs = {}, text = '') {
 }
 
 function main() {
+  const started = performance.now();
   const host = document.getElementById('view3d');
   const viewData = document.getElementById('vantage-view');
   if (!host || !viewData) return;
@@ -157,27 +158,22 @@ function main() {
   // The model, sorted by first view: the model after scan k is a prefix.
   const model = layer('model');
   const modelPoints = points(data.points);
-  const firstView = new Uint16Array(bytes(data.first_view));
+  const perView = new Uint32Array(bytes(data.first_view_counts));  // [v - 1]: the points view v held first
+  const modelTotal = modelPoints.length / 3;
+  const heldBy = [0];  // heldBy[k]: the points views 1..k held first
+  for (let v = 1; v <= Math.max(n, perView.length); ++v) heldBy.push(heldBy[v - 1] + (v <= perView.length ? perView[v - 1] : 0));
   const modelColours = new Float32Array(modelPoints.length);
-  for (let i = 0; i < firstView.length; ++i) {
-    const v = firstView[i] === 0 ? n : firstView[i];
-    modelColours.set(viridis(n > 1 ? (v - 1) / (n - 1) : 0), 3 * i);
+  for (let v = 1, i = 0; i < modelTotal; ++i) {
+    while (v < heldBy.length - 1 && i >= heldBy[v]) ++v;
+    const seen = i < heldBy[heldBy.length - 1] ? v : n;  // never held by a scan's model: as of the last
+    modelColours.set(viridis(n > 1 ? (seen - 1) / (n - 1) : 0), 3 * i);
   }
   const modelGeometry = new THREE.BufferGeometry();
   modelGeometry.setAttribute('position', new THREE.BufferAttribute(modelPoints, 3));
   modelGeometry.setAttribute('color', new THREE.BufferAttribute(modelColours, 3));
   model.add(new THREE.Points(modelGeometry, new THREE.PointsMaterial({ size: 0.0045, vertexColors: true })));
-  const modelCount = (k) => {  // points first held by scans 1..k (those no scan held come with the last)
-    if (k >= n) return firstView.length;
-    let lo = 0;
-    let hi = firstView.length;
-    while (lo < hi) {
-      const mid = (lo + hi) >> 1;
-      if (firstView[mid] !== 0 && firstView[mid] <= k) lo = mid + 1;
-      else hi = mid;
-    }
-    return lo;
-  };
+  // The points first held by scans 1..k (those no scan's model held come with the last).
+  const modelCount = (k) => (k >= n ? modelTotal : heldBy[Math.min(Math.max(k, 0), heldBy.length - 1)]);
 
   // The map's unknown space near the object (as the run ended).
   const unknown = layer('unknown');
@@ -290,10 +286,17 @@ function main() {
   window.vantageView = {
     views: n,
     choose,
-    show: (name, on) => { layers[name].visible = on; render(); },
+    show: (name, on) => {
+      layers[name].visible = on;
+      const box = panel.querySelector(`input[data-layer="${name}"]`);
+      if (box) box.checked = on;
+      render();
+    },
     frames: () => renderer.info.render.frame,
+    build_ms: performance.now() - started,  // parse the data, build the scene, draw the first frame
   };
   host.dataset.drawn = 'true';
 }
 
-main();
+// After the page's first paint: its text and plots show while the 3D view is built.
+requestAnimationFrame(() => setTimeout(main, 0));

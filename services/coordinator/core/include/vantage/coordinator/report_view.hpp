@@ -63,16 +63,16 @@ class FirstSeen {
 
 /// An iteration's note in short: a status (the scan "fused" or "not fused"; the motion after it
 /// "moved", "explored", "motion rejected" or "stayed") and the note's clauses cut before their
-/// details (at " (", or at ": " when still long), at most `max_chars` long.
+/// details (at " (" unless it holds one word, a code; at ": " when still long), at most `max_chars` long.
 struct ShortReason {
   std::string status;
   std::string line;
 };
 ShortReason short_reason(bool registered, bool exploration, bool moved, const std::string& note,
-                         std::size_t max_chars = 110);
+                         std::size_t max_chars = 140);
 
-/// The 3D view's data as JSON (positions quantised to 0.1 mm about center_m, base64 typed arrays):
-/// what report.js reads from the page.
+/// The 3D view's data as JSON (positions quantised to 0.1 mm about center_m, base64 typed arrays;
+/// model points sorted by first view, with the count of each view's): what report.js reads.
 std::string view3d_json(const View3D& view);
 
 }  // namespace vantage::coordinator
