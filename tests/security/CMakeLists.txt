@@ -15,7 +15,8 @@ gtest_discover_tests(security_test PROPERTIES LABELS dds TIMEOUT 120)
 
 if(TARGET vantage_launch AND TARGET vantage_coordinator)
   add_executable(secure_run_test secure_run_test.cpp)
-  target_link_libraries(secure_run_test PRIVATE vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main vantage::warnings)
+  target_link_libraries(secure_run_test PRIVATE vantage::dds vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main
+                        vantage::warnings)
   target_compile_definitions(secure_run_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                      VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(secure_run_test vantage_launch vantage_coordinator vantage_report vantage_record vantage_security_policy)

@@ -1,6 +1,8 @@
 // The whole pipeline secured (docs/security.md): vantage_launch --secure makes a CA and one
 // identity per process in the run folder, gives each service its own, and the short bunny run
-// completes as a plain one does, every process authenticated and allowed only its own topics.
+// completes as a plain one does, every process authenticated and allowed only its own topics; a
+// participant without a certificate on the run's domain all along receives nothing of any topic,
+// and the trajectories it sends move nothing.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -9,15 +11,22 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fcntl.h>
 #include <filesystem>
+#include <functional>
+#include <memory>
+#include <regex>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
+#include "vantage/dds/participant.hpp"
+#include "vantage/dds/topics.hpp"
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
@@ -26,27 +35,42 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-// Runs vantage_launch with `args`; its exit code, or nothing after `limit` (it is then killed).
-std::optional<int> launch(const std::vector<std::string>& extra, std::chrono::seconds limit) {
+// Starts vantage_launch with `args`, its stdout into `stdout_file` when given.
+pid_t start(const std::vector<std::string>& extra, const fs::path& stdout_file = {}) {
   std::vector<std::string> args = {std::string(VANTAGE_BIN_DIR) + "/vantage_launch", "--scene", "bunny"};
   args.insert(args.end(), extra.begin(), extra.end());
+  const std::string out = stdout_file.string();
   const pid_t pid = fork();
   if (pid == 0) {
+    if (!out.empty()) {
+      const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd >= 0) dup2(fd, STDOUT_FILENO);
+    }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     execv(argv[0], argv.data());
     _exit(127);
   }
+  return pid;
+}
+
+// Waits for `pid`, calling `tick` every 50 ms; its exit code, or nothing after `limit` (it is then killed).
+std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit, const std::function<void()>& tick = [] {}) {
   const auto deadline = Clock::now() + limit;
   while (Clock::now() < deadline) {
     int status = 0;
     if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    tick();
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   kill(pid, SIGKILL);
   waitpid(pid, nullptr, 0);
   return std::nullopt;
+}
+
+std::optional<int> launch(const std::vector<std::string>& extra, std::chrono::seconds limit) {
+  return wait_exit(start(extra), limit);
 }
 
 json read_json(const fs::path& file) {
@@ -65,10 +89,95 @@ std::string read_text(const fs::path& file) {
 
 TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
   const fs::path out = fs::path(VANTAGE_TEST_TMP) / "secure_run";
-  fs::remove_all(out);
-  const auto code = launch({"--secure", "--max-views", "3", "--no-foxglove", "--out", out.string()}, std::chrono::seconds(540));
+  const fs::path printed = fs::path(VANTAGE_TEST_TMP) / "secure_run.stdout";
+  namespace dds = vantage::dds;
+  constexpr std::uint64_t kFirstFake = 900000;
+  std::map<std::string, std::size_t> received, most_matched;
+  std::uint64_t next_fake = kFirstFake;
+  std::size_t fake_matched = 0;
+  std::optional<int> code;
+  // Fast DDS 2.9.1 sometimes leaves a pair of secure participants unauthenticated at start-up (in
+  // about a quarter of short runs here; docs/security.md, "Known issue"): the coordinator then
+  // reports the services it cannot see after 30 s and the run ends with code 1. Such a run is
+  // started again, at most twice; any other failure is not.
+  int attempts = 0;
+  for (; attempts < 3; ++attempts) {
+    fs::remove_all(out);
+    const pid_t pid = start({"--secure", "--max-views", "3", "--no-foxglove", "--out", out.string()}, printed);
+
+    // A stranger (no certificate) joins the run's domain as soon as the launcher names it, before
+    // the services start: a reader of every topic, and a writer of trajectories that sends one
+    // every 100 ms (request ids from 900000, each a large move of joint 1).
+    std::optional<int> domain;
+    for (const auto deadline = Clock::now() + std::chrono::seconds(60); !domain && Clock::now() < deadline;) {
+      std::smatch m;
+      const std::string text = read_text(printed);
+      if (std::regex_search(text, m, std::regex(R"(DDS domain (\d+))"))) domain = std::stoi(m[1]);
+      else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_TRUE(domain.has_value()) << read_text(printed);
+    dds::Participant stranger(dds::ParticipantOptions().with_name("stranger").with_domain(*domain).without_security());
+    struct Listener {
+      std::string topic;
+      std::function<std::size_t()> take_all;
+      std::function<std::size_t()> matched;
+    };
+    std::vector<Listener> listeners;
+    // Its own trajectory writer matches its own reader (one participant): those samples (ids from
+    // 900000) and that one match are its own, not the run's.
+    dds::topics::for_each([&](const auto& topic) {
+      auto reader = std::make_shared<decltype(stranger.reader(topic))>(stranger.reader(topic));
+      const bool trajectories = topic.name == dds::topics::kTrajectory.name;
+      listeners.push_back({std::string(topic.name),
+                           [reader] {
+                             std::size_t n = 0;
+                             while (auto m = reader->take()) {
+                               if constexpr (std::is_same_v<std::decay_t<decltype(*m)>, vantage::msg::JointTrajectory>) {
+                                 if (m->request_id() >= kFirstFake) continue;
+                               }
+                               ++n;
+                             }
+                             return n;
+                           },
+                           [reader, trajectories] { return reader->matched() - (trajectories && reader->matched() > 0 ? 1 : 0); }});
+    });
+    EXPECT_EQ(listeners.size(), static_cast<std::size_t>(dds::topics::kCount));
+    auto fake = stranger.writer(dds::topics::kTrajectory);
+    auto last_fake = Clock::now();
+    code = wait_exit(pid, std::chrono::seconds(540), [&] {
+      for (const auto& l : listeners) {
+        received[l.topic] += l.take_all();
+        most_matched[l.topic] = std::max(most_matched[l.topic], l.matched());
+      }
+      if (Clock::now() - last_fake > std::chrono::milliseconds(100)) {
+        vantage::msg::JointTrajectory t;
+        t.request_id(next_fake++);
+        vantage::msg::TrajectoryPoint a, b;
+        b.positions_rad({1.0, 0.0, 0.0, 0.0, 0.0, 0.0});
+        b.time_from_start_s(1.0);
+        t.points().push_back(a);
+        t.points().push_back(b);
+        fake.write(t);
+        last_fake = Clock::now();
+      }
+    });
+    fake_matched = std::max(fake_matched, fake.matched());
+    const bool unmatched_start = code == 1 && read_text(out / "logs" / "coordinator.log").find("services not found on the domain") != std::string::npos;
+    if (!unmatched_start) break;
+    std::printf("attempt %d: secure participants did not all match at start-up; starting the run again\n", attempts + 1);
+  }
+  RecordProperty("attempts", attempts + 1);
   ASSERT_TRUE(code.has_value()) << "the run did not end";
   EXPECT_EQ(*code, 0) << "see " << out / "logs";
+  EXPECT_EQ(received.size(), static_cast<std::size_t>(dds::topics::kCount));
+  for (const auto& [topic, n] : received) {
+    EXPECT_EQ(n, 0u) << "the stranger received samples of " << topic;
+    EXPECT_EQ(most_matched[topic], 0u) << "the stranger's reader of " << topic << " was matched";
+  }
+  EXPECT_EQ(fake_matched, 1u);             // its own reader only
+  EXPECT_GT(next_fake, kFirstFake + 50u);  // it kept trying through the run
+  const std::string arm_log = read_text(out / "logs" / "arm_sim.log");
+  EXPECT_EQ(arm_log.find("trajectory 9000"), std::string::npos) << arm_log;
 
   // The identities: one per process the launcher started, each given only its own.
   for (const char* id : {"launcher", "arm_sim", "sensor_sim", "mapping", "registration", "nbv", "motion", "coordinator",

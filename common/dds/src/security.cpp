@@ -96,6 +96,10 @@ const Grant* find_grant(std::string_view identity, bool with_test) {
 // distinguished names, and a single CN leaves no attribute order to get wrong.
 std::string subject_name(std::string_view identity) { return fmt::format("CN=vantage.{}", identity); }
 
+// Topic discovery goes over the plain builtin endpoints (enable_discovery_protection false): with
+// it on, Fast DDS 2.9.1 left secure pairs unmatched more often (5 of 12 short runs, against 7 of 29
+// with it off; docs/security.md, "Known issue"). Those messages go only to authenticated
+// participants, and RTPS-message protection encrypts them on the wire anyway.
 std::string governance_xml(bool with_test) {
   std::vector<std::string_view> names = every_topic();
   if (with_test) names.insert(names.end(), {kTestPing, kTestPong});
@@ -104,7 +108,7 @@ std::string governance_xml(bool with_test) {
     rules += fmt::format(
         "        <topic_rule>\n"
         "          <topic_expression>{}</topic_expression>\n"
-        "          <enable_discovery_protection>true</enable_discovery_protection>\n"
+        "          <enable_discovery_protection>false</enable_discovery_protection>\n"
         "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
         "          <enable_read_access_control>true</enable_read_access_control>\n"
         "          <enable_write_access_control>true</enable_write_access_control>\n"

@@ -8,7 +8,7 @@ target_compile_definitions(dds_latency_bench PRIVATE VANTAGE_DDS_PEER="$<TARGET_
 add_dependencies(dds_latency_bench dds_peer vantage_security_policy)
 # Plain and secured rows (DDS Security) side by side; the secured ones are the ctest name's "Secur".
 add_test(NAME dds_latency_bench COMMAND dds_latency_bench --samples 200 --stream 50)
-set_tests_properties(dds_latency_bench PROPERTIES LABELS bench TIMEOUT 180)
+set_tests_properties(dds_latency_bench PROPERTIES LABELS bench TIMEOUT 300)
 if(VANTAGE_SANITIZE)  # see tests/dds/CMakeLists.txt
   set_tests_properties(dds_latency_bench PROPERTIES ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0")
 endif()

@@ -149,6 +149,9 @@ TEST(SecurityPolicy, TheGovernanceRejectsStrangersAndEncryptsEveryTopic) {
   EXPECT_EQ(count("<metadata_protection_kind>ENCRYPT</metadata_protection_kind>"), n);
   EXPECT_EQ(count("<enable_read_access_control>true</enable_read_access_control>"), n);
   EXPECT_EQ(count("<enable_write_access_control>true</enable_write_access_control>"), n);
+  EXPECT_EQ(count("<enable_liveliness_protection>true</enable_liveliness_protection>"), n);
+  // Fast DDS 2.9.1 left secure endpoints unmatched with topic discovery protection (security.cpp).
+  EXPECT_EQ(count("<enable_discovery_protection>false</enable_discovery_protection>"), n);
   for (const auto& t : every_topic()) EXPECT_NE(xml.find("<topic_expression>" + t + "</topic_expression>"), std::string::npos) << t;
   EXPECT_EQ(xml.find("vantage/test/"), std::string::npos);
   EXPECT_NE(sec::governance_xml(true).find("<topic_expression>vantage/test/ping</topic_expression>"), std::string::npos);

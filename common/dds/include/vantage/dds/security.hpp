@@ -38,9 +38,9 @@ std::string subject_name(std::string_view identity);
 inline constexpr int kMinDomain = 0;
 inline constexpr int kMaxDomain = 232;
 
-/// The domain governance: unauthenticated participants rejected, join access control, discovery,
-/// liveliness and every topic's data and metadata encrypted (AES-GCM), read and write access
-/// control on every topic; `with_test`: also the test topics of test_grants().
+/// The domain governance: unauthenticated participants rejected, join access control, every RTPS
+/// message and every topic's data and metadata encrypted (AES-GCM), liveliness protected, read and
+/// write access control on every topic; `with_test`: also the test topics of test_grants().
 std::string governance_xml(bool with_test = false);
 
 /// The permissions document of one grant, valid from `not_before` to `not_after`
