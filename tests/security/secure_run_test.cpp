@@ -73,6 +73,23 @@ std::optional<int> launch(const std::vector<std::string>& extra, std::chrono::se
   return wait_exit(start(extra), limit);
 }
 
+// Messages per topic in a recording (empty when it cannot be read).
+std::map<std::string, std::uint64_t> recorded(const fs::path& file) {
+  std::map<std::string, std::uint64_t> count;
+  auto reader = vantage::mcap::Reader::open(file);
+  if (!reader) return count;
+  for (const auto& [id, channel] : reader->channels()) {
+    const auto it = reader->statistics().channel_message_counts.find(id);
+    count[channel.topic] = it == reader->statistics().channel_message_counts.end() ? 0 : it->second;
+  }
+  return count;
+}
+
+// Topics a 3-view run always uses, one service's each.
+constexpr const char* kUsedTopics[] = {"vantage/arm/trajectory", "vantage/sensor/range_image", "vantage/map/delta",
+                                       "vantage/model/registered_scan", "vantage/nbv/candidates",
+                                       "vantage/motion/result"};
+
 json read_json(const fs::path& file) {
   std::ifstream in(file);
   std::stringstream text;
@@ -98,10 +115,11 @@ TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
   std::optional<int> code;
   // Fast DDS 2.9.1 sometimes leaves a pair of secure participants unauthenticated at start-up (in
   // about a quarter of short runs here; docs/security.md, "Known issue"): the coordinator then
-  // reports the services it cannot see after 30 s and the run ends with code 1. Such a run is
-  // started again, at most twice; any other failure is not.
+  // reports the services it cannot see after 30 s and the run ends with code 1, or, when the pair
+  // is the recorder and a service, the run completes without that service's topic in run.mcap.
+  // Such a run is started again, at most three times; any other failure is not.
   int attempts = 0;
-  for (; attempts < 3; ++attempts) {
+  for (; attempts < 4; ++attempts) {
     fs::remove_all(out);
     const pid_t pid = start({"--secure", "--max-views", "3", "--no-foxglove", "--out", out.string()}, printed);
 
@@ -162,9 +180,15 @@ TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
       }
     });
     fake_matched = std::max(fake_matched, fake.matched());
-    const bool unmatched_start = code == 1 && read_text(out / "logs" / "coordinator.log").find("services not found on the domain") != std::string::npos;
+    bool unmatched_start =
+        code == 1 && read_text(out / "logs" / "coordinator.log").find("services not found on the domain") != std::string::npos;
+    if (code == 0) {
+      const auto count = recorded(out / "run.mcap");
+      for (const char* topic : kUsedTopics) unmatched_start = unmatched_start || !count.contains(topic) || count.at(topic) == 0;
+    }
     if (!unmatched_start) break;
-    std::printf("attempt %d: secure participants did not all match at start-up; starting the run again\n", attempts + 1);
+    std::printf("attempt %d: secure participants did not all match at start-up (the known issue); starting the run "
+                "again\n", attempts + 1);
   }
   RecordProperty("attempts", attempts + 1);
   ASSERT_TRUE(code.has_value()) << "the run did not end";
@@ -206,17 +230,9 @@ TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
   EXPECT_GT(report.at("iterations").back().at("ground_truth").at("coverage").get<double>(), 0.2);
 
   // The recorder (its identity reads every topic) recorded the run in clear, as in a plain run.
-  auto reader = vantage::mcap::Reader::open(out / "run.mcap");
-  ASSERT_TRUE(reader) << reader.error().describe();
-  std::map<std::string, std::uint64_t> count;
-  for (const auto& [id, channel] : reader->channels()) {
-    const auto it = reader->statistics().channel_message_counts.find(id);
-    count[channel.topic] = it == reader->statistics().channel_message_counts.end() ? 0 : it->second;
-  }
+  auto count = recorded(out / "run.mcap");
   EXPECT_EQ(count.size(), 15u);
-  for (const char* topic : {"vantage/arm/trajectory", "vantage/sensor/range_image", "vantage/map/delta",
-                            "vantage/model/registered_scan", "vantage/nbv/candidates", "vantage/motion/result"})
-    EXPECT_GT(count[topic], 0u) << topic;
+  for (const char* topic : kUsedTopics) EXPECT_GT(count[topic], 0u) << topic;
   EXPECT_EQ(count["vantage/sensor/range_image"], count["vantage/sensor/scan_request"]);
 }
 
