@@ -9,6 +9,4 @@ target_link_libraries(arm_sim_core
   PRIVATE fmt::fmt vantage::warnings)
 set_target_properties(arm_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
-  add_subdirectory(node)
-endif()
+add_subdirectory(node)

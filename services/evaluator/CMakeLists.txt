@@ -11,6 +11,4 @@ target_link_libraries(evaluator_core
   PRIVATE vantage::sensor_sim_core embree vantage::warnings)
 set_target_properties(evaluator_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
-  add_subdirectory(cli)
-endif()
+add_subdirectory(cli)

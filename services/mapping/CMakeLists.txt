@@ -5,15 +5,11 @@ add_library(vantage::mapping_core ALIAS mapping_core)
 target_include_directories(mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_link_libraries(mapping_core PUBLIC vantage::map vantage::core vantage::kinematics PRIVATE vantage::config fmt::fmt vantage::warnings)
 
-# The node needs the DDS runtime and the messages; built when those exist in the tree. The node's
-# code is a library so that the DDS test runs it in-process.
-if(TARGET vantage::dds AND TARGET vantage::idl AND TARGET vantage::robot
-   AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/main.cpp)
-  add_library(mapping_node_lib STATIC node/mapping_node.cpp node/convert.cpp)
-  target_include_directories(mapping_node_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/node)
-  target_link_libraries(mapping_node_lib PUBLIC mapping_core vantage::dds vantage::idl
-                        PRIVATE vantage::logging fmt::fmt vantage::warnings)
-  add_executable(vantage_mapping node/main.cpp)
-  target_link_libraries(vantage_mapping PRIVATE mapping_node_lib vantage::robot vantage::kinematics vantage::scene
-                        vantage::config vantage::logging vantage::node fmt::fmt vantage::warnings)
-endif()
+# The node: its code is a library so that the DDS test runs it in-process.
+add_library(mapping_node_lib STATIC node/mapping_node.cpp node/convert.cpp)
+target_include_directories(mapping_node_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/node)
+target_link_libraries(mapping_node_lib PUBLIC mapping_core vantage::dds vantage::idl
+                      PRIVATE vantage::logging fmt::fmt vantage::warnings)
+add_executable(vantage_mapping node/main.cpp node/service.cpp)
+target_link_libraries(vantage_mapping PRIVATE mapping_node_lib vantage::robot vantage::kinematics vantage::scene
+                      vantage::config vantage::logging vantage::node fmt::fmt vantage::warnings)

@@ -1,9 +1,5 @@
 # motion: SBIC-PRM over the map replica, IK goal selection, C-space exploration (core), and the
 # vantage_motion process (node). OMPL stays private to the core.
-if(NOT TARGET vantage::kinematics OR NOT TARGET vantage::map)
-  message(STATUS "motion: waiting for vantage::kinematics and vantage::map")
-  return()
-endif()
 add_library(motion_core
   core/src/roadmap.cpp
   core/src/map_checker.cpp
@@ -15,6 +11,4 @@ target_link_libraries(motion_core
   PRIVATE vantage::ompl fmt::fmt Threads::Threads vantage::warnings)
 set_target_properties(motion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
-  add_subdirectory(node)
-endif()
+add_subdirectory(node)

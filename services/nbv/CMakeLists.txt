@@ -20,6 +20,4 @@ target_link_libraries(nbv_core
 target_compile_options(nbv_core PRIVATE $<$<CONFIG:Release>:-O3>)
 set_target_properties(nbv_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
-  add_subdirectory(node)
-endif()
+add_subdirectory(node)

@@ -20,19 +20,15 @@ target_link_libraries(scip_emulator_core PUBLIC scip_core PRIVATE vantage::warni
 
 # vantage_scip_emulator: the device over loopback TCP or a pty, its lines cast in the scene at the
 # arm's true joints (arm_sim's truth topic) or at fixed joints.
-if(TARGET vantage_dds AND TARGET vantage_robot AND TARGET sensor_sim_core)
-  add_executable(vantage_scip_emulator emulator/main.cpp emulator/scene_line_source.cpp)
-  target_include_directories(vantage_scip_emulator PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/emulator)
-  target_link_libraries(vantage_scip_emulator PRIVATE scip_emulator_core sensor_sim_core vantage::node vantage::robot vantage::scene vantage::dds
-                        vantage::idl vantage::logging CLI11::CLI11 fmt::fmt vantage::warnings)
-endif()
+add_executable(vantage_scip_emulator emulator/main.cpp emulator/service.cpp emulator/scene_line_source.cpp)
+target_include_directories(vantage_scip_emulator PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/emulator)
+target_link_libraries(vantage_scip_emulator PRIVATE scip_emulator_core sensor_sim_core vantage::node vantage::robot vantage::scene vantage::dds
+                      vantage::idl vantage::logging CLI11::CLI11 fmt::fmt vantage::warnings)
 
 # vantage_scip: the driver process behind the sensor topics.
-if(TARGET vantage_dds AND TARGET vantage_robot)
-  add_library(scip_node STATIC node/scip_node.cpp)
-  target_include_directories(scip_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/node)
-  target_link_libraries(scip_node PUBLIC scip_core vantage::dds vantage::idl PRIVATE vantage::logging fmt::fmt vantage::warnings)
-  add_executable(vantage_scip node/main.cpp)
-  target_link_libraries(vantage_scip PRIVATE scip_node vantage::node vantage::robot vantage::scene vantage::logging CLI11::CLI11 fmt::fmt
-                        vantage::warnings)
-endif()
+add_library(scip_node STATIC node/scip_node.cpp)
+target_include_directories(scip_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/node)
+target_link_libraries(scip_node PUBLIC scip_core vantage::dds vantage::idl PRIVATE vantage::logging fmt::fmt vantage::warnings)
+add_executable(vantage_scip node/main.cpp node/service.cpp)
+target_link_libraries(vantage_scip PRIVATE scip_node vantage::node vantage::robot vantage::scene vantage::logging CLI11::CLI11 fmt::fmt
+                      vantage::warnings)

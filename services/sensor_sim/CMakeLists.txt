@@ -13,6 +13,4 @@ target_link_libraries(sensor_sim_core
   PRIVATE embree nlohmann_json::nlohmann_json vantage::warnings)
 set_target_properties(sensor_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
-  add_subdirectory(node)
-endif()
+add_subdirectory(node)

@@ -2,9 +2,6 @@
 # bunny run (8 views, seed 1: its first iterations explore, then modelling and near views); the
 # tests run the pipeline again on that seed with every core busy (label system), on the recorded
 # sensor through vantage_replay --as sensor_sim (replay test 4) and with another seed (replay test 5).
-if(NOT TARGET vantage_launch OR NOT TARGET vantage_record OR NOT TARGET vantage_mcap_cli OR NOT TARGET vantage_dds_testing)
-  return()
-endif()
 set(det_views 8)
 set(det_run_dir ${CMAKE_CURRENT_BINARY_DIR}/recorded_run)
 add_test(NAME deterministic_record_run
@@ -21,10 +18,8 @@ target_compile_definitions(deterministic_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_R
 add_dependencies(deterministic_test vantage_launch vantage_record vantage_mcap_cli)
 
 set(det_replay_tests AnotherSeedIsReportedDivergingAtTheRightIteration AShorterRunIsReportedDivergingWhereItStopped)
-if(TARGET vantage_replay)
-  add_dependencies(deterministic_test vantage_replay)
-  list(APPEND det_replay_tests TheRecordedSensorReproducesTheRecordedViews)
-endif()
+add_dependencies(deterministic_test vantage_replay)
+list(APPEND det_replay_tests TheRecordedSensorReproducesTheRecordedViews)
 foreach(name TheSameSeedUnderLoadGivesTheSameRun ${det_replay_tests})
   set(label replay)
   if(name STREQUAL "TheSameSeedUnderLoadGivesTheSameRun")

@@ -2,9 +2,6 @@
 # launcher (12 views, seed 1, 17-48 s); each test then feeds one service, alone on its own domain, the
 # recording's inputs with vantage_replay and compares its output with the recorded one, or checks
 # the replayer (the sensor swapped for the recording, a replay recorded again, bad files).
-if(NOT TARGET vantage_replay OR NOT TARGET vantage_launch OR NOT TARGET vantage_record OR NOT TARGET vantage_dds_testing)
-  return()
-endif()
 set(replay_run_dir ${CMAKE_CURRENT_BINARY_DIR}/recorded_run)
 # --deterministic: fixed work instead of time budgets (docs/deterministic.md), so that the run
 # recorded is the same on any machine under any load. With --compute-budget 0 (no budget, the

@@ -1,7 +1,4 @@
 # System tests: the real executables, started by the real launcher, on a private DDS domain.
-if(NOT TARGET vantage_coordinator OR NOT TARGET vantage_report)
-  return()
-endif()
 add_executable(system_test system_test.cpp)
 target_link_libraries(system_test PRIVATE vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main vantage::warnings)
 # The run's recording is also read by the MCAP reference reader (node, tests/mcap_reference).

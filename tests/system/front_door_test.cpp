@@ -5,7 +5,9 @@
 // scene's ground truth. Every case runs the real executables on scenes written to a temp folder.
 
 #include <gtest/gtest.h>
+#include <linux/capability.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -66,7 +68,12 @@ struct Result {
   std::string out, err;
 };
 
-pid_t start(const std::vector<std::string>& args, const fs::path& out_file, const fs::path& err_file) {
+// Whom a permission case runs as. Root may write anywhere: as root the program runs without the
+// capabilities that override file modes (dropped from the bounding set, so execve does not give
+// them back), and a folder of mode 0500 refuses it as it refuses any user.
+enum class As { kSelf, kUnprivileged };
+
+pid_t start(const std::vector<std::string>& args, const fs::path& out_file, const fs::path& err_file, As as = As::kSelf) {
   std::vector<char*> argv;
   std::vector<std::string> copy = args;
   for (auto& a : copy) argv.push_back(a.data());
@@ -75,6 +82,11 @@ pid_t start(const std::vector<std::string>& args, const fs::path& out_file, cons
   if (pid == 0) {
     std::freopen(out_file.c_str(), "w", stdout);
     std::freopen(err_file.c_str(), "w", stderr);
+    if (as == As::kUnprivileged && ::geteuid() == 0 &&
+        (prctl(PR_CAPBSET_DROP, CAP_DAC_OVERRIDE, 0, 0, 0) != 0 || prctl(PR_CAPBSET_DROP, CAP_DAC_READ_SEARCH, 0, 0, 0) != 0)) {
+      std::perror("prctl(PR_CAPBSET_DROP)");
+      _exit(126);
+    }
     execv(argv[0], argv.data());
     _exit(127);
   }
@@ -94,8 +106,8 @@ std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
 }
 
 // Runs a program to its end (bounded), with its stdout and stderr.
-Result run(const std::vector<std::string>& args, const fs::path& dir) {
-  const pid_t pid = start(args, dir / "stdout.txt", dir / "stderr.txt");
+Result run(const std::vector<std::string>& args, const fs::path& dir, As as = As::kSelf) {
+  const pid_t pid = start(args, dir / "stdout.txt", dir / "stderr.txt", as);
   const auto code = wait_exit(pid, std::chrono::seconds(120));
   Result r;
   r.code = code.value_or(-1);
@@ -105,10 +117,10 @@ Result run(const std::vector<std::string>& args, const fs::path& dir) {
 }
 
 // vantage_launch with `args` and --out <dir>/run (unless args give --out).
-Result launch(const fs::path& dir, std::vector<std::string> args) {
+Result launch(const fs::path& dir, std::vector<std::string> args, As as = As::kSelf) {
   args.insert(args.begin(), (kBin / "vantage_launch").string());
   if (std::find(args.begin(), args.end(), "--out") == args.end()) args.insert(args.end(), {"--out", (dir / "run").string()});
-  return run(args, dir);
+  return run(args, dir, as);
 }
 
 bool alive(pid_t pid) { return kill(pid, 0) == 0; }
@@ -439,14 +451,13 @@ TEST(FrontDoor, OutIsAFileOrCannotBeCreated) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("cannot be created: " + (dir / "file").string() + " is a file, not a folder"), std::string::npos) << r.err;
   EXPECT_EQ(read_text(dir / "file"), "keep me\n");
-  if (::geteuid() != 0) {  // root may write anywhere
-    fs::create_directories(dir / "locked");
-    fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
-    r = launch(dir, {"--scene", "chair", "--out", (dir / "locked" / "run").string()});
-    EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_NE(r.err.find("Permission denied"), std::string::npos) << r.err;
-    fs::permissions(dir / "locked", fs::perms::owner_all);
-  }
+  fs::create_directories(dir / "locked");
+  fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
+  r = launch(dir, {"--scene", "chair", "--out", (dir / "locked" / "run").string()}, As::kUnprivileged);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("Permission denied"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "locked" / "run"));
+  fs::permissions(dir / "locked", fs::perms::owner_all);
 }
 
 // An earlier run's folder: its files, each with a known text.

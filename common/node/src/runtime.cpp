@@ -8,6 +8,7 @@
 
 #include "vantage/core/error.hpp"
 #include "vantage/dds/security.hpp"
+#include "vantage/dds/wait_loop.hpp"
 
 namespace vantage::node {
 
@@ -59,6 +60,19 @@ int run(std::string_view name, const std::function<int()>& body) {
     std::fprintf(stderr, "vantage_%.*s: unexpected: an unknown exception\n", static_cast<int>(name.size()), name.data());
     return kExitError;
   }
+}
+
+dds::ParticipantOptions participant_options(const CommonOptions& common, std::string_view name) {
+  return dds::ParticipantOptions().with_name(std::string(name)).with_domain(common.domain);
+}
+
+dds::Participant join_domain(const CommonOptions& common, std::string_view name) {
+  dds::install_signal_handlers();
+  return dds::Participant(participant_options(common, name));
+}
+
+scene::SceneSetup load_setup(const CommonOptions& common) {
+  return scene::load_scene_setup(scene::resolve_scene_path(common.scene));
 }
 
 }  // namespace vantage::node

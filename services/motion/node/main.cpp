@@ -1,44 +1,4 @@
-// vantage_motion: SBIC-PRM motion planning over DDS (see motion_node.hpp).
-#include "motion_node.hpp"
-#include "vantage/node/runtime.hpp"
+// vantage_motion: SBIC-PRM motion planning over DDS (services/motion/README.md).
+#include "service.hpp"
 
-using namespace vantage;
-
-int main(int argc, char** argv) {
-  CLI::App app{"Vantage motion planner: SBIC-PRM in the partly known workspace, IK goals, exploration"};
-  node::CommonOptions common;
-  node::add_common_options(
-      app, common,
-      {.scene = "scene file or name (only its SceneSetup is read)",
-       .out = "run output folder (unused: motion writes no files)",
-       .seed = "roadmap sampling seed",
-       .deterministic = "budgets buy a fixed amount of work instead of time: one seed, one run (docs/deterministic.md)"});
-  motion_node::NodeSettings settings;
-  app.add_option("--samples", settings.roadmap.sample_count, "roadmap samples")->capture_default_str();
-  app.add_flag("--swept-sensor", settings.planner.swept_sensor,
-               "the sensor is a swept line scanner (services/scip): views whose sweep is not known free are no goals");
-  // The coordinator's iteration budget is 1 s: a scan that opens much space (up to 4000 edge
-  // checks, 1.1 s on the chair) leaves the rest for while the arm moves.
-  settings.roadmap.update_budget_s = 0.2;
-  app.add_option("--roadmap-update-budget", settings.roadmap.update_budget_s,
-                 "time a roadmap update may spend on edges that are not free, s (0: no limit)")
-      ->check(CLI::Range(0.0, 60.0))
-      ->capture_default_str();
-  if (const auto code = node::parse(app, argc, argv)) return *code;
-  return node::run("motion", [&] {
-    const auto seed = static_cast<std::uint32_t>(common.seed.value_or(1));
-    settings.run_id = common.run_id.empty() ? "run" : common.run_id;  // the coordinator's default too
-    settings.deterministic = common.deterministic;
-    settings.roadmap.seed = seed;
-    settings.planner.seed = seed;
-    // Before any OMPL object exists: RRTConnect, shortcutting and the nearest-neighbour pivots then
-    // draw the same numbers in every run.
-    if (settings.deterministic) motion::seed_ompl(seed);
-    dds::install_signal_handlers();
-    const scene::SceneSetup setup = scene::load_scene_setup(scene::resolve_scene_path(common.scene));
-    dds::Participant participant(dds::ParticipantOptions().with_name("motion").with_domain(common.domain));
-    motion_node::MotionNode service(participant, setup, settings);
-    service.run();
-    return node::kExitOk;
-  });
-}
+int main(int argc, char** argv) { return vantage::node::serve<vantage::motion_node::Service>(argc, argv); }

@@ -1,7 +1,3 @@
-if(NOT TARGET vantage::motion_core OR NOT TARGET vantage::sensor_sim_core OR NOT TARGET vantage::robot
-   OR NOT TARGET vantage::arm_sim_core)
-  return()
-endif()
 add_executable(bench_motion bench_motion.cpp)
 target_link_libraries(bench_motion PRIVATE vantage::motion_core vantage::mapping_core vantage::sensor_sim_core vantage::arm_sim_core
                       vantage::robot vantage::scene vantage::map vantage::warnings)

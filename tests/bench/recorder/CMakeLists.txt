@@ -1,8 +1,5 @@
 # The recorder under a 100 Hz range-image stream plus map and model traffic (vantage_record as its
 # own process). Under ctest (label bench) the short form: 1 s.
-if(NOT TARGET vantage_record)
-  return()
-endif()
 add_executable(recorder_bench recorder_bench.cpp)
 target_link_libraries(recorder_bench PRIVATE vantage_dds_testing vantage::dds vantage::mcap CLI11::CLI11 vantage::warnings)
 target_compile_definitions(recorder_bench PRIVATE VANTAGE_RECORD="$<TARGET_FILE:vantage_record>")

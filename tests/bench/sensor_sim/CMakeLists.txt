@@ -1,6 +1,3 @@
-if(NOT TARGET vantage_robot)
-  return()
-endif()
 add_executable(sensor_sim_bench scan_bench.cpp)
 target_link_libraries(sensor_sim_bench PRIVATE vantage::sensor_sim_core vantage::scene vantage::robot vantage::warnings)
 target_compile_definitions(sensor_sim_bench PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")

@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <linux/capability.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -17,6 +19,21 @@ std::string error_of(auto&& f) {
     return e.what();
   }
   return "";
+}
+
+// f's error with the capabilities that override file modes out of this thread's effective set:
+// root is then refused a file of mode 000 as any user is. They are put back after.
+std::string error_as_unprivileged(auto&& f) {
+  __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
+  __user_cap_data_struct data[2]{};
+  if (syscall(SYS_capget, &header, data) != 0) return "capget failed";
+  const auto saved = data[0].effective;
+  data[0].effective &= ~((1u << CAP_DAC_OVERRIDE) | (1u << CAP_DAC_READ_SEARCH));
+  if (syscall(SYS_capset, &header, data) != 0) return "capset failed";
+  std::string error = error_of(f);
+  data[0].effective = saved;
+  syscall(SYS_capset, &header, data);
+  return error;
 }
 }  // namespace
 
@@ -61,9 +78,7 @@ TEST(Config, FoldersAndUnreadableFilesAreRefusedByName) {
   const auto file = dir / "locked.yaml";
   { std::ofstream(file) << "a: 1\n"; }
   std::filesystem::permissions(file, std::filesystem::perms::none);
-  if (::geteuid() != 0) {  // root reads it anyway
-    const std::string locked = error_of([&] { Node::load_file(file); });
-    EXPECT_NE(locked.find("locked.yaml: cannot be opened: Permission denied"), std::string::npos) << locked;
-  }
+  EXPECT_NE(error_as_unprivileged([&] { Node::load_file(file); }).find("locked.yaml: cannot be opened: Permission denied"),
+            std::string::npos);
   std::filesystem::remove_all(dir);
 }

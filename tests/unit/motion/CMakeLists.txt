@@ -1,26 +1,20 @@
-if(NOT TARGET vantage::motion_core)
-  return()
-endif()
-
 add_executable(test_motion_roadmap test_roadmap.cpp test_map_checker.cpp)
 target_link_libraries(test_motion_roadmap PRIVATE vantage::motion_core GTest::gtest_main vantage::warnings)
 gtest_discover_tests(test_motion_roadmap TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 60)
 
 # Planner tests in the default scenes: need the scanner and the simulated arm.
-if(TARGET vantage::sensor_sim_core AND TARGET vantage::arm_sim_core AND TARGET vantage::robot AND TARGET vantage::mapping_core)
-  add_executable(test_motion_planner test_planner.cpp)
-  target_link_libraries(test_motion_planner PRIVATE vantage::motion_core vantage::sensor_sim_core
-                        vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
-                        vantage::warnings)
-  gtest_discover_tests(test_motion_planner TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
-  add_executable(test_motion_exploration test_exploration.cpp)
-  target_link_libraries(test_motion_exploration PRIVATE vantage::motion_core vantage::sensor_sim_core
-                        vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
-                        vantage::warnings)
-  gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
-  add_executable(test_motion_determinism test_determinism.cpp)
-  target_link_libraries(test_motion_determinism PRIVATE vantage::motion_core vantage::sensor_sim_core
-                        vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
-                        vantage::warnings)
-  gtest_discover_tests(test_motion_determinism TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
-endif()
+add_executable(test_motion_planner test_planner.cpp)
+target_link_libraries(test_motion_planner PRIVATE vantage::motion_core vantage::sensor_sim_core
+                      vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
+                      vantage::warnings)
+gtest_discover_tests(test_motion_planner TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
+add_executable(test_motion_exploration test_exploration.cpp)
+target_link_libraries(test_motion_exploration PRIVATE vantage::motion_core vantage::sensor_sim_core
+                      vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
+                      vantage::warnings)
+gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)
+add_executable(test_motion_determinism test_determinism.cpp)
+target_link_libraries(test_motion_determinism PRIVATE vantage::motion_core vantage::sensor_sim_core
+                      vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
+                      vantage::warnings)
+gtest_discover_tests(test_motion_determinism TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 600)

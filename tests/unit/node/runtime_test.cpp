@@ -112,3 +112,44 @@ TEST(NodeRuntime, SecurityDirIsPutInTheEnvironmentAndMustExist) {
   EXPECT_EQ(parse(missing, {"--scene", "bunny", "--security-dir", "/nonexistent/identity"}), node::kExitConfig);
   EXPECT_EQ(std::getenv("VANTAGE_DDS_SECURITY_DIR"), nullptr);
 }
+
+namespace {
+
+// A service as serve() takes it: one flag of its own, a body that reports what it was given.
+struct EchoService {
+  static constexpr std::string_view kName = "echo";
+  static constexpr std::string_view kAbout = "a test service";
+  static node::CommonHelp help() { return {.scene_required = false}; }
+  void add_flags(CLI::App& app) { app.add_option("--times", times)->check(CLI::Range(1, 3)); }
+  int run(const node::CommonOptions& common) {
+    if (common.scene == "throw") throw ConfigError("scene 'throw': no such scene");
+    return times * 10 + static_cast<int>(common.seed.value_or(0));
+  }
+  int times = 1;
+};
+static_assert(node::Service<EchoService>);
+
+int serve_echo(std::vector<std::string> words) {
+  words.insert(words.begin(), "vantage_echo");
+  Argv a(std::move(words));
+  return node::serve<EchoService>(a.argc(), a.argv());
+}
+
+}  // namespace
+
+TEST(NodeRuntime, ServeParsesTheCommonAndTheServicesFlagsThenRunsItsBody) {
+  EXPECT_EQ(serve_echo({}), 10);
+  EXPECT_EQ(serve_echo({"--times", "2", "--seed", "3"}), 23);
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(serve_echo({"--help"}), node::kExitOk);
+  const std::string help = testing::internal::GetCapturedStdout();
+  EXPECT_NE(help.find("a test service"), std::string::npos) << help;
+  EXPECT_NE(help.find("--times"), std::string::npos) << help;
+  EXPECT_NE(help.find("--run-id"), std::string::npos) << help;
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(serve_echo({"--times", "9"}), node::kExitConfig);
+  EXPECT_EQ(serve_echo({"--scene", "throw"}), node::kExitConfig);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("--times"), std::string::npos) << err;
+  EXPECT_NE(err.find("vantage_echo: scene 'throw': no such scene\n"), std::string::npos) << err;
+}

@@ -17,9 +17,7 @@ target_link_libraries(registration_unit_tests PRIVATE registration_test_support 
 gtest_discover_tests(registration_unit_tests PROPERTIES LABELS unit TIMEOUT 180 ENVIRONMENT OMP_WAIT_POLICY=passive)
 
 # The node between real participants: label dds (needs the DDS runtime and the messages).
-if(TARGET registration_node_lib)
-  add_executable(registration_node_dds_tests node_dds_test.cpp)
-  target_link_libraries(registration_node_dds_tests PRIVATE registration_node_lib registration_test_support
-                        GTest::gtest_main vantage::warnings)
-  gtest_discover_tests(registration_node_dds_tests PROPERTIES LABELS dds TIMEOUT 120 ENVIRONMENT OMP_WAIT_POLICY=passive)
-endif()
+add_executable(registration_node_dds_tests node_dds_test.cpp)
+target_link_libraries(registration_node_dds_tests PRIVATE registration_node_lib registration_test_support
+                      GTest::gtest_main vantage::warnings)
+gtest_discover_tests(registration_node_dds_tests PROPERTIES LABELS dds TIMEOUT 120 ENVIRONMENT OMP_WAIT_POLICY=passive)

@@ -1,7 +1,4 @@
 # The replayer's core (recording checks, pacing, scan matching) without DDS.
-if(NOT TARGET replay_core)
-  return()
-endif()
 add_executable(replay_core_test replay_core_test.cpp)
 target_link_libraries(replay_core_test PRIVATE replay_core vantage::mcap vantage::idl_schemas fmt::fmt GTest::gtest_main
                       vantage::warnings)

@@ -8,10 +8,8 @@ target_link_libraries(scip_driver_test PRIVATE vantage::scip_core vantage::scip_
 gtest_discover_tests(scip_driver_test PROPERTIES LABELS unit TIMEOUT 120)
 
 # The driver node over real DDS, against the emulator over loopback TCP (label dds).
-if(TARGET scip_node)
-  add_executable(scip_node_test node_dds_test.cpp)
-  target_link_libraries(scip_node_test PRIVATE scip_node vantage::scip_emulator_core vantage::robot vantage::scene
-                        GTest::gtest_main vantage::warnings)
-  target_compile_definitions(scip_node_test PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
-  gtest_discover_tests(scip_node_test PROPERTIES LABELS dds TIMEOUT 90)
-endif()
+add_executable(scip_node_test node_dds_test.cpp)
+target_link_libraries(scip_node_test PRIVATE scip_node vantage::scip_emulator_core vantage::robot vantage::scene
+                      GTest::gtest_main vantage::warnings)
+target_compile_definitions(scip_node_test PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+gtest_discover_tests(scip_node_test PROPERTIES LABELS dds TIMEOUT 90)

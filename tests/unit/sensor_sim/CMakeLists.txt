@@ -3,10 +3,8 @@ target_link_libraries(sensor_sim_test PRIVATE vantage::sensor_sim_core vantage::
 gtest_discover_tests(sensor_sim_test PROPERTIES LABELS unit TIMEOUT 60)
 
 # The node over real DDS in one process (label dds; needs the DDS runtime and the robot library).
-if(TARGET sensor_sim_node)
-  add_executable(sensor_sim_node_test node_dds_test.cpp)
-  target_link_libraries(sensor_sim_node_test PRIVATE sensor_sim_node vantage::robot vantage::scene GTest::gtest_main
-                        vantage::warnings)
-  target_compile_definitions(sensor_sim_node_test PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
-  gtest_discover_tests(sensor_sim_node_test PROPERTIES LABELS dds TIMEOUT 90)
-endif()
+add_executable(sensor_sim_node_test node_dds_test.cpp)
+target_link_libraries(sensor_sim_node_test PRIVATE sensor_sim_node vantage::robot vantage::scene GTest::gtest_main
+                      vantage::warnings)
+target_compile_definitions(sensor_sim_node_test PRIVATE VANTAGE_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+gtest_discover_tests(sensor_sim_node_test PROPERTIES LABELS dds TIMEOUT 90)

@@ -1,6 +1,6 @@
 #pragma once
 // Error values for expected failures (returned, never thrown) and the one exception type for
-// misconfiguration at start-up. The IDL status enums mirror ErrorCode.
+// misconfiguration at start-up.
 
 #include <cstdint>
 #include <expected>

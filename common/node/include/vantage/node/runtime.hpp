@@ -1,16 +1,21 @@
 #pragma once
 // The runtime every service process shares (docs/contracts.md, "Service processes"): the flags
-// the launcher gives every service, the command-line parse, and one catch ladder with the
-// documented exit codes. A service's main() adds its own flags and runs its body through run().
+// the launcher gives every service, the command-line parse, one catch ladder with the documented
+// exit codes, the signal handlers, the participant and the scene's setup. A service is a type
+// with its name, its own flags and its body (see serve()); its main.cpp is one line over it.
 
 #include <CLI/CLI.hpp>
 
+#include <concepts>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
+
+#include "vantage/dds/participant.hpp"
+#include "vantage/scene/scene.hpp"
 
 namespace vantage::node {
 
@@ -56,5 +61,46 @@ std::optional<int> parse(CLI::App& app, int argc, char** argv);
 /// returns; kExitConfig for a ConfigError; kExitError for any other exception. Each failure is
 /// one line "vantage_<name>: <message>" on stderr (the launcher shows a failed service's log).
 int run(std::string_view name, const std::function<int()>& body);
+
+/// The participant options of a process named `name` on --domain: the one place where the common
+/// flags become DDS settings.
+dds::ParticipantOptions participant_options(const CommonOptions& common, std::string_view name);
+
+/// Installs the SIGINT/SIGTERM handlers that stop every wait loop cleanly, then joins --domain
+/// as participant `name` (QoS profiles as dds::ParticipantOptions resolves them).
+dds::Participant join_domain(const CommonOptions& common, std::string_view name);
+
+/// The setup of --scene (robot, sensor, workspace, ROI): all a planner may know of the scene,
+/// never its bodies. Throws ConfigError naming the file and the key.
+scene::SceneSetup load_setup(const CommonOptions& common);
+
+/// What serve() needs of a service type:
+///   static constexpr std::string_view kName;    // "motion": the process is vantage_motion
+///   static constexpr std::string_view kAbout;   // the first line of --help
+///   static CommonHelp help();                   // what the common flags mean to it
+///   void add_flags(CLI::App&);                  // its own flags, bound to its members
+///   int run(const CommonOptions&);              // its body: an exit code
+template <typename S>
+concept Service = requires(S service, CLI::App& app, const CommonOptions& common) {
+  { S::kName } -> std::convertible_to<std::string_view>;
+  { S::kAbout } -> std::convertible_to<std::string_view>;
+  { S::help() } -> std::convertible_to<CommonHelp>;
+  service.add_flags(app);
+  { service.run(common) } -> std::convertible_to<int>;
+};
+
+/// A service process from start to exit code: the common flags and the service's own, the parse,
+/// and its body inside the catch ladder. A service's main() is
+///   int main(int argc, char** argv) { return vantage::node::serve<vantage::motion_node::Service>(argc, argv); }
+template <Service S>
+int serve(int argc, char** argv) {
+  CLI::App app{std::string(S::kAbout)};
+  CommonOptions common;
+  S service;
+  add_common_options(app, common, S::help());
+  service.add_flags(app);
+  if (const auto code = parse(app, argc, argv)) return *code;
+  return run(S::kName, [&] { return service.run(common); });
+}
 
 }  // namespace vantage::node

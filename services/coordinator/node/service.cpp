@@ -1,0 +1,126 @@
+#include "service.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+
+#include "dds_pipeline.hpp"
+#include "vantage/coordinator/report.hpp"
+#include "vantage/core/files.hpp"
+#include "vantage/dds/status_publisher.hpp"
+#include "vantage/dds/wait_loop.hpp"
+#include "vantage/logging/log.hpp"
+#include "vantage/robot/robot.hpp"
+
+namespace vantage::coordinator {
+
+node::CommonHelp Service::help() {
+  return {.out = "output folder",
+          .deterministic = "share the compute budget out from fixed figures, not measured times (docs/deterministic.md)"};
+}
+
+void Service::add_flags(CLI::App& app) {
+  app.get_option("--out")->required();
+  app.add_option("--method", method, "view planner")->check(CLI::IsMember({"paper", "volumetric", "random"}));
+  app.add_option("--max-views", max_views, "view budget")->check(CLI::NonNegativeNumber);
+  app.add_option("--scan-timeout", settings.scan_timeout_s, "seconds a scan (and its map update and registration) may take")
+      ->check(CLI::Range(1.0, 3600.0));
+  app.add_option("--sensor-name", sensor_name, "the range sensor, for the report");
+  app.add_option("--top-k", settings.top_k, "candidates asked per iteration")->capture_default_str();
+  app.add_option("--near-radius", settings.near_radius_m,
+                 "when no best view is reachable, try views this close to the sensor first, m (0: off)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  app.add_option("--compute-budget", settings.compute_budget_s,
+                 "planning compute an iteration may spend, shared out among its motion requests, s (0: no limit)")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
+}
+
+namespace {
+
+// The progress table on stdout: one line per iteration (the launcher shows it).
+void print_header() {
+  std::printf("%4s %-11s %7s %6s %9s %8s %8s %8s %8s %8s %8s  %s\n", "iter", "phase", "targets", "views", "coverage", "scan_s",
+              "map_s", "reg_s", "nbv_s", "path_s", "plan_s", "note");
+  std::fflush(stdout);
+}
+
+void print_iteration(const IterationRecord& r) {
+  std::printf("%4d %-11s %7d %6d %8.1f%% %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f  %s\n", r.iteration,
+              std::string(to_string(r.phase)).c_str(), r.targets, r.iteration, 100 * r.coverage_estimate, r.scan_s,
+              r.map_update_s, r.registration_s, r.nbv_s, r.path_search_s, r.planning_compute_s(), r.note.c_str());
+  std::fflush(stdout);
+}
+
+// 3: the run was cut short by a failure (a collision, a service that did not answer); 4: it
+// ended, but not with a model that grew to its end. The launcher passes both on.
+int exit_code(const RunRecord& run) {
+  if (run.aborted && !dds::stop_requested()) return node::kExitRunFailed;
+  return run.model_stalled ? node::kExitModelStalled : node::kExitOk;
+}
+
+}  // namespace
+
+int Service::run(const node::CommonOptions& common) {
+  auto log = logging::get("coordinator");
+  if (max_views > 0) settings.max_views = max_views;
+  settings.deterministic = common.deterministic;
+  const std::string run_id = common.run_id.empty() ? "run" : common.run_id;  // the run's id, whoever started it
+  const std::filesystem::path& out_dir = common.out;
+
+  const scene::SceneSetup setup = node::load_setup(common);
+  const kinematics::ArmModel arm = robot::make_arm(setup.robot, setup.file);
+  dds::Participant participant = node::join_domain(common, kName);
+  DdsPipelineOptions options;
+  options.run_id = run_id;
+  options.method = method;
+  options.out_dir = out_dir;
+  DdsPipeline pipeline(participant, options, &arm);
+  // Its heartbeat says which run it leads; its final kStateStopping (on any exit) ends the run on
+  // the hosts that do not run the coordinator (vantage_launch --host-plan).
+  dds::StatusPublisher status(participant, "coordinator");
+  status.set_run_id(run_id);
+  status.set_state(msg::kStateReady, "waiting for the services");
+
+  log->info("waiting for the services on domain {}", participant.domain_id());
+  if (auto ok = pipeline.wait_for_services(Seconds(30.0)); !ok) {
+    log->error("{}", ok.error().describe());
+    return dds::stop_requested() ? node::kExitOk : node::kExitRunFailed;
+  }
+  log->info("ready");
+  status.set_state(msg::kStateBusy, "iteration 1: scanning");
+
+  ReportInput record;
+  record.run_id = run_id;
+  record.scene = setup.name;
+  record.method = method;
+  if (!sensor_name.empty()) record.sensor = sensor_name;
+  record.deterministic = settings.deterministic;
+  // After every iteration, so that a stop at any moment leaves what was done on disk.
+  const auto save = [&](const RunRecord& run) {
+    record.run = run;
+    if (auto ok = write_text_atomically(out_dir / "run.json", report_json(record) + '\n'); !ok)
+      log->error("the run record was not saved: {}", ok.error().describe());
+  };
+
+  RunRecord partial;
+  print_header();
+  Coordinator machine(pipeline, settings, [&](const IterationRecord& r) {
+    print_iteration(r);
+    partial.iterations.push_back(r);
+    save(partial);
+    status.set_state(msg::kStateBusy, progress_line(r, settings.max_views));  // vantage_monitor shows it
+  });
+  const RunRecord run = machine.run();
+  save(run);
+  status.set_state(msg::kStateBusy, fmt::format("ended after {} views: {}", run.iterations.size(), run.termination));
+  if (auto saved = pipeline.save_model_cloud(out_dir / "model" / "views" / "final.ply"); !saved)
+    log->warn("the final model cloud was not saved: {}", saved.error().describe());
+  std::printf("coordinator: %s after %zu views (%d exploration), %d collisions, %d scans never fused, %.1f s\n",
+              run.termination.c_str(), run.iterations.size(), run.exploration_views, run.collisions, run.scans_never_fused,
+              run.total_s);
+  return exit_code(run);
+}
+
+}  // namespace vantage::coordinator
