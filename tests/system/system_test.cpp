@@ -238,11 +238,16 @@ TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
   EXPECT_GE(read_json(out / "run.json").at("iterations").size(), 1u);
 }
 
-// Supervision: sensor_sim killed with SIGKILL mid-run is started again by the launcher (after 1 s),
-// the scan request it had not answered is sent again by the coordinator, and the run completes on
-// its own: every view, 0 collisions, exit 0, the restart listed in processes.json and in the log.
-TEST(System, AKilledSensorIsStartedAgainAndTheRunCompletes) {
-  const fs::path out = fs::path(VANTAGE_TEST_TMP) / "kill_sensor_run";
+// Supervision: a supervised service killed with SIGKILL mid-run is started again by the launcher
+// (after 1 s), the request it had not answered is sent again by the coordinator (a scan is taken
+// again), and the run completes on its own: every view, 0 collisions, exit 0, the restart listed in
+// processes.json and in the service's log. Registration comes back with its checkpointed model,
+// motion with its replica of the durable map (docs/contracts.md, "What a restart loses").
+class Supervision : public testing::TestWithParam<std::string> {};
+
+TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
+  const std::string service = GetParam();
+  const fs::path out = fs::path(VANTAGE_TEST_TMP) / ("kill_" + service + "_run");
   fs::remove_all(out);
   // Over UDP, as between hosts (8 of 8 runs went on, each with a scan request sent again). With
   // shared memory (vantage.local, the one-host default) a sensor killed while it sent an image left,
@@ -254,27 +259,25 @@ TEST(System, AKilledSensorIsStartedAgainAndTheRunCompletes) {
     ~Unset() { unsetenv("VANTAGE_DDS_PARTICIPANT"); }
   } unset;
   constexpr int kViews = 6;
+  constexpr std::size_t kKillAfter = 2;  // iterations recorded before the kill
   const pid_t pid = launch({"--max-views", std::to_string(kViews), "--no-report", "--no-record"}, out);
   const auto deadline = Clock::now() + std::chrono::seconds(300);
-  while (Clock::now() < deadline) {
-    try {  // the coordinator rewrites run.json after every iteration: a read may catch it half written
-      if (fs::exists(out / "run.json") && read_json(out / "run.json").at("iterations").size() >= 2) break;
-    } catch (const json::exception&) {
-    }
+  // The coordinator replaces run.json atomically after every iteration: a read sees a whole record.
+  while (Clock::now() < deadline && !(fs::exists(out / "run.json") && read_json(out / "run.json").at("iterations").size() >= kKillAfter))
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
   ASSERT_TRUE(fs::exists(out / "run.json")) << "no iteration recorded";
-  pid_t sensor = -1;
+  const std::uint64_t model_before = read_json(out / "run.json").at("iterations").back().at("model_version").get<std::uint64_t>();
+  pid_t victim = -1;
   {
     std::ifstream pids(out / "logs" / "pids");
     std::string name;
     pid_t p = -1;
     while (pids >> name >> p) {
-      if (name == "sensor_sim") sensor = p;
+      if (name == service) victim = p;
     }
   }
-  ASSERT_GT(sensor, 0);
-  ASSERT_EQ(kill(sensor, SIGKILL), 0);
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(kill(victim, SIGKILL), 0);
   const auto code = wait_exit(pid, std::chrono::seconds(300));
   ASSERT_TRUE(code.has_value()) << "the run did not end";
   EXPECT_EQ(*code, 0);
@@ -282,20 +285,27 @@ TEST(System, AKilledSensorIsStartedAgainAndTheRunCompletes) {
   EXPECT_EQ(run.at("iterations").size(), static_cast<std::size_t>(kViews)) << run.at("termination");
   EXPECT_EQ(run.at("collisions").get<int>(), 0);
   EXPECT_FALSE(run.at("aborted").get<bool>());
+  // The model is never set back: a restarted registration goes on from its checkpoint.
+  for (std::size_t i = kKillAfter; i < run.at("iterations").size(); ++i)
+    EXPECT_GE(run.at("iterations")[i].at("model_version").get<std::uint64_t>(), model_before) << "iteration " << i + 1;
   int restarts = -1;
   for (const auto& proc : read_json(out / "processes.json")) {
-    if (proc.at("name") == "sensor_sim") restarts = proc.at("restarts").get<int>();
+    if (proc.at("name") == service) restarts = proc.at("restarts").get<int>();
     EXPECT_TRUE(proc.at("clean").get<bool>()) << proc.at("name") << " exited with " << proc.at("exit_code");
   }
   EXPECT_EQ(restarts, 1);
-  std::ifstream log(out / "logs" / "sensor_sim.log");
+  std::ifstream log(out / "logs" / (service + ".log"));
   const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("vantage_launch: sensor_sim exited with code 137; started again (restart 1)"), std::string::npos);
-  // Every view's scan was taken, by one sensor process or the other: none lost to the kill (the
-  // sensor's own log cannot tell: lines it had not flushed die with it).
+  EXPECT_NE(text.find("vantage_launch: " + service + " exited with code 137; started again (restart 1)"), std::string::npos);
+  if (service == "registration") EXPECT_NE(text.find("model reloaded from"), std::string::npos) << "no checkpoint reloaded";
+  // Every view's scan was taken, by one process or the other: none lost to the kill (the killed
+  // process's own log cannot tell: lines it had not flushed die with it).
   std::vector<int> sequences;
   for (const auto& it : run.at("iterations")) sequences.push_back(it.at("scan_sequence").get<int>());
   std::vector<int> expected(kViews);
   for (int i = 0; i < kViews; ++i) expected[i] = i + 1;
   EXPECT_EQ(sequences, expected);
 }
+
+INSTANTIATE_TEST_SUITE_P(System, Supervision, testing::Values("sensor_sim", "registration", "motion"),
+                         [](const testing::TestParamInfo<std::string>& info) { return info.param; });
