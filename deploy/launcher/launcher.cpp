@@ -66,13 +66,13 @@ struct Child {
 
 // Services the launcher starts again when they die (supervision), and how often. Only those whose
 // restart loses nothing the run needs (docs/contracts.md, "What a restart loses"): sensor_sim holds
-// no state (the arm's joints are durable on DDS); registration reloads <out>/model/checkpoint.bin,
-// written after every fused scan; motion rebuilds its replica from the durable map snapshot and
+// no state (the arm's joints are durable on DDS); mapping replays <out>/map.journal (every scan it
+// integrated); registration reloads <out>/model/checkpoint.bin, written after every fused scan;
+// motion rebuilds its replica from the durable map snapshot and
 // deltas, and its roadmap from that. A request in flight when one of them died is sent again by
 // the coordinator after its timeout (a scan is taken again). The others would come back empty
-// (mapping's map, nbv's model, arm_sim's arm pose, the coordinator's run): their death still ends
-// the run.
-constexpr const char* kSupervised[] = {"sensor_sim", "registration", "motion"};
+// (nbv's model, arm_sim's arm pose, the coordinator's run): their death still ends the run.
+constexpr const char* kSupervised[] = {"sensor_sim", "mapping", "registration", "motion"};
 constexpr int kMaxRestarts = 5;
 bool supervised(const std::string& name) {
   return std::find(std::begin(kSupervised), std::end(kSupervised), name) != std::end(kSupervised);

@@ -241,8 +241,8 @@ TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
 // Supervision: a supervised service killed with SIGKILL mid-run is started again by the launcher
 // (after 1 s), the request it had not answered is sent again by the coordinator (a scan is taken
 // again), and the run completes on its own: every view, 0 collisions, exit 0, the restart listed in
-// processes.json and in the service's log. Registration comes back with its checkpointed model,
-// motion with its replica of the durable map (docs/contracts.md, "What a restart loses").
+// processes.json and in the service's log. Mapping comes back with the map of its journal,
+// registration with its checkpointed model, motion with its replica of the durable map (docs/contracts.md, "What a restart loses").
 class Supervision : public testing::TestWithParam<std::string> {};
 
 TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
@@ -307,5 +307,5 @@ TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
   EXPECT_EQ(sequences, expected);
 }
 
-INSTANTIATE_TEST_SUITE_P(System, Supervision, testing::Values("sensor_sim", "registration", "motion"),
+INSTANTIATE_TEST_SUITE_P(System, Supervision, testing::Values("sensor_sim", "mapping", "registration", "motion"),
                          [](const testing::TestParamInfo<std::string>& info) { return info.param; });

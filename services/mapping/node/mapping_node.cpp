@@ -110,6 +110,14 @@ void MappingNode::process_ready() {
       continue;
     }
     ++integrated_;
+    // Journal first: a delta published is always in the journal; a scan journaled whose delta was
+    // not published (a kill between the two) is integrated again when the coordinator retakes it.
+    if (journal_) {
+      if (auto ok = journal_->append(ready.image, ready.corrected); !ok) {
+        log->error("journal: {}; a restart would lose this map", ok.error().describe());
+        journal_.reset();
+      }
+    }
     publish_update(*r);
     const auto& st = r->stats;
     status_.record("integrate", st.total_ms / 1e3);

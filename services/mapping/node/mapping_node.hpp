@@ -8,6 +8,7 @@
 #include <span>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "vantage/dds/participant.hpp"
@@ -40,6 +41,9 @@ class MappingNode {
   /// free and publishes the delta.
   void seed(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra = {},
             const std::optional<map::ScanIntegrator::HalfSpace>& above = std::nullopt);
+  /// Appends every scan integrated from now on to `journal` (before its delta is published), so
+  /// that a mapping process started again has this map (scan_journal.hpp).
+  void set_journal(ScanJournal journal) { journal_ = std::move(journal); }
   /// Publishes the current map as a snapshot now.
   void publish_snapshot();
   /// Writes the map file now (logged on failure).
@@ -62,6 +66,7 @@ class MappingNode {
   dds::StatusPublisher status_;
   std::uint64_t integrated_ = 0, rejected_ = 0;
   bool shut_down_ = false;
+  std::optional<ScanJournal> journal_;
 };
 
 /// Installs a SIGUSR1 handler; the node polls it to publish a snapshot and write the map.

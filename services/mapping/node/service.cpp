@@ -1,5 +1,7 @@
 #include "service.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <limits>
 
@@ -76,10 +78,6 @@ int Service::run(const vantage::node::CommonOptions& common) {
   auto base = base_spheres(robot_model);
   log->info("self filter: {} spheres of the robot's base", base.size());
   core.set_fixed_robot_spheres(std::move(base));
-  // Versions start from the start time (<< 20), so a restarted mapping process continues above
-  // every version it published before and replicas resync from its first snapshot.
-  const auto epoch_s = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  core.set_initial_version(initial_version.value_or(static_cast<std::uint64_t>(epoch_s) << 20));
 
   NodeSettings node_settings;
   node_settings.run_id = common.run_id;
@@ -87,13 +85,45 @@ int Service::run(const vantage::node::CommonOptions& common) {
   else if (!settings.final_map.empty()) node_settings.final_map = settings.final_map;
   else if (!common.out.empty()) node_settings.final_map = common.out / "map.bt";
 
+  // A journal in the output folder is this run's map from a mapping process that died: go on from it.
+  const std::filesystem::path journal_file = common.out.empty() ? std::filesystem::path() : common.out / "map.journal";
+  std::optional<JournalContents> restored;
+  if (!journal_file.empty() && std::filesystem::exists(journal_file)) {
+    auto contents = ScanJournal::read(journal_file);
+    if (!contents) throw ConfigError(contents.error().message + " (remove it to start the map afresh)");
+    restored = std::move(*contents);
+  }
+  // Versions start from the start time (<< 20), so a restarted mapping process continues above
+  // every version it published before and replicas resync from its first snapshot; a restored one
+  // has the journal's versions.
+  const auto epoch_s = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const std::uint64_t version_0 =
+      restored ? restored->initial_version : initial_version.value_or(static_cast<std::uint64_t>(epoch_s) << 20);
+  core.set_initial_version(version_0);
+
   install_request_signal();
   dds::Participant participant = vantage::node::join_domain(common, kName);
   MappingNode service(participant, core, node_settings);
-  service.publish_snapshot();  // version of the empty map: replicas start from it
-  if (settings.seed_start_free) {
-    const auto start_free = start_seed(robot_model, setup.robot.initial_joints_rad, settings, grid.voxel_m);
-    service.seed(setup.robot.initial_joints_rad, start_free.extra, start_free.above);
+  const auto start_free = start_seed(robot_model, setup.robot.initial_joints_rad, settings, grid.voxel_m);
+  if (restored) {
+    // The same seed and scans as the process that wrote the journal, then one snapshot of it all.
+    if (settings.seed_start_free) {
+      if (auto seeded = core.seed_free(setup.robot.initial_joints_rad, start_free.extra, start_free.above); !seeded)
+        throw ConfigError("seeding the restored map: " + seeded.error().describe());
+    }
+    if (auto replayed = core.replay(*restored); !replayed) throw ConfigError(journal_file.string() + ": " + replayed.error().message);
+    log->info("map restored from {}: {} scans{}, version {}", journal_file.string(), restored->scans.size(),
+              restored->torn_bytes ? fmt::format(" ({} bytes of a torn last record dropped)", restored->torn_bytes) : "",
+              core.version());
+    service.publish_snapshot();
+  } else {
+    service.publish_snapshot();  // version of the empty map: replicas start from it
+    if (settings.seed_start_free) service.seed(setup.robot.initial_joints_rad, start_free.extra, start_free.above);
+  }
+  if (!journal_file.empty()) {
+    auto journal = restored ? ScanJournal::append_to(journal_file, *restored) : ScanJournal::create(journal_file, version_0);
+    if (!journal) throw ConfigError(journal.error().message);
+    service.set_journal(std::move(*journal));
   }
   log->info("scene {}: grid {}x{}x{} at {} m, domain {}, versions from {}; ready", setup.name, grid.dims.x(), grid.dims.y(),
             grid.dims.z(), grid.voxel_m, participant.domain_id(), core.version());

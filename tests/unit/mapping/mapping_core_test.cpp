@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
+#include <cstring>
+#include <fstream>
 
 #include "synthetic_scan.hpp"
 #include "vantage/config/yaml.hpp"
@@ -177,4 +181,113 @@ TEST(PoseSync, WaitsForTheCorrectionOrTheTimeout) {
   PoseSync direct(false, 2.0);
   direct.add_image(scan(0, 1), 0.0);
   EXPECT_EQ(direct.pop_ready(0.0).size(), 1u);
+}
+
+// ---- the journal: a mapping process started again has the map it had -----------------------------
+
+namespace {
+
+std::filesystem::path journal_path(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vantage_journal_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / (name + ".journal");
+}
+
+// A core as the service makes one: its initial version, then the seed.
+MappingCore seeded_core(std::uint64_t initial_version) {
+  MappingCore core(map::GridSpec{}, MappingSettings{}, fake_robot);
+  core.set_initial_version(initial_version);
+  EXPECT_TRUE(core.seed_free({0.2, 0, 0, 0, 0, 0}));
+  return core;
+}
+
+}  // namespace
+
+TEST(ScanJournal, ARestartAfter30ScansHasTheMapVoxelForVoxel) {
+  constexpr std::uint64_t kInitial = 7ull << 20;
+  constexpr int kScans = 30;
+  const auto file = journal_path("thirty");
+  MappingCore before = seeded_core(kInitial);
+  auto journal = ScanJournal::create(file, kInitial);
+  ASSERT_TRUE(journal) << journal.error().describe();
+  for (int k = 0; k < kScans; ++k) {
+    const auto image = scan(k, kScans);
+    // Every third scan at registration's corrected pose, as the node integrates them.
+    std::optional<geometry::Pose> corrected;
+    if (k % 3 == 1) corrected = Eigen::Translation3d(0.002, -0.001, 0.0) * image.T_world_sensor;
+    ASSERT_TRUE(before.integrate(image, corrected));
+    ASSERT_TRUE(journal->append(image, corrected));
+  }
+  EXPECT_EQ(journal->scans(), static_cast<std::uint64_t>(kScans));
+
+  const auto contents = ScanJournal::read(file);
+  ASSERT_TRUE(contents) << contents.error().describe();
+  EXPECT_EQ(contents->initial_version, kInitial);
+  EXPECT_EQ(contents->scans.size(), static_cast<std::size_t>(kScans));
+  EXPECT_EQ(contents->torn_bytes, 0u);
+  MappingCore after = seeded_core(contents->initial_version);
+  const auto replayed = after.replay(*contents);
+  ASSERT_TRUE(replayed) << replayed.error().describe();
+  EXPECT_EQ(*replayed, static_cast<std::size_t>(kScans));
+  EXPECT_EQ(after.version(), before.version());
+  const auto a = before.map().log_odds(), b = after.map().log_odds();
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t differing = 0, observed = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    differing += a[i] != b[i];
+    observed += a[i] != map::ProbabilisticMap::kUnknownLogOdds;
+  }
+  EXPECT_EQ(differing, 0u) << "of " << a.size() << " voxels";
+  EXPECT_GT(observed, 10000u);  // the scans saw something: the comparison is not of two empty maps
+  // And they go on alike: the next scan makes the same delta in both, byte for byte; the scan taken
+  // again after a restart (the journal's last sequence) is integrated, not refused as a duplicate.
+  const auto again = scan(kScans - 1, kScans);
+  const auto da = before.integrate(scan(kScans, kScans + 1)), db = after.integrate(scan(kScans, kScans + 1));
+  ASSERT_TRUE(da && db);
+  EXPECT_EQ(da->encoded, db->encoded);
+  MappingCore retaken = seeded_core(kInitial);
+  ASSERT_TRUE(retaken.replay(*contents));
+  EXPECT_TRUE(retaken.integrate(again)) << "the retaken scan was refused";
+  std::filesystem::remove_all(file.parent_path());
+}
+
+TEST(ScanJournal, ATornLastRecordIsDroppedAndCutBeforeAppending) {
+  const auto file = journal_path("torn");
+  {
+    auto journal = ScanJournal::create(file, 1);
+    ASSERT_TRUE(journal);
+    for (int k = 0; k < 3; ++k) ASSERT_TRUE(journal->append(scan(k, 3), std::nullopt));
+  }
+  const auto whole = std::filesystem::file_size(file);
+  std::filesystem::resize_file(file, whole - 100);  // a kill -9 in the middle of the third write
+  auto torn = ScanJournal::read(file);
+  ASSERT_TRUE(torn);
+  EXPECT_EQ(torn->scans.size(), 2u);
+  EXPECT_GT(torn->torn_bytes, 0u);
+  {
+    auto journal = ScanJournal::append_to(file, *torn);
+    ASSERT_TRUE(journal) << journal.error().describe();
+    ASSERT_TRUE(journal->append(scan(2, 3), std::nullopt));
+  }
+  const auto mended = ScanJournal::read(file);
+  ASSERT_TRUE(mended);
+  EXPECT_EQ(mended->scans.size(), 3u);
+  EXPECT_EQ(mended->torn_bytes, 0u);
+  EXPECT_EQ(std::filesystem::file_size(file), whole);
+  const auto& read_back = mended->scans[2].image.ranges_m;
+  const auto original = scan(2, 3).ranges_m;  // NaN != NaN: compare the bytes
+  ASSERT_EQ(read_back.size(), original.size());
+  EXPECT_EQ(std::memcmp(read_back.data(), original.data(), original.size() * sizeof(float)), 0);
+  std::filesystem::remove_all(file.parent_path());
+}
+
+TEST(ScanJournal, AFileThatIsNoJournalIsRefusedByName) {
+  const auto file = journal_path("foreign");
+  { std::ofstream(file) << "solid cube\n"; }
+  const auto r = ScanJournal::read(file);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(r.error().message.find(file.string()), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("not a mapping journal"), std::string::npos) << r.error().message;
+  std::filesystem::remove_all(file.parent_path());
 }

@@ -130,6 +130,18 @@ Expected<UpdateOutcome> MappingCore::integrate(const sensor_model::RangeImage& i
   return out;
 }
 
+Expected<std::size_t> MappingCore::replay(const JournalContents& journal) {
+  for (std::size_t i = 0; i < journal.scans.size(); ++i) {
+    const auto& scan = journal.scans[i];
+    last_sequence_.reset();  // a scan taken again after a restart repeats its sequence
+    if (auto r = integrate(scan.image, scan.corrected); !r)
+      return fail(r.error().code, fmt::format("journal scan {} of {} (sequence {}): {}", i + 1, journal.scans.size(),
+                                              scan.image.sequence, r.error().message));
+  }
+  last_sequence_.reset();
+  return journal.scans.size();
+}
+
 std::vector<std::uint8_t> MappingCore::snapshot() {
   const auto t0 = Clock::now();
   auto bytes = map_.occupancy().encode_snapshot();

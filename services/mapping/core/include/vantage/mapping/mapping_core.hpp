@@ -17,6 +17,7 @@
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/kinematics/collision_model.hpp"
 #include "vantage/map/map_delta.hpp"
+#include "vantage/mapping/scan_journal.hpp"
 #include "vantage/map/probabilistic_map.hpp"
 #include "vantage/map/scan_integrator.hpp"
 #include "vantage/sensor_model/range_image.hpp"
@@ -114,6 +115,12 @@ class MappingCore {
   /// Integrates one scan at its measured pose, or at `corrected` when given. Rejects (map
   /// unchanged) invalid images, duplicates of the last sequence, and non-finite corrected poses.
   Expected<UpdateOutcome> integrate(const sensor_model::RangeImage& image, const std::optional<geometry::Pose>& corrected = {});
+
+  /// Integrates a journal's scans again, in order, at their poses (after the same initial version
+  /// and seed): the map is then the journal writer's, log-odds and version. The scan taken again
+  /// after a restart is integrated even when it has the journal's last sequence (the process may
+  /// have died between the journal and the delta). Fails on the first scan that does not integrate.
+  Expected<std::size_t> replay(const JournalContents& journal);
 
   /// Whole-map snapshot bytes (OccupancyMap::encode_snapshot) and the version they hold.
   std::vector<std::uint8_t> snapshot();
