@@ -231,7 +231,8 @@ Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout)
                          : std::chrono::duration<double>(map_at - image_at).count();
   out.registration_s = std::chrono::duration<double>(reg_at - image_at).count();
   if (!options_.out_dir.empty()) {
-    (void)save_model_cloud(options_.out_dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", sequence));
+    if (auto saved = save_model_cloud(options_.out_dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", sequence)); !saved)
+      logging::get("coordinator")->warn("the model cloud after scan {} was not saved: {}", sequence, saved.error().describe());
   }
   return out;
 }

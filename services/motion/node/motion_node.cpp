@@ -220,7 +220,8 @@ void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus s
     result.goal_results().push_back(g);
   }
   logging::get("motion")->warn("request {}: {}", request.request_id(), reason);
-  (void)results_.write(result);
+  if (auto ok = results_.write(result); !ok)
+    logging::get("motion")->error("request {}: the refusal was not sent: {}", request.request_id(), ok.error().describe());
 }
 
 void MotionNode::work_while_moving(std::uint64_t request_id, const motion::Plan& plan, double motion_s) {
@@ -350,7 +351,8 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     if (unreached_goals_.size() > keep)
       unreached_goals_.erase(unreached_goals_.begin(), unreached_goals_.end() - static_cast<std::ptrdiff_t>(keep));
   }
-  (void)results_.write(result);
+  if (auto ok = results_.write(result); !ok)
+    logging::get("motion")->error("request {}: the plan was not sent: {}", request.request_id(), ok.error().describe());
   status_.count_processed();
   // A sweep's turn is timed by the scanner's line rate, not by this planner: nothing to prepare.
   if (plan.status == motion::PlanStatus::kOk && request.mode() != msg::kPlanSweep) work_while_moving(request.request_id(), plan, motion_s);

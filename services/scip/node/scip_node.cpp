@@ -92,7 +92,7 @@ void ScipNode::on_request(const msg::ScanRequest& m) {
     // The coordinator asked again (its wait ran out): the same sweep, never a second one.
     msg::RangeImage again = it->second;
     again.request_id(r.request_id);
-    (void)images_.write(again);
+    if (auto ok = images_.write(again); !ok) log->error("scan {}: the sweep asked again was not sent: {}", r.sequence, ok.error().describe());
     log->info("scan {} asked again (request {}): sent the sweep already taken", r.sequence, r.request_id);
     return;
   }
