@@ -77,6 +77,10 @@ constexpr int kMaxRestarts = 5;
 bool supervised(const std::string& name) {
   return std::find(std::begin(kSupervised), std::end(kSupervised), name) != std::end(kSupervised);
 }
+// A crash (a signal, an unexpected failure: exit 1) is restarted; a refused configuration (2) or a
+// run that ended (3, 4) is not: starting again cannot help (the systemd unit's
+// RestartPreventExitStatus says the same).
+bool restartable(int exit_code) { return exit_code != 2 && exit_code != 3 && exit_code != 4; }  // node::kExit*
 // 1 s, 2 s, 4 s, 8 s, 8 s: a service that dies at once again is not restarted in a tight loop.
 std::chrono::milliseconds restart_delay(int restarts) {
   return std::chrono::milliseconds(1000 << std::min(restarts, 3));
@@ -659,7 +663,7 @@ int main(int argc, char** argv) {
     for (auto& c : children) {
       if (!c.exited || c.signalled_by_us) continue;
       const fs::path log = out_dir / "logs" / (c.name + ".log");
-      if (supervised(c.name) && c.restarts < kMaxRestarts) {
+      if (supervised(c.name) && restartable(c.exit_code) && c.restarts < kMaxRestarts) {
         if (c.restart_at == Clock::time_point{}) {
           c.restart_at = Clock::now() + restart_delay(c.restarts);
           std::fprintf(stderr, "vantage_launch: %s exited with code %d: starting it again in %.0f s (restart %d of at most %d)\n",
