@@ -15,6 +15,9 @@ endif()
 option(VANTAGE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VANTAGE_BUILD_TESTS "Build the tests" ON)
 option(VANTAGE_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The libFuzzer targets of tests/fuzz (clang only; deploy/fuzz.sh configures such a build). Without
+# it the same targets' entry functions still replay their corpus and regressions (ctest label fuzz).
+option(VANTAGE_FUZZ "Build the libFuzzer targets (tests/fuzz) with ASan and UBSan" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -24,6 +24,10 @@ packages=(
   iproute2 python3 systemd
   cyclonedds-dev cyclonedds-tools   # the second DDS of tests/cyclone (idlc and libddsc; optional in the build)
   chromium fonts-dejavu-core        # the browser test of the run report (tests/browser), headless
+  # the fuzz build (deploy/fuzz.sh, tests/fuzz): clang 16 with libFuzzer and the sanitizers' runtimes,
+  # and its OpenMP (the configure step finds every library's dependencies)
+  # (clang 14 cannot compile libstdc++ 12's std::expected: it lacks conditionally trivial members)
+  clang-16 libclang-rt-16-dev libomp-16-dev
 )
 
 # Node.js runs the MCAP reference reader (tests/mcap_reference): Debian's nodejs and npm, unless a
