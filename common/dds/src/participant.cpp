@@ -282,7 +282,11 @@ bool reader_take(ReaderImpl& reader, void* sample) {
 
 void reader_rejected(ReaderImpl& reader, const Error& error) {
   const auto n = ++reader.rejected;
-  reader.owner->log->warn("rejected a sample on {} ({} so far): {}", reader.topic, n, error.message);
+  // A flood of bad samples must not fill the disk with one line each: the 1st to 10th, then the
+  // 100th, 1000th, ... are logged (docs/bounds.md); all are counted (ServiceStatus.rejected_count).
+  bool log = n <= 10;
+  for (std::uint64_t p = 100; !log && p <= n && p <= UINT64_MAX / 10; p *= 10) log = p == n;
+  if (log) reader.owner->log->warn("rejected a sample on {} ({} so far): {}", reader.topic, n, error.message);
 }
 
 void reader_accepted(ReaderImpl& reader) { ++reader.accepted; }

@@ -57,7 +57,7 @@ void StatusPublisher::publish() {
   m.map_version(map_version_);
   m.model_version(model_version_);
   m.processed_count(processed_);
-  std::uint64_t rejected = 0;
+  std::uint64_t rejected = dropped_;
   for (const auto& input : inputs_) rejected += input.rejected();
   m.rejected_count(rejected);
   published_unmatched_ = unmatched_inputs();

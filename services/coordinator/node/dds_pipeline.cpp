@@ -7,6 +7,7 @@
 #include <fstream>
 #include <unordered_map>
 
+#include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/dds/types.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -73,7 +74,23 @@ struct DdsPipeline::State {
   std::unordered_map<std::uint64_t, msg::PlanResult> plans_by_request;
   std::unordered_map<std::uint64_t, msg::MotionResult> motions_by_request;
   std::map<std::string, msg::ServiceStatus> status_by_service;
+  DropCounter dropped_replies, dropped_statuses;
 };
+
+// Bounds of the tables above (docs/bounds.md). The coordinator waits for one request and one scan
+// at a time: a reply it did not ask for (another requester's, the scip driver's sweep checks, or a
+// made-up id) is dropped, late ones to requests it gave up on are kept at most kMaxKeptReplies per
+// table, the products of at most kMaxKeptScans scans (the latest), and at most kMaxServices statuses.
+constexpr std::size_t kMaxKeptReplies = 16;
+constexpr std::size_t kMaxKeptScans = 64;
+constexpr std::size_t kMaxServices = 64;
+
+template <typename Table>
+void trim_oldest(Table& table, std::size_t max) {
+  while (table.size() > max) {
+    table.erase(std::min_element(table.begin(), table.end(), [](const auto& a, const auto& b) { return a.first < b.first; }));
+  }
+}
 
 DdsPipeline::DdsPipeline(dds::Participant& participant, DdsPipelineOptions options, const kinematics::ArmModel* arm)
     : participant_(participant), options_(std::move(options)), arm_(arm), state_(std::make_unique<State>()) {
@@ -108,6 +125,9 @@ void DdsPipeline::pump() {
     s.map_version_of_scan[m->header().scan_sequence()] = {m->new_version(), now};
   }
   while (auto m = s.registered_scans.take()) s.registration_of_scan[m->header().scan_sequence()] = {*m, now};
+  trim_oldest(s.image_arrival, kMaxKeptScans);
+  trim_oldest(s.map_version_of_scan, kMaxKeptScans);
+  trim_oldest(s.registration_of_scan, kMaxKeptScans);
   while (auto m = s.model_updates.take()) {
     for (const auto& p : m->points()) {
       s.model[p.id()] = {Eigen::Vector3f(p.position_m()[0], p.position_m()[1], p.position_m()[2]),
@@ -115,10 +135,32 @@ void DdsPipeline::pump() {
     }
     s.model_version = std::max<std::uint64_t>(s.model_version, m->model_version());
   }
-  while (auto m = s.view_candidates.take()) s.candidates_by_request[m->request_id()] = *m;
-  while (auto m = s.plan_results.take()) s.plans_by_request[m->request_id()] = *m;
-  while (auto m = s.motion_results.take()) s.motions_by_request[m->request_id()] = *m;
-  while (auto m = s.statuses.take()) s.status_by_service[m->service().to_string()] = *m;
+  const auto keep_reply = [&](auto& table, auto&& reply, std::string_view topic) {
+    const std::uint64_t id = reply.request_id();
+    if (id == 0 || id >= next_request_id_) {
+      if (s.dropped_replies.count()) {
+        logging::get("coordinator")->warn("a reply on {} to request {}, which this coordinator did not send, dropped ({} so far)",
+                                          topic, id, s.dropped_replies.total());
+      }
+      return;
+    }
+    table[id] = std::move(reply);
+    trim_oldest(table, kMaxKeptReplies);
+  };
+  while (auto m = s.view_candidates.take()) keep_reply(s.candidates_by_request, *m, dds::topics::kViewCandidates.name);
+  while (auto m = s.plan_results.take()) keep_reply(s.plans_by_request, *m, dds::topics::kPlanResult.name);
+  while (auto m = s.motion_results.take()) keep_reply(s.motions_by_request, *m, dds::topics::kMotionResult.name);
+  while (auto m = s.statuses.take()) {
+    auto name = m->service().to_string();
+    if (!s.status_by_service.contains(name) && s.status_by_service.size() >= kMaxServices) {
+      if (s.dropped_statuses.count()) {
+        logging::get("coordinator")->warn("status of a {}th service '{}' dropped ({} so far)", kMaxServices + 1, name,
+                                          s.dropped_statuses.total());
+      }
+      continue;
+    }
+    s.status_by_service[std::move(name)] = *m;
+  }
 }
 
 template <typename Done>

@@ -181,6 +181,17 @@ void MotionNode::on_request(msg::PlanRequest&& request) {
   // The budget is the planner's: a short one (what the iteration has left) must not give up on a
   // map version that is still on its way.
   const double wait = settings_.max_version_wait_s;
+  if (pending_.size() >= settings_.max_pending_requests) {
+    const std::string reason = fmt::format("refused: {} requests already wait for a map version (have {})",
+                                           pending_.size(), replica_.version());
+    status_.count_dropped();
+    if (refused_.count()) {
+      logging::get("motion")->warn("plan request {} refused ({} so far): {}", request.request_id(), refused_.total(),
+                                   reason);
+    }
+    reply_status(request, msg::kPlanVersionUnavailable, reason, false);
+    return;
+  }
   pending_.push_back({std::move(request), Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                               std::chrono::duration<double>(wait))});
   serve_pending();
@@ -206,7 +217,7 @@ void MotionNode::serve_pending() {
   }
 }
 
-void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason) {
+void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason, bool log) {
   msg::PlanResult result;
   result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));
   result.request_id(request.request_id());
@@ -219,7 +230,7 @@ void MotionNode::reply_status(const msg::PlanRequest& request, msg::PlanStatus s
     g.failure(msg::kGoalNotTried);
     result.goal_results().push_back(g);
   }
-  logging::get("motion")->warn("request {}: {}", request.request_id(), reason);
+  if (log) logging::get("motion")->warn("request {}: {}", request.request_id(), reason);
   if (auto ok = results_.write(result); !ok)
     logging::get("motion")->error("request {}: the refusal was not sent: {}", request.request_id(), ok.error().describe());
 }

@@ -12,6 +12,7 @@
 #include <vantage/msg/map.h>
 #include <vantage/msg/motion.h>
 
+#include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -29,6 +30,9 @@ struct NodeSettings {
   motion::PlannerSettings planner;
   double speed_scale = 0.5;           ///< fraction of each joint's velocity limit used by trajectories
   double max_version_wait_s = 10.0;   ///< a request for a map version not yet held waits at most this
+  /// Requests waiting for a map version (docs/bounds.md): one more is refused at once with
+  /// kPlanVersionUnavailable, counted and logged. A run has one requester waiting at a time.
+  std::size_t max_pending_requests = 32;
   /// Share of the arm's motion time for RRTConnect to better views' unreached goals (the rest
   /// densifies and checks deferred edges); 0: off.
   double connect_share = 0.5;
@@ -54,7 +58,8 @@ class MotionNode {
   void serve_pending();
   void answer(const msg::PlanRequest& request);
   void work_while_moving(std::uint64_t request_id, const motion::Plan& plan, double motion_s);
-  void reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason);
+  /// `log`: false for a refusal at a bound, which logs sparingly itself.
+  void reply_status(const msg::PlanRequest& request, msg::PlanStatus status, const std::string& reason, bool log = true);
   // " (work 0.123 s)" in deterministic mode, for the log; else "".
   std::string work_note(double work_s) const;
 
@@ -74,6 +79,7 @@ class MotionNode {
   dds::WaitLoop loop_;
   dds::StatusPublisher status_;
   std::deque<Pending> pending_;
+  DropCounter refused_;  // requests refused because pending_ was full
   std::optional<msg::MapSnapshot> kept_snapshot_;  // deterministic mode: the latest, for a gap
   std::vector<motion::Joints> unreached_goals_;  // of the view requests since the arm last moved: connect_goals() then
 };

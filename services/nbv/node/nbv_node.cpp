@@ -219,6 +219,19 @@ void NbvNode::on_registered(msg::RegisteredScan&& scan) {
   max_registered_model_version_ = std::max(max_registered_model_version_, scan.model_version());
   pending_model_version_[scan.header().scan_sequence()] = scan.model_version();
   process_ready_scans();
+  // A registration whose image never comes (lost, or a flood of made-up sequences) must not stay
+  // for ever: keep the newest ones.
+  while (registered_pose_by_seq_.size() > settings_.max_pending_registrations) {
+    const std::uint64_t oldest = registered_pose_by_seq_.begin()->first;
+    registered_pose_by_seq_.erase(registered_pose_by_seq_.begin());
+    pending_model_version_.erase(oldest);
+    status_.count_dropped();
+    if (dropped_registrations_.count()) {
+      logging::get("nbv")->warn("registered scan {} dropped ({} so far): its range image did not come while {} later "
+                                "registrations arrived", oldest, dropped_registrations_.total(),
+                                settings_.max_pending_registrations);
+    }
+  }
 }
 
 void NbvNode::process_ready_scans() {
@@ -332,6 +345,15 @@ void NbvNode::on_request(msg::ViewPlanRequest&& request) {
     return;
   }
   const double wait_s = std::min(settings_.max_version_wait_s, request.time_budget_s());
+  if (pending_.size() >= settings_.max_pending_requests) {
+    const std::string reason = fmt::format("refused: {} requests already wait for a version", pending_.size());
+    status_.count_dropped();
+    if (refused_.count()) {
+      logging::get("nbv")->warn("view plan request {} refused ({} so far): {}", request.request_id(), refused_.total(), reason);
+    }
+    reply(request, msg::kViewPlanVersionUnavailable, reason, {}, false);
+    return;
+  }
   pending_.push_back({std::move(request), Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wait_s))});
   serve_pending();
 }
@@ -425,7 +447,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
 }
 
 void NbvNode::reply(const msg::ViewPlanRequest& request, msg::ViewPlanStatus status, const std::string& reason,
-                    msg::ViewCandidates&& out) {
+                    msg::ViewCandidates&& out, bool log) {
   out.header(dds::make_header(settings_.run_id.empty() ? request.header().run_id().to_string() : settings_.run_id,
                               request.header().scan_sequence(), "world"));
   out.request_id(request.request_id());
@@ -433,7 +455,7 @@ void NbvNode::reply(const msg::ViewPlanRequest& request, msg::ViewPlanStatus sta
   out.reason(reason.substr(0, 256));
   out.map_version(replica_.version());
   out.model_version(model_version_);
-  if (status != msg::kViewPlanOk) logging::get("nbv")->warn("request {}: {}: {}", request.request_id(), dds::to_string(status), reason);
+  if (log && status != msg::kViewPlanOk) logging::get("nbv")->warn("request {}: {}: {}", request.request_id(), dds::to_string(status), reason);
   if (auto ok = candidates_.write(out); !ok) logging::get("nbv")->error("{}", ok.error().describe());
 }
 

@@ -18,6 +18,7 @@
 #include <vantage/msg/nbv.h>
 #include <vantage/msg/sensor.h>
 
+#include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -33,6 +34,11 @@ struct NodeSettings {
   nbv::TargetSettings targets;
   double max_version_wait_s = 10.0;  ///< a request for a version not yet held waits at most this (and its time budget)
   std::size_t max_pending_images = 16;  ///< range images kept while their RegisteredScan is awaited
+  /// RegisteredScans kept while their range image is awaited (docs/bounds.md; the oldest dropped).
+  std::size_t max_pending_registrations = 64;
+  /// Requests waiting for a version (docs/bounds.md): one more is refused at once with
+  /// kViewPlanVersionUnavailable, counted and logged. A run has one requester waiting at a time.
+  std::size_t max_pending_requests = 32;
   bool reachable_positions_only = true; ///< disable viewpoint positions the arm cannot look at the ROI from
   std::string run_id;
 };
@@ -67,8 +73,9 @@ class NbvNode {
   /// nullopt: answerable now; else the reason it is not (yet).
   std::optional<std::string> not_ready(const msg::ViewPlanRequest& request, bool& never) const;
   void answer(const msg::ViewPlanRequest& request);
+  /// `log`: false for a refusal at a bound, which logs sparingly itself.
   void reply(const msg::ViewPlanRequest& request, msg::ViewPlanStatus status, const std::string& reason,
-             msg::ViewCandidates&& out);
+             msg::ViewCandidates&& out, bool log = true);
   nbv::CoverageEstimate coverage_estimate() const;
 
   dds::Participant& participant_;
@@ -98,6 +105,8 @@ class NbvNode {
   std::unique_ptr<nbv::TargetSet> targets_;
   std::unique_ptr<nbv::NbvPlanner> planner_;
   std::deque<Pending> pending_;
+  DropCounter refused_;               // requests refused because pending_ was full
+  DropCounter dropped_registrations_; // registrations whose image never came, dropped at the bound
 };
 
 }  // namespace vantage::nbv_node

@@ -88,7 +88,19 @@ void RegistrationNode::on_image(const msg::RangeImage& m) {
     publish(out);
     return;
   }
-  auto& rays = rays_[{image->spec.width, image->spec.height, image->spec.fov_rad}];
+  const std::tuple<int, int, double> geometry{image->spec.width, image->spec.height, image->spec.fov_rad};
+  if (!rays_.contains(geometry) && rays_.size() >= kMaxRayTables) {
+    // A run has one or two sensor geometries; images of ever new ones (a flood) must not each keep
+    // a table (~1.1 MB at 256 x 256): the cache starts again (docs/bounds.md).
+    if (ray_evictions_.count()) {
+      log->warn("range image {}: sensor geometry {}x{} over {:.4f} rad is one more than {}: the ray tables are dropped "
+                "and built again ({} so far)",
+                image->sequence, image->spec.width, image->spec.height, image->spec.fov_rad, kMaxRayTables,
+                ray_evictions_.total());
+    }
+    rays_.clear();
+  }
+  auto& rays = rays_[geometry];
   if (!rays) rays = std::make_unique<sensor_model::RayTable>(image->spec);
   status_.set_state(msg::kStateBusy, fmt::format("registering scan {}", image->sequence));
   ScanInput scan = scan_from_image(*image, *rays, node_.filter);

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -55,7 +56,9 @@ class RegistrationNode {
   NodeSettings node_;
   Registrar registrar_;
   std::vector<kinematics::Sphere> robot_;  // scratch: the robot's spheres at the current scan
+  static constexpr std::size_t kMaxRayTables = 4;
   std::map<std::tuple<int, int, double>, std::unique_ptr<sensor_model::RayTable>> rays_;  // by (w, h, fov)
+  DropCounter ray_evictions_;
   dds::Reader<msg::RangeImage> images_;
   dds::Writer<msg::RegisteredScan> registered_;
   dds::Writer<msg::ModelUpdate> updates_;

@@ -15,6 +15,7 @@ namespace {
 // Our plan and trajectory request ids sit far above the coordinator's (which count from 1):
 // the motion service and the arm answer by id, and both requesters read every answer.
 constexpr std::uint64_t kIdBase = 1ull << 40;
+constexpr std::size_t kMaxKeptReplies = 16;  // per reply table (plan_results_, motion_results_)
 
 double sys_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
@@ -52,12 +53,16 @@ ScipNode::ScipNode(dds::Participant& participant, Driver& driver, const kinemati
     if (m.request_id() < kIdBase) return;
     std::lock_guard lock(mutex_);
     plan_results_[m.request_id()] = std::move(m);
+    // One request is awaited at a time: late or made-up replies are kept at most kMaxKeptReplies
+    // (the oldest ids dropped; docs/bounds.md).
+    while (plan_results_.size() > kMaxKeptReplies) plan_results_.erase(plan_results_.begin());
     cv_.notify_all();
   });
   loop_.on(motions_, [this](msg::MotionResult m) {
     if (m.request_id() < kIdBase) return;
     std::lock_guard lock(mutex_);
     motion_results_[m.request_id()] = std::move(m);
+    while (motion_results_.size() > kMaxKeptReplies) motion_results_.erase(motion_results_.begin());
     cv_.notify_all();
   });
   auto axis = sweep_axis(arm_);

@@ -56,6 +56,14 @@ void SensorSimNode::on_request(const msg::ScanRequest& m) {
     log->warn("scan request {} already answered: ignored", req->request_id);
     return;
   }
+  if (pending_.size() >= settings_.max_pending_requests) {
+    status_.count_dropped();
+    if (dropped_.count()) {
+      log->warn("scan request {} dropped ({} so far): {} requests already wait", req->request_id, dropped_.total(),
+                pending_.size());
+    }
+    return;
+  }
   pending_.push_back({req->request_id, req->scan_sequence, req->run_id.empty() ? settings_.run_id : req->run_id, steady_s()});
   serve();
 }
@@ -129,7 +137,11 @@ void SensorSimNode::serve() {
       log->error("scan {}: {}", p.sequence, ok.error().message);
       continue;
     }
-    answered_.insert(p.request_id);
+    if (answered_.insert(p.request_id).second) answered_order_.push_back(p.request_id);
+    while (answered_order_.size() > settings_.max_answered_ids) {
+      answered_.erase(answered_order_.front());
+      answered_order_.pop_front();
+    }
     ++published_;
     status_.set_last_sequence(p.sequence);
     status_.count_processed();

@@ -9,6 +9,7 @@
 #include <set>
 #include <string>
 
+#include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -25,6 +26,11 @@ struct NodeSettings {
   /// velocities) received after its request (the arm publishes every 50 ms), never one from the
   /// motion the request follows, which may still be the latest when the request arrives.
   bool states_after_request = false;
+  /// Scan requests waiting to be served (docs/bounds.md): one more is dropped, counted and logged
+  /// (a run has one outstanding; a requester that times out sends it again).
+  std::size_t max_pending_requests = 8;
+  /// Request ids remembered as answered, so a repeated request is not scanned twice (oldest forgotten).
+  std::size_t max_answered_ids = 1024;
 };
 
 class SensorSimNode {
@@ -69,6 +75,8 @@ class SensorSimNode {
   bool reported_at_rest_ = false, true_at_rest_ = false;
   std::deque<Pending> pending_;
   std::set<std::uint64_t> answered_;
+  std::deque<std::uint64_t> answered_order_;  // answered_ in the order answered, to forget the oldest
+  DropCounter dropped_;
   std::uint64_t published_ = 0;
   bool warned_no_truth_ = false;
 };

@@ -32,6 +32,9 @@ class StatusPublisher {
   void set_last_sequence(std::uint64_t sequence) { last_sequence_ = sequence; }
   void set_versions(std::uint64_t map_version, std::uint64_t model_version);
   void count_processed(std::uint64_t n = 1) { processed_ += n; }
+  /// An input dropped at a bound (docs/bounds.md): published in rejected_count with the inputs
+  /// validation rejected, so one field says what a flood cost the service.
+  void count_dropped(std::uint64_t n = 1) { dropped_ += n; }
   /// An input of the service: its rejected_count() is added to the published rejected count, and
   /// until a writer is matched to it the status counts it in unmatched_inputs (a sample published
   /// before then is lost to this service, so a coordinator starts the run once every input is
@@ -78,7 +81,7 @@ class StatusPublisher {
   std::string run_id_;
   msg::ServiceState state_ = msg::kStateStarting;
   std::string detail_;
-  std::uint64_t last_sequence_ = 0, map_version_ = 0, model_version_ = 0, processed_ = 0;
+  std::uint64_t last_sequence_ = 0, map_version_ = 0, model_version_ = 0, processed_ = 0, dropped_ = 0;
   struct Input {
     std::function<std::uint64_t()> rejected;
     std::function<bool()> matched;
