@@ -8,11 +8,11 @@
 # Each target's corpus grows in <fuzz build>/corpus/<target>, seeded from tests/fuzz/corpus/<target>
 # and tests/fuzz/regressions/<target>, and kept from one call to the next. A crash's input goes to
 # <fuzz build>/crashes/<target>/ (the line says where) and the script exits 1.
-# VANTAGE_FUZZ_BUILD_DIR (default: build-fuzz beside the source), VANTAGE_JOBS (build jobs),
+# VANTAGE_FUZZ_BUILD_DIR (default: the build folder's name + "-fuzz", build-fuzz), VANTAGE_JOBS (build jobs),
 # VANTAGE_CLANG (default clang-16).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-fuzz_build=${VANTAGE_FUZZ_BUILD_DIR:-$root/build-fuzz}
+fuzz_build=${VANTAGE_FUZZ_BUILD_DIR:-${VANTAGE_BUILD_DIR:-$root/build}-fuzz}
 jobs=${VANTAGE_JOBS:-$(nproc)}
 clang=${VANTAGE_CLANG:-clang-16}
 limit=(-max_total_time=15)

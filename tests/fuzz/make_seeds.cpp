@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -156,11 +157,14 @@ void cdr_and_map_seeds(const fs::path& run, const fs::path& out) {
       const auto id = writer->add_channel(schema_ids[schema.id], channel.topic, channel.message_encoding, channel.metadata);
       const auto small = shrink(schema.name, cdr);
       if (small.size() > 4096) continue;
-      if (auto ok = writer->write(id, sequence++, 1000 * sequence, 1000 * sequence, std::as_bytes(std::span(small))); !ok) {
+      const std::uint64_t log_time_ns = 1000u * ++sequence;
+      if (auto ok = writer->write(id, sequence, log_time_ns, log_time_ns, std::as_bytes(std::span(small))); !ok) {
         die(ok.error().message);
       }
     }
-    for (const auto& m : reader->read_all_metadata().value()) (void)writer->write_metadata(m.name, m.metadata);
+    const auto metadata = reader->read_all_metadata();
+    if (!metadata) die(metadata.error().message);
+    for (const auto& m : *metadata) (void)writer->write_metadata(m.name, m.metadata);
     for (const auto& index : reader->attachment_indexes()) {
       if (index.name.starts_with("scene/")) {
         auto a = reader->read_attachment(index).value();
@@ -182,9 +186,15 @@ void cdr_and_map_seeds(const fs::path& run, const fs::path& out) {
   window.dims = {64, 64, 64};
   auto map = vantage::map::read_octomap(run / "map.bt", window);
   if (!map) die(map.error().message);
+  // The .ot keeps every voxel's log-odds: from a 16^3 window on the bunny's flank (~20 KB).
+  vantage::map::GridSpec small_window;
+  small_window.origin_m = {0.30, -0.08, 0.20};
+  small_window.dims = {16, 16, 16};
+  auto small_map = vantage::map::read_octomap(run / "map.bt", small_window);
+  if (!small_map) die(small_map.error().message);
   for (const std::string ext : {"bt", "ot"}) {
     const auto tmp = out / ("window." + ext);
-    if (auto ok = vantage::map::write_octomap(*map, tmp); !ok) die(ok.error().message);
+    if (auto ok = vantage::map::write_octomap(ext == "bt" ? *map : *small_map, tmp); !ok) die(ok.error().message);
     auto bytes = read_file(tmp);
     fs::remove(tmp);
     bytes.insert(bytes.begin(), ext == "bt" ? 0 : 1);
@@ -193,6 +203,21 @@ void cdr_and_map_seeds(const fs::path& run, const fs::path& out) {
   // The same window as a snapshot, and a delta from empty to it.
   const auto states = map->occupancy().encode_snapshot();
   write_file(out / "map_snapshot" / "map_window", states);
+}
+
+// The shipped scenes, and the shipped robot as it is and with its meshes as boxes (fuzz_urdf
+// reads no mesh file, so only the second gets past the links to the chain's checks).
+void text_seeds(const fs::path& source, const fs::path& out) {
+  fs::create_directories(out / "scene");
+  for (const std::string name : {"bunny", "chair", "teapot"}) {
+    fs::copy_file(source / "config/scenes" / (name + ".yaml"), out / "scene" / (name + ".yaml"),
+                  fs::copy_options::overwrite_existing);
+  }
+  const auto urdf = read_file(source / "config/robots/kuka_kr5_sixx_r650/kr5_sixx_r650.urdf");
+  const std::string text(urdf.begin(), urdf.end());
+  write_file(out / "urdf" / "kr5_sixx_r650.urdf", text);
+  write_file(out / "urdf" / "kr5_sixx_r650_boxes.urdf",
+             std::regex_replace(text, std::regex("<mesh[^>]*/>"), "<box size=\"0.1 0.1 0.1\"/>"));
 }
 
 void cloud_seeds(const fs::path& source, const fs::path& out) {
@@ -252,6 +277,7 @@ int main(int argc, char** argv) {
   const fs::path run = argv[1], out = argv[2];
   cdr_and_map_seeds(run, out);
   cloud_seeds(VANTAGE_FUZZ_SOURCE_DIR, out);
+  text_seeds(VANTAGE_FUZZ_SOURCE_DIR, out);
   scip_seeds(out);
   std::printf("seeds written to %s\n", out.c_str());
   return 0;

@@ -302,6 +302,10 @@ Scene parse_scene(std::string_view yaml, const std::filesystem::path& pretend_fi
   return parse(Node::parse(yaml, pretend_file.string()), true);
 }
 
+SceneSetup parse_scene_setup(std::string_view yaml, const std::filesystem::path& pretend_file) {
+  return parse(Node::parse(yaml, pretend_file.string()), false).setup;
+}
+
 std::filesystem::path resolve_scene_path(std::string_view name_or_path) {
   const std::filesystem::path p(name_or_path);
   std::error_code ec;

@@ -104,6 +104,8 @@ Scene load_scene(const std::filesystem::path& file);
 SceneSetup load_scene_setup(const std::filesystem::path& file);
 /// Same as load_scene, from text (for tests); relative paths resolve against `base_dir`.
 Scene parse_scene(std::string_view yaml, const std::filesystem::path& pretend_file);
+/// Same as load_scene_setup, from text (tests/fuzz): no mesh is read.
+SceneSetup parse_scene_setup(std::string_view yaml, const std::filesystem::path& pretend_file);
 
 /// Scene by name ("bunny") or path: a name resolves to config/scenes/<name>.yaml under the
 /// source tree (vantage::config::resolve).
