@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "varint.hpp"
+#include "zstd_bounded.hpp"
 
 namespace vantage::map {
 namespace {
@@ -83,11 +84,11 @@ Expected<MapDelta> decode(std::span<const std::uint8_t> bytes) {
     outer_new = *n;
     const auto frame = r.rest();
     const unsigned long long size = ZSTD_getFrameContentSize(frame.data(), frame.size());
-    if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN || size > (1ull << 31))
+    if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN)
       return fail(ErrorCode::kInvalidArgument, "map delta: bad zstd frame");
-    plain.resize(size);
-    const std::size_t got = ZSTD_decompress(plain.data(), plain.size(), frame.data(), frame.size());
-    if (ZSTD_isError(got) || got != size) return fail(ErrorCode::kInvalidArgument, "map delta: zstd decode failed");
+    auto decompressed = detail::decompress_exact(frame, size, kMaxDeltaRunBytes, "map delta");
+    if (!decompressed) return std::unexpected(decompressed.error());
+    plain = std::move(*decompressed);
     body = plain;
   }
   detail::Reader b(body);
@@ -107,9 +108,11 @@ Expected<MapDelta> decode(std::span<const std::uint8_t> bytes) {
     const std::uint8_t state = static_cast<std::uint8_t>(*ls & 3u);
     const std::uint64_t len = (*ls >> 2) + 1;
     if (state > 2) return fail(ErrorCode::kInvalidArgument, fmt::format("map delta: bad state {}", state));
+    // Checked before adding: a gap or length near 2^64 must not wrap round to a small index.
+    if (*gap > 0xffffffffull - pos || len > 0xffffffffull - (pos + *gap))
+      return fail(ErrorCode::kInvalidArgument, "map delta: index overflow");
     const std::uint64_t start = pos + *gap;
-    if (start + len > 0xffffffffull) return fail(ErrorCode::kInvalidArgument, "map delta: index overflow");
-    if (d.changes.size() + len > 64ull * 1024 * 1024) return fail(ErrorCode::kInvalidArgument, "map delta: too many changes");
+    if (d.changes.size() + len > kMaxDeltaChanges) return fail(ErrorCode::kInvalidArgument, "map delta: too many changes");
     for (std::uint64_t i = 0; i < len; ++i)
       d.changes.emplace_back(static_cast<std::uint32_t>(start + i), static_cast<Occupancy>(state));
     pos = start + len;

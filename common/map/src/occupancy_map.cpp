@@ -9,6 +9,7 @@
 
 #include "dda.hpp"
 #include "varint.hpp"
+#include "zstd_bounded.hpp"
 
 namespace vantage::map {
 namespace {
@@ -430,16 +431,20 @@ Expected<OccupancyMap> OccupancyMap::from_snapshot(std::span<const std::uint8_t>
     spec.dims[a] = static_cast<int>(*d);
   }
   if (!spec.valid()) return fail(ErrorCode::kInvalidArgument, "map snapshot: invalid grid spec");
+  if (spec.voxel_count() > kMaxSnapshotVoxels) {
+    return fail(ErrorCode::kInvalidArgument, fmt::format("map snapshot: {}x{}x{} voxels, more than the {} allowed",
+                                                         spec.dims.x(), spec.dims.y(), spec.dims.z(), kMaxSnapshotVoxels));
+  }
   const auto frame = r.rest();
   const std::size_t expect = (spec.voxel_count() + 3) / 4;
   const unsigned long long size = ZSTD_getFrameContentSize(frame.data(), frame.size());
   if (size != expect) return fail(ErrorCode::kInvalidArgument, "map snapshot: payload size does not match the grid");
-  std::vector<std::uint8_t> packed(expect);
-  const std::size_t got = ZSTD_decompress(packed.data(), packed.size(), frame.data(), frame.size());
-  if (ZSTD_isError(got) || got != expect) return fail(ErrorCode::kInvalidArgument, "map snapshot: zstd decode failed");
+  // The map is allocated only once the frame has shown it holds the whole grid.
+  auto packed = detail::decompress_exact(frame, expect, expect, "map snapshot");
+  if (!packed) return std::unexpected(packed.error());
   OccupancyMap m(spec);
   for (std::size_t i = 0; i < m.state_.size(); ++i) {
-    const std::uint8_t s = (packed[i >> 2] >> (2 * (i & 3))) & 3u;
+    const std::uint8_t s = ((*packed)[i >> 2] >> (2 * (i & 3))) & 3u;
     if (s > 2) return fail(ErrorCode::kInvalidArgument, "map snapshot: invalid state");
     m.state_[i] = s;
   }

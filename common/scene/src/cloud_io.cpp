@@ -61,6 +61,12 @@ double decode(const unsigned char* src, Scalar s, bool swap) {
   return NAN;
 }
 
+// A list index read as a double: -1 (out of range, refused with the face) unless it is a whole
+// number an int64 holds (a cast of 1e300 would be undefined).
+std::int64_t to_index(double v) {
+  return v >= 0.0 && v < 9.0e18 && v == std::floor(v) ? static_cast<std::int64_t>(v) : -1;
+}
+
 bool read_binary(std::istream& in, Scalar s, bool swap, double& out) {
   unsigned char b[8];
   if (!in.read(reinterpret_cast<char*>(b), static_cast<std::streamsize>(scalar_size(s)))) return false;
@@ -110,6 +116,11 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
   if (!file) return std::unexpected(file.error());
   std::ifstream& in = *file;
   auto bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, path.string() + ": " + why); };
+  // Every count the header gives is checked against what the file can hold before it sizes
+  // anything: a row takes at least one byte.
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) return bad("cannot read its size");
   std::string line;
   if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return bad("not a PLY file");
   std::string format;
@@ -125,6 +136,10 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
       Element e;
       ss >> e.name >> e.count;
       if (!ss) return bad("bad element line: " + line);
+      if (e.count > file_bytes) {
+        return bad("element " + e.name + " declares " + std::to_string(e.count) + " rows, more than the file's " +
+                   std::to_string(file_bytes) + " bytes hold");
+      }
       elements.push_back(e);
     } else if (word == "property") {
       if (elements.empty()) return bad("property before any element");
@@ -176,12 +191,14 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
           if (e.props[k].list) {
             std::size_t n = 0;
             ss >> n;
+            if (n > line.size()) return bad("a list of " + std::to_string(n) + " values on a row of " +
+                                            std::to_string(line.size()) + " characters in element " + e.name);
             const bool keep_list = static_cast<int>(k) == face_list;
             if (keep_list) list.assign(n, -1);
             for (std::size_t j = 0; j < n; ++j) {
               double v = -1;  // a row that ends early leaves -1: an index out of range, not a guess
               ss >> v;
-              if (keep_list) list[j] = static_cast<std::int64_t>(v);
+              if (keep_list) list[j] = to_index(v);
             }
           } else {
             ss >> values[k];
@@ -194,13 +211,16 @@ Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::V
           if (p.list) {
             double n = 0;
             if (!read_binary(in, p.count_type, swap, n)) return bad("file ends inside element " + e.name);
+            if (!(n >= 0.0 && n * static_cast<double>(scalar_size(p.type)) <= static_cast<double>(file_bytes))) {
+              return bad("a list of " + std::to_string(n) + " values in element " + e.name + ", more than the file holds");
+            }
             const auto count = static_cast<std::size_t>(n);
             if (static_cast<int>(k) == face_list) {
               list.assign(count, -1);
               double v = 0;
               for (std::size_t j = 0; j < count; ++j) {
                 if (!read_binary(in, p.type, swap, v)) return bad("file ends inside element " + e.name);
-                list[j] = static_cast<std::int64_t>(v);
+                list[j] = to_index(v);
               }
             } else {
               in.ignore(static_cast<std::streamsize>(count * scalar_size(p.type)));
@@ -271,6 +291,9 @@ Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& pat
   std::vector<char> types;
   std::size_t points = 0;
   std::string data, line;
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) return bad("cannot read its size");
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
@@ -305,6 +328,19 @@ Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& pat
     if (fields[k] == "z") iz = static_cast<int>(k);
   }
   if (ix < 0 || iy < 0 || iz < 0) return bad("no x, y, z fields");
+  // Checked before anything is sized by them: a point takes at least one byte, a field's values
+  // are 1, 2, 4 or 8 bytes each, and x, y, z have a value each.
+  if (points > file_bytes) {
+    return bad("POINTS " + std::to_string(points) + " is more than the file's " + std::to_string(file_bytes) + " bytes hold");
+  }
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    if (sizes[k] != 1 && sizes[k] != 2 && sizes[k] != 4 && sizes[k] != 8) {
+      return bad("field " + fields[k] + " has SIZE " + std::to_string(sizes[k]) + " (1, 2, 4 or 8)");
+    }
+    if (counts[k] > file_bytes || (counts[k] == 0 && (fields[k] == "x" || fields[k] == "y" || fields[k] == "z"))) {
+      return bad("field " + fields[k] + " has COUNT " + std::to_string(counts[k]));
+    }
+  }
   std::vector<Eigen::Vector3f> out;
   out.reserve(points);
   if (data == "ascii") {
@@ -329,7 +365,8 @@ Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& pat
   std::vector<std::size_t> offset(fields.size());
   for (std::size_t k = 0; k < fields.size(); ++k) {
     offset[k] = stride;
-    stride += sizes[k] * counts[k];
+    stride += sizes[k] * counts[k];  // each term <= 8 x file size: no overflow
+    if (stride > file_bytes) return bad("a point of more bytes than the file holds");
   }
   auto scalar_of = [&](std::size_t k, Scalar& s) {
     const char t = types[k];

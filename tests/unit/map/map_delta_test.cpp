@@ -86,3 +86,58 @@ TEST(MapDelta, MalformedInputIsRejected) {
   raw.back() = 2;
   EXPECT_TRUE(decode(raw));
 }
+
+namespace {
+
+void put_varint(std::vector<std::uint8_t>& out, std::uint64_t v) {
+  for (; v >= 0x80; v >>= 7) out.push_back(static_cast<std::uint8_t>(v | 0x80));
+  out.push_back(static_cast<std::uint8_t>(v));
+}
+
+// A zstd frame whose header declares `declared` content bytes (8-byte field, single segment) but
+// whose one RLE block holds 10 bytes of 0.
+std::vector<std::uint8_t> lying_zstd_frame(std::uint64_t declared) {
+  std::vector<std::uint8_t> f{0x28, 0xB5, 0x2F, 0xFD, 0xE0};
+  for (int i = 0; i < 8; ++i) f.push_back(static_cast<std::uint8_t>(declared >> (8 * i)));
+  const std::uint32_t block = 1u | (1u << 1) | (10u << 3);  // last block, RLE, 10 bytes
+  f.insert(f.end(), {static_cast<std::uint8_t>(block), static_cast<std::uint8_t>(block >> 8),
+                     static_cast<std::uint8_t>(block >> 16), 0});
+  return f;
+}
+
+std::vector<std::uint8_t> zstd_delta(const std::vector<std::uint8_t>& frame) {
+  std::vector<std::uint8_t> d{'V', 'M', 'D', '1', 1};
+  put_varint(d, 1);
+  put_varint(d, 2);
+  d.insert(d.end(), frame.begin(), frame.end());
+  return d;
+}
+
+}  // namespace
+
+// A frame's declared size is not trusted: 2 GiB declared and 10 bytes held used to allocate (and
+// zero) 2 GiB before zstd said the frame was short; the run list grows with what the frame holds.
+TEST(MapDelta, ZstdFrameDeclaringMoreThanItHoldsIsRefused) {
+  const auto two_gib = decode(zstd_delta(lying_zstd_frame(std::uint64_t{1} << 31)));
+  ASSERT_FALSE(two_gib);
+  EXPECT_NE(two_gib.error().message.find("holds less than it declares"), std::string::npos) << two_gib.error().message;
+  const auto too_big = decode(zstd_delta(lying_zstd_frame(std::uint64_t{1} << 40)));
+  ASSERT_FALSE(too_big);
+  EXPECT_NE(too_big.error().message.find("more than the 268435456 allowed"), std::string::npos) << too_big.error().message;
+}
+
+// A gap near 2^64 used to wrap the index round to 0: a second change of voxel 0 after voxel 0,
+// unsorted, was accepted.
+TEST(MapDelta, GapThatWrapsTheIndexIsRefused) {
+  std::vector<std::uint8_t> raw{'V', 'M', 'D', '1', 0};
+  put_varint(raw, 1);  // base
+  put_varint(raw, 2);  // new
+  put_varint(raw, 2);  // runs
+  put_varint(raw, 0);  // run 1: voxel 0 ...
+  put_varint(raw, 1);  // ... length 1, free
+  put_varint(raw, ~std::uint64_t{0});  // run 2: gap 2^64 - 1 from index 1
+  put_varint(raw, 1);
+  const auto r = decode(raw);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("index overflow"), std::string::npos) << r.error().message;
+}

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <random>
 
 #include "vantage/map/occupancy_map.hpp"
@@ -292,4 +293,25 @@ TEST(OccupancyMap, SnapshotRoundTripAndBrickCountsStayExact) {
   OccupancyMap other(g);
   EXPECT_FALSE(other.load_snapshot(truncated));
   EXPECT_EQ(other.count(Occupancy::kUnknown), g.voxel_count());
+}
+
+// A snapshot declaring 2048 x 2048 x 1000 voxels (4.2e9, a valid grid) is refused before its map
+// (4 GB) is allocated.
+TEST(OccupancyMap, SnapshotOfTooManyVoxelsIsRefused) {
+  std::vector<std::uint8_t> b{'V', 'M', 'S', '1'};
+  const auto put_u64 = [&](std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  };
+  put_u64(1);                                  // version
+  for (int a = 0; a < 3; ++a) put_u64(0);      // origin 0, 0, 0
+  put_u64(std::bit_cast<std::uint64_t>(0.01));  // voxel
+  for (const std::uint64_t d : {2048u, 2048u, 1000u}) {
+    for (std::uint64_t v = d; ; v >>= 7) {
+      if (v < 0x80) { b.push_back(static_cast<std::uint8_t>(v)); break; }
+      b.push_back(static_cast<std::uint8_t>(v | 0x80));
+    }
+  }
+  const auto r = OccupancyMap::from_snapshot(b);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("more than the 134217728 allowed"), std::string::npos) << r.error().message;
 }

@@ -3,6 +3,7 @@
 // are in.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <fstream>
 #include <limits>
 #include <thread>
@@ -65,6 +66,44 @@ struct NodeTest : ::testing::Test {
     return {};
   }
 };
+
+// A flood of 200 requests (unique ids) for a map version that never comes: 32 wait (the bound,
+// docs/bounds.md), the other 168 are refused at once with a reason and counted in the status.
+TEST_F(NodeTest, FloodOfWaitingRequestsIsRefusedBeyondTheBound) {
+  dds::Reader<msg::ServiceStatus> statuses = client.reader(dds::topics::kStatus);
+  std::atomic<int> refused{0};
+  std::atomic<bool> done{false};
+  std::thread collector([&] {
+    while (!done) {
+      auto a = answers.wait_take(200ms);
+      if (a && a->reason().to_string().starts_with("refused: 32 requests already wait")) ++refused;
+    }
+  });
+  constexpr int kFlood = 200;
+  for (int i = 0; i < kFlood; ++i) {
+    msg::ViewPlanRequest r;
+    r.header(dds::make_header("test", 1, "world"));
+    r.request_id(1000 + i);
+    r.map_version(1000);
+    r.method(msg::kMethodPaper);
+    r.top_k(5);
+    r.time_budget_s(8.0);
+    ASSERT_TRUE(requests.write(r).has_value());
+    if (i % 16 == 15) ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
+  }
+  ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
+  std::uint64_t rejected = 0;
+  for (auto deadline = std::chrono::steady_clock::now() + 10s; std::chrono::steady_clock::now() < deadline && rejected < 168;) {
+    if (auto st = statuses.wait_take(200ms); st && st->service().to_string() == "nbv") rejected = st->rejected_count();
+  }
+  for (auto deadline = std::chrono::steady_clock::now() + 5s; refused < 168 && std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(50ms);
+  }
+  done = true;
+  collector.join();
+  EXPECT_EQ(rejected, 168u);
+  EXPECT_EQ(refused.load(), 168);
+}
 
 TEST_F(NodeTest, AnswersOnlyForTheVersionsItHolds) {
   // a map version the node does not have: bounded wait, then a status and a reason

@@ -73,6 +73,49 @@ TEST(CloudIo, RoundTripsAndErrors) {
   std::filesystem::remove_all(dir);
 }
 
+// Counts in a header are checked against the file before anything is sized by them (these sized
+// vectors of terabytes, cast 1e300 to an integer, or read past a point's bytes). Each file is a
+// few dozen bytes; each is refused with the reason.
+TEST(CloudIo, HeaderCountsBeyondTheFileAreRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vantage_cloud_counts_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto refused = [&](const std::string& name, const std::string& text, const std::string& reason) {
+    const auto file = dir / name;
+    std::ofstream(file, std::ios::binary) << text;
+    // A PLY's faces are read only for a mesh: the error is the mesh reader's when the cloud reads.
+    std::string error;
+    if (name.ends_with(".pcd")) {
+      const auto r = read_pcd(file);
+      ASSERT_FALSE(r) << name;
+      error = r.error().message;
+    } else if (const auto cloud = read_ply(file); !cloud) {
+      error = cloud.error().message;
+    } else {
+      const auto mesh = read_ply_mesh(file);
+      ASSERT_FALSE(mesh) << name;
+      error = mesh.error().message;
+    }
+    EXPECT_NE(error.find(reason), std::string::npos) << name << ": " << error;
+  };
+  const std::string ply = "ply\nformat ascii 1.0\n";
+  refused("rows.ply", ply + "element vertex 100000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n",
+          "declares 100000000000 rows");
+  refused("list.ply", ply + "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+                            "1000000000000 0 1 2\n",
+          "a list of 1000000000000 values");
+  refused("huge_index.ply", ply + "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+                                  "3 0 1 1e300\n",
+          "has vertex index -1");
+  const std::string pcd = "VERSION 0.7\nFIELDS x y z\nTYPE F F F\n";
+  refused("points.pcd", pcd + "SIZE 4 4 4\nCOUNT 1 1 1\nPOINTS 100000000000\nDATA binary\n", "POINTS 100000000000 is more");
+  refused("size.pcd", pcd + "SIZE 4 4 1000000000000000\nCOUNT 1 1 1\nPOINTS 1\nDATA binary\n", "has SIZE 1000000000000000");
+  refused("count.pcd", "VERSION 0.7\nFIELDS y z x\nTYPE F F F\nSIZE 4 4 8\nCOUNT 1 1 0\nPOINTS 1\nDATA binary\n12345678",
+          "field x has COUNT 0");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CloudIo, PlyMeshFacesAreReadWithPolygonsAsFans) {
   const auto dir = std::filesystem::temp_directory_path() / ("vantage_ply_mesh_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

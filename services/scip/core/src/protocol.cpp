@@ -11,6 +11,7 @@ namespace {
 
 // No SCIP line is longer: echoes are <= 32 bytes, data blocks 65, key:value lines < 100.
 constexpr std::size_t kMaxLine = 256;
+constexpr std::size_t kMaxReplyLines = 512;
 constexpr std::size_t kMaxTag = 16;
 
 bool is_digits(std::string_view s) {
@@ -359,6 +360,13 @@ void ReplyParser::on_line(std::string line) {
   }
   line.resize(summed);
   current_.lines.push_back(std::move(line));
+  // A reply that never ends (a device streaming lines without the empty one) must not grow
+  // without limit: the longest real reply (a UST-10LX line, 1,081 steps x 3 characters) has 52.
+  if (current_.lines.size() > kMaxReplyLines) {
+    ++current_.bad_sums;
+    ++stats_.overlong_replies;
+    finish_reply();
+  }
 }
 
 void ReplyParser::finish_reply() {

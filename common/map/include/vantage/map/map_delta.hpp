@@ -29,6 +29,11 @@ struct EncodeOptions {
 /// then per run: gap from the end of the previous run, ((length - 1) << 2 | state). With zstd the
 /// part after the flags byte is one zstd frame.
 std::vector<std::uint8_t> encode(const MapDelta& delta, const EncodeOptions& options = {});
+/// What decode() accepts at most (docs/bounds.md): the run list after zstd (what its frame declares
+/// is not trusted: memory follows what the frame holds), and the changes (8 bytes each: 256 MiB;
+/// twice the voxels of the default 256^3 grid).
+inline constexpr std::uint64_t kMaxDeltaRunBytes = std::uint64_t{256} << 20;
+inline constexpr std::uint64_t kMaxDeltaChanges = std::uint64_t{32} << 20;
 /// Rejects truncated or malformed input, unsorted/overlapping runs and unknown states.
 Expected<MapDelta> decode(std::span<const std::uint8_t> bytes);
 

@@ -109,6 +109,9 @@ class OccupancyMap {
   Expected<void> apply(const MapDelta& delta);
   /// Whole map (spec, version, states), 2 bits per voxel, zstd compressed.
   std::vector<std::uint8_t> encode_snapshot(int zstd_level = 3) const;
+  /// Most voxels a snapshot may hold (512^3, 8 times the default grid: ~170 MB decoded), so that a
+  /// few bytes declaring a grid of 2^32 voxels are refused before anything is allocated.
+  static constexpr std::size_t kMaxSnapshotVoxels = std::size_t{1} << 27;
   /// Replaces this map (spec included) by a snapshot; on error the map is unchanged.
   Expected<void> load_snapshot(std::span<const std::uint8_t> bytes);
   static Expected<OccupancyMap> from_snapshot(std::span<const std::uint8_t> bytes);

@@ -103,6 +103,7 @@ struct ParserStats {
   std::uint64_t bad_sums = 0;       ///< lines with a wrong sum (status, timestamp, data, parameter)
   std::uint64_t garbage_bytes = 0;  ///< bytes outside any reply, skipped to resynchronise
   std::uint64_t overlong_lines = 0; ///< lines longer than any SCIP line, skipped
+  std::uint64_t overlong_replies = 0; ///< replies of more than 512 lines, cut there (and incomplete)
 };
 
 /// Streaming parser for the host: feed() bytes as they come (any split), next() the replies.
