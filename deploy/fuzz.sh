@@ -7,7 +7,8 @@
 #   tests/fuzz/README.md. --jobs: targets fuzzed at once (default 1; each is one process).
 # Each target's corpus grows in <fuzz build>/corpus/<target>, seeded from tests/fuzz/corpus/<target>
 # and tests/fuzz/regressions/<target>, and kept from one call to the next. A crash's input goes to
-# <fuzz build>/crashes/<target>/ (the line says where) and the script exits 1.
+# <fuzz build>/crashes/<target>/ (the line says where; findings of earlier calls stay there, only
+# this call's count) and the script exits 1.
 # VANTAGE_FUZZ_BUILD_DIR (default: the build folder's name + "-fuzz", build-fuzz), VANTAGE_JOBS (build jobs),
 # VANTAGE_CLANG (default clang-16).
 set -euo pipefail
@@ -26,7 +27,7 @@ while [ $# -gt 0 ]; do
     --runs) limit=(-runs="$2"); limit_text="$2 runs"; shift 2 ;;
     --jobs) parallel=$2; shift 2 ;;
     --targets) IFS=, read -r -a targets <<<"$2"; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) echo "fuzz.sh: unknown option '$1' (--help lists them)" >&2; exit 2 ;;
   esac
 done
@@ -57,6 +58,10 @@ printf '[%d/%d] fuzzing %d targets, %s each, %d at a time (logs: %s/logs/fuzz_<t
   "$step_index" "$step_total" "${#targets[@]}" "$limit_text" "$parallel" "$fuzz_build"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+# Reports with function names and lines (Debian's clang 16 comes without a symbolizer of its own).
+for s in /usr/lib/llvm-16/bin/llvm-symbolizer /usr/bin/llvm-symbolizer; do
+  if [ -z "${ASAN_SYMBOLIZER_PATH:-}" ] && [ -x "$s" ]; then export ASAN_SYMBOLIZER_PATH=$s; fi
+done
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 fuzz_one() {
@@ -64,7 +69,8 @@ fuzz_one() {
   mkdir -p "$corpus" "$crashes"
   local dirs=("$corpus")
   for d in "$root/tests/fuzz/corpus/$t" "$root/tests/fuzz/regressions/$t"; do [ -d "$d" ] && dirs+=("$d"); done
-  local start=$SECONDS rc=0
+  local start=$SECONDS rc=0 marker="$fuzz_build/logs/fuzz_$1.started"
+  touch "$marker"  # findings of this call are the files newer than it (earlier ones stay)
   # rss/malloc limits: an input that makes a decoder allocate more than 2 GiB is a finding.
   "$fuzz_build/bin/fuzz_$t" "${limit[@]}" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=30 \
     -print_final_stats=1 -artifact_prefix="$crashes/" "${dirs[@]}" >"$log" 2>&1 || rc=$?
@@ -74,7 +80,8 @@ fuzz_one() {
   ft=$(grep -o 'ft: [0-9]*' "$log" | tail -n 1 | cut -d' ' -f2)
   files=$(find "$corpus" -type f | wc -l)
   bytes=$(du -sb "$corpus" | cut -f1)
-  found=$(find "$crashes" -type f | wc -l)
+  # crash-, leak-, timeout-, oom-: findings (slow-unit- files are only slow; they are left out)
+  found=$(find "$crashes" -type f -newer "$marker" \( -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' -o -name 'oom-*' \) | wc -l)
   local line
   line=$(printf '%-18s %9s execs  corpus %5d (%s KiB)  cov %5s  ft %6s  crashes %d  (%d s)' "fuzz_$t" "${execs:-?}" \
     "$files" "$((bytes / 1024))" "${cov:-?}" "${ft:-?}" "$found" "$((SECONDS - start))")

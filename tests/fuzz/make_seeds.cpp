@@ -114,15 +114,27 @@ void cdr_and_map_seeds(const fs::path& run, const fs::path& out) {
       auto small = shrink(type, cdr);
       if (type == "vantage::msg::MapDelta" || type == "vantage::msg::MapSnapshot") {
         // The payload is the map decoders' input; the CDR seed keeps a short one.
-        std::vector<std::uint8_t> payload;
+        // Their maps are the run's 256^3 grid: decoding one takes seconds under the sanitizers, so
+        // the map seeds are cut to a small grid: the delta's changes in a 32^3 box round the
+        // bunny (voxels 154..185, 112..143, 8..39), indexed as in fuzz_map_delta's 32^3 map, with
+        // and without zstd; the snapshots are the map windows below.
         if (type == "vantage::msg::MapDelta") {
           auto m = decode<msg::MapDelta>(cdr);
-          payload = m.payload();
-          if (payload.size() <= 32768) write_file(out / "map_delta" / ("delta_" + std::to_string(n)), payload);
-        } else {
-          auto m = decode<msg::MapSnapshot>(cdr);
-          payload = m.payload();
-          if (payload.size() <= 65536) write_file(out / "map_snapshot" / ("snapshot_" + std::to_string(n)), payload);
+          auto delta = vantage::map::decode(m.payload());
+          if (!delta) die(delta.error().message);
+          std::vector<std::pair<std::uint32_t, vantage::map::Occupancy>> boxed;
+          for (const auto& [index, state] : delta->changes) {
+            const int x = static_cast<int>(index % 256) - 154, y = static_cast<int>(index / 256 % 256) - 112,
+                      z = static_cast<int>(index / 65536) - 8;
+            if (x >= 0 && x < 32 && y >= 0 && y < 32 && z >= 0 && z < 32) {
+              boxed.emplace_back(static_cast<std::uint32_t>(x + 32 * (y + 32 * z)), state);
+            }
+          }
+          delta->changes = std::move(boxed);  // still ascending: x fastest in both grids
+          for (const bool zstd : {true, false}) {
+            write_file(out / "map_delta" / ("delta_" + std::to_string(n) + (zstd ? "_zstd" : "")),
+                       vantage::map::encode(*delta, vantage::map::EncodeOptions{zstd, 1}));
+          }
         }
         if (small.size() > 32768) continue;
       }
@@ -200,9 +212,9 @@ void cdr_and_map_seeds(const fs::path& run, const fs::path& out) {
     bytes.insert(bytes.begin(), ext == "bt" ? 0 : 1);
     write_file(out / "octomap" / ("map_window_" + ext), bytes);
   }
-  // The same window as a snapshot, and a delta from empty to it.
-  const auto states = map->occupancy().encode_snapshot();
-  write_file(out / "map_snapshot" / "map_window", states);
+  // The windows as snapshots.
+  write_file(out / "map_snapshot" / "map_window_64", map->occupancy().encode_snapshot());
+  write_file(out / "map_snapshot" / "map_window_16", small_map->occupancy().encode_snapshot());
 }
 
 // The shipped scenes, and the shipped robot as it is and with its meshes as boxes (fuzz_urdf

@@ -6,6 +6,11 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <sstream>
+#include <string>
 #include <span>
 #include <vector>
 #include <fmt/format.h>
@@ -35,6 +40,96 @@ Expected<Format> format_of(const std::filesystem::path& file) {
   if (ext == ".bt") return Format::kBinary;
   if (ext == ".ot") return Format::kFull;
   return fail(ErrorCode::kInvalidArgument, fmt::format("octomap: {} is neither .bt nor .ot", file.string()));
+}
+
+// OctoMap 1.9's readers trust the stream: on a truncated or corrupt tree they read on past the
+// end of the file (the bytes they then get are garbage) and build nodes without end (an 8 KB .bt
+// grew to 2 GB in the fuzzer, tests/fuzz), and nest nodes deeper than the tree's 16 levels. So the
+// file is read here first: its header as OctoMap reads it, then every node's bytes walked.
+constexpr int kTreeDepth = 16;
+
+struct TreeFile {
+  std::string bytes;         // the whole file
+  std::size_t data = 0;      // offset of the tree data, after the header's "data" line
+  std::string id;
+  unsigned long long size = 0;  // nodes, as the header says
+};
+
+// The header as AbstractOcTree::readHeader / readBinaryFileHeader read it: a first line, then
+// keywords (id, size, res; '#' comments, unknown ones skipped to the end of their line) up to "data".
+Expected<TreeFile> read_tree_file(const std::filesystem::path& file, Format fmt) {
+  auto bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, fmt::format("octomap: {}: {}", file.string(), why)); };
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return bad("cannot be opened");
+  TreeFile t;
+  t.bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::istringstream s(t.bytes);
+  std::string line;
+  const std::string first = fmt == Format::kBinary ? "# Octomap OcTree binary file" : "# Octomap OcTree file";
+  if (!std::getline(s, line) || line.compare(0, first.size(), first) != 0) return bad("does not start with '" + first + "'");
+  const auto skip_line = [&] {
+    for (int c = s.get(); s.good() && c != '\n'; c = s.get()) {
+    }
+  };
+  bool have_data = false;
+  for (std::string token; !have_data && s >> token;) {
+    if (token == "data") {
+      skip_line();
+      have_data = true;
+    } else if (token == "id") {
+      s >> t.id;
+    } else if (token == "size") {
+      s >> t.size;
+    } else if (token == "res") {
+      double res = 0;
+      s >> res;
+    } else {
+      skip_line();
+    }
+  }
+  if (!have_data || !s) return bad("no 'data' line ends its header");
+  if (t.id != "OcTree") return bad("holds a tree of type '" + t.id + "', not OcTree");
+  t.data = static_cast<std::size_t>(s.tellg());
+  // .bt: two bytes of child codes per inner node (2 bits a child: 01 free, 10 occupied, 11 inner);
+  // .ot: a node's 4-byte log-odds and a byte of which children follow.
+  std::size_t at = t.data;
+  unsigned long long nodes = 0;
+  std::string error;
+  const std::function<bool(int)> walk = [&](int depth) -> bool {
+    ++nodes;
+    if (fmt == Format::kBinary) {
+      if (t.bytes.size() - at < 2) return error = fmt::format("the tree data ends at byte {} inside a node", t.bytes.size()), false;
+      const auto b0 = static_cast<unsigned char>(t.bytes[at]), b1 = static_cast<unsigned char>(t.bytes[at + 1]);
+      at += 2;
+      for (int i = 0; i < 8; ++i) {
+        const unsigned code = ((i < 4 ? b0 : b1) >> (2 * (i % 4))) & 3u;
+        if (code == 0) continue;
+        if (code != 3) {
+          ++nodes;  // a leaf: no bytes of its own
+          continue;
+        }
+        if (depth + 1 >= kTreeDepth) return error = fmt::format("an inner node at level {} (at byte {})", depth + 1, at), false;
+        if (!walk(depth + 1)) return false;
+      }
+      return true;
+    }
+    if (t.bytes.size() - at < 5) return error = fmt::format("the tree data ends at byte {} inside a node", t.bytes.size()), false;
+    const auto children = static_cast<unsigned char>(t.bytes[at + 4]);
+    at += 5;
+    if (children != 0 && depth >= kTreeDepth) return error = fmt::format("a node below level {} (at byte {})", kTreeDepth, at), false;
+    for (int i = 0; i < 8; ++i) {
+      if ((children >> i) & 1u) {
+        if (!walk(depth + 1)) return false;
+      }
+    }
+    return true;
+  };
+  if (t.size > 0) {
+    if (!walk(0)) return bad(error);
+    // A .bt's header counts every node; so does an .ot's.
+    if (nodes != t.size) return bad(fmt::format("its header says {} nodes, its data holds {}", t.size, nodes));
+  }
+  return t;
 }
 
 /// OcTree with a way to plant the root, so the tree can be built top-down through the public
@@ -239,12 +334,15 @@ Expected<ProbabilisticMap> read_octomap(const std::filesystem::path& file, const
   if (!std::filesystem::exists(file)) return fail(ErrorCode::kNotFound, fmt::format("octomap: {} does not exist", file.string()));
   const auto off = lattice_offset(spec);
   if (!off) return std::unexpected(off.error());
+  auto checked = read_tree_file(file, *fmt);
+  if (!checked) return std::unexpected(checked.error());
+  std::istringstream stream(checked->bytes);
   std::unique_ptr<octomap::OcTree> tree;
   if (*fmt == Format::kBinary) {
     tree = std::make_unique<octomap::OcTree>(spec.voxel_m);
-    if (!tree->readBinary(file.string())) return fail(ErrorCode::kIoError, fmt::format("octomap: cannot read {}", file.string()));
+    if (!tree->readBinary(stream)) return fail(ErrorCode::kIoError, fmt::format("octomap: cannot read {}", file.string()));
   } else {
-    std::unique_ptr<octomap::AbstractOcTree> any(octomap::AbstractOcTree::read(file.string()));
+    std::unique_ptr<octomap::AbstractOcTree> any(octomap::AbstractOcTree::read(stream));
     auto* t = dynamic_cast<octomap::OcTree*>(any.get());
     if (!t) return fail(ErrorCode::kIoError, fmt::format("octomap: {} is not a readable OcTree", file.string()));
     any.release();

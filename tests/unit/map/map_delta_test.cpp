@@ -116,11 +116,17 @@ std::vector<std::uint8_t> zstd_delta(const std::vector<std::uint8_t>& frame) {
 }  // namespace
 
 // A frame's declared size is not trusted: 2 GiB declared and 10 bytes held used to allocate (and
-// zero) 2 GiB before zstd said the frame was short; the run list grows with what the frame holds.
+// zero) 2 GiB before zstd said the frame was short. Now a declared size beyond 256 MiB is refused
+// at once, and below it the run list grows with what the frame holds (100 MiB declared: 1 MiB
+// allocated, then zstd finds the frame short). The fuzz target's -malloc_limit_mb checks the
+// allocation; here, the refusals.
 TEST(MapDelta, ZstdFrameDeclaringMoreThanItHoldsIsRefused) {
+  const auto short_frame = decode(zstd_delta(lying_zstd_frame(std::uint64_t{100} << 20)));
+  ASSERT_FALSE(short_frame);
+  EXPECT_NE(short_frame.error().message.find("map delta: zstd"), std::string::npos) << short_frame.error().message;
   const auto two_gib = decode(zstd_delta(lying_zstd_frame(std::uint64_t{1} << 31)));
   ASSERT_FALSE(two_gib);
-  EXPECT_NE(two_gib.error().message.find("holds less than it declares"), std::string::npos) << two_gib.error().message;
+  EXPECT_NE(two_gib.error().message.find("more than the 268435456 allowed"), std::string::npos) << two_gib.error().message;
   const auto too_big = decode(zstd_delta(lying_zstd_frame(std::uint64_t{1} << 40)));
   ASSERT_FALSE(too_big);
   EXPECT_NE(too_big.error().message.find("more than the 268435456 allowed"), std::string::npos) << too_big.error().message;

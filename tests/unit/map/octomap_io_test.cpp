@@ -202,3 +202,30 @@ TEST(OctomapIo, BadPathsAndGridsAreErrors) {
   ProbabilisticMap shifted(off_lattice);
   EXPECT_FALSE(write_octomap(shifted, temp_file("shifted.bt")));
 }
+
+// OctoMap's readers go on past the end of a cut or corrupt tree and build nodes without end (the
+// fuzzer's inputs, tests/fuzz/regressions/octomap, grew to 2 GB): the tree data is walked first.
+TEST(OctomapIo, CutOrCorruptTreesAreRefusedBeforeOctoMapReadsThem) {
+  const ProbabilisticMap map = scanned_map();
+  for (const std::string ext : {"bt", "ot"}) {
+    const auto file = temp_file("cut." + ext);
+    ASSERT_TRUE(write_octomap(map, file));
+    std::string bytes;
+    {
+      std::ifstream in(file, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+    auto back = read_octomap(file, map.spec());
+    ASSERT_FALSE(back) << ext;
+    EXPECT_NE(back.error().message.find("the tree data ends at byte"), std::string::npos) << back.error().message;
+    // Inner nodes nested below the tree's 16 levels: every child of every node an inner one.
+    const std::size_t data = bytes.find("data\n") + 5;
+    std::string deep = bytes.substr(0, data) + std::string(ext == "bt" ? 40 : 100, ext == "bt" ? '\xff' : '\x01');
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << deep;
+    back = read_octomap(file, map.spec());
+    ASSERT_FALSE(back) << ext;
+    EXPECT_NE(back.error().message.find("level"), std::string::npos) << back.error().message;
+    std::filesystem::remove(file);
+  }
+}
