@@ -121,7 +121,9 @@ TEST(Flood, MotionRefusesPlanRequestsBeyondItsBoundAndStillPlans) {
   for (int i = 0; i < kFlood; ++i) {
     ASSERT_TRUE(requests.write(plan_request(1000 + i, 1'000'000, msg::kMaxPlanGoals)));
     // Every 16 (the command role's history), wait for them to be acknowledged: none is lost.
-    if (i % 16 == 15) ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
+    if (i % 16 == 15) {
+      ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
+    }
   }
   ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
   const double flood_s = std::chrono::duration<double>(Clock::now() - flood_start).count();

@@ -89,7 +89,16 @@ TEST_F(NodeTest, FloodOfWaitingRequestsIsRefusedBeyondTheBound) {
     r.top_k(5);
     r.time_budget_s(8.0);
     ASSERT_TRUE(requests.write(r).has_value());
-    if (i % 16 == 15) ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
+    // In batches of 16 (the command role's reader history), each taken by the node before the
+    // next: else the history replaces requests before they are seen (a DDS bound, not this one).
+    if (i % 16 == 15) {
+      ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
+      const int expected = std::max(0, i + 1 - 32);
+      if (expected == 0) std::this_thread::sleep_for(300ms);  // admitted ones give no reply to wait for
+      for (auto until = std::chrono::steady_clock::now() + 10s; refused < expected && std::chrono::steady_clock::now() < until;) {
+        std::this_thread::sleep_for(10ms);
+      }
+    }
   }
   ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
   std::uint64_t rejected = 0;

@@ -260,6 +260,25 @@ TEST(ScipParser, DataReplyRoundTripsInEveryPieceSize) {
   }
 }
 
+// A reply that never ends (no empty line) is cut at 512 lines, marked incomplete and counted,
+// instead of growing without limit; the stream goes on with the next reply.
+TEST(ScipParser, ReplyWithoutEndIsCutAt512Lines) {
+  std::vector<std::uint32_t> values(682 * 20, 1000);  // 20 lines' worth of data blocks: 640 lines
+  std::string endless = data_reply("MD0044072501099", "99", 1, values, 3);
+  endless.pop_back();  // no empty line: the reply never ends
+  ReplyParser p;
+  p.feed(endless);
+  p.feed(status_reply("QT", "00"));
+  auto replies = parse_all(p);
+  ASSERT_GE(replies.size(), 2u);
+  EXPECT_EQ(replies[0].lines.size(), 513u);  // cut after the 513th
+  EXPECT_FALSE(replies[0].complete());
+  EXPECT_FALSE(decode_scan(replies[0]));
+  EXPECT_EQ(p.stats().overlong_replies, 1u);
+  EXPECT_EQ(replies.back().code, "QT");
+  EXPECT_EQ(replies.back().status, "00");
+}
+
 TEST(ScipParser, WrongSumDropsTheLineCountsItAndTheScanIsRefused) {
   std::vector<std::uint32_t> values(200, 1000);
   std::string bad = data_reply("MD0044072501000", "99", 5, values, 3);
