@@ -212,5 +212,39 @@ TEST(Flood, RegistrationBoundsItsRayTablesAndRejectsOversizedImages) {
   std::filesystem::remove_all(out);
 }
 
+// 24 readers of the durable map topics join late, each in its own participant (as processes
+// started one after another would): each gets the latest snapshot from the mapping service's
+// history at once (TRANSIENT_LOCAL, KEEP_LAST 1: one copy whatever the number of readers), and the
+// service's memory grows by less than the stated 16 MB.
+TEST(Flood, LateJoiningReadersOfTheMapEachGetTheSnapshotAndCostMappingLittle) {
+  const auto out = std::filesystem::temp_directory_path() / ("vantage_flood_mapping_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(out);
+  Service mapping("vantage_mapping", {"--scene", "bunny", "--out", out.string()});
+  ASSERT_TRUE(mapping.status_until("mapping", [](const auto& s) { return s.state() == msg::kStateReady; }, 60s))
+      << mapping.process->output();
+  const double before = rss_mib(mapping.process->pid());
+  constexpr int kReaders = 24;
+  std::vector<std::unique_ptr<Participant>> participants;
+  std::vector<Reader<msg::MapSnapshot>> snapshots;
+  std::vector<Reader<msg::MapDelta>> deltas;
+  int received = 0;
+  for (int i = 0; i < kReaders; ++i) {
+    participants.push_back(std::make_unique<Participant>(
+        ParticipantOptions{}.with_name("late" + std::to_string(i)).with_domain(mapping.domain)));
+    snapshots.push_back(participants.back()->reader(topics::kMapSnapshot));
+    deltas.push_back(participants.back()->reader(topics::kMapDelta));
+    if (auto snap = snapshots.back().wait_take(30s); snap && !snap->payload().empty()) ++received;
+  }
+  const double after = rss_mib(mapping.process->pid());
+  std::printf("mapping: RSS %.1f MiB before, %.1f MiB after %d late-joining readers\n", before, after, kReaders);
+  EXPECT_EQ(received, kReaders);
+  EXPECT_LT(after - before, 16.0);
+  // The service still serves: it goes on publishing its status.
+  const auto status = mapping.status_until("mapping", [](const auto&) { return true; }, 5s);
+  ASSERT_TRUE(status);
+  EXPECT_NE(status->state(), msg::kStateFailed);
+  std::filesystem::remove_all(out);
+}
+
 }  // namespace
 }  // namespace vantage::dds
