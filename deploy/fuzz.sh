@@ -63,6 +63,7 @@ for s in /usr/lib/llvm-16/bin/llvm-symbolizer /usr/bin/llvm-symbolizer; do
   if [ -z "${ASAN_SYMBOLIZER_PATH:-}" ] && [ -x "$s" ]; then export ASAN_SYMBOLIZER_PATH=$s; fi
 done
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tests/fuzz/lsan.supp}
 
 fuzz_one() {
   local t=$1 corpus="$fuzz_build/corpus/$1" crashes="$fuzz_build/crashes/$1" log="$fuzz_build/logs/fuzz_$1.log"

@@ -120,7 +120,12 @@ Node Node::at(std::size_t index) const {
 std::vector<std::string> Node::keys() const {
   std::vector<std::string> out;
   if (!impl_->node.IsMap()) return out;
-  for (const auto& kv : impl_->node) out.push_back(kv.first.as<std::string>());
+  for (const auto& kv : impl_->node) {
+    // A key that is a list or a map ("? [a, b]: 1") is YAML, but never one of ours; as<string>
+    // would throw yaml-cpp's own exception past every caller (found by tests/fuzz).
+    if (!kv.first.IsScalar()) fail(fmt::format("a key that is not a name (line {})", kv.first.Mark().line + 1));
+    out.push_back(kv.first.as<std::string>());
+  }
   return out;
 }
 

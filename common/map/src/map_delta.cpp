@@ -68,7 +68,7 @@ Expected<DeltaHeader> peek_delta_header(std::span<const std::uint8_t> bytes) {
   return DeltaHeader{*base, *next};
 }
 
-Expected<MapDelta> decode(std::span<const std::uint8_t> bytes) {
+Expected<MapDelta> decode(std::span<const std::uint8_t> bytes, std::uint64_t voxel_count) {
   detail::Reader r(bytes);
   if (!r.magic("VMD1")) return fail(ErrorCode::kInvalidArgument, "map delta: bad magic");
   const auto flags = r.byte();
@@ -112,6 +112,10 @@ Expected<MapDelta> decode(std::span<const std::uint8_t> bytes) {
     if (*gap > 0xffffffffull - pos || len > 0xffffffffull - (pos + *gap))
       return fail(ErrorCode::kInvalidArgument, "map delta: index overflow");
     const std::uint64_t start = pos + *gap;
+    if (start + len > voxel_count) {
+      return fail(ErrorCode::kInvalidArgument,
+                  fmt::format("map delta: a run ends at voxel {}, beyond the grid's {}", start + len, voxel_count));
+    }
     if (d.changes.size() + len > kMaxDeltaChanges) return fail(ErrorCode::kInvalidArgument, "map delta: too many changes");
     for (std::uint64_t i = 0; i < len; ++i)
       d.changes.emplace_back(static_cast<std::uint32_t>(start + i), static_cast<Occupancy>(state));

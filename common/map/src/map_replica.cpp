@@ -10,7 +10,7 @@ Expected<MapReplica::Outcome> MapReplica::on_delta(std::span<const std::uint8_t>
   const auto header = peek_delta_header(encoded);
   if (!header) return std::unexpected(header.error());
   if (header->new_version <= map_.version() && !needs_snapshot_) return Outcome::kStale;
-  auto delta = decode(encoded);
+  auto delta = decode(encoded, map_.spec().voxel_count());
   if (!delta) return std::unexpected(delta.error());
   return on_delta(std::move(*delta));
 }

@@ -110,7 +110,8 @@ std::string MotionNode::work_note(double work_s) const {
 
 void MotionNode::on_delta(msg::MapDelta&& message) {
   auto log = logging::get("motion");
-  auto delta = map::decode(std::span<const std::uint8_t>(message.payload().data(), message.payload().size()));
+  auto delta = map::decode(std::span<const std::uint8_t>(message.payload().data(), message.payload().size()),
+                           replica_.map().spec().voxel_count());
   if (!delta) {
     log->warn("map delta rejected: {}", delta.error().describe());
     return;

@@ -62,6 +62,16 @@ TEST(Config, ErrorsNameFileKeyAndValue) {
   EXPECT_NE(error_of([] { Node::parse("a: [1, 2", "broken.yaml"); }).find("broken.yaml"), std::string::npos);
 }
 
+// A key that is a list or a map is YAML, never one of ours: a ConfigError naming the file and the
+// line, not yaml-cpp's own exception past every caller (found by tests/fuzz: fuzz_scene).
+TEST(Config, KeysThatAreNotNamesAreRefusedByName) {
+  const Node root = Node::parse("name: x\n? [a, b]\n: 1\n", "scene.yaml");
+  const std::string error = error_of([&] { root.expect_keys({"name"}); });
+  EXPECT_NE(error.find("scene.yaml"), std::string::npos) << error;
+  EXPECT_NE(error.find("a key that is not a name (line 2)"), std::string::npos) << error;
+  EXPECT_NE(error_of([&] { (void)root.keys(); }).find("not a name"), std::string::npos);
+}
+
 TEST(Config, RelativePathsResolveAgainstTheFile) {
   const Node root = Node::parse("mesh: meshes/bunny.ply\n", "/tmp/scenes/bunny.yaml");
   EXPECT_EQ(root["mesh"].as_path(), std::filesystem::path("/tmp/scenes/meshes/bunny.ply"));

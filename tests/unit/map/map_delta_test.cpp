@@ -147,3 +147,21 @@ TEST(MapDelta, GapThatWrapsTheIndexIsRefused) {
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("index overflow"), std::string::npos) << r.error().message;
 }
+
+// Runs past the grid a replica decodes for are refused as they are read: these 49 bytes (found by
+// tests/fuzz: fuzz_map_delta, a timeout) decoded to 32 Mi changes, 256 MB, before any check.
+TEST(MapDelta, RunsPastTheGridAreRefusedBeforeTheyAreExpanded) {
+  std::vector<std::uint8_t> raw{'V', 'M', 'D', '1', 0};
+  put_varint(raw, 1);
+  put_varint(raw, 2);
+  put_varint(raw, 1);                        // one run ...
+  put_varint(raw, 0);
+  put_varint(raw, (std::uint64_t{1} << 27) << 2);  // ... of 2^27 + 1 free voxels
+  const auto r = decode(raw, 32 * 32 * 32);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("beyond the grid's 32768"), std::string::npos) << r.error().message;
+  // Without a grid, the cap on changes refuses it.
+  const auto unbounded = decode(raw);
+  ASSERT_FALSE(unbounded);
+  EXPECT_NE(unbounded.error().message.find("beyond the grid's"), std::string::npos) << unbounded.error().message;
+}

@@ -34,8 +34,10 @@ std::vector<std::uint8_t> encode(const MapDelta& delta, const EncodeOptions& opt
 /// twice the voxels of the default 256^3 grid).
 inline constexpr std::uint64_t kMaxDeltaRunBytes = std::uint64_t{256} << 20;
 inline constexpr std::uint64_t kMaxDeltaChanges = std::uint64_t{32} << 20;
-/// Rejects truncated or malformed input, unsorted/overlapping runs and unknown states.
-Expected<MapDelta> decode(std::span<const std::uint8_t> bytes);
+/// Rejects truncated or malformed input, unsorted/overlapping runs and unknown states, and a change
+/// at an index >= `voxel_count` (a replica passes its grid's: a few bytes of runs past the grid
+/// then cost nothing, not 32 Mi changes).
+Expected<MapDelta> decode(std::span<const std::uint8_t> bytes, std::uint64_t voxel_count = kMaxDeltaChanges);
 
 /// Header fields only (cheap: no run decoding), for routing and gap detection.
 struct DeltaHeader {
