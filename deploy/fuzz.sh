@@ -76,9 +76,9 @@ fuzz_one() {
   "$fuzz_build/bin/fuzz_$t" "${limit[@]}" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=30 \
     -print_final_stats=1 -artifact_prefix="$crashes/" "${dirs[@]}" >"$log" 2>&1 || rc=$?
   local execs cov ft files bytes found
-  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
-  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1 | cut -d' ' -f2)
-  ft=$(grep -o 'ft: [0-9]*' "$log" | tail -n 1 | cut -d' ' -f2)
+  execs=$(sed -n -e 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+  cov=$(grep -a -o 'cov: [0-9]*' "$log" | tail -n 1 | cut -d' ' -f2)
+  ft=$(grep -a -o 'ft: [0-9]*' "$log" | tail -n 1 | cut -d' ' -f2)
   files=$(find "$corpus" -type f | wc -l)
   bytes=$(du -sb "$corpus" | cut -f1)
   # crash-, leak-, timeout-, oom-: findings (slow-unit- files are only slow; they are left out)
