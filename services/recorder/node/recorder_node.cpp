@@ -15,6 +15,7 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -105,6 +106,8 @@ struct RecorderNode::Impl {
         participant(dds::ParticipantOptions(options).with_name("recorder")),
         status_participant(dds::ParticipantOptions(options).with_name("recorder.status").with_domain(participant.domain_id())) {}
 
+  static constexpr std::int32_t kRecorderHistoryDepth = 64;  ///< per instance, KEEP_LAST roles
+
   template <typename T>
   void subscribe(const dds::Topic<T>& topic) {
     auto type = dds::make_raw_type<T>();
@@ -125,7 +128,15 @@ struct RecorderNode::Impl {
     sub->dds_topic = native->create_topic(sub->topic, type_name, fdds::TOPIC_QOS_DEFAULT);
     if (sub->dds_topic == nullptr) throw std::runtime_error(fmt::format("cannot create topic {}", topic.name));
     const std::string profile = fmt::format("{}.reader", topic.role);
-    sub->reader = subscriber->create_datareader_with_profile(sub->dds_topic, profile, sub.get());
+    fdds::DataReaderQos qos;
+    if (subscriber->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+      throw ConfigError(fmt::format("no DataReader profile {} for {} (check config/dds/profiles.xml)", profile, topic.name));
+    }
+    // The role's reader keeps what a consumer needs (the latest status of each service); the
+    // recorder needs every sample: two that arrive before its listener takes the first would leave
+    // one in a history of depth 1. Acknowledgement, matching and durability are unchanged.
+    if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS) qos.history().depth = std::max(qos.history().depth, kRecorderHistoryDepth);
+    sub->reader = subscriber->create_datareader(sub->dds_topic, qos, sub.get());
     if (sub->reader == nullptr) {
       throw ConfigError(fmt::format("cannot create a DataReader for {} with profile {} (check config/dds/profiles.xml)",
                                     topic.name, profile));
