@@ -371,10 +371,13 @@ TEST_F(ReplayTest, AReplayRecordedAgainIsTheRecordingByteForByte) {
     const auto original = read_topic(kRecording, topic.name);
     auto replayed = read_topic(again, topic.name);
     if (topic.name == dds::topics::kStatus.name) {
-      // This recorder's own heartbeat (no run id) is recorded too: leave it out.
-      std::erase_if(replayed, [](const Recorded& m) {
+      // This recorder's own heartbeats (no run id) are recorded too: leave them out. The recorded
+      // run's recorder may have published one without a run id as well (a status publisher's first
+      // heartbeat goes out before its run id is set): that one is in the original, byte for byte.
+      std::erase_if(replayed, [&original](const Recorded& m) {
         const auto s = decode<msg::ServiceStatus>(m.bytes);
-        return s.service().to_string() == "recorder" && s.header().run_id().to_string().empty();
+        const bool ours = s.service().to_string() == "recorder" && s.header().run_id().to_string().empty();
+        return ours && std::none_of(original.begin(), original.end(), [&m](const Recorded& o) { return o.bytes == m.bytes; });
       });
     }
     ASSERT_EQ(replayed.size(), original.size()) << topic.name;
