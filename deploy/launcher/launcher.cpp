@@ -225,14 +225,20 @@ void stop_all(std::vector<Child>& children, std::chrono::milliseconds grace) {
 // The identity folders of a secure run (docs/security.md): `dir`'s, made by make_identities.sh
 // (a new CA and every identity) when they are not all there and `dir` may be written: the default
 // folder, a new or empty one, or one that holds its CA. A folder of identities without the CA's key
-// (made elsewhere and copied) must hold every one needed.
+// (made elsewhere and copied) must hold every one needed, and so must any folder on several hosts
+// (`may_make` false): a CA made on one host would be trusted by none of the others.
 void prepare_identities(const fs::path& dir, const std::vector<std::string>& identities, const fs::path& bin,
-                        const fs::path& log) {
+                        const fs::path& log, bool may_make) {
   std::vector<std::string> missing;
   for (const auto& id : identities) {
     if (vantage::dds::security::find_grant(id) == nullptr)
       throw vantage::ConfigError(fmt::format("no DDS Security identity is defined for {} (common/dds/src/security.cpp)", id));
     if (!fs::exists(dir / id / "permissions.p7s")) missing.push_back(id);
+  }
+  if (!missing.empty() && !may_make) {
+    throw vantage::ConfigError(fmt::format("--security-dir {}: no identity folder for {}: on several hosts the identities "
+                                           "are made once (deploy/security/make_identities.sh {}) and copied to every "
+                                           "host", dir.string(), fmt::join(missing, ", "), dir.string()));
   }
   if (!missing.empty()) {
     std::error_code ec;
@@ -345,11 +351,12 @@ int main(int argc, char** argv) {
                "traffic encrypted (docs/security.md); identities made in <out>/security unless --security-dir");
   app.add_option("--security-dir", security_dir_arg,
                  "with --secure: the identity folders (deploy/security/make_identities.sh DIR); made there when "
-                 "new or empty, reused otherwise");
+                 "new or empty, reused otherwise; with --host-plan required, made once and copied to every host");
   std::string host_plan_arg, host_name;
   app.add_option("--host-plan", host_plan_arg,
                  "several hosts: the plan of which services run where (config/hosts/<name>.yaml or a file); with --host, "
-                 "starts that host's services only, on the plan's DDS domain, with its discovery server (deploy/README.md)");
+                 "starts that host's services only, on the plan's DDS domain, with its discovery server (deploy/README.md); "
+                 "with --secure, discovery by unicast to the plan's addresses instead (docs/security.md)");
   app.add_option("--host", host_name, "this host's name in --host-plan");
   bool print_env = false;
   app.add_flag("--print-env", print_env,
@@ -414,13 +421,15 @@ int main(int argc, char** argv) {
   std::optional<ForeignRunWatch> watch;
   try {
     if (print_env && host_plan_arg.empty()) throw vantage::ConfigError("--print-env: give --host-plan and --host");
+    if (print_env && secure)
+      throw vantage::ConfigError("--print-env with --secure: the systemd units (deploy/systemd/) run plain DDS; secure "
+                                 "mode on several hosts is vantage_launch --secure --host-plan on each host");
     if (!security_dir_arg.empty() && !secure) throw vantage::ConfigError("--security-dir: give --secure with it");
-    // Checked with Fast DDS 2.9.1 (docs/security.md): behind a discovery server secure participants
-    // never match (authentication replaces the server's well-known GUID prefix, by which its clients
-    // know it) and, with RTPS protection, abort on an assertion in SecurityManager::encode_rtps_message.
-    if (secure && !host_plan_arg.empty())
-      throw vantage::ConfigError("--secure with --host-plan: Fast DDS 2.9.1's discovery server does not work with DDS "
-                                 "Security (docs/security.md, \"Several hosts\"); secure mode runs on one host");
+    // One CA for every host: identities made here would be this host's own CA, which the others refuse.
+    if (secure && !host_plan_arg.empty() && security_dir_arg.empty())
+      throw vantage::ConfigError("--secure with --host-plan: give --security-dir, the identities made once with "
+                                 "deploy/security/make_identities.sh and copied to every host (docs/security.md, "
+                                 "\"Several hosts\")");
     if (host_plan_arg.empty() != host_name.empty())
       throw vantage::ConfigError(host_name.empty() ? "--host-plan: give this host's name in it too (--host NAME)"
                                                    : "--host: give the host plan it names (--host-plan FILE)");
@@ -461,18 +470,30 @@ int main(int argc, char** argv) {
                                                "the plan): each host's services must stamp one run's id",
                                                plan->file.string()));
       domain = plan->domain;
-      if (plan->discovery_host == here->name) {
-        discovery_server = find_on_path("fast-discovery-server");
-        if (discovery_server.empty())
-          throw vantage::ConfigError("this host runs the plan's discovery server, but fast-discovery-server is not "
-                                     "installed (Debian package fastdds-tools)");
-      }
       // Every process of this host (this one included): UDP only (shared memory would not reach
-      // the other hosts) and discovery through the plan's server, no multicast. (Restricting the
-      // participants to the plan's address with Fast DDS 2.9.1's interface whitelist stopped
-      // discovery through the server altogether, checked here; they announce every interface.)
+      // the other hosts), and no multicast. (Restricting the participants to the plan's address with
+      // Fast DDS 2.9.1's interface whitelist stopped discovery through the server altogether, checked
+      // here; they announce every interface.)
       setenv("VANTAGE_DDS_PARTICIPANT", plan->participant_profile.c_str(), 1);
-      setenv("ROS_DISCOVERY_SERVER", plan->discovery_locator().c_str(), 1);
+      if (secure) {
+        // Checked with Fast DDS 2.9.1 (docs/security.md): behind a discovery server secure participants
+        // never match (authentication replaces the server's well-known GUID prefix, by which its clients
+        // know it) and, with RTPS protection, abort on an assertion in SecurityManager::encode_rtps_message.
+        // So secure discovery is SIMPLE, by unicast to every host of the plan (participant.cpp).
+        std::string peers;
+        for (const auto& h : plan->hosts) peers += (peers.empty() ? "" : ",") + h.address;
+        setenv("VANTAGE_DDS_PEERS", peers.c_str(), 1);
+        setenv("VANTAGE_DDS_ADDRESS", here->address.c_str(), 1);
+        unsetenv("ROS_DISCOVERY_SERVER");
+      } else {
+        if (plan->discovery_host == here->name) {
+          discovery_server = find_on_path("fast-discovery-server");
+          if (discovery_server.empty())
+            throw vantage::ConfigError("this host runs the plan's discovery server, but fast-discovery-server is not "
+                                       "installed (Debian package fastdds-tools)");
+        }
+        setenv("ROS_DISCOVERY_SERVER", plan->discovery_locator().c_str(), 1);
+      }
     }
     scene_file = vantage::launch::find_scene(scene);
     scene_name = vantage::launch::check_scene(scene_file);
@@ -501,7 +522,7 @@ int main(int argc, char** argv) {
       if (selected("coordinator")) identities.push_back("coordinator");
       if (!no_record && selected("recorder")) identities.push_back("recorder");
       try {
-        prepare_identities(security_dir, identities, bin, out_dir / "logs" / "make_identities.log");
+        prepare_identities(security_dir, identities, bin, out_dir / "logs" / "make_identities.log", !plan);
         watch.emplace(domain, run_id, security_dir / "launcher");
       } catch (const vantage::ConfigError&) {
         // Refused: leave no half-made run folder behind (a resumed run's folder is the earlier run's).
@@ -537,9 +558,12 @@ int main(int argc, char** argv) {
   if (here != nullptr) {
     std::string list;
     for (const auto& s : here->services) list += (list.empty() ? "" : ", ") + s;
-    std::printf("  host %s (%s) of %s: %s; discovery server %s%s\n", here->name.c_str(), here->address.c_str(),
-                plan->file.c_str(), list.c_str(), plan->discovery_locator().c_str(),
-                discovery_server.empty() ? "" : " (started here)");
+    const std::string discovery = !security_dir.empty()
+                                      ? fmt::format("discovery by unicast to {}", std::getenv("VANTAGE_DDS_PEERS"))
+                                      : fmt::format("discovery server {}{}", plan->discovery_locator(),
+                                                    discovery_server.empty() ? "" : " (started here)");
+    std::printf("  host %s (%s) of %s: %s; %s\n", here->name.c_str(), here->address.c_str(), plan->file.c_str(),
+                list.c_str(), discovery.c_str());
   }
   std::fflush(stdout);
 

@@ -22,8 +22,13 @@ add_test(NAME multihost_two_hosts COMMAND ${VANTAGE_PYTHON3} ${multihost_script}
                                           --name clean --max-views 12)
 add_test(NAME multihost_link_faults COMMAND ${VANTAGE_PYTHON3} ${multihost_script} ${multihost_args}
                                             --name faults --max-views 12 --delay-ms 50 --loss 0.01 --partition-at 5)
+# DDS Security on both hosts (docs/security.md, "Several hosts"): discovery by unicast to the plan's
+# addresses, and nothing in clear on the link. (A name with "Secur": ctest -R Secur runs it too.)
+add_test(NAME SecureRun.AcrossTwoHostsNothingInClearOnTheLink
+         COMMAND ${VANTAGE_PYTHON3} ${multihost_script} ${multihost_args} --name secure --secure --max-views 3)
 # deploy/README.md's walk-through, followed as written (by hand, then as systemd units).
 add_test(NAME multihost_walkthrough COMMAND ${VANTAGE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/walkthrough_test.py
                                             ${multihost_args})
-set_tests_properties(multihost_two_hosts multihost_link_faults multihost_walkthrough PROPERTIES LABELS multihost
+set_tests_properties(multihost_two_hosts multihost_link_faults multihost_walkthrough
+                     SecureRun.AcrossTwoHostsNothingInClearOnTheLink PROPERTIES LABELS multihost
                      TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)

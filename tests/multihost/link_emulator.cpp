@@ -12,6 +12,8 @@
 // stats file (JSON, rewritten every second and at the end) counts packets and IP bytes per
 // direction: forwarded, lost to --loss, lost to partitions. At the end --traffic FILE gets what
 // crossed by DDS topic (rtps_meter.hpp), one tab-separated line per direction and topic.
+// --capture FILE writes every packet delivered across the link to a pcap file (raw IPv4, readable
+// by tcpdump -r): what an eavesdropper on the cell's network would see.
 
 #include <fcntl.h>
 #include <linux/if.h>
@@ -32,6 +34,7 @@
 #include <deque>
 #include <fmt/format.h>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -68,13 +71,37 @@ struct Direction {
   std::uint64_t multicast_packets = 0;  // UDP to 224.0.0.0/4: none when discovery goes through the server
 };
 
+// A classic pcap file of raw IPv4 packets (LINKTYPE_RAW), little endian.
+class PcapWriter {
+ public:
+  explicit PcapWriter(const std::string& file) : out_(file, std::ios::binary) {
+    if (!out_) throw std::runtime_error(fmt::format("{}: cannot write the capture", file));
+    const std::uint32_t magic = 0xa1b2c3d4, snaplen = 65535, linktype = 101;
+    const std::uint16_t major = 2, minor = 4;
+    const std::int32_t zone = 0;
+    const std::uint32_t sigfigs = 0;
+    put(magic), put(major), put(minor), put(zone), put(sigfigs), put(snaplen), put(linktype);
+  }
+  void packet(std::span<const std::uint8_t> p, std::chrono::system_clock::time_point when) {
+    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(when.time_since_epoch()).count();
+    const auto length = static_cast<std::uint32_t>(p.size());
+    put(static_cast<std::uint32_t>(us / 1000000)), put(static_cast<std::uint32_t>(us % 1000000)), put(length), put(length);
+    out_.write(reinterpret_cast<const char*>(p.data()), static_cast<std::streamsize>(p.size()));
+  }
+
+ private:
+  template <typename T>
+  void put(T v) { out_.write(reinterpret_cast<const char*>(&v), sizeof v); }
+  std::ofstream out_;
+};
+
 double since_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"A delaying, lossy, partitionable link between two TUN devices (tests/multihost)"};
-  std::string dev_a, dev_b, stats_file, ready_file, traffic_file;
+  std::string dev_a, dev_b, stats_file, ready_file, traffic_file, capture_file;
   double delay_ms = 0.0, loss = 0.0, partition_s = 5.0;
   unsigned seed = 1;
   app.add_option("--dev-a", dev_a, "first TUN device to create")->required();
@@ -86,6 +113,7 @@ int main(int argc, char** argv) {
   app.add_option("--stats", stats_file, "JSON file of the link's counters")->required();
   app.add_option("--ready", ready_file, "written once both devices exist");
   app.add_option("--traffic", traffic_file, "tab-separated traffic by direction and DDS topic, written at the end");
+  app.add_option("--capture", capture_file, "pcap file of every packet delivered across the link");
   CLI11_PARSE(app, argc, argv);
 
   struct sigaction stop {};
@@ -98,7 +126,9 @@ int main(int argc, char** argv) {
 
   std::array<Direction, 2> dirs;
   int fd_a = -1, fd_b = -1;
+  std::optional<PcapWriter> capture;
   try {
+    if (!capture_file.empty()) capture.emplace(capture_file);
     fd_a = open_tun(dev_a);
     fd_b = open_tun(dev_b);
   } catch (const std::exception& e) {
@@ -161,6 +191,7 @@ int main(int argc, char** argv) {
       while (!d.queue.empty() && d.queue.front().first <= now) {
         const auto& p = d.queue.front().second;
         meter.delivered(&d == &dirs[0] ? 0 : 1, p, std::chrono::system_clock::now());
+        if (capture) capture->packet(p, std::chrono::system_clock::now());
         // A full device queue drops the packet, as a congested link would.
         if (::write(d.to, p.data(), p.size()) < 0 && errno != EAGAIN) {
           if (errno != EIO) std::fprintf(stderr, "link_emulator: write %s: %s\n", d.name.c_str(), std::strerror(errno));

@@ -14,6 +14,13 @@ was planned on an older map than the one asked for. With --delay-ms/--loss/--par
 link is faulty (a partition of --partition-s seconds starts when iteration --partition-at is
 printed); then it also asserts that the partition happened and that packets were lost.
 
+Every packet delivered across the link is captured (link_emulator --capture, a pcap file), and the
+capture is searched for runs of 8 consecutive range values (float32, as CDR carries them) of range
+images the robot host recorded: a plain run must show them, a --secure run (DDS Security on both
+hosts, identities of one CA copied to each host without its key, discovery by unicast to the plan's
+addresses) none; there the link meter must read no topic at all, and the participants'
+announcements (DDS Security leaves them in clear) must show the compute host's certificate names.
+
 Needs root (network namespaces, TUN devices): without it, exits 77 (ctest: skipped) saying so.
 Uses nothing but the namespaces and devices it creates (names carry this process's id), and
 removes them however it ends; namespaces left by a killed earlier run are removed at start.
@@ -24,8 +31,10 @@ import argparse
 import json
 import os
 import re
+import shutil
 import signal
 import statistics
+import struct
 import subprocess
 import sys
 import time
@@ -67,6 +76,78 @@ def mcap_messages(mcap_tool, recording, topics):
     return [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
 
 
+def udp_payloads(pcap):
+    """The UDP payloads of a raw-IPv4 pcap file (link_emulator --capture), IP fragments joined."""
+    data = pcap.read_bytes()
+    payloads, fragments = [], {}
+    at = 24  # the file header
+    while at + 16 <= len(data):
+        length = struct.unpack_from("<I", data, at + 8)[0]
+        ip = data[at + 16:at + 16 + length]
+        at += 16 + length
+        if len(ip) < 20 or ip[0] >> 4 != 4 or ip[9] != 17:
+            continue
+        header = (ip[0] & 0x0F) * 4
+        total = struct.unpack_from(">H", ip, 2)[0]
+        flags_offset = struct.unpack_from(">H", ip, 6)[0]
+        more, offset = bool(flags_offset & 0x2000), (flags_offset & 0x1FFF) * 8
+        body = ip[header:total]
+        if not more and offset == 0:
+            payloads.append(body[8:])
+            continue
+        key = (ip[12:20], ip[4:6])
+        parts = fragments.setdefault(key, {})
+        parts[offset] = (body, more)
+        joined, end = b"", 0
+        while end in parts:
+            piece, last_more = parts[end]
+            joined += piece
+            end += len(piece)
+            if not last_more:
+                payloads.append(joined[8:])
+                del fragments[key]
+                break
+    return payloads
+
+
+def range_needles(mcap_tool, recording, images=2, runs=16, run=8):
+    """`runs` runs of `run` consecutive finite range values (float32 little endian) spread over each
+    of the first `images` range images of a recording."""
+    cmd = [str(mcap_tool), "cat", str(recording), "--topic", "vantage/sensor/range_image", "--full",
+           "--limit", str(images)]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"vantage_mcap cat {recording}: {r.stderr.strip()}")
+    needles = []
+    for line in r.stdout.splitlines():
+        if not line.startswith("{"):
+            continue
+        ranges = json.loads(line)["message"]["ranges_m"]
+        for k in range(runs):
+            for i in range(len(ranges) * k // runs, len(ranges) - run + 1):
+                window = ranges[i:i + run]
+                if all(isinstance(v, (int, float)) and v == v and abs(v) != float("inf") for v in window) \
+                        and len(set(window)) > 1:
+                    needles.append(struct.pack(f"<{run}f", *window))
+                    break
+    return needles
+
+
+def make_identities(source, bin_dir, work):
+    """One CA and every identity, made once on a "CA machine" (a folder of the work folder); each host
+    gets a copy of the identity folders without the CA's key, as docs/security.md says to deploy them."""
+    made = work / "ca-machine"
+    r = subprocess.run([str(source / "deploy" / "security" / "make_identities.sh"), str(made), "--bin", str(bin_dir)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"make_identities.sh: exit {r.returncode}: {r.stderr.strip()}")
+    folders = {}
+    for host in ("robot", "compute"):
+        folders[host] = work / f"{host}-identities"
+        shutil.copytree(made, folders[host], ignore=shutil.ignore_patterns("ca"))
+    return folders
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bin", required=True, type=Path)
@@ -82,6 +163,7 @@ def main():
     ap.add_argument("--partition-s", type=float, default=5.0)
     ap.add_argument("--timeout", type=float, default=480.0, help="the robot host's run, s")
     ap.add_argument("--deterministic", action="store_true", help="vantage_launch --deterministic on both hosts")
+    ap.add_argument("--secure", action="store_true", help="vantage_launch --secure on both hosts (DDS Security)")
     ap.add_argument("--keep", action="store_true", help="keep the work folder of a passing run")
     a = ap.parse_args()
 
@@ -106,7 +188,7 @@ def main():
 
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     try:
-        hosts = TwoHosts(a.bin, work, tag, procs, a.delay_ms, a.loss, a.seed, a.partition_s)
+        hosts = TwoHosts(a.bin, work, tag, procs, a.delay_ms, a.loss, a.seed, a.partition_s, work / "link.pcap")
         emulator = hosts.link
         ns = hosts.ns
         print(f"hosts: {ns['robot']} ({ADDRESS['robot']}), {ns['compute']} ({ADDRESS['compute']}); link: "
@@ -120,10 +202,23 @@ def main():
             launch += ["--max-views", str(a.max_views)]
         if a.deterministic:
             launch.append("--deterministic")
-        compute = procs.start("compute", hosts.exec("compute", launch + ["--host", "compute", "--out",
-                                                                       str(work / "compute")]), work / "compute.out")
-        robot = procs.start("robot", hosts.exec("robot", launch + ["--host", "robot", "--out", str(work / "robot")]),
-                            work / "robot.out")
+        secure = {"robot": [], "compute": []}
+        if a.secure:
+            identities = make_identities(a.source, a.bin, work)
+            secure = {h: ["--secure", "--security-dir", str(identities[h])] for h in identities}
+            # A folder without the identities is refused on a host of a plan (it would make this
+            # host's own CA, which the other host does not trust), before anything is started.
+            (work / "no-identities").mkdir()
+            r = subprocess.run(hosts.exec("robot", launch + ["--host", "robot", "--secure", "--security-dir",
+                                                              str(work / "no-identities"), "--out",
+                                                              str(work / "refused")]),
+                               capture_output=True, text=True, timeout=60)
+            check(r.returncode == 2 and "copied to every host" in r.stderr and not (work / "refused").exists(),
+                  f"an empty --security-dir on a plan's host is refused (exit {r.returncode}: {r.stderr.strip()})")
+        compute = procs.start("compute", hosts.exec("compute", launch + secure["compute"] + [
+            "--host", "compute", "--out", str(work / "compute")]), work / "compute.out")
+        robot = procs.start("robot", hosts.exec("robot", launch + secure["robot"] + [
+            "--host", "robot", "--out", str(work / "robot")]), work / "robot.out")
         started = time.monotonic()
         partitioned_at = None
         while robot.poll() is None:
@@ -181,7 +276,8 @@ def main():
               f"{link['b_to_a']['partition_packets']}; multicast {link['a_to_b']['multicast_packets']} + "
               f"{link['b_to_a']['multicast_packets']} packets")
         check(link["a_to_b"]["multicast_packets"] + link["b_to_a"]["multicast_packets"] == 0,
-              "no DDS multicast crossed the link (UDP to 224.0.0.0/4; discovery through the server)")
+              "no DDS multicast crossed the link (UDP to 224.0.0.0/4; discovery through the server"
+              + (", or by unicast to the plan's addresses)" if a.secure else ")"))
         print(f"\nwhat crossed the link per iteration ({views} iterations), by topic; data = datagrams with samples "
               "(repairs included), control = heartbeats, acknowledgements, gaps; latency = source timestamp to the last "
               "fragment delivered across the link")
@@ -196,10 +292,35 @@ def main():
         expected = [("a_to_b", "vantage/sensor/range_image"), ("a_to_b", "vantage/motion/request"),
                     ("b_to_a", "vantage/map/delta"), ("b_to_a", "vantage/map/snapshot"),
                     ("b_to_a", "vantage/motion/result"), ("b_to_a", "vantage/status")]
-        for d, t in expected:
+        if a.secure:
+            # Every RTPS message between authenticated participants is encrypted: the meter learns no
+            # topic (topic discovery included) and so names none.
+            named = sorted({r["topic"] for r in rows if r["topic"].startswith("vantage/")})
+            check(not named, f"the link meter read no topic from the encrypted traffic ({named or 'none'})")
+            check(link["a_to_b"]["bytes"] > 1_000_000 and link["b_to_a"]["bytes"] > 100_000,
+                  "the run's traffic crossed the link both ways (range images one way, maps the other)")
+        for d, t in ([] if a.secure else expected):
             r = by.get((d, t))
             check(r is not None and int(r["samples"]) > 0 and int(r["data_bytes"]) > 0,
                   f"{t} crossed {names[d]} ({r['samples'] + ' samples, ' + r['data_bytes'] + ' B' if r else 'nothing'})")
+
+        # What an eavesdropper on the link saw: the range values in clear in a plain run, none secured.
+        payloads = udp_payloads(work / "link.pcap")
+        wire = b"\0".join(payloads)
+        needles = range_needles(a.bin / "vantage_mcap", work / "robot" / "run.mcap")
+        found = sum(1 for n in needles if n in wire)
+        print(f"\ncapture of the link: {len(payloads)} datagrams, {len(wire)} B; {found} of {len(needles)} runs of 8 "
+              "range values of the first two range images found in them")
+        check(len(needles) == 32, f"32 runs of range values taken from the recording ({len(needles)})")
+        if a.secure:
+            check(found == 0, f"no range values in clear on the link ({found} of {len(needles)} found)")
+            # The control: the capture does hold the compute host's announcements, whose identity
+            # tokens carry its certificates' subjects in clear.
+            check(b"CN=vantage.mapping" in wire and b"CN=vantage.motion" in wire,
+                  "the capture holds the compute host's participant announcements (certificate subjects in clear)")
+        else:
+            # A run of 8 may straddle two of a sample's fragments: a few may be missed.
+            check(found >= 0.9 * len(needles), f"the range values cross the link in clear ({found} of {len(needles)})")
 
         # The deltas against a full map each time (mapping logs each snapshot's size).
         snapshots = [int(m) for m in re.findall(r"snapshot of map version \d+ published \((\d+) B\)",

@@ -68,7 +68,7 @@ class Processes:
 class TwoHosts:
     """The namespaces and the link. `exec(host, cmd)` is cmd run inside host's namespace."""
 
-    def __init__(self, bin_dir, work, tag, procs, delay_ms=0.0, loss=0.0, seed=1, partition_s=5.0):
+    def __init__(self, bin_dir, work, tag, procs, delay_ms=0.0, loss=0.0, seed=1, partition_s=5.0, capture=None):
         self.ns = {h: f"{NS_PREFIX}{tag}-{h}" for h in HOSTS}
         dev = {"robot": f"vmr{tag}", "compute": f"vmc{tag}"}
         self.work = work
@@ -77,7 +77,8 @@ class TwoHosts:
             str(bin_dir / "link_emulator"), "--dev-a", dev["robot"], "--dev-b", dev["compute"],
             "--delay-ms", str(delay_ms), "--loss", str(loss), "--seed", str(seed),
             "--partition-s", str(partition_s), "--stats", str(work / "link.json"),
-            "--traffic", str(work / "traffic.tsv"), "--ready", str(work / "link.ready")], work / "link.log")
+            "--traffic", str(work / "traffic.tsv"), "--ready", str(work / "link.ready")]
+            + (["--capture", str(capture)] if capture else []), work / "link.log")
         deadline = time.monotonic() + 10
         while not (work / "link.ready").exists():
             if self.link.poll() is not None or time.monotonic() > deadline:

@@ -242,7 +242,8 @@ TEST(SecureRun, TheLauncherRefusesWhatSecureModeCannotDo) {
   fs::remove_all(out);
   EXPECT_EQ(launch({"--security-dir", "/tmp", "--out", out.string()}, std::chrono::seconds(60)), 2);
   EXPECT_FALSE(fs::exists(out));
-  // Several hosts: Fast DDS 2.9.1's discovery server does not work with DDS Security (docs/security.md).
+  // Several hosts need identities of one CA, made once and copied to each: without --security-dir each
+  // host would make its own CA (docs/security.md, "Several hosts").
   EXPECT_EQ(launch({"--secure", "--host-plan", "two-hosts", "--host", "robot", "--run-id", "x", "--out", out.string()},
                    std::chrono::seconds(60)),
             2);

@@ -1,13 +1,19 @@
 #include "vantage/dds/participant.hpp"
 
+#include <arpa/inet.h>
+
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <set>
+#include <sstream>
 #include <typeinfo>
 
 #include <fastdds/dds/core/status/LivelinessChangedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -19,6 +25,8 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
 
 #include "vantage/dds/security.hpp"
@@ -50,6 +58,97 @@ void load_profiles_once(const std::string& file) {
     throw ConfigError(fmt::format("{}: cannot load the Fast DDS XML profiles (set VANTAGE_DDS_PROFILES)", file));
   }
   loaded.insert(file);
+}
+
+// One IPv4 address of $VANTAGE_DDS_PEERS / $VANTAGE_DDS_ADDRESS as a UDPv4 locator without a port
+// (Fast DDS gives it the domain's discovery ports).
+eprosima::fastrtps::rtps::Locator_t udp_locator(const std::string& address, const char* variable) {
+  in_addr parsed{};
+  if (::inet_pton(AF_INET, address.c_str(), &parsed) != 1) {
+    throw ConfigError(fmt::format("{}: '{}' is not an IPv4 address (dotted, like 10.231.0.1)", variable, address));
+  }
+  eprosima::fastrtps::rtps::Locator_t locator;
+  locator.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, address);
+  return locator;
+}
+
+// Discovery by unicast to a fixed list of hosts instead of multicast or a discovery server: secure
+// mode on several hosts, where Fast DDS 2.9.1's discovery server does not work with DDS Security
+// (docs/security.md, "Several hosts"). $VANTAGE_DDS_PEERS lists every host's address (this one's
+// too), comma-separated; $VANTAGE_DDS_ADDRESS is this host's, where the participant listens for
+// discovery. It announces itself to the discovery ports of participant ids 0..kPeerIdsPerHost-1 at
+// each address (Fast DDS gives each participant of a host the next free id), and opens no
+// multicast port.
+constexpr std::uint32_t kPeerIdsPerHost = 32;
+
+void apply_peer_discovery(fdds::DomainParticipantQos& qos, const std::string& profile) {
+  const std::string peers = env_or("VANTAGE_DDS_PEERS", "");
+  const std::string own = env_or("VANTAGE_DDS_ADDRESS", "");
+  if (peers.empty() && own.empty()) return;
+  if (peers.empty() || own.empty()) {
+    throw ConfigError(fmt::format("{} is set without {}: unicast discovery needs both (every host's address, and this "
+                                  "host's)", peers.empty() ? "VANTAGE_DDS_ADDRESS" : "VANTAGE_DDS_PEERS",
+                                  peers.empty() ? "VANTAGE_DDS_PEERS" : "VANTAGE_DDS_ADDRESS"));
+  }
+  // Fast DDS would turn the participant into that server's client and ignore the peers.
+  if (!env_or("ROS_DISCOVERY_SERVER", "").empty())
+    throw ConfigError("VANTAGE_DDS_PEERS and ROS_DISCOVERY_SERVER are both set: discover by unicast to the peers or "
+                      "through the server, not both");
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.initialPeersList.clear();
+  for (std::size_t start = 0; start <= peers.size();) {
+    const std::size_t comma = std::min(peers.find(',', start), peers.size());
+    builtin.initialPeersList.push_back(udp_locator(peers.substr(start, comma - start), "VANTAGE_DDS_PEERS"));
+    start = comma + 1;
+  }
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.push_back(udp_locator(own, "VANTAGE_DDS_ADDRESS"));
+  // A copy of each UDPv4 transport with the wider peer range: the profile's own descriptors are
+  // shared by every participant created from it.
+  bool udp = false;
+  for (auto& transport : qos.transport().user_transports) {
+    if (auto descriptor = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(transport)) {
+      auto wider = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*descriptor);
+      wider->maxInitialPeersRange = kPeerIdsPerHost;
+      transport = wider;
+      udp = true;
+    }
+  }
+  if (!udp) {
+    throw ConfigError(fmt::format("VANTAGE_DDS_PEERS: participant profile '{}' has no UDPv4 transport to discover the "
+                                  "peers over (use vantage.udp)", profile));
+  }
+}
+
+// Fast DDS's log, as its default consumer prints it (to stdout, the service's log), but with DDS
+// Security's warnings too: its authentication plugin reports a handshake it rejects (a bad
+// signature, a stale or foreign message) as a warning only, and Fast DDS drops warnings by default,
+// so a pair that failed to authenticate left nothing in any log. Other categories' warnings stay out,
+// and so does the cryptography plugin's "No key material yet": every message that arrives from a
+// peer before its keys do, thousands in a normal start-up.
+class FastDdsLog : public eprosima::fastdds::dds::LogConsumer {
+ public:
+  void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
+    using Kind = eprosima::fastdds::dds::Log::Kind;
+    const std::string_view category = entry.context.category != nullptr ? entry.context.category : "";
+    if (entry.kind != Kind::Error && !(entry.kind == Kind::Warning && category.starts_with("SECURITY"))) return;
+    if (entry.kind == Kind::Warning && entry.message == "No key material yet") return;
+    std::printf("%s [%.*s %s] %s\n", entry.timestamp.c_str(), static_cast<int>(category.size()), category.data(),
+                entry.kind == Kind::Error ? "Error" : "Warning", entry.message.c_str());
+    std::fflush(stdout);
+  }
+};
+
+void route_fastdds_log_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    namespace fl = eprosima::fastdds::dds;
+    fl::Log::ClearConsumers();
+    fl::Log::RegisterConsumer(std::make_unique<FastDdsLog>());
+    fl::Log::SetVerbosity(fl::Log::Kind::Warning);
+  });
 }
 
 // Bounded wait on a predicate over counters updated by DDS listeners.
@@ -87,6 +186,58 @@ std::uint64_t Notifier::wait_for(std::uint64_t seen, std::chrono::nanoseconds ti
 
 namespace detail {
 
+// What discovery and DDS Security did with each remote participant, in this process's log: which
+// participants were seen, authenticated, refused or lost (debug level for the normal course, warn
+// for a refusal or a lost lease). Fast DDS's own info messages are compiled out of Debian's build.
+struct ParticipantEvents : fdds::DomainParticipantListener {
+  std::shared_ptr<spdlog::logger> log = logging::get("dds");
+  std::mutex mutex;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::string> names;  // guid -> participant name, as discovered
+
+  static std::string str(const eprosima::fastrtps::rtps::GUID_t& guid) {
+    std::ostringstream out;
+    out << guid.guidPrefix;
+    return out.str();
+  }
+  std::string name_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
+    std::lock_guard lock(mutex);
+    const auto it = names.find(guid);
+    return it == names.end() ? std::string("?") : it->second;
+  }
+
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    const auto& guid = info.info.m_guid;
+    const std::string name = info.info.m_participantName.to_string();
+    switch (info.status) {
+      case Status::DISCOVERED_PARTICIPANT: {
+        std::lock_guard lock(mutex);
+        names[guid] = name;
+      }
+        log->debug("participant {} ({}) discovered", name, str(guid));
+        break;
+      case Status::REMOVED_PARTICIPANT:
+        log->debug("participant {} ({}) left", name, str(guid));
+        break;
+      case Status::DROPPED_PARTICIPANT:
+        log->warn("participant {} ({}) dropped: nothing heard from it within its lease", name, str(guid));
+        break;
+      default:
+        break;
+    }
+  }
+
+  void onParticipantAuthentication(fdds::DomainParticipant*,
+                                   eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
+    if (info.status == Status::AUTHORIZED_PARTICIPANT) {
+      log->debug("participant {} ({}) authenticated", name_of(info.guid), str(info.guid));
+    } else {
+      log->warn("participant {} ({}) refused by DDS Security (not authenticated)", name_of(info.guid), str(info.guid));
+    }
+  }
+};
+
 struct ParticipantImpl {
   fdds::DomainParticipant* participant = nullptr;
   fdds::Publisher* publisher = nullptr;
@@ -99,6 +250,7 @@ struct ParticipantImpl {
   std::map<std::string, fdds::TypeSupport> types;     // by type name
   std::map<std::string, fdds::Topic*> topics;         // by topic name
   std::shared_ptr<spdlog::logger> log = logging::get("dds");
+  ParticipantEvents events;  // destroyed after the destructor has deleted the participant
 
   fdds::Topic* topic(std::string_view name, std::unique_ptr<fdds::TopicDataType> type) {
     std::lock_guard lock(mutex);
@@ -313,6 +465,7 @@ const std::shared_ptr<Notifier>& reader_notifier(const ReaderImpl& reader) { ret
 }  // namespace detail
 
 Participant::Participant(const ParticipantOptions& options) : impl_(std::make_shared<detail::ParticipantImpl>()) {
+  route_fastdds_log_once();
   const std::string file = resolve_profiles_file(options);
   load_profiles_once(file);
   impl_->profile = !options.profile.empty() ? options.profile : env_or("VANTAGE_DDS_PARTICIPANT", "vantage.local");
@@ -334,13 +487,17 @@ Participant::Participant(const ParticipantOptions& options) : impl_(std::make_sh
     throw ConfigError(fmt::format("{}: no participant profile '{}' (VANTAGE_DDS_PARTICIPANT)", file, impl_->profile));
   }
   qos.name(options.name.empty() ? std::string("vantage") : options.name);
+  apply_peer_discovery(qos, impl_->profile);
   if (!options.plain) impl_->security_dir = !options.security_dir.empty() ? options.security_dir : env_or(security::kSecurityDirEnv, "");
   if (!impl_->security_dir.empty()) {
     for (auto& [name, value] : security::participant_properties(impl_->security_dir)) {
       qos.properties().properties().emplace_back(std::move(name), std::move(value));
     }
   }
-  impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(impl_->domain_id), qos);
+  // The listener gets no entity statuses (StatusMask::none): readers and writers have their own;
+  // participant discovery and authentication reach it regardless of the mask.
+  impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(impl_->domain_id), qos,
+                                                   &impl_->events, fdds::StatusMask::none());
   if (impl_->participant == nullptr) {
     if (!impl_->security_dir.empty()) {
       // Fast DDS logs the plugin's own reason (a bad signature, an expired or foreign certificate,
