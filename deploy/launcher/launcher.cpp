@@ -805,16 +805,6 @@ int main(int argc, char** argv) {
       }
     }
   }
-  // The known start-up issue of DDS Security with Fast DDS 2.9.1 (docs/security.md): say what it is.
-  // (With --only / --skip a service may be missing because it was not started.)
-  if (!clean && !security_dir.empty() && selected("coordinator") && only.empty() && skip.empty()) {
-    for (const auto& line : vantage::launch::tail(out_dir / "logs" / "coordinator.log", 20)) {
-      if (line.find("services not found on the domain") == std::string::npos) continue;
-      std::fprintf(stderr, "vantage_launch: in secure mode some services never authenticated each other at start-up, a "
-                           "known Fast DDS 2.9.1 issue (docs/security.md, \"Known issue\"): start the run again\n");
-      break;
-    }
-  }
   if (model_stalled)
     std::printf("vantage: the model had stopped growing when the run ended (its last scans fused nothing): "
                 "incomplete. Output in %s\n", out_dir.c_str());

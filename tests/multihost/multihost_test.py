@@ -111,25 +111,29 @@ def udp_payloads(pcap):
 
 
 def range_needles(mcap_tool, recording, images=2, runs=16, run=8):
-    """`runs` runs of `run` consecutive finite range values (float32 little endian) spread over each
-    of the first `images` range images of a recording."""
+    """`runs` runs of `run` consecutive finite, not all equal, range values (float32 little endian)
+    spread over each of the first `images` range images of a recording that have them (an image of
+    a view that misses everything has none)."""
     cmd = [str(mcap_tool), "cat", str(recording), "--topic", "vantage/sensor/range_image", "--full",
-           "--limit", str(images)]
+           "--limit", "20"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(f"vantage_mcap cat {recording}: {r.stderr.strip()}")
     needles = []
     for line in r.stdout.splitlines():
-        if not line.startswith("{"):
+        if not line.startswith("{") or len(needles) == images * runs:
             continue
         ranges = json.loads(line)["message"]["ranges_m"]
+        found = []
         for k in range(runs):
             for i in range(len(ranges) * k // runs, len(ranges) - run + 1):
                 window = ranges[i:i + run]
                 if all(isinstance(v, (int, float)) and v == v and abs(v) != float("inf") for v in window) \
                         and len(set(window)) > 1:
-                    needles.append(struct.pack(f"<{run}f", *window))
+                    found.append(struct.pack(f"<{run}f", *window))
                     break
+        if len(found) == runs:
+            needles += found
     return needles
 
 
@@ -310,7 +314,7 @@ def main():
         needles = range_needles(a.bin / "vantage_mcap", work / "robot" / "run.mcap")
         found = sum(1 for n in needles if n in wire)
         print(f"\ncapture of the link: {len(payloads)} datagrams, {len(wire)} B; {found} of {len(needles)} runs of 8 "
-              "range values of the first two range images found in them")
+              "range values of two range images found in them")
         check(len(needles) == 32, f"32 runs of range values taken from the recording ({len(needles)})")
         if a.secure:
             check(found == 0, f"no range values in clear on the link ({found} of {len(needles)} found)")

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fcntl.h>
 #include <filesystem>
 #include <functional>
@@ -111,86 +112,72 @@ TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
   constexpr std::uint64_t kFirstFake = 900000;
   std::map<std::string, std::size_t> received, most_matched;
   std::uint64_t next_fake = kFirstFake;
-  std::size_t fake_matched = 0;
-  std::optional<int> code;
-  // Fast DDS 2.9.1 sometimes leaves a pair of secure participants unauthenticated at start-up (in
-  // about a quarter of short runs here; docs/security.md, "Known issue"): the coordinator then
-  // reports the services it cannot see after 30 s and the run ends with code 1, or, when the pair
-  // is the recorder and a service, the run completes without that service's topic in run.mcap.
-  // Such a run is started again, at most three times; any other failure is not.
-  int attempts = 0;
-  for (; attempts < 4; ++attempts) {
-    fs::remove_all(out);
-    const pid_t pid = start({"--secure", "--max-views", "3", "--no-foxglove", "--out", out.string()}, printed);
+  fs::remove_all(out);
+  const pid_t pid = start({"--secure", "--max-views", "3", "--no-foxglove", "--out", out.string()}, printed);
 
-    // A stranger (no certificate) joins the run's domain as soon as the launcher names it, before
-    // the services start: a reader of every topic, and a writer of trajectories that sends one
-    // every 100 ms (request ids from 900000, each a large move of joint 1).
-    std::optional<int> domain;
-    for (const auto deadline = Clock::now() + std::chrono::seconds(60); !domain && Clock::now() < deadline;) {
-      std::smatch m;
-      const std::string text = read_text(printed);
-      if (std::regex_search(text, m, std::regex(R"(DDS domain (\d+))"))) domain = std::stoi(m[1]);
-      else std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    ASSERT_TRUE(domain.has_value()) << read_text(printed);
-    dds::Participant stranger(dds::ParticipantOptions().with_name("stranger").with_domain(*domain).without_security());
-    struct Listener {
-      std::string topic;
-      std::function<std::size_t()> take_all;
-      std::function<std::size_t()> matched;
-    };
-    std::vector<Listener> listeners;
-    // Its own trajectory writer matches its own reader (one participant): those samples (ids from
-    // 900000) and that one match are its own, not the run's.
-    dds::topics::for_each([&](const auto& topic) {
-      auto reader = std::make_shared<decltype(stranger.reader(topic))>(stranger.reader(topic));
-      const bool trajectories = topic.name == dds::topics::kTrajectory.name;
-      listeners.push_back({std::string(topic.name),
-                           [reader] {
-                             std::size_t n = 0;
-                             while (auto m = reader->take()) {
-                               if constexpr (std::is_same_v<std::decay_t<decltype(*m)>, vantage::msg::JointTrajectory>) {
-                                 if (m->request_id() >= kFirstFake) continue;
-                               }
-                               ++n;
-                             }
-                             return n;
-                           },
-                           [reader, trajectories] { return reader->matched() - (trajectories && reader->matched() > 0 ? 1 : 0); }});
-    });
-    EXPECT_EQ(listeners.size(), static_cast<std::size_t>(dds::topics::kCount));
-    auto fake = stranger.writer(dds::topics::kTrajectory);
-    auto last_fake = Clock::now();
-    code = wait_exit(pid, std::chrono::seconds(540), [&] {
-      for (const auto& l : listeners) {
-        received[l.topic] += l.take_all();
-        most_matched[l.topic] = std::max(most_matched[l.topic], l.matched());
-      }
-      if (Clock::now() - last_fake > std::chrono::milliseconds(100)) {
-        vantage::msg::JointTrajectory t;
-        t.request_id(next_fake++);
-        vantage::msg::TrajectoryPoint a, b;
-        b.positions_rad({1.0, 0.0, 0.0, 0.0, 0.0, 0.0});
-        b.time_from_start_s(1.0);
-        t.points().push_back(a);
-        t.points().push_back(b);
-        fake.write(t);
-        last_fake = Clock::now();
-      }
-    });
-    fake_matched = std::max(fake_matched, fake.matched());
-    bool unmatched_start =
-        code == 1 && read_text(out / "logs" / "coordinator.log").find("services not found on the domain") != std::string::npos;
-    if (code == 0) {
-      const auto count = recorded(out / "run.mcap");
-      for (const char* topic : kUsedTopics) unmatched_start = unmatched_start || !count.contains(topic) || count.at(topic) == 0;
-    }
-    if (!unmatched_start) break;
-    std::printf("attempt %d: secure participants did not all match at start-up (the known issue); starting the run "
-                "again\n", attempts + 1);
+  // A stranger (no certificate) joins the run's domain as soon as the launcher names it, before
+  // the services start: a reader of every topic, and a writer of trajectories that sends one
+  // every 100 ms (request ids from 900000, each a large move of joint 1).
+  std::optional<int> domain;
+  for (const auto deadline = Clock::now() + std::chrono::seconds(60); !domain && Clock::now() < deadline;) {
+    std::smatch m;
+    const std::string text = read_text(printed);
+    if (std::regex_search(text, m, std::regex(R"(DDS domain (\d+))"))) domain = std::stoi(m[1]);
+    else std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  RecordProperty("attempts", attempts + 1);
+  ASSERT_TRUE(domain.has_value()) << read_text(printed);
+  // It announces itself where the secure participants listen (they discover by unicast on
+  // 127.0.0.1, participant.cpp), as anyone on the host may.
+  ::setenv("VANTAGE_DDS_PEERS", "127.0.0.1", 1);
+  ::setenv("VANTAGE_DDS_ADDRESS", "127.0.0.1", 1);
+  dds::Participant stranger(dds::ParticipantOptions().with_name("stranger").with_domain(*domain).without_security());
+  ::unsetenv("VANTAGE_DDS_PEERS");
+  ::unsetenv("VANTAGE_DDS_ADDRESS");
+  struct Listener {
+    std::string topic;
+    std::function<std::size_t()> take_all;
+    std::function<std::size_t()> matched;
+  };
+  std::vector<Listener> listeners;
+  // Its own trajectory writer matches its own reader (one participant): those samples (ids from
+  // 900000) and that one match are its own, not the run's.
+  dds::topics::for_each([&](const auto& topic) {
+    auto reader = std::make_shared<decltype(stranger.reader(topic))>(stranger.reader(topic));
+    const bool trajectories = topic.name == dds::topics::kTrajectory.name;
+    listeners.push_back({std::string(topic.name),
+                         [reader] {
+                           std::size_t n = 0;
+                           while (auto m = reader->take()) {
+                             if constexpr (std::is_same_v<std::decay_t<decltype(*m)>, vantage::msg::JointTrajectory>) {
+                               if (m->request_id() >= kFirstFake) continue;
+                             }
+                             ++n;
+                           }
+                           return n;
+                         },
+                         [reader, trajectories] { return reader->matched() - (trajectories && reader->matched() > 0 ? 1 : 0); }});
+  });
+  EXPECT_EQ(listeners.size(), static_cast<std::size_t>(dds::topics::kCount));
+  auto fake = stranger.writer(dds::topics::kTrajectory);
+  auto last_fake = Clock::now();
+  const std::optional<int> code = wait_exit(pid, std::chrono::seconds(540), [&] {
+    for (const auto& l : listeners) {
+      received[l.topic] += l.take_all();
+      most_matched[l.topic] = std::max(most_matched[l.topic], l.matched());
+    }
+    if (Clock::now() - last_fake > std::chrono::milliseconds(100)) {
+      vantage::msg::JointTrajectory t;
+      t.request_id(next_fake++);
+      vantage::msg::TrajectoryPoint a, b;
+      b.positions_rad({1.0, 0.0, 0.0, 0.0, 0.0, 0.0});
+      b.time_from_start_s(1.0);
+      t.points().push_back(a);
+      t.points().push_back(b);
+      fake.write(t);
+      last_fake = Clock::now();
+    }
+  });
+  const std::size_t fake_matched = fake.matched();
   ASSERT_TRUE(code.has_value()) << "the run did not end";
   EXPECT_EQ(*code, 0) << "see " << out / "logs";
   EXPECT_EQ(received.size(), static_cast<std::size_t>(dds::topics::kCount));

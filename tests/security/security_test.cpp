@@ -23,6 +23,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -139,7 +140,13 @@ TEST(Security, AParticipantWithoutAValidCertificateReceivesNothingAndIsHeardByNo
           fake_images(participant.writer(topics::kRangeImage)),
           fake_trajectories(participant.writer(topics::kTrajectory)) {}
   };
+  // It announces itself where the secure participants listen (they discover by unicast on
+  // 127.0.0.1, participant.cpp), as anyone on the host may.
+  ::setenv("VANTAGE_DDS_PEERS", "127.0.0.1", 1);
+  ::setenv("VANTAGE_DDS_ADDRESS", "127.0.0.1", 1);
   Stranger anonymous(plain("anonymous", domain));
+  ::unsetenv("VANTAGE_DDS_PEERS");
+  ::unsetenv("VANTAGE_DDS_ADDRESS");
   // Another CA's "mapping" may subscribe to images by its own documents (and its permissions let it
   // write none: it is refused a writer, so it gets only readers here).
   dds::Participant foreign(dds::ParticipantOptions().with_name("foreign").with_domain(domain).with_security_dir(

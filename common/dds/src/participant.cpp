@@ -73,19 +73,35 @@ eprosima::fastrtps::rtps::Locator_t udp_locator(const std::string& address, cons
   return locator;
 }
 
-// Discovery by unicast to a fixed list of hosts instead of multicast or a discovery server: secure
-// mode on several hosts, where Fast DDS 2.9.1's discovery server does not work with DDS Security
-// (docs/security.md, "Several hosts"). $VANTAGE_DDS_PEERS lists every host's address (this one's
-// too), comma-separated; $VANTAGE_DDS_ADDRESS is this host's, where the participant listens for
-// discovery. It announces itself to the discovery ports of participant ids 0..kPeerIdsPerHost-1 at
-// each address (Fast DDS gives each participant of a host the next free id), and opens no
-// multicast port.
+// Discovery by unicast to a fixed list of hosts instead of multicast or a discovery server.
+// $VANTAGE_DDS_PEERS lists every host's address (this one's too), comma-separated;
+// $VANTAGE_DDS_ADDRESS is this host's. The participant receives all its discovery and handshake
+// traffic on one UDP port at that address (no multicast port, no shared-memory one), and announces
+// itself to the discovery ports of participant ids 0..kPeerIdsPerHost-1 at each address (Fast DDS
+// gives each participant of a host the next free id).
+//
+// A secure participant always discovers so, on 127.0.0.1 alone when the variables are not set:
+// - several hosts: Fast DDS 2.9.1's discovery server does not work with DDS Security
+//   (docs/security.md, "Several hosts"), so vantage_launch --secure --host-plan sets the plan's
+//   addresses;
+// - one port, so one receiving thread: Fast DDS 2.9.1 matches a newly discovered participant's
+//   handshake endpoints (SecurityManager::match_builtin_endpoints) through one shared temporary
+//   proxy without a lock, and participants announced on two ports at once (multicast and unicast,
+//   UDP and shared memory) were matched on two threads at once: one of them then never got the
+//   other's handshake request, and the pair never authenticated, silently (docs/security.md,
+//   "A pair that never authenticated"; fixed upstream after 2.9.1, eProsima/Fast-DDS#3362).
 constexpr std::uint32_t kPeerIdsPerHost = 32;
 
-void apply_peer_discovery(fdds::DomainParticipantQos& qos, const std::string& profile) {
-  const std::string peers = env_or("VANTAGE_DDS_PEERS", "");
-  const std::string own = env_or("VANTAGE_DDS_ADDRESS", "");
-  if (peers.empty() && own.empty()) return;
+void apply_peer_discovery(fdds::DomainParticipantQos& qos, const std::string& profile, bool secure) {
+  std::string peers = env_or("VANTAGE_DDS_PEERS", "");
+  std::string own = env_or("VANTAGE_DDS_ADDRESS", "");
+  if (peers.empty() && own.empty()) {
+    if (!secure) return;
+    if (!env_or("ROS_DISCOVERY_SERVER", "").empty())
+      throw ConfigError("ROS_DISCOVERY_SERVER is set for a DDS Security participant: Fast DDS 2.9.1's discovery server "
+                        "does not work with DDS Security (unset it; several hosts: VANTAGE_DDS_PEERS, docs/security.md)");
+    peers = own = "127.0.0.1";
+  }
   if (peers.empty() || own.empty()) {
     throw ConfigError(fmt::format("{} is set without {}: unicast discovery needs both (every host's address, and this "
                                   "host's)", peers.empty() ? "VANTAGE_DDS_ADDRESS" : "VANTAGE_DDS_PEERS",
@@ -487,13 +503,13 @@ Participant::Participant(const ParticipantOptions& options) : impl_(std::make_sh
     throw ConfigError(fmt::format("{}: no participant profile '{}' (VANTAGE_DDS_PARTICIPANT)", file, impl_->profile));
   }
   qos.name(options.name.empty() ? std::string("vantage") : options.name);
-  apply_peer_discovery(qos, impl_->profile);
   if (!options.plain) impl_->security_dir = !options.security_dir.empty() ? options.security_dir : env_or(security::kSecurityDirEnv, "");
   if (!impl_->security_dir.empty()) {
     for (auto& [name, value] : security::participant_properties(impl_->security_dir)) {
       qos.properties().properties().emplace_back(std::move(name), std::move(value));
     }
   }
+  apply_peer_discovery(qos, impl_->profile, !impl_->security_dir.empty());
   // The listener gets no entity statuses (StatusMask::none): readers and writers have their own;
   // participant discovery and authentication reach it regardless of the mask.
   impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(impl_->domain_id), qos,

@@ -96,10 +96,11 @@ const Grant* find_grant(std::string_view identity, bool with_test) {
 // distinguished names, and a single CN leaves no attribute order to get wrong.
 std::string subject_name(std::string_view identity) { return fmt::format("CN=vantage.{}", identity); }
 
-// Topic discovery goes over the plain builtin endpoints (enable_discovery_protection false): with
-// it on, Fast DDS 2.9.1 left secure pairs unmatched more often (5 of 12 short runs, against 7 of 29
-// with it off; docs/security.md, "Known issue"). Those messages go only to authenticated
-// participants, and RTPS-message protection encrypts them on the wire anyway.
+// Topic discovery goes over the plain builtin endpoints (enable_discovery_protection false). It was
+// turned off while secure pairs were left unmatched (5 of 12 short runs with it on, 7 of 29 off):
+// that was Fast DDS 2.9.1's race in matching handshake endpoints, since avoided (participant.cpp),
+// and protection was not tried again. Those messages go only to authenticated participants, and
+// RTPS-message protection encrypts them on the wire anyway.
 std::string governance_xml(bool with_test) {
   std::vector<std::string_view> names = every_topic();
   if (with_test) names.insert(names.end(), {kTestPing, kTestPong});
