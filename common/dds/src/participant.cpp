@@ -225,21 +225,16 @@ struct ParticipantEvents : fdds::DomainParticipantListener {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     const auto& guid = info.info.m_guid;
     const std::string name = info.info.m_participantName.to_string();
-    switch (info.status) {
-      case Status::DISCOVERED_PARTICIPANT: {
+    if (info.status == Status::DISCOVERED_PARTICIPANT) {
+      {
         std::lock_guard lock(mutex);
         names[guid] = name;
       }
-        log->debug("participant {} ({}) discovered", name, str(guid));
-        break;
-      case Status::REMOVED_PARTICIPANT:
-        log->debug("participant {} ({}) left", name, str(guid));
-        break;
-      case Status::DROPPED_PARTICIPANT:
-        log->warn("participant {} ({}) dropped: nothing heard from it within its lease", name, str(guid));
-        break;
-      default:
-        break;
+      log->debug("participant {} ({}) discovered", name, str(guid));
+    } else if (info.status == Status::REMOVED_PARTICIPANT) {
+      log->debug("participant {} ({}) left", name, str(guid));
+    } else if (info.status == Status::DROPPED_PARTICIPANT) {
+      log->warn("participant {} ({}) dropped: nothing heard from it within its lease", name, str(guid));
     }
   }
 
