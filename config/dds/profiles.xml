@@ -13,6 +13,8 @@
     vantage.loopback  UDPv4 on 127.0.0.1 only, unicast discovery: another DDS kept to loopback (tests/cyclone)
   Several hosts with a discovery server: vantage.udp plus ROS_DISCOVERY_SERVER=<ip>:<port> (Fast DDS
   turns SIMPLE participants into clients of that server), see docs/architecture.md.
+  DDS Security participants (and any with VANTAGE_DDS_PEERS / VANTAGE_DDS_ADDRESS) discover by
+  unicast instead, their discovery on one UDP port: common/dds/src/participant.cpp, docs/security.md.
 
   Endpoint QoS by role: "<role>.writer" / "<role>.reader"; the topic -> role table is
   common/dds/include/vantage/dds/topics.hpp. Large or unbounded types use the realloc memory policy
