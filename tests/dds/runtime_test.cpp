@@ -1,7 +1,10 @@
 // The DDS runtime in one process: the QoS each role profile gives, the shared-memory segment,
 // durable snapshots for late joiners, the wait loop (handlers off the DDS threads, timers, a
-// throwing handler), status heartbeats with liveliness, and test domain ids.
+// throwing handler), status heartbeats with liveliness, unicast discovery, how Fast DDS's log is
+// printed, and test domain ids.
 
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <thread>
 
@@ -17,6 +20,8 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastrtps/utils/IPLocator.h>
 #include <gtest/gtest.h>
 
 #include "support/test_images.hpp"
@@ -107,6 +112,90 @@ TEST(Profiles, LocalParticipantHasA32MbSharedMemorySegmentAndUdpFallback) {
 TEST(Profiles, BadProfileNameIsAConfigError) {
   EXPECT_THROW(Participant(ParticipantOptions().with_domain(test_domain_id()).with_profile("no.such.profile")), ConfigError);
   EXPECT_THROW(Participant(ParticipantOptions().with_domain(test_domain_id()).with_profiles_file("/nonexistent/profiles.xml")), ConfigError);
+}
+
+// Unicast discovery ($VANTAGE_DDS_PEERS, $VANTAGE_DDS_ADDRESS; what secure participants use):
+// discovery on one UDP port at the address, no multicast, the peers asked at 32 participant ids.
+struct PeerEnv {
+  PeerEnv(const char* peers, const char* address) {
+    if (peers != nullptr) ::setenv("VANTAGE_DDS_PEERS", peers, 1);
+    if (address != nullptr) ::setenv("VANTAGE_DDS_ADDRESS", address, 1);
+  }
+  ~PeerEnv() {
+    ::unsetenv("VANTAGE_DDS_PEERS");
+    ::unsetenv("VANTAGE_DDS_ADDRESS");
+  }
+};
+
+TEST(PeerDiscovery, TwoParticipantsMeetByUnicastAloneOnOnePortEach) {
+  const int domain = test_domain_id();
+  PeerEnv env("127.0.0.1", "127.0.0.1");
+  Participant a(ParticipantOptions().with_name("a").with_domain(domain));
+  Participant b(ParticipantOptions().with_name("b").with_domain(domain));
+  for (const Participant* p : {&a, &b}) {
+    const auto qos = p->native()->get_qos();
+    const auto& builtin = qos.wire_protocol().builtin;
+    EXPECT_TRUE(builtin.metatrafficMulticastLocatorList.empty());
+    ASSERT_EQ(builtin.metatrafficUnicastLocatorList.size(), 1u);
+    const auto& locator = *builtin.metatrafficUnicastLocatorList.begin();
+    EXPECT_EQ(locator.kind, LOCATOR_KIND_UDPv4);
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(locator), "127.0.0.1");
+    EXPECT_EQ(builtin.initialPeersList.size(), 1u);
+    bool wider = false;
+    for (const auto& t : qos.transport().user_transports)
+      if (auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t))
+        wider = udp->maxInitialPeersRange == 32;
+    EXPECT_TRUE(wider);
+  }
+  auto images = a.writer(topics::kRangeImage);
+  auto received = b.reader(topics::kRangeImage);
+  ASSERT_TRUE(images.wait_for_matched(1, 10s));
+  const msg::RangeImage sent = testing::pattern_image(4, 1);
+  ASSERT_TRUE(images.write(sent));
+  const auto got = received.wait_take(10s);
+  ASSERT_TRUE(got.has_value());
+  ASSERT_EQ(got->ranges_m().size(), sent.ranges_m().size());
+  EXPECT_EQ(std::memcmp(got->ranges_m().data(), sent.ranges_m().data(), sent.ranges_m().size() * sizeof(float)), 0);
+}
+
+TEST(PeerDiscovery, AMissingOrBadAddressIsAConfigErrorNamingTheVariable) {
+  const auto message = [](const char* peers, const char* address) {
+    PeerEnv env(peers, address);
+    try {
+      Participant p(ParticipantOptions().with_domain(test_domain_id()));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("127.0.0.1", nullptr).find("VANTAGE_DDS_PEERS is set without VANTAGE_DDS_ADDRESS"), std::string::npos);
+  EXPECT_NE(message("10.0.0.1,10.0.0.300", "10.0.0.1").find("VANTAGE_DDS_PEERS: '10.0.0.300' is not an IPv4 address"),
+            std::string::npos);
+  EXPECT_NE(message("127.0.0.1", "localhost").find("VANTAGE_DDS_ADDRESS: 'localhost'"), std::string::npos);
+  EXPECT_NE(message("127.0.0.1,", "127.0.0.1").find("VANTAGE_DDS_PEERS: ''"), std::string::npos);
+}
+
+// Fast DDS's log as every process prints it (participant.cpp): errors, and DDS Security's warnings
+// sparingly (1..10, 100, ...); not its other warnings, nor the crypto plugin's start-up noise.
+TEST(FastDdsLog, SecurityWarningsArePrintedSparinglyOtherWarningsNot) {
+  Participant participant(options("log"));  // installs the log consumer
+  ::testing::internal::CaptureStdout();
+  for (int i = 0; i < 150; ++i) EPROSIMA_LOG_WARNING(SECURITY, "a handshake rejected for the test");
+  for (int i = 0; i < 5; ++i) EPROSIMA_LOG_WARNING(SECURITY_CRYPTO, "No key material yet");
+  for (int i = 0; i < 5; ++i) EPROSIMA_LOG_WARNING(RTPS_MSG_IN, "another category's warning");
+  EPROSIMA_LOG_ERROR(RTPS_PDP, "an error for the test");
+  fdds::Log::Flush();
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  const auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (auto at = out.find(what); at != std::string::npos; at = out.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("[SECURITY Warning] a handshake rejected for the test"), 11u) << out;
+  EXPECT_EQ(count("(100 security warnings so far)"), 1u) << out;
+  EXPECT_EQ(count("No key material yet"), 0u);
+  EXPECT_EQ(count("another category's warning"), 0u);
+  EXPECT_EQ(count("[RTPS_PDP Error] an error for the test"), 1u) << out;
 }
 
 TEST(Domain, TestDomainIdIsUsable) {

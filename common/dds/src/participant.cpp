@@ -29,6 +29,7 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
 
+#include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/security.hpp"
 #include "vantage/logging/log.hpp"
 
@@ -143,18 +144,27 @@ void apply_peer_discovery(fdds::DomainParticipantQos& qos, const std::string& pr
 // signature, a stale or foreign message) as a warning only, and Fast DDS drops warnings by default,
 // so a pair that failed to authenticate left nothing in any log. Other categories' warnings stay out,
 // and so does the cryptography plugin's "No key material yet": every message that arrives from a
-// peer before its keys do, thousands in a normal start-up.
+// peer before its keys do, thousands in a normal start-up. Anyone who reaches the ports can send
+// bad handshakes: the 1st to 10th warning is printed, then the 100th, 1000th, ... (docs/bounds.md).
 class FastDdsLog : public eprosima::fastdds::dds::LogConsumer {
  public:
   void Consume(const eprosima::fastdds::dds::Log::Entry& entry) override {
     using Kind = eprosima::fastdds::dds::Log::Kind;
     const std::string_view category = entry.context.category != nullptr ? entry.context.category : "";
     if (entry.kind != Kind::Error && !(entry.kind == Kind::Warning && category.starts_with("SECURITY"))) return;
-    if (entry.kind == Kind::Warning && entry.message == "No key material yet") return;
-    std::printf("%s [%.*s %s] %s\n", entry.timestamp.c_str(), static_cast<int>(category.size()), category.data(),
-                entry.kind == Kind::Error ? "Error" : "Warning", entry.message.c_str());
+    std::string count;
+    if (entry.kind == Kind::Warning) {
+      if (entry.message == "No key material yet") return;
+      if (!warnings_.count()) return;  // Fast DDS calls its consumers from its one logging thread
+      if (warnings_.total() > 10) count = fmt::format(" ({} security warnings so far)", warnings_.total());
+    }
+    std::printf("%s [%.*s %s] %s%s\n", entry.timestamp.c_str(), static_cast<int>(category.size()), category.data(),
+                entry.kind == Kind::Error ? "Error" : "Warning", entry.message.c_str(), count.c_str());
     std::fflush(stdout);
   }
+
+ private:
+  DropCounter warnings_;
 };
 
 void route_fastdds_log_once() {
@@ -208,7 +218,8 @@ namespace detail {
 struct ParticipantEvents : fdds::DomainParticipantListener {
   std::shared_ptr<spdlog::logger> log = logging::get("dds");
   std::mutex mutex;
-  std::map<eprosima::fastrtps::rtps::GUID_t, std::string> names;  // guid -> participant name, as discovered
+  // guid -> name of each participant discovered and not yet gone: no larger than Fast DDS's own table
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::string> names;
 
   static std::string str(const eprosima::fastrtps::rtps::GUID_t& guid) {
     std::ostringstream out;
@@ -231,11 +242,16 @@ struct ParticipantEvents : fdds::DomainParticipantListener {
         names[guid] = name;
       }
       log->debug("participant {} ({}) discovered", name, str(guid));
-    } else if (info.status == Status::REMOVED_PARTICIPANT) {
+      return;
+    }
+    if (info.status != Status::REMOVED_PARTICIPANT && info.status != Status::DROPPED_PARTICIPANT) return;
+    if (info.status == Status::REMOVED_PARTICIPANT) {
       log->debug("participant {} ({}) left", name, str(guid));
-    } else if (info.status == Status::DROPPED_PARTICIPANT) {
+    } else {
       log->warn("participant {} ({}) dropped: nothing heard from it within its lease", name, str(guid));
     }
+    std::lock_guard lock(mutex);
+    names.erase(guid);
   }
 
   void onParticipantAuthentication(fdds::DomainParticipant*,
