@@ -20,6 +20,7 @@ packages=(
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libzstd-dev liblz4-dev libnanoflann-dev
   zlib1g-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  universal-ctags                   # tools/lint/lengths.py (function and file lengths, ctest lint_lengths)
   # the multi-host tests (tests/multihost): network namespaces, their driver, the units' check
   iproute2 python3 systemd
   cyclonedds-dev cyclonedds-tools   # the second DDS of tests/cyclone (idlc and libddsc; optional in the build)

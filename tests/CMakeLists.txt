@@ -9,6 +9,6 @@ foreach(area dds kinematics map mcap motion nbv recorder registration sensor_sim
   add_subdirectory(bench/${area})
 endforeach()
 add_subdirectory(mcap_reference)
-foreach(kind dds system security deterministic replay multihost cyclone browser fuzz flood)
+foreach(kind dds system security deterministic replay multihost cyclone browser fuzz flood lint)
   add_subdirectory(${kind})
 endforeach()

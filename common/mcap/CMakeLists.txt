@@ -5,7 +5,10 @@ add_library(vantage_mcap
   src/file.cpp
   src/writer.cpp
   src/reader.cpp
-  src/verify.cpp)
+  src/reader_scan.cpp
+  src/reader_messages.cpp
+  src/verify.cpp
+  src/verify_summary.cpp)
 add_library(vantage::mcap ALIAS vantage_mcap)
 target_include_directories(vantage_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vantage_mcap

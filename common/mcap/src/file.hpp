@@ -3,6 +3,7 @@
 // prefix, a chunk's records decompressed and checked, and the records inside a chunk.
 
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <span>
@@ -59,6 +60,11 @@ Expected<void> load_chunk(const File& file, std::uint64_t offset, std::uint64_t 
 Expected<void> for_each_chunk_record(
     std::span<const std::byte> records, std::uint64_t chunk_offset,
     const std::function<Expected<void>(std::uint8_t, std::span<const std::byte>, std::uint64_t)>& each);
+
+/// A malformed file: what the reader and verify() return, the offset and reason in the message.
+inline std::unexpected<Error> bad(std::string message) { return fail(ErrorCode::kInvalidArgument, std::move(message)); }
+
+inline bool is_magic(std::span<const std::byte> b) { return b.size() == 8 && std::memcmp(b.data(), kMagic, 8) == 0; }
 
 /// "path: message" for an error from this library's parsers.
 Error in_file(const std::filesystem::path& path, const Error& error);

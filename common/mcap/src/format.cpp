@@ -342,6 +342,87 @@ Expected<void> compress(Compression compression, int zstd_level, std::span<const
   return fail(ErrorCode::kInvalidArgument, "unknown compression");
 }
 
+namespace {
+
+/// zstd frames, whose declared sizes must add up to the chunk's before anything is allocated.
+Expected<void> decompress_zstd(const ChunkHeader& chunk, std::span<const std::byte> records, std::uint64_t at, Bytes& out) {
+  // The frames' declared sizes, summed (the stable API's version of ZSTD_findDecompressedSize).
+  unsigned long long size = 0;
+  for (std::size_t p = 0; p < records.size();) {
+    const auto frame = records.subspan(p);
+    const unsigned long long n = ZSTD_getFrameContentSize(frame.data(), frame.size());
+    const std::size_t frame_size = ZSTD_findFrameCompressedSize(frame.data(), frame.size());
+    if (n == ZSTD_CONTENTSIZE_ERROR || ZSTD_isError(frame_size)) {
+      return bad(fmt::format("offset {}: Chunk record: records are not valid zstd frames (at compressed byte {})", at, p));
+    }
+    if (n == ZSTD_CONTENTSIZE_UNKNOWN || size == ZSTD_CONTENTSIZE_UNKNOWN) {
+      size = ZSTD_CONTENTSIZE_UNKNOWN;
+    } else {
+      size += n;
+    }
+    p += frame_size;
+  }
+  if (size != ZSTD_CONTENTSIZE_UNKNOWN && size != chunk.uncompressed_size) {
+    return bad(fmt::format("offset {}: Chunk record: zstd frames hold {} bytes, uncompressed_size says {}", at, size,
+                           chunk.uncompressed_size));
+  }
+  out.resize(chunk.uncompressed_size);
+  thread_local std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
+  const std::size_t n = ZSTD_decompressDCtx(ctx.get(), out.data(), out.size(), records.data(), records.size());
+  if (ZSTD_isError(n)) {
+    return bad(fmt::format("offset {}: Chunk record: zstd decompression failed: {}", at, ZSTD_getErrorName(n)));
+  }
+  if (n != chunk.uncompressed_size) {
+    return bad(fmt::format("offset {}: Chunk record: decompressed to {} bytes, uncompressed_size says {}", at, n,
+                           chunk.uncompressed_size));
+  }
+  return {};
+}
+
+/// lz4 frames, possibly concatenated.
+Expected<void> decompress_lz4(const ChunkHeader& chunk, std::span<const std::byte> records, std::uint64_t at, Bytes& out) {
+  // An LZ4 frame expands at most ~255x: a larger claim is a bad length, refused before allocating.
+  if (chunk.uncompressed_size > records.size() * 256 + 65536) {
+    return bad(fmt::format("offset {}: Chunk record: uncompressed_size {} is more than {} lz4 bytes can hold", at,
+                           chunk.uncompressed_size, records.size()));
+  }
+  LZ4F_dctx* raw = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) {
+    return fail(ErrorCode::kFailed, "lz4: cannot create a decompression context");
+  }
+  std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> ctx(raw, &LZ4F_freeDecompressionContext);
+  out.resize(chunk.uncompressed_size);
+  std::size_t in_pos = 0;
+  std::size_t out_pos = 0;
+  while (in_pos < records.size()) {
+    std::size_t in_n = records.size() - in_pos;
+    std::size_t out_n = out.size() - out_pos;
+    const std::size_t r = LZ4F_decompress(ctx.get(), out.data() + out_pos, &out_n, records.data() + in_pos, &in_n,
+                                          nullptr);
+    if (LZ4F_isError(r)) {
+      return bad(fmt::format("offset {}: Chunk record: lz4 decompression failed at compressed byte {}: {}", at,
+                             in_pos, LZ4F_getErrorName(r)));
+    }
+    in_pos += in_n;
+    out_pos += out_n;
+    if (in_n == 0 && out_n == 0) {
+      return bad(fmt::format("offset {}: Chunk record: lz4 data decompresses to more than uncompressed_size {}", at,
+                             chunk.uncompressed_size));
+    }
+    if (r == 0 && in_pos < records.size()) {
+      // A frame ended; another may follow (concatenated frames are valid lz4).
+      LZ4F_resetDecompressionContext(ctx.get());
+    }
+  }
+  if (out_pos != chunk.uncompressed_size) {
+    return bad(fmt::format("offset {}: Chunk record: lz4 data decompressed to {} bytes, uncompressed_size says {}", at,
+                           out_pos, chunk.uncompressed_size));
+  }
+  return {};
+}
+
+}  // namespace
+
 Expected<void> decompress_chunk(const ChunkHeader& chunk, std::span<const std::byte> records, std::uint64_t at,
                                 std::uint64_t max_uncompressed, Bytes& out) {
   const auto compression = parse_compression(chunk.compression);
@@ -362,79 +443,12 @@ Expected<void> decompress_chunk(const ChunkHeader& chunk, std::span<const std::b
       }
       out.assign(records.begin(), records.end());
       break;
-    case Compression::kZstd: {
-      // The frames' declared sizes, summed (the stable API's version of ZSTD_findDecompressedSize).
-      unsigned long long size = 0;
-      for (std::size_t p = 0; p < records.size();) {
-        const auto frame = records.subspan(p);
-        const unsigned long long n = ZSTD_getFrameContentSize(frame.data(), frame.size());
-        const std::size_t frame_size = ZSTD_findFrameCompressedSize(frame.data(), frame.size());
-        if (n == ZSTD_CONTENTSIZE_ERROR || ZSTD_isError(frame_size)) {
-          return bad(fmt::format("offset {}: Chunk record: records are not valid zstd frames (at compressed byte {})", at, p));
-        }
-        if (n == ZSTD_CONTENTSIZE_UNKNOWN || size == ZSTD_CONTENTSIZE_UNKNOWN) {
-          size = ZSTD_CONTENTSIZE_UNKNOWN;
-        } else {
-          size += n;
-        }
-        p += frame_size;
-      }
-      if (size != ZSTD_CONTENTSIZE_UNKNOWN && size != chunk.uncompressed_size) {
-        return bad(fmt::format("offset {}: Chunk record: zstd frames hold {} bytes, uncompressed_size says {}", at, size,
-                               chunk.uncompressed_size));
-      }
-      out.resize(chunk.uncompressed_size);
-      thread_local std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
-      const std::size_t n = ZSTD_decompressDCtx(ctx.get(), out.data(), out.size(), records.data(), records.size());
-      if (ZSTD_isError(n)) {
-        return bad(fmt::format("offset {}: Chunk record: zstd decompression failed: {}", at, ZSTD_getErrorName(n)));
-      }
-      if (n != chunk.uncompressed_size) {
-        return bad(fmt::format("offset {}: Chunk record: decompressed to {} bytes, uncompressed_size says {}", at, n,
-                               chunk.uncompressed_size));
-      }
+    case Compression::kZstd:
+      if (auto r = decompress_zstd(chunk, records, at, out); !r) return r;
       break;
-    }
-    case Compression::kLz4: {
-      // An LZ4 frame expands at most ~255x: a larger claim is a bad length, refused before allocating.
-      if (chunk.uncompressed_size > records.size() * 256 + 65536) {
-        return bad(fmt::format("offset {}: Chunk record: uncompressed_size {} is more than {} lz4 bytes can hold", at,
-                               chunk.uncompressed_size, records.size()));
-      }
-      LZ4F_dctx* raw = nullptr;
-      if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) {
-        return fail(ErrorCode::kFailed, "lz4: cannot create a decompression context");
-      }
-      std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> ctx(raw, &LZ4F_freeDecompressionContext);
-      out.resize(chunk.uncompressed_size);
-      std::size_t in_pos = 0;
-      std::size_t out_pos = 0;
-      while (in_pos < records.size()) {
-        std::size_t in_n = records.size() - in_pos;
-        std::size_t out_n = out.size() - out_pos;
-        const std::size_t r = LZ4F_decompress(ctx.get(), out.data() + out_pos, &out_n, records.data() + in_pos, &in_n,
-                                              nullptr);
-        if (LZ4F_isError(r)) {
-          return bad(fmt::format("offset {}: Chunk record: lz4 decompression failed at compressed byte {}: {}", at,
-                                 in_pos, LZ4F_getErrorName(r)));
-        }
-        in_pos += in_n;
-        out_pos += out_n;
-        if (in_n == 0 && out_n == 0) {
-          return bad(fmt::format("offset {}: Chunk record: lz4 data decompresses to more than uncompressed_size {}", at,
-                                 chunk.uncompressed_size));
-        }
-        if (r == 0 && in_pos < records.size()) {
-          // A frame ended; another may follow (concatenated frames are valid lz4).
-          LZ4F_resetDecompressionContext(ctx.get());
-        }
-      }
-      if (out_pos != chunk.uncompressed_size) {
-        return bad(fmt::format("offset {}: Chunk record: lz4 data decompressed to {} bytes, uncompressed_size says {}", at,
-                               out_pos, chunk.uncompressed_size));
-      }
+    case Compression::kLz4:
+      if (auto r = decompress_lz4(chunk, records, at, out); !r) return r;
       break;
-    }
   }
   if (chunk.uncompressed_crc != 0) {
     const std::uint32_t actual = crc32(0, out);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 
@@ -108,139 +109,173 @@ void keep(std::vector<Eigen::Vector3f>& out, double x, double y, double z) {
   }
 }
 
-// The vertices (x, y, z; all of them, non-finite ones too, so that face indices stay valid) and,
-// when `faces` is given, the face element's index lists.
+/// One PLY file: its header's elements, then their rows (ASCII or binary), keeping the vertices
+/// (x, y, z; all of them, non-finite ones too, so that face indices stay valid) and, when `faces`
+/// is given, the face element's index lists. Every count the header gives is checked against what
+/// the file can hold before it sizes anything: a row takes at least one byte.
+class PlyReader {
+ public:
+  PlyReader(const std::filesystem::path& path, std::ifstream& in, std::uintmax_t file_bytes)
+      : path_(path), in_(in), file_bytes_(file_bytes) {}
+
+  Expected<void> read(std::vector<Eigen::Vector3d>& vertices, std::vector<std::vector<std::int64_t>>* faces) {
+    if (auto ok = read_header(); !ok) return ok;
+    bool have_vertices = false;
+    for (const auto& e : elements_) {
+      int ix = -1, iy = -1, iz = -1, ilist = -1;
+      for (std::size_t k = 0; k < e.props.size(); ++k) {
+        const auto& name = e.props[k].name;
+        if (name == "x") ix = static_cast<int>(k);
+        if (name == "y") iy = static_cast<int>(k);
+        if (name == "z") iz = static_cast<int>(k);
+        if (e.props[k].list && (name == "vertex_indices" || name == "vertex_index")) ilist = static_cast<int>(k);
+      }
+      const bool is_vertex = e.name == "vertex" && ix >= 0 && iy >= 0 && iz >= 0;
+      const bool is_face = faces != nullptr && e.name == "face" && ilist >= 0;
+      const int face_list = is_face ? ilist : -1;  // the property whose indices are kept
+      if (is_vertex) vertices.reserve(e.count);
+      if (is_face) faces->reserve(e.count);
+      std::vector<double> values(e.props.size());
+      std::vector<std::int64_t> list;
+      for (std::size_t r = 0; r < e.count; ++r) {
+        if (auto ok = ascii_ ? ascii_row(e, face_list, values, list) : binary_row(e, face_list, values, list); !ok) {
+          return ok;
+        }
+        if (is_vertex) {
+          vertices.emplace_back(values[static_cast<std::size_t>(ix)], values[static_cast<std::size_t>(iy)],
+                                values[static_cast<std::size_t>(iz)]);
+        }
+        if (is_face) faces->push_back(list);
+      }
+      have_vertices = have_vertices || is_vertex;
+      if (have_vertices && (faces == nullptr || is_face)) return {};  // nothing after them is needed
+    }
+    if (!have_vertices) return bad("no vertex element with x, y, z");
+    return {};
+  }
+
+ private:
+  std::unexpected<Error> bad(const std::string& why) const {
+    return fail(ErrorCode::kIoError, path_.string() + ": " + why);
+  }
+
+  Expected<void> read_header() {
+    std::string line;
+    if (!std::getline(in_, line) || line.rfind("ply", 0) != 0) return bad("not a PLY file");
+    std::string format;
+    while (std::getline(in_, line)) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      std::istringstream ss(line);
+      std::string word;
+      ss >> word;
+      if (word == "format") {
+        ss >> format;
+      } else if (word == "element") {
+        Element e;
+        ss >> e.name >> e.count;
+        if (!ss) return bad("bad element line: " + line);
+        if (e.count > file_bytes_) {
+          return bad("element " + e.name + " declares " + std::to_string(e.count) + " rows, more than the file's " +
+                     std::to_string(file_bytes_) + " bytes hold");
+        }
+        elements_.push_back(e);
+      } else if (word == "property") {
+        if (elements_.empty()) return bad("property before any element");
+        Property p;
+        std::string t;
+        ss >> t;
+        if (t == "list") {
+          std::string ct, it;
+          ss >> ct >> it >> p.name;
+          p.list = true;
+          if (!parse_scalar(ct, p.count_type) || !parse_scalar(it, p.type)) return bad("bad list property: " + line);
+        } else {
+          ss >> p.name;
+          if (!parse_scalar(t, p.type)) return bad("unknown property type: " + line);
+        }
+        elements_.back().props.push_back(p);
+      } else if (word == "end_header") {
+        break;
+      }
+    }
+    if (line.rfind("end_header", 0) != 0) return bad("no end_header");
+    ascii_ = format == "ascii";
+    const bool big = format == "binary_big_endian";
+    if (!ascii_ && !big && format != "binary_little_endian") return bad("unknown format '" + format + "'");
+    swap_ = (std::endian::native == std::endian::little) == big;
+    return {};
+  }
+
+  Expected<void> ascii_row(const Element& e, int face_list, std::vector<double>& values,
+                           std::vector<std::int64_t>& list) {
+    std::string line;
+    if (!std::getline(in_, line)) return bad("file ends inside element " + e.name);
+    std::istringstream ss(line);
+    for (std::size_t k = 0; k < e.props.size(); ++k) {
+      if (e.props[k].list) {
+        std::size_t n = 0;
+        ss >> n;
+        if (n > line.size()) return bad("a list of " + std::to_string(n) + " values on a row of " +
+                                        std::to_string(line.size()) + " characters in element " + e.name);
+        const bool keep_list = static_cast<int>(k) == face_list;
+        if (keep_list) list.assign(n, -1);
+        for (std::size_t j = 0; j < n; ++j) {
+          double v = -1;  // a row that ends early leaves -1: an index out of range, not a guess
+          ss >> v;
+          if (keep_list) list[j] = to_index(v);
+        }
+      } else {
+        ss >> values[k];
+      }
+    }
+    if (!ss && !ss.eof()) return bad("bad row in element " + e.name);
+    return {};
+  }
+
+  Expected<void> binary_row(const Element& e, int face_list, std::vector<double>& values,
+                            std::vector<std::int64_t>& list) {
+    for (std::size_t k = 0; k < e.props.size(); ++k) {
+      const auto& p = e.props[k];
+      if (!p.list) {
+        if (!read_binary(in_, p.type, swap_, values[k])) return bad("file ends inside element " + e.name);
+        continue;
+      }
+      double n = 0;
+      if (!read_binary(in_, p.count_type, swap_, n)) return bad("file ends inside element " + e.name);
+      if (!(n >= 0.0 && n * static_cast<double>(scalar_size(p.type)) <= static_cast<double>(file_bytes_))) {
+        return bad("a list of " + std::to_string(n) + " values in element " + e.name + ", more than the file holds");
+      }
+      const auto count = static_cast<std::size_t>(n);
+      if (static_cast<int>(k) == face_list) {
+        list.assign(count, -1);
+        double v = 0;
+        for (std::size_t j = 0; j < count; ++j) {
+          if (!read_binary(in_, p.type, swap_, v)) return bad("file ends inside element " + e.name);
+          list[j] = to_index(v);
+        }
+      } else {
+        in_.ignore(static_cast<std::streamsize>(count * scalar_size(p.type)));
+      }
+    }
+    return {};
+  }
+
+  const std::filesystem::path& path_;
+  std::ifstream& in_;
+  std::uintmax_t file_bytes_;
+  std::vector<Element> elements_;
+  bool ascii_ = false;
+  bool swap_ = false;
+};
+
 Expected<void> parse_ply(const std::filesystem::path& path, std::vector<Eigen::Vector3d>& vertices,
                          std::vector<std::vector<std::int64_t>>* faces) {
   auto file = open(path);
   if (!file) return std::unexpected(file.error());
-  std::ifstream& in = *file;
-  auto bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, path.string() + ": " + why); };
-  // Every count the header gives is checked against what the file can hold before it sizes
-  // anything: a row takes at least one byte.
   std::error_code ec;
   const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
-  if (ec) return bad("cannot read its size");
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return bad("not a PLY file");
-  std::string format;
-  std::vector<Element> elements;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream ss(line);
-    std::string word;
-    ss >> word;
-    if (word == "format") {
-      ss >> format;
-    } else if (word == "element") {
-      Element e;
-      ss >> e.name >> e.count;
-      if (!ss) return bad("bad element line: " + line);
-      if (e.count > file_bytes) {
-        return bad("element " + e.name + " declares " + std::to_string(e.count) + " rows, more than the file's " +
-                   std::to_string(file_bytes) + " bytes hold");
-      }
-      elements.push_back(e);
-    } else if (word == "property") {
-      if (elements.empty()) return bad("property before any element");
-      Property p;
-      std::string t;
-      ss >> t;
-      if (t == "list") {
-        std::string ct, it;
-        ss >> ct >> it >> p.name;
-        p.list = true;
-        if (!parse_scalar(ct, p.count_type) || !parse_scalar(it, p.type)) return bad("bad list property: " + line);
-      } else {
-        ss >> p.name;
-        if (!parse_scalar(t, p.type)) return bad("unknown property type: " + line);
-      }
-      elements.back().props.push_back(p);
-    } else if (word == "end_header") {
-      break;
-    }
-  }
-  if (line.rfind("end_header", 0) != 0) return bad("no end_header");
-  const bool ascii = format == "ascii";
-  const bool big = format == "binary_big_endian";
-  if (!ascii && !big && format != "binary_little_endian") return bad("unknown format '" + format + "'");
-  const bool swap = (std::endian::native == std::endian::little) == big;
-
-  bool have_vertices = false;
-  for (const auto& e : elements) {
-    int ix = -1, iy = -1, iz = -1, ilist = -1;
-    for (std::size_t k = 0; k < e.props.size(); ++k) {
-      const auto& name = e.props[k].name;
-      if (name == "x") ix = static_cast<int>(k);
-      if (name == "y") iy = static_cast<int>(k);
-      if (name == "z") iz = static_cast<int>(k);
-      if (e.props[k].list && (name == "vertex_indices" || name == "vertex_index")) ilist = static_cast<int>(k);
-    }
-    const bool is_vertex = e.name == "vertex" && ix >= 0 && iy >= 0 && iz >= 0;
-    const bool is_face = faces != nullptr && e.name == "face" && ilist >= 0;
-    const int face_list = is_face ? ilist : -1;  // the property whose indices are kept
-    if (is_vertex) vertices.reserve(e.count);
-    if (is_face) faces->reserve(e.count);
-    std::vector<double> values(e.props.size());
-    std::vector<std::int64_t> list;
-    for (std::size_t r = 0; r < e.count; ++r) {
-      if (ascii) {
-        if (!std::getline(in, line)) return bad("file ends inside element " + e.name);
-        std::istringstream ss(line);
-        for (std::size_t k = 0; k < e.props.size(); ++k) {
-          if (e.props[k].list) {
-            std::size_t n = 0;
-            ss >> n;
-            if (n > line.size()) return bad("a list of " + std::to_string(n) + " values on a row of " +
-                                            std::to_string(line.size()) + " characters in element " + e.name);
-            const bool keep_list = static_cast<int>(k) == face_list;
-            if (keep_list) list.assign(n, -1);
-            for (std::size_t j = 0; j < n; ++j) {
-              double v = -1;  // a row that ends early leaves -1: an index out of range, not a guess
-              ss >> v;
-              if (keep_list) list[j] = to_index(v);
-            }
-          } else {
-            ss >> values[k];
-          }
-        }
-        if (!ss && !ss.eof()) return bad("bad row in element " + e.name);
-      } else {
-        for (std::size_t k = 0; k < e.props.size(); ++k) {
-          const auto& p = e.props[k];
-          if (p.list) {
-            double n = 0;
-            if (!read_binary(in, p.count_type, swap, n)) return bad("file ends inside element " + e.name);
-            if (!(n >= 0.0 && n * static_cast<double>(scalar_size(p.type)) <= static_cast<double>(file_bytes))) {
-              return bad("a list of " + std::to_string(n) + " values in element " + e.name + ", more than the file holds");
-            }
-            const auto count = static_cast<std::size_t>(n);
-            if (static_cast<int>(k) == face_list) {
-              list.assign(count, -1);
-              double v = 0;
-              for (std::size_t j = 0; j < count; ++j) {
-                if (!read_binary(in, p.type, swap, v)) return bad("file ends inside element " + e.name);
-                list[j] = to_index(v);
-              }
-            } else {
-              in.ignore(static_cast<std::streamsize>(count * scalar_size(p.type)));
-            }
-          } else if (!read_binary(in, p.type, swap, values[k])) {
-            return bad("file ends inside element " + e.name);
-          }
-        }
-      }
-      if (is_vertex) {
-        vertices.emplace_back(values[static_cast<std::size_t>(ix)], values[static_cast<std::size_t>(iy)],
-                              values[static_cast<std::size_t>(iz)]);
-      }
-      if (is_face) faces->push_back(list);
-    }
-    have_vertices = have_vertices || is_vertex;
-    if (have_vertices && (faces == nullptr || is_face)) return {};  // nothing after them is needed
-  }
-  if (!have_vertices) return bad("no vertex element with x, y, z");
-  return {};
+  if (ec) return fail(ErrorCode::kIoError, path.string() + ": cannot read its size");
+  return PlyReader(path, *file, file_bytes).read(vertices, faces);
 }
 
 }  // namespace
@@ -281,19 +316,25 @@ Expected<geometry::TriangleMesh> read_ply_mesh(const std::filesystem::path& path
   return mesh;
 }
 
-Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& path) {
-  auto file = open(path);
-  if (!file) return std::unexpected(file.error());
-  std::ifstream& in = *file;
-  auto bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, path.string() + ": " + why); };
+namespace {
+
+/// A PCD header: the fields with their sizes, types and counts, the points and the DATA kind.
+struct PcdHeader {
   std::vector<std::string> fields;
   std::vector<std::size_t> sizes, counts;
   std::vector<char> types;
   std::size_t points = 0;
-  std::string data, line;
-  std::error_code ec;
-  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
-  if (ec) return bad("cannot read its size");
+  std::string data;
+  int ix = -1, iy = -1, iz = -1;  ///< the x, y and z fields
+};
+
+using PcdError = std::function<std::unexpected<Error>(const std::string&)>;
+
+/// The header's lines up to DATA, checked before anything is sized by them: a point takes at
+/// least one byte, a field's values are 1, 2, 4 or 8 bytes each, and x, y, z have a value each.
+Expected<PcdHeader> read_pcd_header(std::ifstream& in, std::uintmax_t file_bytes, const PcdError& bad) {
+  PcdHeader h;
+  std::string line;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
@@ -302,103 +343,128 @@ Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& pat
     ss >> key;
     key = lower(key);
     if (key == "fields") {
-      for (std::string f; ss >> f;) fields.push_back(f);
+      for (std::string f; ss >> f;) h.fields.push_back(f);
     } else if (key == "size") {
-      for (std::size_t s; ss >> s;) sizes.push_back(s);
+      for (std::size_t s; ss >> s;) h.sizes.push_back(s);
     } else if (key == "type") {
-      for (std::string t; ss >> t;) types.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(t[0]))));
+      for (std::string t; ss >> t;) h.types.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(t[0]))));
     } else if (key == "count") {
-      for (std::size_t c; ss >> c;) counts.push_back(c);
+      for (std::size_t c; ss >> c;) h.counts.push_back(c);
     } else if (key == "points") {
-      ss >> points;
+      ss >> h.points;
     } else if (key == "data") {
-      ss >> data;
+      ss >> h.data;
       break;
     }
   }
+  const auto& fields = h.fields;
   if (fields.empty()) return bad("no FIELDS line");
-  if (counts.empty()) counts.assign(fields.size(), 1);
-  if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size()) {
+  if (h.counts.empty()) h.counts.assign(fields.size(), 1);
+  if (h.sizes.size() != fields.size() || h.types.size() != fields.size() || h.counts.size() != fields.size()) {
     return bad("FIELDS, SIZE, TYPE and COUNT disagree in length");
   }
-  int ix = -1, iy = -1, iz = -1;
   for (std::size_t k = 0; k < fields.size(); ++k) {
-    if (fields[k] == "x") ix = static_cast<int>(k);
-    if (fields[k] == "y") iy = static_cast<int>(k);
-    if (fields[k] == "z") iz = static_cast<int>(k);
+    if (fields[k] == "x") h.ix = static_cast<int>(k);
+    if (fields[k] == "y") h.iy = static_cast<int>(k);
+    if (fields[k] == "z") h.iz = static_cast<int>(k);
   }
-  if (ix < 0 || iy < 0 || iz < 0) return bad("no x, y, z fields");
-  // Checked before anything is sized by them: a point takes at least one byte, a field's values
-  // are 1, 2, 4 or 8 bytes each, and x, y, z have a value each.
-  if (points > file_bytes) {
-    return bad("POINTS " + std::to_string(points) + " is more than the file's " + std::to_string(file_bytes) + " bytes hold");
+  if (h.ix < 0 || h.iy < 0 || h.iz < 0) return bad("no x, y, z fields");
+  if (h.points > file_bytes) {
+    return bad("POINTS " + std::to_string(h.points) + " is more than the file's " + std::to_string(file_bytes) +
+               " bytes hold");
   }
   for (std::size_t k = 0; k < fields.size(); ++k) {
-    if (sizes[k] != 1 && sizes[k] != 2 && sizes[k] != 4 && sizes[k] != 8) {
-      return bad("field " + fields[k] + " has SIZE " + std::to_string(sizes[k]) + " (1, 2, 4 or 8)");
+    if (h.sizes[k] != 1 && h.sizes[k] != 2 && h.sizes[k] != 4 && h.sizes[k] != 8) {
+      return bad("field " + fields[k] + " has SIZE " + std::to_string(h.sizes[k]) + " (1, 2, 4 or 8)");
     }
-    if (counts[k] > file_bytes || (counts[k] == 0 && (fields[k] == "x" || fields[k] == "y" || fields[k] == "z"))) {
-      return bad("field " + fields[k] + " has COUNT " + std::to_string(counts[k]));
+    if (h.counts[k] > file_bytes || (h.counts[k] == 0 && (fields[k] == "x" || fields[k] == "y" || fields[k] == "z"))) {
+      return bad("field " + fields[k] + " has COUNT " + std::to_string(h.counts[k]));
     }
   }
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(points);
-  if (data == "ascii") {
-    std::vector<double> values;
-    for (std::size_t r = 0; r < points; ++r) {
-      if (!std::getline(in, line)) return bad("file ends after " + std::to_string(r) + " points");
-      std::istringstream ss(line);
-      values.clear();
-      for (std::string tok; ss >> tok;) values.push_back(tok == "nan" || tok == "NaN" ? NAN : std::strtod(tok.c_str(), nullptr));
-      // Field k starts at the sum of the counts before it.
-      auto at = [&](int field) {
-        std::size_t off = 0;
-        for (int k = 0; k < field; ++k) off += counts[static_cast<std::size_t>(k)];
-        return off < values.size() ? values[off] : NAN;
-      };
-      keep(out, at(ix), at(iy), at(iz));
-    }
-    return out;
+  return h;
+}
+
+Expected<void> read_pcd_ascii(std::ifstream& in, const PcdHeader& h, const PcdError& bad,
+                              std::vector<Eigen::Vector3f>& out) {
+  std::string line;
+  std::vector<double> values;
+  for (std::size_t r = 0; r < h.points; ++r) {
+    if (!std::getline(in, line)) return bad("file ends after " + std::to_string(r) + " points");
+    std::istringstream ss(line);
+    values.clear();
+    for (std::string tok; ss >> tok;) values.push_back(tok == "nan" || tok == "NaN" ? NAN : std::strtod(tok.c_str(), nullptr));
+    // Field k starts at the sum of the counts before it.
+    auto at = [&](int field) {
+      std::size_t off = 0;
+      for (int k = 0; k < field; ++k) off += h.counts[static_cast<std::size_t>(k)];
+      return off < values.size() ? values[off] : NAN;
+    };
+    keep(out, at(h.ix), at(h.iy), at(h.iz));
   }
-  if (data != "binary") return bad("unsupported DATA '" + data + "' (ascii and binary only)");
+  return {};
+}
+
+/// The scalar a PCD field's TYPE and SIZE name; false for one this reader does not decode.
+bool pcd_scalar(char t, std::size_t z, Scalar& s) {
+  if (t == 'F' && z == 4) s = Scalar::kF32;
+  else if (t == 'F' && z == 8) s = Scalar::kF64;
+  else if (t == 'I' && z == 1) s = Scalar::kI8;
+  else if (t == 'I' && z == 2) s = Scalar::kI16;
+  else if (t == 'I' && z == 4) s = Scalar::kI32;
+  else if (t == 'U' && z == 1) s = Scalar::kU8;
+  else if (t == 'U' && z == 2) s = Scalar::kU16;
+  else if (t == 'U' && z == 4) s = Scalar::kU32;
+  else return false;
+  return true;
+}
+
+Expected<void> read_pcd_binary(std::ifstream& in, const PcdHeader& h, std::uintmax_t file_bytes, const PcdError& bad,
+                               std::vector<Eigen::Vector3f>& out) {
   std::size_t stride = 0;
-  std::vector<std::size_t> offset(fields.size());
-  for (std::size_t k = 0; k < fields.size(); ++k) {
+  std::vector<std::size_t> offset(h.fields.size());
+  for (std::size_t k = 0; k < h.fields.size(); ++k) {
     offset[k] = stride;
-    stride += sizes[k] * counts[k];  // each term <= 8 x file size: no overflow
+    stride += h.sizes[k] * h.counts[k];  // each term <= 8 x file size: no overflow
     if (stride > file_bytes) return bad("a point of more bytes than the file holds");
   }
-  auto scalar_of = [&](std::size_t k, Scalar& s) {
-    const char t = types[k];
-    const std::size_t z = sizes[k];
-    if (t == 'F' && z == 4) s = Scalar::kF32;
-    else if (t == 'F' && z == 8) s = Scalar::kF64;
-    else if (t == 'I' && z == 1) s = Scalar::kI8;
-    else if (t == 'I' && z == 2) s = Scalar::kI16;
-    else if (t == 'I' && z == 4) s = Scalar::kI32;
-    else if (t == 'U' && z == 1) s = Scalar::kU8;
-    else if (t == 'U' && z == 2) s = Scalar::kU16;
-    else if (t == 'U' && z == 4) s = Scalar::kU32;
-    else return false;
-    return true;
-  };
-  Scalar sx, sy, sz;
-  if (!scalar_of(static_cast<std::size_t>(ix), sx) || !scalar_of(static_cast<std::size_t>(iy), sy) ||
-      !scalar_of(static_cast<std::size_t>(iz), sz)) {
-    return bad("unsupported x/y/z type");
+  const int idx[3] = {h.ix, h.iy, h.iz};
+  Scalar st[3];
+  for (int k = 0; k < 3; ++k) {
+    const auto f = static_cast<std::size_t>(idx[k]);
+    if (!pcd_scalar(h.types[f], h.sizes[f], st[k])) return bad("unsupported x/y/z type");
   }
   std::vector<char> row(stride);
   const bool swap = std::endian::native != std::endian::little;
-  for (std::size_t r = 0; r < points; ++r) {
+  for (std::size_t r = 0; r < h.points; ++r) {
     if (!in.read(row.data(), static_cast<std::streamsize>(stride))) return bad("file ends after " + std::to_string(r) + " points");
     double v[3];
-    const Scalar st[3] = {sx, sy, sz};
-    const int idx[3] = {ix, iy, iz};
     for (int k = 0; k < 3; ++k) {
       v[k] = decode(reinterpret_cast<const unsigned char*>(row.data()) + offset[static_cast<std::size_t>(idx[k])], st[k], swap);
     }
     keep(out, v[0], v[1], v[2]);
   }
+  return {};
+}
+
+}  // namespace
+
+Expected<std::vector<Eigen::Vector3f>> read_pcd(const std::filesystem::path& path) {
+  auto file = open(path);
+  if (!file) return std::unexpected(file.error());
+  const PcdError bad = [&](const std::string& why) { return fail(ErrorCode::kIoError, path.string() + ": " + why); };
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) return bad("cannot read its size");
+  auto header = read_pcd_header(*file, file_bytes, bad);
+  if (!header) return std::unexpected(header.error());
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(header->points);
+  if (header->data == "ascii") {
+    if (auto ok = read_pcd_ascii(*file, *header, bad, out); !ok) return std::unexpected(ok.error());
+    return out;
+  }
+  if (header->data != "binary") return bad("unsupported DATA '" + header->data + "' (ascii and binary only)");
+  if (auto ok = read_pcd_binary(*file, *header, file_bytes, bad, out); !ok) return std::unexpected(ok.error());
   return out;
 }
 

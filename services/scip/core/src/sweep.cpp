@@ -123,44 +123,53 @@ float range_of(std::uint32_t v, const DeviceParameters& d, const sensor_model::S
   return static_cast<float>(r);
 }
 
-Expected<sensor_model::RangeImage> assemble_sweep(std::span<const SweepLine> lines, const JointHistory& joints,
-                                                  const kinematics::ArmModel& arm, const DeviceParameters& device,
-                                                  const SweepGeometry& g, const SweepSettings& settings,
-                                                  std::uint64_t sequence, SweepStats* stats_out) {
-  SweepStats stats;
-  stats.lines_received = static_cast<int>(lines.size());
-  stats.lines_expected = settings.lines;
+namespace {
+
+/// A line the image is made of: its index among the lines, its time, its turn from the first.
+struct Kept {
+  std::size_t index;
+  double t_s;
+  double theta;
+};
+
+/// The lines in turn order, and how their turn is measured.
+struct TurnedLines {
+  std::vector<Kept> kept;
+  geometry::Pose T_first = geometry::Pose::Identity();
+  double a0 = 0.0;    ///< the first line's unwrapped turn
+  double sign = 1.0;  ///< +1 when the joint turned positively
+};
+
+/// Each line's turn about joint 6's axis, relative to the first line's pose. Lines while the joint
+/// was still at rest (before and after the turn) repeat a turn: the first of each is kept.
+Expected<TurnedLines> turned_lines(std::span<const SweepLine> lines, const JointHistory& joints,
+                                   const kinematics::ArmModel& arm, const SweepGeometry& g,
+                                   const SweepSettings& settings) {
   const std::size_t values = static_cast<std::size_t>(g.end_step - g.start_step + 1);
-  const sensor_model::SensorSpec& spec = g.spec;
   const bool nodding = g.axis.kind == SweepKind::kNodding;
   const Eigen::Vector3d e = g.axis.axis, z = Eigen::Vector3d::UnitZ(), ez = e.cross(z);
-  auto refuse = [&](std::string why) -> Expected<sensor_model::RangeImage> {
-    if (stats_out) *stats_out = stats;
-    return fail(ErrorCode::kFailed, std::move(why));
-  };
-
-  // Each line's turn about joint 6's axis, relative to the first line's pose.
   struct Usable {
     std::size_t index;
     double t_s;
     double angle;  // unwrapped turn
   };
   std::vector<Usable> usable;
-  geometry::Pose T_first = geometry::Pose::Identity();
+  TurnedLines out;
   double prev = 0.0, unwrapped = 0.0;
   for (std::size_t k = 0; k < lines.size(); ++k) {
     if (lines[k].values_mm.size() != values) continue;
     auto q = joints.at(lines[k].t_s);
     if (!q) continue;
     const geometry::Pose T = arm.forward(*q);
-    if (usable.empty()) T_first = T;
-    const Eigen::Matrix3d R = T_first.linear().transpose() * T.linear();
+    if (usable.empty()) out.T_first = T;
+    const Eigen::Matrix3d R = out.T_first.linear().transpose() * T.linear();
     // Joint 6 alone moves the lines: its axis stays put and the optical centre with it.
     const double tilt = std::acos(std::clamp((R * e).dot(e), -1.0, 1.0));
-    const double shift = (T.translation() - T_first.translation()).norm();
+    const double shift = (T.translation() - out.T_first.translation()).norm();
     if (tilt > settings.max_axis_tilt_rad || shift > settings.max_origin_shift_m) {
-      return refuse("the arm moved during the sweep beyond joint 6's turn: at line " + std::to_string(k) + " joint 6's axis had tilted " +
-                    deg(tilt) + " degrees and the optical centre moved " + std::to_string(shift * 1e3) + " mm");
+      return fail(ErrorCode::kFailed, "the arm moved during the sweep beyond joint 6's turn: at line " +
+                                          std::to_string(k) + " joint 6's axis had tilted " + deg(tilt) +
+                                          " degrees and the optical centre moved " + std::to_string(shift * 1e3) + " mm");
     }
     const Eigen::Vector3d rz = R * z;
     const double a = nodding ? std::atan2(rz.dot(ez), rz.dot(z)) : std::atan2(R(1, 0), R(0, 0));
@@ -173,26 +182,143 @@ Expected<sensor_model::RangeImage> assemble_sweep(std::span<const SweepLine> lin
     usable.push_back({k, lines[k].t_s, unwrapped});
   }
   if (usable.size() < 2) {
-    return refuse("the sweep has " + std::to_string(usable.size()) + " line(s) with a joint state at their time, of " +
-                  std::to_string(lines.size()) + " received");
+    return fail(ErrorCode::kFailed, "the sweep has " + std::to_string(usable.size()) +
+                                        " line(s) with a joint state at their time, of " + std::to_string(lines.size()) +
+                                        " received");
   }
-  const double a0 = usable.front().angle;
-  const double sign = usable.back().angle >= a0 ? 1.0 : -1.0;
-  // Lines while the joint was still at rest (before and after the turn) repeat a turn: keep the
-  // first of each.
-  struct Kept {
-    std::size_t index;
-    double t_s;
-    double theta;
-  };
-  std::vector<Kept> kept;
+  out.a0 = usable.front().angle;
+  out.sign = usable.back().angle >= out.a0 ? 1.0 : -1.0;
   double last_theta = -1.0;
   for (const auto& u : usable) {
-    const double theta = sign * (u.angle - a0);
+    const double theta = out.sign * (u.angle - out.a0);
     if (theta <= last_theta + 1e-5) continue;
-    kept.push_back({u.index, u.t_s, theta});
+    out.kept.push_back({u.index, u.t_s, theta});
     last_theta = theta;
   }
+  return out;
+}
+
+/// The image's reference turn and time: nodding, the middle of the turn (the view the sweep is
+/// centred on); propeller, the first line.
+std::pair<double, double> reference_turn(const std::vector<Kept>& kept, bool nodding, double turned_rad) {
+  double theta_ref = 0.0, t_ref = kept.front().t_s;
+  if (nodding) {
+    theta_ref = 0.5 * turned_rad;
+    auto it = std::lower_bound(kept.begin(), kept.end(), theta_ref, [](const Kept& k, double t) { return k.theta < t; });
+    if (it == kept.begin()) ++it;
+    const Kept& hi = *it;
+    const Kept& lo = *(it - 1);
+    t_ref = lo.t_s + (hi.t_s - lo.t_s) * (theta_ref - lo.theta) / std::max(1e-12, hi.theta - lo.theta);
+  }
+  return {theta_ref, t_ref};
+}
+
+/// Ranges between the kept lines: a pixel's turn and beam angle to a range.
+class LineResampler {
+ public:
+  LineResampler(std::span<const SweepLine> lines, const std::vector<Kept>& kept, const DeviceParameters& device,
+                const SweepGeometry& g, double nominal)
+      : lines_(lines),
+        kept_(kept),
+        device_(device),
+        g_(g),
+        nominal_(nominal),
+        step_(device.step_rad()),
+        values_(static_cast<std::size_t>(g.end_step - g.start_step + 1)) {}
+
+  /// One candidate: the line pair around turn `theta`, beam angle `alpha`; false if uncovered.
+  bool lookup(double theta, double alpha, float& out) const {
+    if (theta < 0.0 || theta > kept_.back().theta) return false;
+    auto it = std::upper_bound(kept_.begin(), kept_.end(), theta, [](double t, const Kept& k) { return t < k.theta; });
+    std::size_t k1 = static_cast<std::size_t>(it - kept_.begin());
+    if (k1 == kept_.size()) k1 = kept_.size() - 1;
+    if (k1 == 0) k1 = 1;
+    const std::size_t k0 = k1 - 1;
+    const double gap = kept_[k1].theta - kept_[k0].theta;
+    if (gap > 2.5 * nominal_) return false;  // lines missing here: never bridged
+    const double w = std::clamp((theta - kept_[k0].theta) / gap, 0.0, 1.0);
+    const double f = alpha / step_ + g_.half_steps;
+    int i0 = static_cast<int>(std::floor(f));
+    i0 = std::clamp(i0, 0, static_cast<int>(values_) - 2);
+    const double w2 = std::clamp(f - i0, 0.0, 1.0);
+    const float a = sample(k0, i0), b = sample(k0, i0 + 1), c = sample(k1, i0), d = sample(k1, i0 + 1);
+    if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) {
+      const float lo = std::min({a, b, c, d}), hi = std::max({a, b, c, d});
+      if (hi - lo <= std::max(0.02f, 0.03f * lo)) {  // one surface: interpolate
+        out = static_cast<float>((1 - w) * ((1 - w2) * a + w2 * b) + w * ((1 - w2) * c + w2 * d));
+        return true;
+      }
+    }
+    // An edge or a special value: the nearest sample, never a blend across it.
+    out = sample(w < 0.5 ? k0 : k1, w2 < 0.5 ? i0 : i0 + 1);
+    return true;
+  }
+
+ private:
+  float sample(std::size_t kept_index, int i) const {
+    return range_of(lines_[kept_[kept_index].index].values_mm[static_cast<std::size_t>(i)], device_, g_.spec);
+  }
+
+  std::span<const SweepLine> lines_;
+  const std::vector<Kept>& kept_;
+  const DeviceParameters& device_;
+  const SweepGeometry& g_;
+  double nominal_;
+  double step_;
+  std::size_t values_;
+};
+
+/// Every pixel of the cone from the lines: `M` turns the image frame into the first line's.
+void fill_image(sensor_model::RangeImage& image, const LineResampler& lines, const TurnedLines& turned,
+                const SweepGeometry& g, const Eigen::Matrix3d& M, SweepStats& stats) {
+  const sensor_model::SensorSpec& spec = g.spec;
+  const bool nodding = g.axis.kind == SweepKind::kNodding;
+  const Eigen::Vector3d e = g.axis.axis, z = Eigen::Vector3d::UnitZ(), ez = e.cross(z);
+  const double sign = turned.sign;
+  for (int v = 0; v < spec.height; ++v) {
+    for (int u = 0; u < spec.width; ++u) {
+      if (!sensor_model::in_cone(spec, u, v)) continue;
+      ++stats.pixels_in_cone;
+      float r = std::numeric_limits<float>::quiet_NaN();
+      if (nodding) {
+        // The pixel's ray in the first line's frame: its beam angle along the axis, its turn about it.
+        const Eigen::Vector3d d = M * sensor_model::ray_direction(spec, u, v);
+        const double alpha = std::asin(std::clamp(d.dot(g.axis.beam_u), -1.0, 1.0));
+        const double theta = sign * std::atan2(d.dot(ez), d.dot(z));
+        lines.lookup(theta, alpha, r);
+      } else {
+        const auto pa = sensor_model::pixel_angles(spec, u, v);
+        const double t = std::hypot(pa.ax_rad, pa.ay_rad);
+        const double psi = t > 0 ? std::atan2(pa.ay_rad, pa.ax_rad) : 0.0;
+        double theta = std::fmod(sign * (psi - turned.a0), 2 * kPi);
+        if (theta < 0) theta += 2 * kPi;
+        // On the line's positive half at turn theta, or its negative half half a turn away.
+        if (!lines.lookup(theta, t, r)) lines.lookup(theta >= kPi ? theta - kPi : theta + kPi, -t, r);
+      }
+      image.ranges_m[static_cast<std::size_t>(v * spec.width + u)] = r;
+      if (std::isfinite(r)) ++stats.pixels_valid;
+    }
+  }
+}
+
+}  // namespace
+
+Expected<sensor_model::RangeImage> assemble_sweep(std::span<const SweepLine> lines, const JointHistory& joints,
+                                                  const kinematics::ArmModel& arm, const DeviceParameters& device,
+                                                  const SweepGeometry& g, const SweepSettings& settings,
+                                                  std::uint64_t sequence, SweepStats* stats_out) {
+  SweepStats stats;
+  stats.lines_received = static_cast<int>(lines.size());
+  stats.lines_expected = settings.lines;
+  const sensor_model::SensorSpec& spec = g.spec;
+  const bool nodding = g.axis.kind == SweepKind::kNodding;
+  auto refuse = [&](std::string why) -> Expected<sensor_model::RangeImage> {
+    if (stats_out) *stats_out = stats;
+    return fail(ErrorCode::kFailed, std::move(why));
+  };
+  auto turned = turned_lines(lines, joints, arm, g, settings);
+  if (!turned) return refuse(turned.error().message);
+  const std::vector<Kept>& kept = turned->kept;
   stats.lines_used = static_cast<int>(kept.size());
   stats.turned_rad = kept.back().theta;
   const double needed = nodding ? spec.fov_rad : kPi;
@@ -200,22 +326,11 @@ Expected<sensor_model::RangeImage> assemble_sweep(std::span<const SweepLine> lin
   if (stats.turned_rad < needed - 1.5 * nominal) {
     return refuse("the sweep turned " + deg(stats.turned_rad) + " degrees, not the " + deg(needed) + " the cone needs");
   }
-
-  // The image's pose: nodding, the middle of the turn (the view the sweep is centred on);
-  // propeller, the first line.
-  double theta_ref = 0.0, t_ref = kept.front().t_s;
-  if (nodding) {
-    theta_ref = 0.5 * stats.turned_rad;
-    auto it = std::lower_bound(kept.begin(), kept.end(), theta_ref, [](const Kept& k, double t) { return k.theta < t; });
-    if (it == kept.begin()) ++it;
-    const Kept& hi = *it;
-    const Kept& lo = *(it - 1);
-    t_ref = lo.t_s + (hi.t_s - lo.t_s) * (theta_ref - lo.theta) / std::max(1e-12, hi.theta - lo.theta);
-  }
+  const auto [theta_ref, t_ref] = reference_turn(kept, nodding, stats.turned_rad);
   auto q_ref = joints.at(t_ref);
   if (!q_ref) return refuse("no joint state at the sweep's reference time");
   const geometry::Pose T_ref = arm.forward(*q_ref);
-  const Eigen::Matrix3d M = T_first.linear().transpose() * T_ref.linear();  // image frame -> first line's frame
+  const Eigen::Matrix3d M = turned->T_first.linear().transpose() * T_ref.linear();  // image frame -> first line's
 
   // Lines over the cone: too many missing and the sweep is refused, never fused partially.
   int in_cone = 0;
@@ -236,65 +351,68 @@ Expected<sensor_model::RangeImage> assemble_sweep(std::span<const SweepLine> lin
   image.T_world_sensor = T_ref;
   for (int i = 0; i < 6; ++i) image.joints_rad[static_cast<std::size_t>(i)] = (*q_ref)[i];
   image.ranges_m.assign(static_cast<std::size_t>(spec.pixel_count()), std::numeric_limits<float>::quiet_NaN());
-
-  const double step = device.step_rad();
-  auto sample = [&](std::size_t kept_index, int i) {
-    return range_of(lines[kept[kept_index].index].values_mm[static_cast<std::size_t>(i)], device, spec);
-  };
-  // One candidate: the line pair around turn `theta`, beam angle `alpha`; false if uncovered.
-  auto lookup = [&](double theta, double alpha, float& out) {
-    if (theta < 0.0 || theta > kept.back().theta) return false;
-    auto it = std::upper_bound(kept.begin(), kept.end(), theta, [](double t, const Kept& k) { return t < k.theta; });
-    std::size_t k1 = static_cast<std::size_t>(it - kept.begin());
-    if (k1 == kept.size()) k1 = kept.size() - 1;
-    if (k1 == 0) k1 = 1;
-    const std::size_t k0 = k1 - 1;
-    const double gap = kept[k1].theta - kept[k0].theta;
-    if (gap > 2.5 * nominal) return false;  // lines missing here: never bridged
-    const double w = std::clamp((theta - kept[k0].theta) / gap, 0.0, 1.0);
-    const double f = alpha / step + g.half_steps;
-    int i0 = static_cast<int>(std::floor(f));
-    i0 = std::clamp(i0, 0, static_cast<int>(values) - 2);
-    const double w2 = std::clamp(f - i0, 0.0, 1.0);
-    const float a = sample(k0, i0), b = sample(k0, i0 + 1), c = sample(k1, i0), d = sample(k1, i0 + 1);
-    if (std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d)) {
-      const float lo = std::min({a, b, c, d}), hi = std::max({a, b, c, d});
-      if (hi - lo <= std::max(0.02f, 0.03f * lo)) {  // one surface: interpolate
-        out = static_cast<float>((1 - w) * ((1 - w2) * a + w2 * b) + w * ((1 - w2) * c + w2 * d));
-        return true;
-      }
-    }
-    // An edge or a special value: the nearest sample, never a blend across it.
-    out = sample(w < 0.5 ? k0 : k1, w2 < 0.5 ? i0 : i0 + 1);
-    return true;
-  };
-  for (int v = 0; v < spec.height; ++v) {
-    for (int u = 0; u < spec.width; ++u) {
-      if (!sensor_model::in_cone(spec, u, v)) continue;
-      ++stats.pixels_in_cone;
-      float r = std::numeric_limits<float>::quiet_NaN();
-      if (nodding) {
-        // The pixel's ray in the first line's frame: its beam angle along the axis, its turn about it.
-        const Eigen::Vector3d d = M * sensor_model::ray_direction(spec, u, v);
-        const double alpha = std::asin(std::clamp(d.dot(g.axis.beam_u), -1.0, 1.0));
-        const double theta = sign * std::atan2(d.dot(ez), d.dot(z));
-        lookup(theta, alpha, r);
-      } else {
-        const auto pa = sensor_model::pixel_angles(spec, u, v);
-        const double t = std::hypot(pa.ax_rad, pa.ay_rad);
-        const double psi = t > 0 ? std::atan2(pa.ay_rad, pa.ax_rad) : 0.0;
-        double theta = std::fmod(sign * (psi - a0), 2 * kPi);
-        if (theta < 0) theta += 2 * kPi;
-        // On the line's positive half at turn theta, or its negative half half a turn away.
-        if (!lookup(theta, t, r)) lookup(theta >= kPi ? theta - kPi : theta + kPi, -t, r);
-      }
-      image.ranges_m[static_cast<std::size_t>(v * spec.width + u)] = r;
-      if (std::isfinite(r)) ++stats.pixels_valid;
-    }
-  }
+  fill_image(image, LineResampler(lines, kept, device, g, nominal), *turned, g, M, stats);
   if (stats_out) *stats_out = stats;
   return image;
 }
+
+namespace {
+
+/// Connects when the link is down, then starts the lines streaming (MD) and the motion.
+Expected<void> start_sweep(Driver& driver, const SweepMotion& motion, const MeasureCommand& md, int attempt) {
+  if (!driver.is_open()) {
+    if (auto c = driver.connect(); !c) return std::unexpected(c.error());
+  }
+  if (motion.prepare) {
+    if (auto ok = motion.prepare(attempt); !ok) return ok;
+  }
+  if (auto ok = driver.start(md); !ok) return ok;
+  if (auto ok = motion.start(attempt); !ok) {
+    driver.stop();
+    return ok;
+  }
+  return {};
+}
+
+struct StreamedLines {
+  std::vector<SweepLine> lines;
+  bool overran = false;  ///< the motion did not end within its time
+};
+
+/// Reads until the turn is over and one more line has come (the last line of the turn). An error
+/// when the link is lost (a silent link is closed, to be reconnected on the next attempt).
+Expected<StreamedLines> stream_lines(Driver& driver, const SweepMotion& motion, std::chrono::milliseconds period) {
+  StreamedLines out;
+  std::vector<SweepLine>& lines = out.lines;
+  const auto deadline = std::chrono::steady_clock::now() + motion.max_duration;
+  double done_at = -1.0;
+  for (;;) {
+    auto line = driver.next_line(4 * period + std::chrono::milliseconds(200));
+    if (!line) return std::unexpected(line.error());
+    if (!*line) {
+      // A streaming device that says nothing for several lines is gone (a serial link has no
+      // "closed"): drop the link, reconnect on the next attempt.
+      Error e{ErrorCode::kTimeout, driver.address().text + ": no line within " +
+                                       std::to_string((4 * period + std::chrono::milliseconds(200)).count()) +
+                                       " ms while streaming"};
+      driver.close();
+      return std::unexpected(std::move(e));
+    }
+    lines.push_back(SweepLine{(*line)->host_time_s, std::move((*line)->values_mm)});
+    const double now = lines.empty() ? 0.0 : lines.back().t_s;
+    if (done_at < 0 && motion.done(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count())) {
+      done_at = now;
+    }
+    if (done_at >= 0 && !lines.empty() && lines.back().t_s > done_at) break;
+    if (std::chrono::steady_clock::now() > deadline) {
+      out.overran = true;
+      break;
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 Expected<sensor_model::RangeImage> run_sweep(Driver& driver, const kinematics::ArmModel& arm, const SweepGeometry& g,
                                              const SweepSettings& settings, std::uint64_t sequence, const SweepMotion& motion,
@@ -317,65 +435,21 @@ Expected<sensor_model::RangeImage> run_sweep(Driver& driver, const kinematics::A
       last = e;
       rep.failures.push_back(e.message);
     };
-    if (!driver.is_open()) {
-      if (auto c = driver.connect(); !c) {
-        failed(c.error());
-        continue;
-      }
-    }
-    if (motion.prepare) {
-      if (auto ok = motion.prepare(attempt); !ok) {
-        failed(ok.error());
-        continue;
-      }
-    }
-    if (auto ok = driver.start(md); !ok) {
+    if (auto ok = start_sweep(driver, motion, md, attempt); !ok) {
       failed(ok.error());
       continue;
     }
-    if (auto ok = motion.start(attempt); !ok) {
-      driver.stop();
-      failed(ok.error());
-      continue;
+    auto streamed = stream_lines(driver, motion, period);
+    if (!streamed) {
+      failed(streamed.error());
+      continue;  // reconnected on the next attempt
     }
-    std::vector<SweepLine> lines;
-    const auto deadline = std::chrono::steady_clock::now() + motion.max_duration;
-    bool lost = false, overran = false;
-    // Read until the turn is over and one more line has come (the last line of the turn).
-    double done_at = -1.0;
-    for (;;) {
-      auto line = driver.next_line(4 * period + std::chrono::milliseconds(200));
-      if (!line) {
-        failed(line.error());
-        lost = true;
-        break;
-      }
-      if (!*line) {
-        // A streaming device that says nothing for several lines is gone (a serial link has no
-        // "closed"): drop the link, reconnect on the next attempt.
-        failed(Error{ErrorCode::kTimeout, driver.address().text + ": no line within " +
-                                              std::to_string((4 * period + std::chrono::milliseconds(200)).count()) + " ms while streaming"});
-        driver.close();
-        lost = true;
-        break;
-      }
-      lines.push_back(SweepLine{(*line)->host_time_s, std::move((*line)->values_mm)});
-      const double now = lines.empty() ? 0.0 : lines.back().t_s;
-      if (done_at < 0 && motion.done(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count())) {
-        done_at = now;
-      }
-      if (done_at >= 0 && !lines.empty() && lines.back().t_s > done_at) break;
-      if (std::chrono::steady_clock::now() > deadline) {
-        overran = true;
-        break;
-      }
-    }
-    if (lost) continue;  // reconnected on the next attempt
+    const std::vector<SweepLine>& lines = streamed->lines;
     if (auto ok = driver.stop(); !ok) {
       failed(ok.error());
       continue;
     }
-    if (overran) {
+    if (streamed->overran) {
       failed(Error{ErrorCode::kTimeout, "the sweep's motion did not end within " + std::to_string(motion.max_duration.count()) + " ms"});
       continue;
     }
