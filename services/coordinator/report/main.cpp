@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "vantage/coordinator/report.hpp"
+#include "vantage/core/process.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/logging/log.hpp"
@@ -116,7 +117,9 @@ std::vector<Eigen::Vector3f> unknown_near_object(const map::ProbabilisticMap& ma
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Vantage run report: ground-truth evaluation of a run folder, JSON and HTML"};
   std::string scene_arg, run_dir;
   bool no_scannable = false;
@@ -127,214 +130,220 @@ int main(int argc, char** argv) {
   auto log = logging::get("report");
   const fs::path dir = run_dir;
 
-  try {
-    if (!fs::exists(dir / "run.json")) {
-      log->error("{}: no run.json: the coordinator did not record a run", dir.string());
-      return 2;
-    }
-    auto input = coordinator::parse_report_json(read_text(dir / "run.json"));
-    if (!input) {
-      log->error("{}: {}", (dir / "run.json").string(), input.error().describe());
-      return 2;
-    }
-    // The ground truth must be the run's own: another scene's would overwrite a good report with 0 %.
-    if (scene_arg.empty()) scene_arg = input->scene;
-    const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
-    if (scene.setup.name != input->scene) {
-      log->error("{}: the run is of scene '{}', not '{}' (--scene {}): give the run's scene", (dir / "run.json").string(),
-                 input->scene, scene.setup.name, scene_arg);
-      return 2;
-    }
-    const kinematics::ArmModel arm = robot::make_arm(scene.setup.robot, scene.setup.file);
-    // Scannable: seen from some pose the arm can take (IK within limits, any roll, no collision with
-    // itself or the scene; whether a path exists is not asked).
-    const evaluator::ReachabilityFn reachable = evaluator::make_arm_reachability(arm, scene.world);
-    evaluator::EvaluatorSettings settings;
-    settings.compute_scannable = !no_scannable;
-    log->info("sampling the ground truth of {} ({} points){}", scene.setup.name, settings.samples,
-              settings.compute_scannable ? " and its scannable part" : "");
-    const evaluator::Evaluator evaluator(scene, settings, reachable);
+  if (!fs::exists(dir / "run.json")) {
+    log->error("{}: no run.json: the coordinator did not record a run", dir.string());
+    return 2;
+  }
+  auto input = coordinator::parse_report_json(read_text(dir / "run.json"));
+  if (!input) {
+    log->error("{}: {}", (dir / "run.json").string(), input.error().describe());
+    return 2;
+  }
+  // The ground truth must be the run's own: another scene's would overwrite a good report with 0 %.
+  if (scene_arg.empty()) scene_arg = input->scene;
+  const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
+  if (scene.setup.name != input->scene) {
+    log->error("{}: the run is of scene '{}', not '{}' (--scene {}): give the run's scene", (dir / "run.json").string(),
+               input->scene, scene.setup.name, scene_arg);
+    return 2;
+  }
+  const kinematics::ArmModel arm = robot::make_arm(scene.setup.robot, scene.setup.file);
+  // Scannable: seen from some pose the arm can take (IK within limits, any roll, no collision with
+  // itself or the scene; whether a path exists is not asked).
+  const evaluator::ReachabilityFn reachable = evaluator::make_arm_reachability(arm, scene.world);
+  evaluator::EvaluatorSettings settings;
+  settings.compute_scannable = !no_scannable;
+  log->info("sampling the ground truth of {} ({} points){}", scene.setup.name, settings.samples,
+            settings.compute_scannable ? " and its scannable part" : "");
+  const evaluator::Evaluator evaluator(scene, settings, reachable);
 
-    const auto sample = [&](const evaluator::Report& r) {
-      coordinator::GroundTruthSample g;
-      g.coverage = r.coverage;
-      g.scannable_coverage = settings.compute_scannable ? r.scannable_coverage : r.coverage;
-      g.accuracy_mean_m = r.accuracy.mean_m;
-      g.accuracy_p95_m = r.accuracy.p95_m;
-      g.accuracy_far_fraction = r.accuracy.far_fraction;
-      g.underside_points = r.underside_points;
-      g.underside_coverage = r.underside_coverage;
-      return g;
-    };
-    coordinator::View3D view = scene_view(scene, arm, input->run);
-    std::optional<std::vector<Eigen::Vector3f>> final_model;
-    for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
-      if (auto cloud = scene::read_cloud(final_cloud)) {
-        final_model = std::move(*cloud);
+  const auto sample = [&](const evaluator::Report& r) {
+    coordinator::GroundTruthSample g;
+    g.coverage = r.coverage;
+    g.scannable_coverage = settings.compute_scannable ? r.scannable_coverage : r.coverage;
+    g.accuracy_mean_m = r.accuracy.mean_m;
+    g.accuracy_p95_m = r.accuracy.p95_m;
+    g.accuracy_far_fraction = r.accuracy.far_fraction;
+    g.underside_points = r.underside_points;
+    g.underside_coverage = r.underside_coverage;
+    return g;
+  };
+  coordinator::View3D view = scene_view(scene, arm, input->run);
+  std::optional<std::vector<Eigen::Vector3f>> final_model;
+  for (const fs::path& final_cloud : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+    if (auto cloud = scene::read_cloud(final_cloud)) {
+      final_model = std::move(*cloud);
+      break;
+    }
+  }
+  if (final_model) view.model_points = coordinator::decimate_points(*final_model, kPointCell_m, kMaxModelPoints);
+  coordinator::FirstSeen first_seen(view.model_points, kPointCell_m);
+  input->ground_truth.clear();
+  for (const auto& it : input->run.iterations) {
+    auto cloud = scene::read_cloud(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence));
+    input->ground_truth.push_back(cloud ? std::optional(sample(evaluator.evaluate(*cloud))) : std::nullopt);
+    if (cloud) first_seen.add_view(static_cast<std::uint16_t>(std::clamp(it.iteration, 1, 65535)), *cloud);
+  }
+  view.first_view = first_seen.views();
+  // The final model (the registration service's) is what the last entry reports, when present;
+  // it is also measured after registration to the object (the protocol's accuracy).
+  if (final_model && !input->ground_truth.empty()) {
+    const auto& cloud = final_model;
+    const evaluator::Report final_report = evaluator.evaluate(*cloud);
+    input->ground_truth.back() = sample(final_report);
+    std::vector<Eigen::Vector3f> missed;
+    for (std::size_t i = 0; i < final_report.covered.size(); ++i) {
+      const bool scannable = !settings.compute_scannable || evaluator.scannable()[i];
+      if (scannable && !final_report.covered[i]) missed.push_back(evaluator.ground_truth().points[i]);
+    }
+    view.missed_points = coordinator::decimate_points(missed, kPointCell_m, kMaxMissedPoints);
+    const auto [a, r] = evaluator.evaluate_registered(*cloud);
+    input->registered = coordinator::RegisteredModel{sample(r), a.translation_m, a.rotation_rad};
+  }
+  if (const fs::path map_file = dir / "map.bt"; fs::exists(map_file)) {
+    map::GridSpec grid;
+    grid.origin_m = scene.setup.workspace.origin_m;
+    grid.voxel_m = scene.setup.workspace.voxel_m;
+    grid.dims = scene.setup.workspace.dims();
+    if (auto map = map::read_octomap(map_file, grid)) {
+      const auto unknown = unknown_near_object(*map, scene.setup.roi);
+      view.unknown_voxels = coordinator::decimate_points(unknown, grid.voxel_m * 0.99, kMaxUnknownVoxels);
+      // Decimation coarsens the cells: each drawn voxel as big as the space it stands for.
+      view.unknown_voxel_m =
+          view.unknown_voxels.empty()
+              ? grid.voxel_m
+              : grid.voxel_m * std::max(1.0, std::cbrt(static_cast<double>(unknown.size()) /
+                                                       static_cast<double>(view.unknown_voxels.size())));
+    } else {
+      log->warn("{}: the 3D view has no unknown space: {}", map_file.string(), map.error().describe());
+    }
+  }
+  std::printf("3D view: %zu model points, %zu unknown voxels, %zu ground-truth points missed (decimated)\n",
+              view.model_points.size(), view.unknown_voxels.size(), view.missed_points.size());
+  input->view = std::move(view);
+  // Scans from beneath the object, looking up: each iteration's scan is taken where the one
+  // before moved the sensor.
+  {
+    const auto& its = input->run.iterations;
+    std::vector<int> looking_up;  // the iterations whose scan looked up
+    std::vector<Eigen::Vector3d> from;
+    for (std::size_t k = 0; k + 1 < its.size(); ++k) {
+      if (its[k].moved && its[k].T_world_view.linear()(2, 2) > 0.0) {
+        looking_up.push_back(its[k + 1].iteration);
+        from.push_back(its[k].T_world_view.translation());
+      }
+    }
+    const auto under = evaluator::beneath(scene.world.object.mesh_world, from);
+    if (!under) {
+      log->error("{}", under.error().describe());
+      return 1;
+    }
+    input->scans_beneath.emplace();
+    for (std::size_t i = 0; i < under->size(); ++i)
+      if ((*under)[i]) input->scans_beneath->push_back(looking_up[i]);
+  }
+  if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
+    if (auto mesh = scene::read_ply_mesh(mesh_file)) {
+      // Mesh coverage: sample the mesh's triangles like the ground truth and measure the same way.
+      const auto on_mesh = evaluator::sample_surface(*mesh, 20000, 7);
+      const auto r = evaluator.evaluate(on_mesh.points);
+      std::printf("mesh: %zu triangles, ground-truth coverage %.1f %%\n", mesh->size(), 100 * r.coverage);
+      for (const auto& [name, dir3] : {std::pair{"front", Eigen::Vector3d(1, 0.3, -0.4)},
+                                       std::pair{"side", Eigen::Vector3d(-0.3, 1, -0.4)},
+                                       std::pair{"top", Eigen::Vector3d(0.1, 0.1, -1)}}) {
+        input->pictures.emplace_back(fmt::format("model mesh, {} view", name),
+                                     coordinator::render_mesh(*mesh, dir3, 360, 300));
+      }
+    } else {
+      std::fprintf(stderr, "vantage_report: the mesh is left out: %s\n", mesh.error().message.c_str());
+    }
+  }
+  if (input->pictures.empty()) {
+    for (const fs::path& cloud_file : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
+      if (auto cloud = scene::read_cloud(cloud_file)) {
+        input->pictures.emplace_back("model point cloud", coordinator::render_points(*cloud, {1, 0.3, -0.4}, 360, 300));
         break;
       }
     }
-    if (final_model) view.model_points = coordinator::decimate_points(*final_model, kPointCell_m, kMaxModelPoints);
-    coordinator::FirstSeen first_seen(view.model_points, kPointCell_m);
-    input->ground_truth.clear();
-    for (const auto& it : input->run.iterations) {
-      auto cloud = scene::read_cloud(dir / "model" / "views" / fmt::format("after_scan_{:03d}.ply", it.scan_sequence));
-      input->ground_truth.push_back(cloud ? std::optional(sample(evaluator.evaluate(*cloud))) : std::nullopt);
-      if (cloud) first_seen.add_view(static_cast<std::uint16_t>(std::clamp(it.iteration, 1, 65535)), *cloud);
-    }
-    view.first_view = first_seen.views();
-    // The final model (the registration service's) is what the last entry reports, when present;
-    // it is also measured after registration to the object (the protocol's accuracy).
-    if (final_model && !input->ground_truth.empty()) {
-      const auto& cloud = final_model;
-      const evaluator::Report final_report = evaluator.evaluate(*cloud);
-      input->ground_truth.back() = sample(final_report);
-      std::vector<Eigen::Vector3f> missed;
-      for (std::size_t i = 0; i < final_report.covered.size(); ++i) {
-        const bool scannable = !settings.compute_scannable || evaluator.scannable()[i];
-        if (scannable && !final_report.covered[i]) missed.push_back(evaluator.ground_truth().points[i]);
-      }
-      view.missed_points = coordinator::decimate_points(missed, kPointCell_m, kMaxMissedPoints);
-      const auto [a, r] = evaluator.evaluate_registered(*cloud);
-      input->registered = coordinator::RegisteredModel{sample(r), a.translation_m, a.rotation_rad};
-    }
-    if (const fs::path map_file = dir / "map.bt"; fs::exists(map_file)) {
-      map::GridSpec grid;
-      grid.origin_m = scene.setup.workspace.origin_m;
-      grid.voxel_m = scene.setup.workspace.voxel_m;
-      grid.dims = scene.setup.workspace.dims();
-      if (auto map = map::read_octomap(map_file, grid)) {
-        const auto unknown = unknown_near_object(*map, scene.setup.roi);
-        view.unknown_voxels = coordinator::decimate_points(unknown, grid.voxel_m * 0.99, kMaxUnknownVoxels);
-        // Decimation coarsens the cells: each drawn voxel as big as the space it stands for.
-        view.unknown_voxel_m =
-            view.unknown_voxels.empty()
-                ? grid.voxel_m
-                : grid.voxel_m * std::max(1.0, std::cbrt(static_cast<double>(unknown.size()) /
-                                                         static_cast<double>(view.unknown_voxels.size())));
-      } else {
-        log->warn("{}: the 3D view has no unknown space: {}", map_file.string(), map.error().describe());
-      }
-    }
-    std::printf("3D view: %zu model points, %zu unknown voxels, %zu ground-truth points missed (decimated)\n",
-                view.model_points.size(), view.unknown_voxels.size(), view.missed_points.size());
-    input->view = std::move(view);
-    // Scans from beneath the object, looking up: each iteration's scan is taken where the one
-    // before moved the sensor.
-    {
-      const auto& its = input->run.iterations;
-      std::vector<int> looking_up;  // the iterations whose scan looked up
-      std::vector<Eigen::Vector3d> from;
-      for (std::size_t k = 0; k + 1 < its.size(); ++k) {
-        if (its[k].moved && its[k].T_world_view.linear()(2, 2) > 0.0) {
-          looking_up.push_back(its[k + 1].iteration);
-          from.push_back(its[k].T_world_view.translation());
-        }
-      }
-      const auto under = evaluator::beneath(scene.world.object.mesh_world, from);
-      input->scans_beneath.emplace();
-      for (std::size_t i = 0; i < under.size(); ++i)
-        if (under[i]) input->scans_beneath->push_back(looking_up[i]);
-    }
-    if (const auto mesh_file = dir / "model" / "mesh.ply"; fs::exists(mesh_file)) {
-      if (auto mesh = scene::read_ply_mesh(mesh_file)) {
-        // Mesh coverage: sample the mesh's triangles like the ground truth and measure the same way.
-        const auto on_mesh = evaluator::sample_surface(*mesh, 20000, 7);
-        const auto r = evaluator.evaluate(on_mesh.points);
-        std::printf("mesh: %zu triangles, ground-truth coverage %.1f %%\n", mesh->size(), 100 * r.coverage);
-        for (const auto& [name, dir3] : {std::pair{"front", Eigen::Vector3d(1, 0.3, -0.4)},
-                                         std::pair{"side", Eigen::Vector3d(-0.3, 1, -0.4)},
-                                         std::pair{"top", Eigen::Vector3d(0.1, 0.1, -1)}}) {
-          input->pictures.emplace_back(fmt::format("model mesh, {} view", name),
-                                       coordinator::render_mesh(*mesh, dir3, 360, 300));
-        }
-      } else {
-        std::fprintf(stderr, "vantage_report: the mesh is left out: %s\n", mesh.error().message.c_str());
-      }
-    }
-    if (input->pictures.empty()) {
-      for (const fs::path& cloud_file : {dir / "model" / "cloud.ply", dir / "model" / "views" / "final.ply"}) {
-        if (auto cloud = scene::read_cloud(cloud_file)) {
-          input->pictures.emplace_back("model point cloud", coordinator::render_points(*cloud, {1, 0.3, -0.4}, 360, 300));
-          break;
-        }
-      }
-    }
-    input->pictures.emplace_back("ground truth (the object's mesh)",
-                                 coordinator::render_mesh(scene.world.object.mesh_world, {1, 0.3, -0.4}, 360, 300));
-    if (fs::exists(dir / "processes.json")) {  // the launcher's record of how each process ended
-      try {
-        for (const auto& p : nlohmann::json::parse(read_text(dir / "processes.json"))) {
-          input->processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(),
-                                      p.at("clean").get<bool>()});
-        }
-      } catch (const nlohmann::json::exception& e) {
-        log->warn("{}: {}", (dir / "processes.json").string(), e.what());
-      }
-    }
-    // The recording: its size and counts from the summary's Statistics (by recovery when cut short).
-    input->recording.reset();
-    if (const fs::path mcap_file = dir / "run.mcap"; fs::exists(mcap_file)) {
-      coordinator::RecordingSummary summary;
-      summary.file = "run.mcap";
-      summary.bytes = fs::file_size(mcap_file);
-      if (auto reader = mcap::Reader::open(mcap_file)) {
-        const auto& stats = reader->statistics();
-        summary.messages = stats.message_count;
-        summary.channels = static_cast<std::uint32_t>(reader->channels().size());
-        summary.complete = !reader->info().truncated;
-        if (reader->info().truncated) summary.problem = reader->info().reason;
-        for (const auto& [id, channel] : reader->channels()) {
-          const auto it = stats.channel_message_counts.find(id);
-          summary.topics.emplace_back(channel.topic, it == stats.channel_message_counts.end() ? 0 : it->second);
-        }
-      } else {
-        summary.complete = false;
-        summary.problem = reader.error().message;
-        log->warn("{}: {}", mcap_file.string(), reader.error().message);
-      }
-      std::printf("recording: %s, %.1f MB, %llu messages on %u channels%s\n", mcap_file.c_str(),
-                  static_cast<double>(summary.bytes) / 1e6, static_cast<unsigned long long>(summary.messages),
-                  summary.channels, summary.complete ? "" : (" (" + summary.problem + ")").c_str());
-      input->recording = summary;
-    }
-    input->outputs.clear();
-    for (const auto& [label, rel] : {std::pair{"point cloud (PLY)", "model/cloud.ply"},
-                                     std::pair{"point cloud (PCD)", "model/cloud.pcd"},
-                                     std::pair{"mesh", "model/mesh.ply"}, std::pair{"workspace map (octovis)", "map.bt"},
-                                     std::pair{"run record", "run.json"}, std::pair{"recording (MCAP)", "run.mcap"},
-                                     std::pair{"logs", "logs/"}}) {
-      if (fs::exists(dir / rel)) input->outputs.emplace_back(label, rel);
-    }
-    if (auto ok = coordinator::write_report(*input, dir, {report::style_sheet(), report::view_script()}); !ok) {
-      log->error("{}", ok.error().describe());
-      return 1;
-    }
-    if (!input->ground_truth.empty() && input->ground_truth.back()) {
-      const auto& g = *input->ground_truth.back();
-      std::printf("ground truth: coverage %.1f %% of the surface, %.1f %% of the scannable surface; accuracy mean %.2f mm, p95 %.2f mm, "
-                  "%.3f %% of the points more than 5 mm off\n",
-                  100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m,
-                  100 * g.accuracy_far_fraction);
-      if (g.underside_points > 0)
-        std::printf("ground truth: %.1f %% of the %d scannable surface points facing down (seen only from below)\n",
-                    100 * g.underside_coverage, g.underside_points);
-    }
-    if (input->registered) {
-      const auto& g = input->registered->quality;
-      std::printf("ground truth, the model registered to the object (%.1f mm, %.2f deg off as a whole): coverage %.1f %%, "
-                  "%.1f %% of the scannable surface, %.1f %% facing down; accuracy mean %.2f mm, p95 %.2f mm\n",
-                  1000 * input->registered->offset_m, input->registered->offset_rad * 180.0 / 3.14159265358979,
-                  100 * g.coverage, 100 * g.scannable_coverage, 100 * g.underside_coverage, 1000 * g.accuracy_mean_m,
-                  1000 * g.accuracy_p95_m);
-    }
-    const auto& under = *input->scans_beneath;
-    std::printf("ground truth: %zu scans from beneath the object, looking up%s\n", under.size(),
-                under.empty() ? "" : fmt::format(" (iterations {})", fmt::join(under, " ")).c_str());
-    std::printf("report: %s\n", (dir / "report.html").c_str());
-    return 0;
-  } catch (const ConfigError& e) {
-    log->error("{}", e.what());
-    return 2;
   }
+  input->pictures.emplace_back("ground truth (the object's mesh)",
+                               coordinator::render_mesh(scene.world.object.mesh_world, {1, 0.3, -0.4}, 360, 300));
+  if (fs::exists(dir / "processes.json")) {  // the launcher's record of how each process ended
+    try {
+      for (const auto& p : nlohmann::json::parse(read_text(dir / "processes.json"))) {
+        input->processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(),
+                                    p.at("clean").get<bool>()});
+      }
+    } catch (const nlohmann::json::exception& e) {
+      log->warn("{}: {}", (dir / "processes.json").string(), e.what());
+    }
+  }
+  // The recording: its size and counts from the summary's Statistics (by recovery when cut short).
+  input->recording.reset();
+  if (const fs::path mcap_file = dir / "run.mcap"; fs::exists(mcap_file)) {
+    coordinator::RecordingSummary summary;
+    summary.file = "run.mcap";
+    summary.bytes = fs::file_size(mcap_file);
+    if (auto reader = mcap::Reader::open(mcap_file)) {
+      const auto& stats = reader->statistics();
+      summary.messages = stats.message_count;
+      summary.channels = static_cast<std::uint32_t>(reader->channels().size());
+      summary.complete = !reader->info().truncated;
+      if (reader->info().truncated) summary.problem = reader->info().reason;
+      for (const auto& [id, channel] : reader->channels()) {
+        const auto it = stats.channel_message_counts.find(id);
+        summary.topics.emplace_back(channel.topic, it == stats.channel_message_counts.end() ? 0 : it->second);
+      }
+    } else {
+      summary.complete = false;
+      summary.problem = reader.error().message;
+      log->warn("{}: {}", mcap_file.string(), reader.error().message);
+    }
+    std::printf("recording: %s, %.1f MB, %llu messages on %u channels%s\n", mcap_file.c_str(),
+                static_cast<double>(summary.bytes) / 1e6, static_cast<unsigned long long>(summary.messages),
+                summary.channels, summary.complete ? "" : (" (" + summary.problem + ")").c_str());
+    input->recording = summary;
+  }
+  input->outputs.clear();
+  for (const auto& [label, rel] : {std::pair{"point cloud (PLY)", "model/cloud.ply"},
+                                   std::pair{"point cloud (PCD)", "model/cloud.pcd"},
+                                   std::pair{"mesh", "model/mesh.ply"}, std::pair{"workspace map (octovis)", "map.bt"},
+                                   std::pair{"run record", "run.json"}, std::pair{"recording (MCAP)", "run.mcap"},
+                                   std::pair{"logs", "logs/"}}) {
+    if (fs::exists(dir / rel)) input->outputs.emplace_back(label, rel);
+  }
+  if (auto ok = coordinator::write_report(*input, dir, {report::style_sheet(), report::view_script()}); !ok) {
+    log->error("{}", ok.error().describe());
+    return 1;
+  }
+  if (!input->ground_truth.empty() && input->ground_truth.back()) {
+    const auto& g = *input->ground_truth.back();
+    std::printf("ground truth: coverage %.1f %% of the surface, %.1f %% of the scannable surface; accuracy mean %.2f mm, p95 %.2f mm, "
+                "%.3f %% of the points more than 5 mm off\n",
+                100 * g.coverage, 100 * g.scannable_coverage, 1000 * g.accuracy_mean_m, 1000 * g.accuracy_p95_m,
+                100 * g.accuracy_far_fraction);
+    if (g.underside_points > 0)
+      std::printf("ground truth: %.1f %% of the %d scannable surface points facing down (seen only from below)\n",
+                  100 * g.underside_coverage, g.underside_points);
+  }
+  if (input->registered) {
+    const auto& g = input->registered->quality;
+    std::printf("ground truth, the model registered to the object (%.1f mm, %.2f deg off as a whole): coverage %.1f %%, "
+                "%.1f %% of the scannable surface, %.1f %% facing down; accuracy mean %.2f mm, p95 %.2f mm\n",
+                1000 * input->registered->offset_m, input->registered->offset_rad * 180.0 / 3.14159265358979,
+                100 * g.coverage, 100 * g.scannable_coverage, 100 * g.underside_coverage, 1000 * g.accuracy_mean_m,
+                1000 * g.accuracy_p95_m);
+  }
+  const auto& under = *input->scans_beneath;
+  std::printf("ground truth: %zu scans from beneath the object, looking up%s\n", under.size(),
+              under.empty() ? "" : fmt::format(" (iterations {})", fmt::join(under, " ")).c_str());
+  std::printf("report: %s\n", (dir / "report.html").c_str());
+  return 0;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("report", [&] { return run_tool(argc, argv); });
 }

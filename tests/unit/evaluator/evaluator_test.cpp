@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <cstring>
@@ -142,7 +143,7 @@ TEST(Scannable, OccludedBottomAndReachability) {
   const auto gt = sample_surface(s.world.object.mesh_world, 6000, 1);
   ScannableSettings settings;
   settings.directions_per_sphere = 200;
-  auto r = scannable_mask(gt, s.world, s.setup, settings);
+  auto r = scannable_mask(gt, s.world, s.setup, settings).value();
   const double frac = std::count(r.mask.begin(), r.mask.end(), 1) / 6000.0;
   EXPECT_NEAR(frac, 5.0 / 6.0, 0.02);
   for (std::size_t i = 0; i < gt.points.size(); ++i) {
@@ -153,12 +154,13 @@ TEST(Scannable, OccludedBottomAndReachability) {
   EXPECT_GT(r.viewpoints_free, 0);
   EXPECT_LT(r.viewpoints_free, r.viewpoints_total);  // the ones below the floor are out
   // Nothing reachable: nothing scannable.
-  auto none = scannable_mask(gt, s.world, s.setup, settings, [](const geometry::Pose&) { return false; });
+  auto none = scannable_mask(gt, s.world, s.setup, settings, [](const geometry::Pose&) { return false; }).value();
   EXPECT_EQ(std::count(none.mask.begin(), none.mask.end(), 1), 0);
   EXPECT_EQ(none.viewpoints_reachable, 0);
   // Only viewpoints on the +x side: the -x face is lost too (~4/6).
   auto plus_x = scannable_mask(gt, s.world, s.setup, settings,
-                               [](const geometry::Pose& T) { return T.translation().x() > 0.62; });
+                               [](const geometry::Pose& T) { return T.translation().x() > 0.62; })
+                    .value();
   const double fx = std::count(plus_x.mask.begin(), plus_x.mask.end(), 1) / 6000.0;
   EXPECT_NEAR(fx, 4.0 / 6.0, 0.03);
   for (std::size_t i = 0; i < gt.points.size(); ++i) {
@@ -196,8 +198,8 @@ TEST(Reachability, ArmPosesAndScannableSubset) {
   const auto gt = sample_surface(s.world.object.mesh_world, 2000, 1);
   ScannableSettings settings;
   settings.directions_per_sphere = 100;
-  const auto all = scannable_mask(gt, s.world, s.setup, settings);
-  const auto arm_only = scannable_mask(gt, s.world, s.setup, settings, reach);
+  const auto all = scannable_mask(gt, s.world, s.setup, settings).value();
+  const auto arm_only = scannable_mask(gt, s.world, s.setup, settings, reach).value();
   EXPECT_LE(arm_only.viewpoints_reachable, all.viewpoints_reachable);
   EXPECT_GT(arm_only.viewpoints_reachable, 0);
   for (std::size_t i = 0; i < gt.points.size(); ++i) EXPECT_LE(arm_only.mask[i], all.mask[i]);
@@ -280,7 +282,39 @@ TEST(Evaluator, BeneathTheChairSeatOnly) {
       {1.64, 0.0, 0.60},    // under the backrest's lower face (z 0.63)
       {1.64, 0.0, 0.90},    // above the whole chair
   };
-  EXPECT_EQ(beneath(chair, points), (std::vector<std::uint8_t>{1, 1, 1, 0, 0, 0, 1, 0}));
+  EXPECT_EQ(beneath(chair, points).value(), (std::vector<std::uint8_t>{1, 1, 1, 0, 0, 0, 1, 0}));
+}
+
+// A mesh the ray caster refuses is an error naming the mesh, never a mask computed without it.
+TEST(Evaluator, AMeshTheRayCasterRefusesIsAnError) {
+  auto s = cube_on_floor();
+  geometry::TriangleMesh broken = s.world.object.mesh_world;
+  broken.vertices[0].x() = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<Eigen::Vector3d> points = {{0.5, 0.0, -0.5}};
+  const auto under = beneath(broken, points);
+  ASSERT_FALSE(under.has_value());
+  EXPECT_NE(under.error().message.find("beneath: mesh has a non-finite vertex"), std::string::npos)
+      << under.error().message;
+
+  const auto gt = sample_surface(s.world.object.mesh_world, 100, 1);
+  ScannableSettings settings;
+  settings.directions_per_sphere = 20;
+  auto world = s.world;
+  scene::Body bad_obstacle;
+  bad_obstacle.mesh_world = s.world.object.mesh_world;
+  bad_obstacle.mesh_world.triangles[0][0] = static_cast<int>(bad_obstacle.mesh_world.vertices.size());
+  world.obstacles.push_back(bad_obstacle);
+  const auto r = scannable_mask(gt, world, s.setup, settings);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("obstacle " + std::to_string(world.obstacles.size() - 1) +
+                                   "'s mesh for the scannable surface: mesh has a triangle index out of range"),
+            std::string::npos)
+      << r.error().message;
+  world.object.mesh_world = broken;
+  world.obstacles.pop_back();
+  const auto r2 = scannable_mask(gt, world, s.setup, settings);
+  ASSERT_FALSE(r2.has_value());
+  EXPECT_NE(r2.error().message.find("object's mesh for the scannable surface"), std::string::npos) << r2.error().message;
 }
 
 // The surface facing down that a view can see (the chair seat's underside, the stretcher's and the

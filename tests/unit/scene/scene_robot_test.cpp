@@ -168,8 +168,8 @@ TEST_P(DefaultScene, ObstaclesBlockPosesAndOccludeSurface) {
   const auto gt = evaluator::sample_surface(scene.world.object.mesh_world, 3000, 1);
   evaluator::ScannableSettings settings;
   settings.directions_per_sphere = 120;
-  const auto m_with = evaluator::scannable_mask(gt, scene.world, scene.setup, settings, with);
-  const auto m_without = evaluator::scannable_mask(gt, bare, scene.setup, settings, without);
+  const auto m_with = evaluator::scannable_mask(gt, scene.world, scene.setup, settings, with).value();
+  const auto m_without = evaluator::scannable_mask(gt, bare, scene.setup, settings, without).value();
   const double f_with = std::count(m_with.mask.begin(), m_with.mask.end(), 1) / 3000.0;
   const double f_without = std::count(m_without.mask.begin(), m_without.mask.end(), 1) / 3000.0;
   std::printf("%s: scannable from reachable poses %.1f %% with the obstacles, %.1f %% without\n", name.c_str(), 100 * f_with,

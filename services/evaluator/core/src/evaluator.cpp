@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 
 #include "vantage/sensor_sim/ray_caster.hpp"
 
@@ -64,9 +65,12 @@ std::vector<Eigen::Vector3d> fibonacci_sphere(int n) {
 
 }  // namespace
 
-std::vector<std::uint8_t> beneath(const geometry::TriangleMesh& mesh, std::span<const Eigen::Vector3d> points_world) {
+Expected<std::vector<std::uint8_t>> beneath(const geometry::TriangleMesh& mesh,
+                                            std::span<const Eigen::Vector3d> points_world) {
   sensor_sim::RayCaster caster;
-  (void)caster.add_static(mesh);
+  if (auto ok = caster.add_static(mesh); !ok) {
+    return fail(ok.error().code, "evaluator: the object's mesh for the test from beneath: " + ok.error().message);
+  }
   std::vector<std::uint8_t> out;
   out.reserve(points_world.size());
   for (const Eigen::Vector3d& p : points_world)
@@ -262,16 +266,19 @@ Accuracy accuracy(const SurfaceDistance& surface, std::span<const Eigen::Vector3
 
 // ---- scannable -----------------------------------------------------------------------------------
 
-ScannableResult scannable_mask(const SurfaceSamples& gt, const scene::SceneWorld& world,
-                               const scene::SceneSetup& setup, const ScannableSettings& settings,
-                               const ReachabilityFn& reachable) {
-  ScannableResult result;
-  result.mask.assign(gt.points.size(), 0);
-  sensor_sim::RayCaster caster;
-  (void)caster.add_static(world.object.mesh_world);
-  for (const auto& b : world.obstacles) (void)caster.add_static(b.mesh_world);
+namespace {
 
-  const auto& spec = setup.sensor.spec;
+/// A place the sensor could be, with the gazes the arm can take there.
+struct Viewpoint {
+  Eigen::Vector3f position;
+  std::vector<Eigen::Vector3f> gazes;  // unit gaze directions the arm can take here
+};
+
+/// The viewpoints on spheres about the ROI that lie in the workspace, outside every body, with at
+/// least one reachable gaze at the ROI's centre or a point beside it.
+std::vector<Viewpoint> scannable_viewpoints(const sensor_sim::RayCaster& caster, const scene::SceneSetup& setup,
+                                            const ScannableSettings& settings, const ReachabilityFn& reachable,
+                                            ScannableResult& result) {
   const Eigen::Vector3d c = setup.roi.center_m;
   const double roi_r = setup.roi.radius_m;
   const auto dirs = fibonacci_sphere(settings.directions_per_sphere);
@@ -285,11 +292,6 @@ ScannableResult scannable_mask(const SurfaceSamples& gt, const scene::SceneWorld
       gaze_targets.push_back(t);
     }
   }
-
-  struct Viewpoint {
-    Eigen::Vector3f position;
-    std::vector<Eigen::Vector3f> gazes;  // unit gaze directions the arm can take here
-  };
   std::vector<Viewpoint> viewpoints;
   for (double standoff : settings.standoffs_m) {
     const double radius = roi_r + standoff;
@@ -315,7 +317,29 @@ ScannableResult scannable_mask(const SurfaceSamples& gt, const scene::SceneWorld
       viewpoints.push_back(std::move(vp));
     }
   }
+  return viewpoints;
+}
 
+}  // namespace
+
+Expected<ScannableResult> scannable_mask(const SurfaceSamples& gt, const scene::SceneWorld& world,
+                                         const scene::SceneSetup& setup, const ScannableSettings& settings,
+                                         const ReachabilityFn& reachable) {
+  ScannableResult result;
+  result.mask.assign(gt.points.size(), 0);
+  sensor_sim::RayCaster caster;
+  if (auto ok = caster.add_static(world.object.mesh_world); !ok) {
+    return fail(ok.error().code, "evaluator: the object's mesh for the scannable surface: " + ok.error().message);
+  }
+  for (std::size_t k = 0; k < world.obstacles.size(); ++k) {
+    if (auto ok = caster.add_static(world.obstacles[k].mesh_world); !ok) {
+      return fail(ok.error().code, "evaluator: obstacle " + std::to_string(k) + "'s mesh for the scannable surface: " +
+                                       ok.error().message);
+    }
+  }
+  const std::vector<Viewpoint> viewpoints = scannable_viewpoints(caster, setup, settings, reachable, result);
+
+  const auto& spec = setup.sensor.spec;
   const float cos_breakdown = static_cast<float>(std::cos(spec.breakdown_angle_rad));
   const float cos_half_fov = static_cast<float>(std::cos(spec.fov_rad / 2));
   const float min_r = static_cast<float>(spec.min_range_m), max_r = static_cast<float>(spec.max_range_m);
@@ -364,7 +388,9 @@ Evaluator::Evaluator(const scene::Scene& scene, const EvaluatorSettings& setting
     for (auto& n : samples_.normals) n = -n;
   }
   if (settings_.compute_scannable) {
-    scannable_ = scannable_mask(samples_, scene.world, scene.setup, settings_.scannable, reachable);
+    auto scannable = scannable_mask(samples_, scene.world, scene.setup, settings_.scannable, reachable);
+    if (!scannable) throw std::runtime_error(scannable.error().message);
+    scannable_ = std::move(*scannable);
   } else {
     scannable_.mask.assign(samples_.points.size(), 1);
   }

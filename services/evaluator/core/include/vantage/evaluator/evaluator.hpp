@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "vantage/core/error.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/scene/scene.hpp"
 #include "vantage/sensor_model/range_image.hpp"
@@ -30,8 +31,10 @@ struct SurfaceSamples {
 SurfaceSamples sample_surface(const geometry::TriangleMesh& mesh, int count = 10000, std::uint64_t seed = 1);
 
 /// For each point, 1 when the vertical line up from it meets `mesh`: a sensor there is beneath the
-/// object (the paper's Figure 4: a scan from under the chair's seat).
-std::vector<std::uint8_t> beneath(const geometry::TriangleMesh& mesh, std::span<const Eigen::Vector3d> points_world);
+/// object (the paper's Figure 4: a scan from under the chair's seat). Fails when the ray caster
+/// refuses the mesh (a non-finite vertex, an index out of range, an Embree error).
+Expected<std::vector<std::uint8_t>> beneath(const geometry::TriangleMesh& mesh,
+                                            std::span<const Eigen::Vector3d> points_world);
 
 /// For each ground-truth point: 1 when some cloud point lies within `radius_m` (kd-tree).
 std::vector<std::uint8_t> covered_mask(std::span<const Eigen::Vector3f> ground_truth,
@@ -108,10 +111,11 @@ struct ScannableResult {
 };
 
 /// Ground-truth points that some viewpoint of the set could see: within [min, max] range, inside
-/// the cone, incidence within the breakdown angle, unoccluded by any body of `world`.
-ScannableResult scannable_mask(const SurfaceSamples& ground_truth, const scene::SceneWorld& world,
-                               const scene::SceneSetup& setup, const ScannableSettings& settings = {},
-                               const ReachabilityFn& reachable = nullptr);
+/// the cone, incidence within the breakdown angle, unoccluded by any body of `world`. Fails when
+/// the ray caster refuses one of the world's meshes (the message names which).
+Expected<ScannableResult> scannable_mask(const SurfaceSamples& ground_truth, const scene::SceneWorld& world,
+                                         const scene::SceneSetup& setup, const ScannableSettings& settings = {},
+                                         const ReachabilityFn& reachable = nullptr);
 
 struct EvaluatorSettings {
   int samples = 10000;           ///< ground-truth points
@@ -136,7 +140,8 @@ struct Report {
   std::vector<std::uint8_t> covered; ///< per ground-truth point: a cloud point within the radius
 };
 
-/// Samples the ground truth once, then scores any number of clouds.
+/// Samples the ground truth once, then scores any number of clouds. The constructor throws
+/// std::runtime_error when the scannable surface cannot be computed (scannable_mask's error).
 class Evaluator {
  public:
   Evaluator(const scene::Scene& scene, const EvaluatorSettings& settings = {},
