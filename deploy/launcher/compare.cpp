@@ -21,6 +21,8 @@
 
 #include "compare_summary.hpp"
 
+#include "vantage/core/process.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -56,7 +58,9 @@ std::string views_to(const json& iterations, double threshold) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Vantage comparison harness: the paper's NBV against volumetric information gain and random views"};
   std::vector<std::string> scenes = {"bunny", "chair"};
   std::vector<std::string> methods = {"paper", "volumetric", "random"};
@@ -177,4 +181,11 @@ int main(int argc, char** argv) {
   std::printf("\nviews to reach a ground-truth coverage of the scannable surface; table in %s\n",
               (fs::path(out) / "table.txt").c_str());
   return 0;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("compare", [&] { return run_tool(argc, argv); });
 }

@@ -36,6 +36,7 @@
 #include "front_door.hpp"
 #include "host_plan.hpp"
 #include "vantage/config/yaml.hpp"
+#include "vantage/core/process.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/security.hpp"
 
@@ -79,10 +80,13 @@ constexpr int kMaxRestarts = 5;
 bool supervised(const std::string& name) {
   return std::find(std::begin(kSupervised), std::end(kSupervised), name) != std::end(kSupervised);
 }
-// A crash (a signal, an unexpected failure: exit 1) is restarted; a refused configuration (2) or a
-// run that ended (3, 4) is not: starting again cannot help (the systemd unit's
-// RestartPreventExitStatus says the same).
-bool restartable(int exit_code) { return exit_code != 2 && exit_code != 3 && exit_code != 4; }  // node::kExit*
+// A crash (a signal, an unexpected failure: exit 1) is restarted; a refused configuration (2), a
+// run that ended (3, 4) or a DDS participant that cannot start on this machine (5) is not:
+// starting again cannot help (the systemd unit's RestartPreventExitStatus says the same).
+bool restartable(int exit_code) {
+  return exit_code != vantage::kExitConfig && exit_code != vantage::kExitRunFailed &&
+         exit_code != vantage::kExitModelStalled && exit_code != vantage::kExitDdsStartup;
+}
 // 1 s, 2 s, 4 s, 8 s, 8 s: a service that dies at once again is not restarted in a tight loop.
 std::chrono::milliseconds restart_delay(int restarts) {
   return std::chrono::milliseconds(1000 << std::min(restarts, 3));
@@ -268,7 +272,9 @@ std::string timestamp() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Vantage: autonomous 3D object modelling. Checks the scene and the options, starts every service as a "
                "process, runs one modelling run on the scene, stops everything and writes the report."};
   std::string scene = "bunny";
@@ -814,4 +820,11 @@ int main(int argc, char** argv) {
   if (g_signal != 0) return 130;
   if (!clean) return 1;
   return model_stalled ? kExitModelStalled : 0;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("launch", [&] { return run_tool(argc, argv); });
 }

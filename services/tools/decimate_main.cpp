@@ -7,10 +7,13 @@
 #include <fmt/format.h>
 #include <fstream>
 
+#include "vantage/core/process.hpp"
 #include "vantage/scene/mesh_io.hpp"
 #include "vantage/tools/decimate.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Decimates a triangle mesh (PLY, OFF, STL, OBJ, ...) to a target triangle count; writes ASCII PLY"};
   std::string in, out, comment;
   vantage::tools::DecimateSettings settings;
@@ -47,4 +50,11 @@ int main(int argc, char** argv) {
               result.mesh.triangles.size(), result.mesh.area(), result.collapses, result.refused, box.sizes().x(),
               box.sizes().y(), box.sizes().z());
   return 0;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("decimate", [&] { return run_tool(argc, argv); });
 }

@@ -24,6 +24,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "vantage/core/process.hpp"
 #include "vantage/idl/schemas.hpp"
 #include "vantage/mcap/mcap.hpp"
 #include "vantage/tools/foxglove.hpp"
@@ -344,7 +345,9 @@ int diff(const std::string& file_a, const std::string& file_b, bool as_json) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Inspect, check, compare and convert MCAP recordings (info, cat, verify, diff, foxglove)"};
   app.require_subcommand(1);
   std::string file;
@@ -395,4 +398,11 @@ int main(int argc, char** argv) {
   if (diff_cmd->parsed()) return diff(file, file_b, as_json);
   if (fox_cmd->parsed()) return foxglove(file, fox_out, fox_scene, fox_compression, fox_brick);
   return verify_file(file);
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("mcap", [&] { return run_tool(argc, argv); });
 }

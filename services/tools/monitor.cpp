@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "vantage/core/process.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/wait_loop.hpp"
 
@@ -33,7 +34,9 @@ struct Counter {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Live view of the Vantage services and topics"};
   int domain = -1;
   double period_s = 2.0;
@@ -109,4 +112,11 @@ int main(int argc, char** argv) {
   loop.run();
   report();
   return 0;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("monitor", [&] { return run_tool(argc, argv); });
 }

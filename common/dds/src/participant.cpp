@@ -533,13 +533,16 @@ Participant::Participant(const ParticipantOptions& options) : impl_(std::make_sh
                                     "certificate, key, governance or permissions; Fast DDS's error above says which)",
                                     impl_->security_dir, impl_->domain_id, impl_->security_dir));
     }
-    throw ConfigError(fmt::format("{}: cannot create a participant on domain {} with profile '{}'", file,
-                                  impl_->domain_id, impl_->profile));
+    // The profile loaded: what is left is the machine (ports, shared memory), not the input.
+    throw StartupError(fmt::format("{}: cannot create a participant on domain {} with profile '{}' (Fast DDS's error "
+                                   "above says why)",
+                                   file, impl_->domain_id, impl_->profile));
   }
   impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (impl_->publisher == nullptr || impl_->subscriber == nullptr) {
-    throw std::runtime_error("cannot create the DDS publisher and subscriber");
+    throw StartupError(fmt::format("cannot create the DDS publisher and subscriber of the participant on domain {}",
+                                   impl_->domain_id));
   }
 }
 

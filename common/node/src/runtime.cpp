@@ -47,20 +47,7 @@ std::optional<int> parse(CLI::App& app, int argc, char** argv) {
   }
 }
 
-int run(std::string_view name, const std::function<int()>& body) {
-  try {
-    return body();
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "vantage_%.*s: %s\n", static_cast<int>(name.size()), name.data(), e.what());
-    return kExitConfig;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "vantage_%.*s: unexpected: %s\n", static_cast<int>(name.size()), name.data(), e.what());
-    return kExitError;
-  } catch (...) {
-    std::fprintf(stderr, "vantage_%.*s: unexpected: an unknown exception\n", static_cast<int>(name.size()), name.data());
-    return kExitError;
-  }
-}
+int run(std::string_view name, const std::function<int()>& body) { return run_main(name, body); }
 
 dds::ParticipantOptions participant_options(const CommonOptions& common, std::string_view name) {
   return dds::ParticipantOptions().with_name(std::string(name)).with_domain(common.domain);

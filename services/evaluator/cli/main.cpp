@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "vantage/core/process.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/evaluator/reachability.hpp"
 #include "vantage/robot/robot.hpp"
@@ -16,7 +17,9 @@
 
 using namespace vantage;
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Ground-truth coverage and accuracy of a point cloud model (simulation only)"};
   std::string scene_arg, cloud_path, json_path, gt_path, missed_path;
   evaluator::EvaluatorSettings settings;
@@ -46,79 +49,81 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "vantage_evaluate: give --cloud (or --write-ground-truth)\n");
     return 2;
   }
-  try {
-    const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
-    const auto t0 = std::chrono::steady_clock::now();
-    evaluator::ReachabilityFn reach;
-    if (reachable && settings.compute_scannable) {
-      reach = evaluator::make_arm_reachability(robot::make_arm(scene.setup.robot, scene.setup.file), scene.world);
-    }
-    evaluator::Evaluator ev(scene, settings, reach);
-    const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!gt_path.empty()) {
-      if (auto ok = scene::write_ply(gt_path, ev.ground_truth().points); !ok) {
-        std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
-        return 1;
-      }
-      std::printf("ground truth: %zu points -> %s\n", ev.ground_truth().points.size(), gt_path.c_str());
-      if (cloud_path.empty()) return 0;
-    }
-    auto cloud = scene::read_cloud(cloud_path);
-    if (!cloud) {
-      std::fprintf(stderr, "vantage_evaluate: %s\n", cloud.error().message.c_str());
+  const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_arg));
+  const auto t0 = std::chrono::steady_clock::now();
+  evaluator::ReachabilityFn reach;
+  if (reachable && settings.compute_scannable) {
+    reach = evaluator::make_arm_reachability(robot::make_arm(scene.setup.robot, scene.setup.file), scene.world);
+  }
+  evaluator::Evaluator ev(scene, settings, reach);
+  const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!gt_path.empty()) {
+    if (auto ok = scene::write_ply(gt_path, ev.ground_truth().points); !ok) {
+      std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
       return 1;
     }
-    const std::size_t read_points = cloud->size();
-    if (crop_roi) {
-      std::erase_if(*cloud, [&](const Eigen::Vector3f& p) { return !scene.setup.roi.contains(p.cast<double>()); });
+    std::printf("ground truth: %zu points -> %s\n", ev.ground_truth().points.size(), gt_path.c_str());
+    if (cloud_path.empty()) return 0;
+  }
+  auto cloud = scene::read_cloud(cloud_path);
+  if (!cloud) {
+    std::fprintf(stderr, "vantage_evaluate: %s\n", cloud.error().message.c_str());
+    return 1;
+  }
+  const std::size_t read_points = cloud->size();
+  if (crop_roi) {
+    std::erase_if(*cloud, [&](const Eigen::Vector3f& p) { return !scene.setup.roi.contains(p.cast<double>()); });
+  }
+  const evaluator::Report r = ev.evaluate(*cloud);
+  const auto& sr = ev.scannable_result();
+  std::printf("scene               %s (%s)\n", scene.setup.name.c_str(), scene.setup.file.c_str());
+  std::printf("cloud               %s: %zu points%s\n", cloud_path.c_str(), read_points,
+              crop_roi ? fmt::format(", {} inside the ROI", r.cloud_points).c_str() : "");
+  std::printf("ground truth        %d points on the object (seed %d), radius %.1f mm\n", r.ground_truth_points, seed,
+              radius_mm);
+  std::printf("coverage            %.2f %%\n", 100.0 * r.coverage);
+  if (settings.compute_scannable) {
+    std::printf("scannable           %.2f %% of the surface (%d points; viewpoints: %d candidates, %d free, %d %s; setup %.2f s)\n",
+                100.0 * r.scannable_fraction, r.scannable_points, sr.viewpoints_total, sr.viewpoints_free,
+                sr.viewpoints_reachable, reachable ? "reachable by the arm" : "used (no reachability test)", setup_s);
+    std::printf("scannable coverage  %.2f %%\n", 100.0 * r.scannable_coverage);
+  }
+  std::printf("underside coverage  %.2f %% (%d %spoints facing down: seen only from below)\n", 100.0 * r.underside_coverage,
+              r.underside_points, settings.compute_scannable ? "scannable " : "");
+  if (!missed_path.empty()) {
+    std::vector<Eigen::Vector3f> missed;
+    for (std::size_t i = 0; i < r.covered.size(); ++i) {
+      const bool scannable = !settings.compute_scannable || ev.scannable()[i];
+      if (scannable && !r.covered[i]) missed.push_back(ev.ground_truth().points[i]);
     }
-    const evaluator::Report r = ev.evaluate(*cloud);
-    const auto& sr = ev.scannable_result();
-    std::printf("scene               %s (%s)\n", scene.setup.name.c_str(), scene.setup.file.c_str());
-    std::printf("cloud               %s: %zu points%s\n", cloud_path.c_str(), read_points,
-                crop_roi ? fmt::format(", {} inside the ROI", r.cloud_points).c_str() : "");
-    std::printf("ground truth        %d points on the object (seed %d), radius %.1f mm\n", r.ground_truth_points, seed,
-                radius_mm);
-    std::printf("coverage            %.2f %%\n", 100.0 * r.coverage);
-    if (settings.compute_scannable) {
-      std::printf("scannable           %.2f %% of the surface (%d points; viewpoints: %d candidates, %d free, %d %s; setup %.2f s)\n",
-                  100.0 * r.scannable_fraction, r.scannable_points, sr.viewpoints_total, sr.viewpoints_free,
-                  sr.viewpoints_reachable, reachable ? "reachable by the arm" : "used (no reachability test)", setup_s);
-      std::printf("scannable coverage  %.2f %%\n", 100.0 * r.scannable_coverage);
+    if (auto ok = scene::write_ply(missed_path, missed); !ok) {
+      std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
+      return 1;
     }
-    std::printf("underside coverage  %.2f %% (%d %spoints facing down: seen only from below)\n", 100.0 * r.underside_coverage,
-                r.underside_points, settings.compute_scannable ? "scannable " : "");
-    if (!missed_path.empty()) {
-      std::vector<Eigen::Vector3f> missed;
-      for (std::size_t i = 0; i < r.covered.size(); ++i) {
-        const bool scannable = !settings.compute_scannable || ev.scannable()[i];
-        if (scannable && !r.covered[i]) missed.push_back(ev.ground_truth().points[i]);
-      }
-      if (auto ok = scene::write_ply(missed_path, missed); !ok) {
-        std::fprintf(stderr, "vantage_evaluate: %s\n", ok.error().message.c_str());
-        return 1;
-      }
-      std::printf("missed              %zu scannable points not covered -> %s\n", missed.size(), missed_path.c_str());
+    std::printf("missed              %zu scannable points not covered -> %s\n", missed.size(), missed_path.c_str());
+  }
+  std::printf("accuracy            mean %.2f mm, p95 %.2f mm, max %.2f mm (%zu points)\n", 1000 * r.accuracy.mean_m,
+              1000 * r.accuracy.p95_m, 1000 * r.accuracy.max_m, r.accuracy.count);
+  if (!json_path.empty()) {
+    std::ofstream j(json_path);
+    j << fmt::format(
+        "{{\"scene\": \"{}\", \"cloud\": \"{}\", \"cloud_points\": {}, \"ground_truth_points\": {}, "
+        "\"radius_m\": {}, \"coverage\": {}, \"scannable_fraction\": {}, \"scannable_coverage\": {}, "
+        "\"underside_points\": {}, \"underside_coverage\": {}, "
+        "\"accuracy_mean_m\": {}, \"accuracy_p95_m\": {}, \"accuracy_max_m\": {}}}\n",
+        scene.setup.name, cloud_path, r.cloud_points, r.ground_truth_points, settings.coverage_radius_m, r.coverage,
+        r.scannable_fraction, r.scannable_coverage, r.underside_points, r.underside_coverage, r.accuracy.mean_m, r.accuracy.p95_m, r.accuracy.max_m);
+    if (!j) {
+      std::fprintf(stderr, "vantage_evaluate: cannot write %s\n", json_path.c_str());
+      return 1;
     }
-    std::printf("accuracy            mean %.2f mm, p95 %.2f mm, max %.2f mm (%zu points)\n", 1000 * r.accuracy.mean_m,
-                1000 * r.accuracy.p95_m, 1000 * r.accuracy.max_m, r.accuracy.count);
-    if (!json_path.empty()) {
-      std::ofstream j(json_path);
-      j << fmt::format(
-          "{{\"scene\": \"{}\", \"cloud\": \"{}\", \"cloud_points\": {}, \"ground_truth_points\": {}, "
-          "\"radius_m\": {}, \"coverage\": {}, \"scannable_fraction\": {}, \"scannable_coverage\": {}, "
-          "\"underside_points\": {}, \"underside_coverage\": {}, "
-          "\"accuracy_mean_m\": {}, \"accuracy_p95_m\": {}, \"accuracy_max_m\": {}}}\n",
-          scene.setup.name, cloud_path, r.cloud_points, r.ground_truth_points, settings.coverage_radius_m, r.coverage,
-          r.scannable_fraction, r.scannable_coverage, r.underside_points, r.underside_coverage, r.accuracy.mean_m, r.accuracy.p95_m, r.accuracy.max_m);
-      if (!j) {
-        std::fprintf(stderr, "vantage_evaluate: cannot write %s\n", json_path.c_str());
-        return 1;
-      }
-    }
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "vantage_evaluate: %s\n", e.what());
-    return 2;
   }
   return 0;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("evaluate", [&] { return run_tool(argc, argv); });
 }

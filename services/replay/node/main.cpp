@@ -12,6 +12,7 @@
 
 #include "player.hpp"
 #include "sensor_stand_in.hpp"
+#include "vantage/core/process.hpp"
 #include "vantage/dds/topics.hpp"
 #include "vantage/dds/types.hpp"
 #include "vantage/dds/wait_loop.hpp"
@@ -63,7 +64,9 @@ void print_recording(const replay::Recording& r) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_tool(int argc, char** argv) {
   CLI::App app{"Vantage replay: plays a recording (MCAP from vantage_record) onto a DDS domain, as recorded, or "
                "stands in for a service with it"};
   std::string file, as, run_id;
@@ -116,70 +119,69 @@ int main(int argc, char** argv) {
   print_recording(*recording);
   if (check_only) return 0;
 
-  try {
-    dds::install_signal_handlers();
-    if (!as.empty()) {
-      if (recording->channel(dds::topics::kRangeImage.name) == nullptr) {
-        std::fprintf(stderr, "vantage_replay: refused: %s has no %s channel to answer scan requests with\n",
-                     file.c_str(), std::string(dds::topics::kRangeImage.name).c_str());
-        return kExitRefused;
-      }
-      auto archive = replay::node::load_scan_archive(*recording);
-      if (!archive) {
-        std::fprintf(stderr, "vantage_replay: refused: %s\n", archive.error().message.c_str());
-        return kExitRefused;
-      }
-      dds::Participant participant(dds::ParticipantOptions().with_name("sensor").with_domain(domain));
-      replay::node::StandInSettings settings;
-      settings.run_id = run_id;
-      settings.rate = rate;
-      settings.source = std::filesystem::path(file).filename().string();
-      replay::node::SensorStandIn stand_in(participant, *archive, settings);
-      log->info("standing in for sensor_sim on domain {}: {} recorded images, {} recorded requests; ready",
-                participant.domain_id(), archive->images(), archive->requests());
-      stand_in.run();
-      std::printf("replay: as sensor_sim: %llu scan requests answered, %llu without a recorded image\n",
-                  static_cast<unsigned long long>(stand_in.answered()),
-                  static_cast<unsigned long long>(stand_in.unanswered()));
-      return stand_in.unanswered() > 0 ? kExitIncomplete : 0;
-    }
-
-    // One participant, every endpoint raw: a participant holds one type per name.
-    dds::Participant participant(dds::ParticipantOptions().with_name("replay").with_domain(domain));
-    replay::node::PlayerSettings settings;
-    settings.rate = rate;
-    settings.wait_readers = seconds(wait_readers_s);
-    settings.ack_timeout = seconds(ack_timeout_s);
-    settings.await_replies = await_replies;
-    settings.reply_timeout = seconds(reply_timeout_s);
-    replay::node::Player player(participant, *recording, settings);
-    log->info("playing on domain {} at {}", participant.domain_id(),
-              rate == 0.0 ? std::string("the readers' pace (acknowledged)") : fmt::format("rate {}", rate));
-    auto report = player.play();
-    if (!report) {
-      std::fprintf(stderr, "vantage_replay: stopped: %s\n", report.error().message.c_str());
+  dds::install_signal_handlers();
+  if (!as.empty()) {
+    if (recording->channel(dds::topics::kRangeImage.name) == nullptr) {
+      std::fprintf(stderr, "vantage_replay: refused: %s has no %s channel to answer scan requests with\n",
+                   file.c_str(), std::string(dds::topics::kRangeImage.name).c_str());
       return kExitRefused;
     }
-    for (const auto& t : report->topics) {
-      std::printf("replay:   %-32s %8llu played, %zu readers\n", t.topic.c_str(),
-                  static_cast<unsigned long long>(t.played), t.readers);
+    auto archive = replay::node::load_scan_archive(*recording);
+    if (!archive) {
+      std::fprintf(stderr, "vantage_replay: refused: %s\n", archive.error().message.c_str());
+      return kExitRefused;
     }
-    std::printf("replay: %llu of %llu messages played in %.3f s%s, %llu not sent, %llu not acknowledged, %llu of %llu "
-                "replies timed out\n",
-                static_cast<unsigned long long>(report->played),
-                static_cast<unsigned long long>(recording->played_messages()), report->seconds,
-                report->stopped ? " (stopped)" : "", static_cast<unsigned long long>(report->write_failures),
-                static_cast<unsigned long long>(report->ack_timeouts),
-                static_cast<unsigned long long>(report->reply_timeouts),
-                static_cast<unsigned long long>(report->replies_awaited));
-    std::fflush(stdout);
-    const bool complete = !report->stopped && report->write_failures + report->ack_timeouts + report->reply_timeouts == 0;
-    return complete ? 0 : kExitIncomplete;
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "vantage_replay: %s\n", e.what());
-    return kExitUsage;
-  } catch (const std::exception& e) {  // a DDS participant that cannot start, ...
-    std::fprintf(stderr, "vantage_replay: unexpected: %s\n", e.what());
-    return node::kExitError;
+    dds::Participant participant(dds::ParticipantOptions().with_name("sensor").with_domain(domain));
+    replay::node::StandInSettings settings;
+    settings.run_id = run_id;
+    settings.rate = rate;
+    settings.source = std::filesystem::path(file).filename().string();
+    replay::node::SensorStandIn stand_in(participant, *archive, settings);
+    log->info("standing in for sensor_sim on domain {}: {} recorded images, {} recorded requests; ready",
+              participant.domain_id(), archive->images(), archive->requests());
+    stand_in.run();
+    std::printf("replay: as sensor_sim: %llu scan requests answered, %llu without a recorded image\n",
+                static_cast<unsigned long long>(stand_in.answered()),
+                static_cast<unsigned long long>(stand_in.unanswered()));
+    return stand_in.unanswered() > 0 ? kExitIncomplete : 0;
   }
+
+  // One participant, every endpoint raw: a participant holds one type per name.
+  dds::Participant participant(dds::ParticipantOptions().with_name("replay").with_domain(domain));
+  replay::node::PlayerSettings settings;
+  settings.rate = rate;
+  settings.wait_readers = seconds(wait_readers_s);
+  settings.ack_timeout = seconds(ack_timeout_s);
+  settings.await_replies = await_replies;
+  settings.reply_timeout = seconds(reply_timeout_s);
+  replay::node::Player player(participant, *recording, settings);
+  log->info("playing on domain {} at {}", participant.domain_id(),
+            rate == 0.0 ? std::string("the readers' pace (acknowledged)") : fmt::format("rate {}", rate));
+  auto report = player.play();
+  if (!report) {
+    std::fprintf(stderr, "vantage_replay: stopped: %s\n", report.error().message.c_str());
+    return kExitRefused;
+  }
+  for (const auto& t : report->topics) {
+    std::printf("replay:   %-32s %8llu played, %zu readers\n", t.topic.c_str(),
+                static_cast<unsigned long long>(t.played), t.readers);
+  }
+  std::printf("replay: %llu of %llu messages played in %.3f s%s, %llu not sent, %llu not acknowledged, %llu of %llu "
+              "replies timed out\n",
+              static_cast<unsigned long long>(report->played),
+              static_cast<unsigned long long>(recording->played_messages()), report->seconds,
+              report->stopped ? " (stopped)" : "", static_cast<unsigned long long>(report->write_failures),
+              static_cast<unsigned long long>(report->ack_timeouts),
+              static_cast<unsigned long long>(report->reply_timeouts),
+              static_cast<unsigned long long>(report->replies_awaited));
+  std::fflush(stdout);
+  const bool complete = !report->stopped && report->write_failures + report->ack_timeouts + report->reply_timeouts == 0;
+  return complete ? 0 : kExitIncomplete;
+}
+
+}  // namespace
+
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
+int main(int argc, char** argv) {
+  return vantage::run_main("replay", [&] { return run_tool(argc, argv); });
 }

@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -80,16 +81,23 @@ TEST(NodeRuntime, TheSceneMayBeOptional) {
 TEST(NodeRuntime, TheCatchLadderGivesTheDocumentedCodes) {
   EXPECT_EQ(node::run("test", [] { return node::kExitModelStalled; }), node::kExitModelStalled);
   EXPECT_EQ(node::run("test", []() -> int { throw ConfigError("a bad key"); }), node::kExitConfig);
-  EXPECT_EQ(node::run("test", []() -> int { throw std::runtime_error("cannot create the participant"); }),
-            node::kExitError);
+  EXPECT_EQ(node::run("test", []() -> int { throw StartupError("cannot create the participant"); }),
+            node::kExitDdsStartup);
+  EXPECT_EQ(node::run("test", []() -> int { throw std::runtime_error("a write failed"); }), node::kExitError);
   EXPECT_EQ(node::run("test", []() -> int { throw 42; }), node::kExitError);
+  // The codes the launcher and systemd tell apart are all different.
+  const std::set<int> codes = {node::kExitOk,          node::kExitError,        node::kExitConfig,
+                               node::kExitRunFailed,   node::kExitModelStalled, node::kExitDdsStartup};
+  EXPECT_EQ(codes.size(), 6u);
 }
 
 TEST(NodeRuntime, AFailureIsOneLineNamingTheProcess) {
   testing::internal::CaptureStderr();
-  node::run("mapping", []() -> int { throw std::runtime_error("cannot create the participant"); });
-  const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_EQ(err, "vantage_mapping: unexpected: cannot create the participant\n");
+  node::run("mapping", []() -> int { throw std::runtime_error("a write failed"); });
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "vantage_mapping: unexpected: a write failed\n");
+  testing::internal::CaptureStderr();
+  node::run("mapping", []() -> int { throw StartupError("cannot create the participant"); });
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "vantage_mapping: DDS start-up failed: cannot create the participant\n");
 }
 
 // --security-dir reaches every participant of the process through the environment (dds/security.hpp).

@@ -1,6 +1,6 @@
 #pragma once
-// Error values for expected failures (returned, never thrown) and the one exception type for
-// misconfiguration at start-up.
+// Error values for expected failures (returned, never thrown) and the two exception types of
+// start-up: misconfiguration, and a middleware that cannot start.
 
 #include <cstdint>
 #include <expected>
@@ -40,6 +40,14 @@ inline std::unexpected<Error> fail(ErrorCode code, std::string message) {
 /// Thrown only at start-up for a bad configuration file or value; the message names the file,
 /// the key and the offending value.
 class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Thrown only at start-up when the middleware a process needs cannot start with a valid
+/// configuration (a DDS participant, its publisher or subscriber): the machine, not the input, is
+/// at fault. The process exits kExitDdsStartup (vantage/core/process.hpp).
+class StartupError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };

@@ -14,17 +14,20 @@
 #include <string>
 #include <string_view>
 
+#include "vantage/core/process.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/scene/scene.hpp"
 
 namespace vantage::node {
 
-/// Exit codes of every Vantage process; vantage_launch passes 3 and 4 of the coordinator on.
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitError = 1;         ///< an unexpected failure (a DDS participant that cannot start, a bug)
-inline constexpr int kExitConfig = 2;        ///< bad input: a flag, the scene, a config file (the message names it)
-inline constexpr int kExitRunFailed = 3;     ///< the run was cut short by a failure (a collision, a service lost)
-inline constexpr int kExitModelStalled = 4;  ///< the run ended, but its model had stopped growing
+/// Exit codes of every Vantage process (vantage/core/process.hpp); vantage_launch passes 3 and 4 of
+/// the coordinator on.
+inline constexpr int kExitOk = vantage::kExitOk;
+inline constexpr int kExitError = vantage::kExitError;
+inline constexpr int kExitConfig = vantage::kExitConfig;
+inline constexpr int kExitRunFailed = vantage::kExitRunFailed;
+inline constexpr int kExitModelStalled = vantage::kExitModelStalled;
+inline constexpr int kExitDdsStartup = vantage::kExitDdsStartup;
 
 /// The flags the launcher gives every service, one type each.
 struct CommonOptions {
@@ -57,9 +60,7 @@ void add_common_options(CLI::App& app, CommonOptions& options, const CommonHelp&
 /// bad or unknown flag, with CLI11's message on stderr).
 std::optional<int> parse(CLI::App& app, int argc, char** argv);
 
-/// Runs a service's body inside the one catch ladder and returns the exit code: what `body`
-/// returns; kExitConfig for a ConfigError; kExitError for any other exception. Each failure is
-/// one line "vantage_<name>: <message>" on stderr (the launcher shows a failed service's log).
+/// Runs a service's body inside the one catch ladder (vantage::run_main) and returns the exit code.
 int run(std::string_view name, const std::function<int()>& body);
 
 /// The participant options of a process named `name` on --domain: the one place where the common
