@@ -172,6 +172,73 @@ ArmModel ArmModel::from_urdf(const std::filesystem::path& urdf_file, const Pose&
   return from_urdf_string(ss.str(), urdf_file.parent_path(), T_world_base, std::move(mount), options, urdf_file.string());
 }
 
+namespace {
+
+/// Joint `j` of the arm from the revolute URDF joint `joint`, whose parent link lies at
+/// `T_frame_link` in frame j: its origin, unit axis, name and limits (a continuous one: +-2 pi).
+void take_revolute_joint(const urdf::Joint& joint, const Pose& T_frame_link, int j, ArmModel::Impl& impl,
+                         const std::string& source) {
+  impl.T_parent_joint[j] = T_frame_link * to_pose(joint.parent_to_joint_origin_transform);
+  Eigen::Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
+  if (!(axis.norm() > 1e-9)) throw ConfigError(source + ": joint '" + joint.name + "' has a zero axis");
+  impl.axis[j] = axis.normalized();
+  impl.joint_names[j] = joint.name;
+  if (joint.type == urdf::Joint::CONTINUOUS) {
+    impl.limits.lower_rad[j] = -2.0 * std::numbers::pi;
+    impl.limits.upper_rad[j] = 2.0 * std::numbers::pi;
+    impl.limits.max_velocity_rad_s[j] = joint.limits && joint.limits->velocity > 0 ? joint.limits->velocity : 1.0;
+  } else {
+    if (!joint.limits) throw ConfigError(source + ": joint '" + joint.name + "' has no <limit>");
+    impl.limits.lower_rad[j] = joint.limits->lower;
+    impl.limits.upper_rad[j] = joint.limits->upper;
+    impl.limits.max_velocity_rad_s[j] = joint.limits->velocity;
+    if (!(joint.limits->lower < joint.limits->upper)) {
+      throw ConfigError(source + ": joint '" + joint.name + "' limit lower >= upper");
+    }
+    if (!(joint.limits->velocity > 0.0)) {
+      throw ConfigError(source + ": joint '" + joint.name + "' limit velocity must be > 0, got " +
+                        std::to_string(joint.limits->velocity));
+    }
+  }
+}
+
+
+/// The next joint on the serial chain below `link`: the one leading to moving joints (or nullptr
+/// at the end). A link with two such joints is not a serial arm.
+const urdf::Joint* next_on_chain(const urdf::ModelInterface& model, const urdf::Link& link, const std::string& source) {
+  const urdf::Joint* next = nullptr;
+  int branches = 0;
+  for (const auto& j : link.child_joints) {
+    auto c = model.getLink(j->child_link_name);
+    const int n = (is_moving(*j) ? 1 : 0) + (c ? count_moving(model, *c) : 0);
+    if (n > 0) {
+      ++branches;
+      next = j.get();
+    }
+  }
+  if (branches > 1) throw ConfigError(source + ": link '" + link.name + "' branches: not a serial arm");
+  return next;
+}
+
+/// The home joints (0, or the middle of a range without it), then the closed-form IK's
+/// parameters, checked against the chain itself.
+void finish_arm(ArmModel::Impl& impl, const UrdfOptions& options, const std::string& source) {
+  for (int j = 0; j < 6; ++j) {
+    const double lo = impl.limits.lower_rad[j], hi = impl.limits.upper_rad[j];
+    impl.home[j] = (lo <= 0.0 && hi >= 0.0) ? 0.0 : 0.5 * (lo + hi);
+  }
+  impl.prepare();
+  impl.params = options.params ? *options.params : detail::derive_params(impl, source);
+  impl.derivation = detail::verify_params(impl, impl.params, 200);
+  if (impl.derivation.max_position_error_m > 1e-7 || impl.derivation.max_rotation_error_rad > 1e-7) {
+    throw ConfigError(source + ": the ortho-parallel parameters do not reproduce the URDF chain (error " +
+                      std::to_string(impl.derivation.max_position_error_m) + " m, " +
+                      std::to_string(impl.derivation.max_rotation_error_rad) + " rad)");
+  }
+}
+
+}  // namespace
+
 ArmModel ArmModel::from_urdf_string(std::string_view xml, const std::filesystem::path& mesh_root, const Pose& T_world_base,
                                     std::optional<SensorMount> mount, const UrdfOptions& options,
                                     std::string_view source_name) {
@@ -204,18 +271,7 @@ ArmModel ArmModel::from_urdf_string(std::string_view xml, const std::filesystem:
         }
       };
   while (link) {
-    // The next joint on the chain: the one leading to moving joints (or the first fixed one at the end).
-    const urdf::Joint* next = nullptr;
-    int branches = 0;
-    for (const auto& j : link->child_joints) {
-      auto c = model->getLink(j->child_link_name);
-      const int n = (is_moving(*j) ? 1 : 0) + (c ? count_moving(*model, *c) : 0);
-      if (n > 0) {
-        ++branches;
-        next = j.get();
-      }
-    }
-    if (branches > 1) throw ConfigError(source + ": link '" + link->name + "' branches: not a serial arm");
+    const urdf::Joint* next = next_on_chain(*model, *link, source);
     attach(*link, T_frame_link, next);
     if (next == nullptr) break;
     if (next->type == urdf::Joint::FIXED) {
@@ -234,29 +290,7 @@ ArmModel ArmModel::from_urdf_string(std::string_view xml, const std::filesystem:
       throw ConfigError(source + ": joint '" + next->name + "' is not revolute (only 6R arms are supported)");
     }
     if (frame >= 6) throw ConfigError(source + ": more than 6 revolute joints");
-    const int j = frame;
-    impl->T_parent_joint[j] = T_frame_link * to_pose(next->parent_to_joint_origin_transform);
-    Eigen::Vector3d axis(next->axis.x, next->axis.y, next->axis.z);
-    if (!(axis.norm() > 1e-9)) throw ConfigError(source + ": joint '" + next->name + "' has a zero axis");
-    impl->axis[j] = axis.normalized();
-    impl->joint_names[j] = next->name;
-    if (next->type == urdf::Joint::CONTINUOUS) {
-      impl->limits.lower_rad[j] = -2.0 * std::numbers::pi;
-      impl->limits.upper_rad[j] = 2.0 * std::numbers::pi;
-      impl->limits.max_velocity_rad_s[j] = next->limits && next->limits->velocity > 0 ? next->limits->velocity : 1.0;
-    } else {
-      if (!next->limits) throw ConfigError(source + ": joint '" + next->name + "' has no <limit>");
-      impl->limits.lower_rad[j] = next->limits->lower;
-      impl->limits.upper_rad[j] = next->limits->upper;
-      impl->limits.max_velocity_rad_s[j] = next->limits->velocity;
-      if (!(next->limits->lower < next->limits->upper)) {
-        throw ConfigError(source + ": joint '" + next->name + "' limit lower >= upper");
-      }
-      if (!(next->limits->velocity > 0.0)) {
-        throw ConfigError(source + ": joint '" + next->name + "' limit velocity must be > 0, got " +
-                          std::to_string(next->limits->velocity));
-      }
-    }
+    take_revolute_joint(*next, T_frame_link, frame, *impl, source);
     ++frame;
     link = model->getLink(next->child_link_name);
     frame_link_names[frame] = link->name;
@@ -270,19 +304,7 @@ ArmModel ArmModel::from_urdf_string(std::string_view xml, const std::filesystem:
     impl->shapes[f].mesh = std::move(meshes[f]);
   }
   impl->frame_names.push_back("sensor");
-  for (int j = 0; j < 6; ++j) {
-    const double lo = impl->limits.lower_rad[j], hi = impl->limits.upper_rad[j];
-    impl->home[j] = (lo <= 0.0 && hi >= 0.0) ? 0.0 : 0.5 * (lo + hi);
-  }
-
-  impl->prepare();
-  impl->params = options.params ? *options.params : detail::derive_params(*impl, source);
-  impl->derivation = detail::verify_params(*impl, impl->params, 200);
-  if (impl->derivation.max_position_error_m > 1e-7 || impl->derivation.max_rotation_error_rad > 1e-7) {
-    throw ConfigError(source + ": the ortho-parallel parameters do not reproduce the URDF chain (error " +
-                      std::to_string(impl->derivation.max_position_error_m) + " m, " +
-                      std::to_string(impl->derivation.max_rotation_error_rad) + " rad)");
-  }
+  finish_arm(*impl, options, source);
   ArmModel arm(std::move(impl));
   arm.set_mount(mount ? *mount : arm.default_mount());
   return arm;

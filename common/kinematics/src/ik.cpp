@@ -62,11 +62,39 @@ Pose ortho_parallel_forward(const OrthoParallelParams& p, const Joints& t) {
 
 namespace detail {
 
+namespace {
+
+constexpr double kDeriveTol = 1e-6;
+
+[[noreturn]] void not_ortho_parallel(const std::string& source, const std::string& what) {
+  throw ConfigError(source + ": not an ortho-parallel arm with a spherical wrist: " + what);
+}
+
+/// The wrist's angles at q = 0 (theta4, theta5 offsets, axis 6's sign and c4) from axes 5 and 6 in
+/// the paper's base frame, the forearm's theta2 + theta3 and where the flange and wrist centre are.
+void derive_wrist(OrthoParallelParams& P, double t23, const Eigen::Vector3d& u5B, Eigen::Vector3d v6,
+                  const Eigen::Vector3d& flangeB, const Eigen::Vector3d& WB, const std::string& source) {
+  const Eigen::Matrix3d Rc = rot_y(t23);
+  const Eigen::Vector3d w5 = Rc.transpose() * u5B;
+  if (std::abs(w5.z()) > kDeriveTol) not_ortho_parallel(source, "axis 5 is not perpendicular to axis 4");
+  P.sign[4] = 1;
+  P.offset_rad[3] = std::atan2(-w5.x(), w5.y());
+  const Eigen::Matrix3d R4 = Rc * rot_z(P.offset_rad[3]);
+  // Axis 6 points away from the wrist centre towards the flange (c4 >= 0).
+  P.sign[5] = (flangeB - WB).dot(v6) >= 0.0 ? 1 : -1;
+  v6 *= P.sign[5];
+  const Eigen::Vector3d w6 = R4.transpose() * v6;
+  if (std::abs(w6.y()) > kDeriveTol) not_ortho_parallel(source, "axis 6 is not perpendicular to axis 5");
+  P.offset_rad[4] = std::atan2(w6.x(), w6.z());
+  P.offset_rad[5] = 0.0;
+  P.c4 = (flangeB - WB).dot(v6);
+}
+
+}  // namespace
+
 OrthoParallelParams derive_params(const ArmModel::Impl& arm, const std::string& source) {
-  auto fail_geom = [&](const std::string& what) {
-    throw ConfigError(source + ": not an ortho-parallel arm with a spherical wrist: " + what);
-  };
-  constexpr double kTol = 1e-6;
+  auto fail_geom = [&](const std::string& what) { not_ortho_parallel(source, what); };
+  constexpr double kTol = kDeriveTol;
   // Joint axes at q = 0 in the base link frame.
   std::array<Eigen::Vector3d, 6> p, u;
   Pose F = Pose::Identity();
@@ -125,22 +153,7 @@ OrthoParallelParams derive_params(const ArmModel::Impl& arm, const std::string& 
   P.offset_rad[2] = t23 - P.offset_rad[1];
 
   // Wrist angles at q = 0.
-  const Eigen::Matrix3d Rc = rot_y(t23);
-  const Eigen::Vector3d w5 = Rc.transpose() * dirB(u[4]);
-  if (std::abs(w5.z()) > kTol) fail_geom("axis 5 is not perpendicular to axis 4");
-  P.sign[4] = 1;
-  P.offset_rad[3] = std::atan2(-w5.x(), w5.y());
-  const Eigen::Matrix3d R4 = Rc * rot_z(P.offset_rad[3]);
-  // Axis 6 points away from the wrist centre towards the flange (c4 >= 0).
-  const Eigen::Vector3d flangeB = inB(T_base_flange0.translation());
-  Eigen::Vector3d v6 = dirB(u[5]);
-  P.sign[5] = (flangeB - WB).dot(v6) >= 0.0 ? 1 : -1;
-  v6 *= P.sign[5];
-  const Eigen::Vector3d w6 = R4.transpose() * v6;
-  if (std::abs(w6.y()) > kTol) fail_geom("axis 6 is not perpendicular to axis 5");
-  P.offset_rad[4] = std::atan2(w6.x(), w6.z());
-  P.offset_rad[5] = 0.0;
-  P.c4 = (flangeB - WB).dot(v6);
+  derive_wrist(P, t23, dirB(u[4]), dirB(u[5]), inB(T_base_flange0.translation()), WB, source);
 
   P.T_E_flange = Pose::Identity();
   const Pose T_B_E0 = ortho_parallel_forward(P, P.offset_rad);
@@ -178,6 +191,70 @@ IkSolutions ArmModel::inverse(const Pose& T_world_sensor, const Joints* seed) co
   }
   return inverse_flange(T_world_sensor * impl_->mount.T_flange_sensor.inverse(), seed);
 }
+
+namespace {
+
+/// The wrist at theta5 = 0 (or pi), where only theta4 +- theta6 is determined: theta4 is given.
+void singular_wrist(const Eigen::Matrix3d& M, double theta4, double& t4, double& t5, double& t6) {
+  t4 = theta4;
+  if (M(2, 2) > 0.0) {
+    t5 = 0.0;
+    t6 = std::atan2(M(1, 0), M(0, 0)) - t4;
+  } else {
+    t5 = kPi;
+    t6 = t4 - std::atan2(-M(1, 0), -M(0, 0));
+  }
+}
+
+/// Branches `first` and `first` + 1: the wrist's two solutions for theta1..3 given the flange's
+/// orientation `RE` (at a wrist singularity theta4 is `seed_theta4`, the seed's or 0).
+void wrist_branches(int first, double t1, double t2, double t3, const Eigen::Matrix3d& RE, double seed_theta4,
+                    std::array<Joints, 8>& theta, std::array<bool, 8>& valid, std::uint8_t& singular) {
+  const Eigen::Matrix3d M = (rot_z(t1) * rot_y(t2 + t3)).transpose() * RE;
+  const double s5 = std::hypot(M(0, 2), M(1, 2));
+  double t4, t5, t6;
+  if (s5 < 1e-12) {
+    // theta5 = 0 (or pi): only theta4 +- theta6 is determined; keep the seed's theta4.
+    singular |= kWristSingular;
+    singular_wrist(M, seed_theta4, t4, t5, t6);
+  } else {
+    t5 = std::atan2(s5, M(2, 2));
+    t4 = std::atan2(M(1, 2), M(0, 2));
+    t6 = std::atan2(M(2, 1), -M(2, 0));
+  }
+  for (int wr = 0; wr < 2; ++wr) {
+    const int branch = first + wr;
+    Joints& t = theta[static_cast<std::size_t>(branch)];
+    t << t1, t2, t3, wr == 0 ? t4 : t4 + kPi, wr == 0 ? t5 : -t5, wr == 0 ? t6 : t6 + kPi;
+    valid[static_cast<std::size_t>(branch)] = t.allFinite();
+  }
+}
+
+/// The joints of angles `t` within the limits, each the representative nearest the seed (or the
+/// middle of its range) among q + 2 pi n; false when a joint has none within its limits.
+bool joints_in_limits(const Joints& t, const OrthoParallelParams& P, const JointLimits& L, const Joints* seed,
+                      Joints& q) {
+  for (int i = 0; i < 6; ++i) {
+    const double qi = P.sign[static_cast<std::size_t>(i)] * (t[i] - P.offset_rad[i]);
+    const double lo = L.lower_rad[i], hi = L.upper_rad[i];
+    const double ref = std::clamp(seed ? (*seed)[i] : 0.5 * (lo + hi), lo, hi);
+    const double n0 = std::round((ref - qi) / kTwoPi);
+    double best = 0.0, best_d = std::numeric_limits<double>::infinity();
+    for (int dn = -1; dn <= 1; ++dn) {
+      const double c = qi + (n0 + dn) * kTwoPi;
+      if (c < lo - 1e-9 || c > hi + 1e-9) continue;
+      if (std::abs(c - ref) < best_d) {
+        best_d = std::abs(c - ref);
+        best = c;
+      }
+    }
+    if (!std::isfinite(best_d)) return false;
+    q[i] = best;
+  }
+  return true;
+}
+
+}  // namespace
 
 IkSolutions ArmModel::inverse_flange(const Pose& T_world_flange, const Joints* seed) const {
   IkSolutions out;
@@ -235,31 +312,7 @@ IkSolutions ArmModel::inverse_flange(const Pose& T_world_flange, const Joints* s
       const double gamma = std::atan2(sgn, D);
       const double t3 = gamma - psi3;
       const double t2 = alpha - std::atan2(k * sgn, P.c2 + k * D);
-      const Eigen::Matrix3d M = (rot_z(t1) * rot_y(t2 + t3)).transpose() * RE;
-      const double s5 = std::hypot(M(0, 2), M(1, 2));
-      double t4, t5, t6;
-      if (s5 < 1e-12) {
-        // theta5 = 0 (or pi): only theta4 +- theta6 is determined; keep the seed's theta4.
-        out.singular |= kWristSingular;
-        t4 = seed ? theta_of(3, (*seed)[3]) : 0.0;
-        if (M(2, 2) > 0.0) {
-          t5 = 0.0;
-          t6 = std::atan2(M(1, 0), M(0, 0)) - t4;
-        } else {
-          t5 = kPi;
-          t6 = t4 - std::atan2(-M(1, 0), -M(0, 0));
-        }
-      } else {
-        t5 = std::atan2(s5, M(2, 2));
-        t4 = std::atan2(M(1, 2), M(0, 2));
-        t6 = std::atan2(M(2, 1), -M(2, 0));
-      }
-      for (int wr = 0; wr < 2; ++wr) {
-        const int branch = sh * 4 + el * 2 + wr;
-        Joints& t = theta[static_cast<std::size_t>(branch)];
-        t << t1, t2, t3, wr == 0 ? t4 : t4 + kPi, wr == 0 ? t5 : -t5, wr == 0 ? t6 : t6 + kPi;
-        valid[static_cast<std::size_t>(branch)] = t.allFinite();
-      }
+      wrist_branches(sh * 4 + el * 2, t1, t2, t3, RE, seed ? theta_of(3, (*seed)[3]) : 0.0, theta, valid, out.singular);
     }
   }
 
@@ -268,26 +321,7 @@ IkSolutions ArmModel::inverse_flange(const Pose& T_world_flange, const Joints* s
     ++out.reachable_branches;
     const Joints& t = theta[static_cast<std::size_t>(branch)];
     Joints q;
-    bool in_limits = true;
-    for (int i = 0; i < 6 && in_limits; ++i) {
-      const double qi = P.sign[static_cast<std::size_t>(i)] * (t[i] - P.offset_rad[i]);
-      const double lo = L.lower_rad[i], hi = L.upper_rad[i];
-      // The representative nearest the seed (or the middle of the range) among qi + 2 pi n.
-      const double ref = std::clamp(seed ? (*seed)[i] : 0.5 * (lo + hi), lo, hi);
-      const double n0 = std::round((ref - qi) / kTwoPi);
-      double best = 0.0, best_d = std::numeric_limits<double>::infinity();
-      for (int dn = -1; dn <= 1; ++dn) {
-        const double c = qi + (n0 + dn) * kTwoPi;
-        if (c < lo - 1e-9 || c > hi + 1e-9) continue;
-        if (std::abs(c - ref) < best_d) {
-          best_d = std::abs(c - ref);
-          best = c;
-        }
-      }
-      if (!std::isfinite(best_d)) in_limits = false;
-      q[i] = best;
-    }
-    if (!in_limits) continue;
+    if (!joints_in_limits(t, P, L, seed, q)) continue;
     bool duplicate = false;
     for (std::size_t s = 0; s < out.count && !duplicate; ++s) {
       duplicate = (out.solutions[s].q - q).cwiseAbs().maxCoeff() < 1e-10;

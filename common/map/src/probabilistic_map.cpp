@@ -410,6 +410,54 @@ ApplyCounts apply_bricks(const ApplyJob& job_in, std::size_t b0, std::size_t b1)
   return n;
 }
 
+/// Pass 2: the changed voxels of brick layers [bz0, bz1) in linear index order (z, then y, then
+/// x; a voxel row of 8 is one byte of a brick line) into out[0, ...): the delta comes out sorted
+/// without a sort.
+void emit_changes(const ApplyJob& job, int bz0, int bz1, std::pair<std::uint32_t, Occupancy>* out) {
+  const std::uint64_t* const changed_mask = job.changed_mask;
+  const std::uint64_t* const mw = job.mw;
+  const std::uint8_t* const st = job.st;
+  const std::size_t bdx = job.bdx, bdy = job.bdy;
+  const auto nx = static_cast<std::uint32_t>(job.nx), ny = static_cast<std::uint32_t>(job.ny);
+  const int nz = static_cast<int>(job.nz);
+  std::vector<std::uint32_t> list, sub;  // changed bricks of a layer; those with bits in layer zz of a row
+  std::vector<std::size_t> start(bdy + 1);
+  for (int bz = bz0; bz < bz1; ++bz) {
+    list.clear();
+    for (std::size_t by = 0; by < bdy; ++by) {
+      start[by] = list.size();
+      const std::size_t r0 = bdx * (by + bdy * static_cast<std::size_t>(bz));
+      for (std::size_t bx = 0; bx < bdx; ++bx)
+        if ((changed_mask[(r0 + bx) >> 6] >> ((r0 + bx) & 63)) & 1u) list.push_back(static_cast<std::uint32_t>(r0 + bx));
+    }
+    start[bdy] = list.size();
+    if (list.empty()) continue;
+    for (int zz = 0; zz < BrickBits::kBrick && bz * BrickBits::kBrick + zz < nz; ++zz) {
+      const auto z = static_cast<std::uint32_t>(bz * BrickBits::kBrick + zz);
+      for (std::size_t by = 0; by < bdy; ++by) {
+        sub.clear();
+        for (std::size_t k = start[by]; k < start[by + 1]; ++k)
+          if (mw[8 * static_cast<std::size_t>(list[k]) + static_cast<std::size_t>(zz)] != 0) sub.push_back(list[k]);
+        if (sub.empty()) continue;
+        for (std::uint32_t yy = 0; yy < 8; ++yy) {
+          const std::uint32_t y = static_cast<std::uint32_t>(by) * 8 + yy;
+          if (y >= ny) break;
+          const std::uint32_t row_i = nx * (y + ny * z);
+          for (const std::uint32_t b : sub) {
+            std::uint32_t c = static_cast<std::uint32_t>((mw[8 * static_cast<std::size_t>(b) + static_cast<std::size_t>(zz)] >> (8 * yy)) & 0xFFu);
+            const std::uint32_t i0 = row_i + 8 * static_cast<std::uint32_t>(b & (bdx - 1));
+            while (c) {
+              const std::uint32_t i = i0 + static_cast<std::uint32_t>(std::countr_zero(c));
+              c &= c - 1;
+              *out++ = {i, static_cast<Occupancy>(st[i])};
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 MapDelta ProbabilisticMap::update_bricks(BrickBits& hits, BrickBits& misses, int threads, std::size_t* misses_applied) {
@@ -434,47 +482,6 @@ MapDelta ProbabilisticMap::update_bricks(BrickBits& hits, BrickBits& misses, int
   const ApplyJob job{lo, st, &map_, hw, mw, hits.mask().data(), misses.mask().data(), changed_mask.data(),
                      bdx, bdy, nx, ny, static_cast<std::size_t>(nz), plane, lbx, lby, min_q_, max_q_, occupied_q_, hit_q_, miss_q_};
 
-  // Pass 2: the changed voxels in linear index order (z, then y, then x; a voxel row of 8 is one
-  // byte of a brick line) into out[0, ...): the delta comes out sorted without a sort.
-  auto emit = [&](int bz0, int bz1, std::pair<std::uint32_t, Occupancy>* out) {
-    std::vector<std::uint32_t> list, sub;  // changed bricks of a layer; those with bits in layer zz of a row
-    std::vector<std::size_t> start(bdy + 1);
-    for (int bz = bz0; bz < bz1; ++bz) {
-      list.clear();
-      for (std::size_t by = 0; by < bdy; ++by) {
-        start[by] = list.size();
-        const std::size_t r0 = bdx * (by + bdy * static_cast<std::size_t>(bz));
-        for (std::size_t bx = 0; bx < bdx; ++bx)
-          if ((changed_mask[(r0 + bx) >> 6] >> ((r0 + bx) & 63)) & 1u) list.push_back(static_cast<std::uint32_t>(r0 + bx));
-      }
-      start[bdy] = list.size();
-      if (list.empty()) continue;
-      for (int zz = 0; zz < BrickBits::kBrick && bz * BrickBits::kBrick + zz < nz; ++zz) {
-        const auto z = static_cast<std::uint32_t>(bz * BrickBits::kBrick + zz);
-        for (std::size_t by = 0; by < bdy; ++by) {
-          sub.clear();
-          for (std::size_t k = start[by]; k < start[by + 1]; ++k)
-            if (mw[8 * static_cast<std::size_t>(list[k]) + static_cast<std::size_t>(zz)] != 0) sub.push_back(list[k]);
-          if (sub.empty()) continue;
-          for (std::uint32_t yy = 0; yy < 8; ++yy) {
-            const std::uint32_t y = static_cast<std::uint32_t>(by) * 8 + yy;
-            if (y >= ny) break;
-            const std::uint32_t row_i = nx * (y + ny * z);
-            for (const std::uint32_t b : sub) {
-              std::uint32_t c = static_cast<std::uint32_t>((mw[8 * static_cast<std::size_t>(b) + static_cast<std::size_t>(zz)] >> (8 * yy)) & 0xFFu);
-              const std::uint32_t i0 = row_i + 8 * static_cast<std::uint32_t>(b & (bdx - 1));
-              while (c) {
-                const std::uint32_t i = i0 + static_cast<std::uint32_t>(std::countr_zero(c));
-                c &= c - 1;
-                *out++ = {i, static_cast<Occupancy>(st[i])};
-              }
-            }
-          }
-        }
-      }
-    }
-  };
-
   const int bz_split = bd.z() / 2;
   // Two threads split at a brick layer (disjoint summary bricks) that also starts a word of
   // changed_mask (no shared writes).
@@ -495,11 +502,11 @@ MapDelta ProbabilisticMap::update_bricks(BrickBits& hits, BrickBits& misses, int
   advise_huge(d.changes.data(), n * sizeof(d.changes[0]));
   d.changes.resize(n);
   if (two) {
-    std::thread t([&] { emit(bz_split, bd.z(), d.changes.data() + changed_lo); });
-    emit(0, bz_split, d.changes.data());
+    std::thread t([&] { emit_changes(job, bz_split, bd.z(), d.changes.data() + changed_lo); });
+    emit_changes(job, 0, bz_split, d.changes.data());
     t.join();
   } else {
-    emit(0, bd.z(), d.changes.data());
+    emit_changes(job, 0, bd.z(), d.changes.data());
   }
   // Pass 1 left the changed bits in the miss words of every changed brick, including bricks
   // that held only hits (not marked in the miss set's mask).

@@ -95,6 +95,32 @@ struct ScanIntegrator::Impl {
   std::vector<std::vector<float>> min_range;
   std::vector<std::vector<int>> rep;
 
+  /// Classifies the pixels into usable ranges and marks the endpoint voxels (occupied) once each;
+  /// returns on the robot itself are free space up to them, no obstacle.
+  void mark_endpoints(const sensor_model::RangeImage& image, const Eigen::Matrix3d& R, const Eigen::Vector3d& o,
+                      const SelfFilter& self, const GridSpec& g, double inv, const IntegratorSettings& settings,
+                      ScanStats& st) {
+    const sensor_model::RayTable& table = *rays;
+    range.assign(static_cast<std::size_t>(table.size()), 0.f);
+    for (const int idx : table.cone_pixels()) {
+      const Classified c = classify(image.ranges_m[static_cast<std::size_t>(idx)], image.spec, settings);
+      if (c.kind == RayKind::kSkip) continue;
+      ++st.rays_used;
+      range[static_cast<std::size_t>(idx)] = static_cast<float>(c.length_m);
+      if (c.kind != RayKind::kHit) continue;
+      const Eigen::Vector3d p = o + R * table.dir(idx).cast<double>() * c.length_m;
+      if (self.contains(p)) {
+        ++st.rays_self;
+        continue;
+      }
+      const Eigen::Vector3d pg = (p - g.origin_m) * inv;
+      if (detail::inside_grid(pg, g.dims)) {
+        const Eigen::Vector3i k = pg.cast<int>();
+        if (!hits.test_and_set(hits.pos(k.x(), k.y(), k.z()))) ++st.endpoints_distinct;
+      }
+    }
+  }
+
   Expected<void> size_for(const GridSpec& g) {
     segs1.reserve(Tracer::kBatch);
     segs2.reserve(Tracer::kBatch);
@@ -280,25 +306,7 @@ Expected<IntegrationResult> ScanIntegrator::integrate(ProbabilisticMap& map, con
   const SelfFilter self(robot_spheres);
   const double inv = 1.0 / g.voxel_m;
 
-  // Classify the pixels; mark the endpoint voxels (occupied) once each.
-  im.range.assign(static_cast<std::size_t>(rays.size()), 0.f);
-  for (const int idx : rays.cone_pixels()) {
-    const Classified c = classify(image.ranges_m[static_cast<std::size_t>(idx)], image.spec, settings_);
-    if (c.kind == RayKind::kSkip) continue;
-    ++st.rays_used;
-    im.range[static_cast<std::size_t>(idx)] = static_cast<float>(c.length_m);
-    if (c.kind != RayKind::kHit) continue;
-    const Eigen::Vector3d p = o + R * rays.dir(idx).cast<double>() * c.length_m;
-    if (self.contains(p)) {
-      ++st.rays_self;  // the robot itself: the space up to it is free, the point is no obstacle
-      continue;
-    }
-    const Eigen::Vector3d pg = (p - g.origin_m) * inv;
-    if (detail::inside_grid(pg, g.dims)) {
-      const Eigen::Vector3i k = pg.cast<int>();
-      if (!im.hits.test_and_set(im.hits.pos(k.x(), k.y(), k.z()))) ++st.endpoints_distinct;
-    }
-  }
+  im.mark_endpoints(image, R, o, self, g, inv, settings_, st);
   im.build_pyramid(image.spec);
 
   // Distance below which a level-l tile's rays stay within the bundle width of each other.

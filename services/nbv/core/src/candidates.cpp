@@ -77,30 +77,28 @@ ViewCandidate make_candidate(const ViewpointSpace& space, std::uint32_t v) {
   return c;
 }
 
-std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
-                                      const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
-                                      const SelectionSettings& settings, SelectionStats* stats,
-                                      std::span<const std::uint8_t> positions) {
-  const auto t0 = std::chrono::steady_clock::now();
-  SelectionStats local;
-  SelectionStats& st = stats ? *stats : local;
-  std::vector<ViewCandidate> out;
-  if (counts.size() != space.size() || settings.top_k <= 0) return out;
-  if (!positions.empty() && positions.size() != space.position_count()) return out;
+namespace {
+
+struct PoolEntry {
+  std::uint32_t count;
+  float alignment;  // cosine between the axis and the direction to the ROI centre (tie-break)
+  std::uint32_t viewpoint;
+};
+
+bool better(const PoolEntry& a, const PoolEntry& b) {
+  if (a.count != b.count) return a.count > b.count;
+  if (a.alignment != b.alignment) return a.alignment > b.alignment;
+  return a.viewpoint < b.viewpoint;
+}
+
+/// Each enabled position's best `max_per_position` orientations, all of them best first.
+std::vector<PoolEntry> candidate_pool(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
+                                      std::span<const std::uint8_t> positions, const SelectionSettings& settings,
+                                      SelectionStats& st) {
   const std::uint32_t no = space.orientation_count();
   const int per_pos = std::max(1, settings.max_per_position);
-  struct Entry {
-    std::uint32_t count;
-    float alignment;  // cosine between the axis and the direction to the ROI centre (tie-break)
-    std::uint32_t viewpoint;
-  };
-  auto better = [](const Entry& a, const Entry& b) {
-    if (a.count != b.count) return a.count > b.count;
-    if (a.alignment != b.alignment) return a.alignment > b.alignment;
-    return a.viewpoint < b.viewpoint;
-  };
-  std::vector<Entry> pool;
-  std::vector<Entry> best;
+  std::vector<PoolEntry> pool;
+  std::vector<PoolEntry> best;
   for (std::uint32_t pos = 0; pos < space.position_count(); ++pos) {
     if (positions.empty() ? !space.position_enabled(pos) : positions[pos] == 0) continue;
     const std::uint32_t* c = counts.data() + std::size_t{pos} * no;
@@ -125,6 +123,22 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
     pool.insert(pool.end(), best.begin(), best.begin() + static_cast<std::ptrdiff_t>(keep));
   }
   std::sort(pool.begin(), pool.end(), better);
+  return pool;
+}
+
+}  // namespace
+
+std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
+                                      const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
+                                      const SelectionSettings& settings, SelectionStats* stats,
+                                      std::span<const std::uint8_t> positions) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SelectionStats local;
+  SelectionStats& st = stats ? *stats : local;
+  std::vector<ViewCandidate> out;
+  if (counts.size() != space.size() || settings.top_k <= 0) return out;
+  if (!positions.empty() && positions.size() != space.position_count()) return out;
+  const std::vector<PoolEntry> pool = candidate_pool(space, counts, positions, settings, st);
   const std::size_t examine = std::min<std::size_t>(pool.size(), static_cast<std::size_t>(std::max(settings.pool, settings.top_k)));
   // The overlap of the next candidates in chunks on all cores (1 ms each late in a chair run, the
   // model's points projected into the sensor's image); accepted in order, as one by one would.

@@ -17,11 +17,8 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-
-struct Local {
-  std::uint64_t cap_positions = 0, rays = 0, occluded = 0, increments = 0, tests = 0;
-  char pad[24];  // keep workers' counters on separate cache lines
-};
+// Crossings of the cap's silhouette kept per phi column; a column with more is tested whole.
+constexpr int kMaxCross = 8;
 
 }  // namespace
 
@@ -158,14 +155,13 @@ void NbvSearch::fill_cap(const SearchTarget& target, int sphere, Interval* colum
     if (phi < 0.0) phi += 2.0 * ViewpointSpace::kPi;
     return Sil{a, std::acos(std::clamp(p.z() / r, -1.0, 1.0)), phi};
   };
-  const double dphi = 2.0 * ViewpointSpace::kPi / np, dtheta = ViewpointSpace::kPi / nt;
+  const double dphi = 2.0 * ViewpointSpace::kPi / np;
   auto wrap = [](double x) {  // to (-pi, pi]
     while (x > ViewpointSpace::kPi) x -= 2.0 * ViewpointSpace::kPi;
     while (x <= -ViewpointSpace::kPi) x += 2.0 * ViewpointSpace::kPi;
     return x;
   };
 
-  constexpr int kMaxCross = 8;
   thread_local std::vector<double> cross_store;
   thread_local std::vector<int> ncross_store;
   cross_store.resize(static_cast<std::size_t>(np) * kMaxCross);
@@ -208,6 +204,20 @@ void NbvSearch::fill_cap(const SearchTarget& target, int sphere, Interval* colum
     prev = cur;
   }
 
+  scan_convert(q, r, n, cross_all, ncross, columns);
+}
+
+// Scan conversion, column by column: the crossings sorted in theta and toggled from the north
+// pole's state into at most two theta-row intervals per column, padded for the exact test; a
+// column whose crossings do not add up is tested whole.
+void NbvSearch::scan_convert(const Eigen::Vector3d& q, double r, const Eigen::Vector3d& n, double* cross_all,
+                             const int* ncross, Interval* columns) const {
+  const int nt = space_.n_theta(), np = space_.n_phi();
+  const double cb = cos_breakdown_;
+  const double dtheta = ViewpointSpace::kPi / nt;
+  const auto full = Interval{0, static_cast<std::uint16_t>(nt - 1)};
+  const auto none = Interval{1, 0};
+  auto cross = [&](int j) { return cross_all + static_cast<std::size_t>(j) * kMaxCross; };
   auto pole_inside = [&](double z) {
     const Eigen::Vector3d v = Eigen::Vector3d(0, 0, z * r) - q;
     return v.dot(n) >= cb * v.norm();
@@ -270,6 +280,62 @@ std::vector<std::uint32_t> NbvSearch::cap_positions(const SearchTarget& target, 
   return out;
 }
 
+// Phase 2's work unit, phi column j of sphere s: clears its positions' counters, then adds every
+// target's rays from the positions of its cap there that pass the exact test and are not occluded,
+// at each orientation whose gaze cone holds the ray.
+void NbvSearch::count_unit(int s, int j, std::span<const SearchTarget> targets, const Interval* caps,
+                           const OcclusionGrid* grid, std::uint32_t* counts, Tally& L) const {
+  const int S = space_.sphere_count(), np = space_.n_phi();
+  const std::uint32_t no = space_.orientation_count();
+  const float* ax = space_.axis_x().data();
+  const float* ay = space_.axis_y().data();
+  const float* az = space_.axis_z().data();
+  const float cos_fov = cos_half_fov_;
+  const double clearance = settings_.occlusion.target_clearance_m;
+  for (int i = 0; i < space_.n_theta(); ++i) {  // each unit clears its own counters (in cache, in parallel)
+    std::uint32_t* c = counts + std::size_t{space_.position_index(s, i, j)} * no;
+    std::fill(c, c + no, 0U);
+  }
+  for (std::size_t t = 0; t < targets.size(); ++t) {
+    const SearchTarget& tg = targets[t];
+    const Interval* iv = caps + ((t * static_cast<std::size_t>(S) + static_cast<std::size_t>(s)) *
+                                     static_cast<std::size_t>(np) + static_cast<std::size_t>(j)) *
+                                    kIntervalsPerColumn;
+    for (int q = 0; q < kIntervalsPerColumn; ++q) {
+      for (int i = iv[q].lo; i <= iv[q].hi; ++i) {
+        const std::uint32_t pos = space_.position_index(s, i, j);
+        if (!space_.position_enabled(pos)) continue;
+        const Eigen::Vector3d& p = space_.position(pos);
+        const double dist = detail::cone_and_range(p, tg.position_m, tg.normal, cos_breakdown_,
+                                                   settings_.min_range_m, settings_.max_range_m);
+        if (dist < 0.0) continue;
+        ++L.cap_positions;
+        if (grid != nullptr && dist > clearance) {
+          ++L.rays;
+          if (grid->blocked(detail::ray_start(p, tg.position_m, dist, clearance), p)) {
+            ++L.occluded;
+            continue;  // the whole orientation sub-space of this position is dropped
+          }
+        }
+        const detail::Dir u = detail::ranging_direction(p, tg.position_m, dist);
+        const std::uint32_t bin = direction_bin(u.x, u.y, u.z);
+        std::uint32_t* cnt = counts + std::size_t{pos} * no;
+        std::uint32_t added = 0;
+        for (std::uint32_t rr = bin_offsets_[bin]; rr < bin_offsets_[bin + 1]; ++rr) {
+          const std::uint32_t o0 = run_start_[rr], o1 = o0 + run_length_[rr];
+          L.tests += o1 - o0;
+          for (std::uint32_t o = o0; o < o1; ++o) {
+            const std::uint32_t hit = detail::in_gaze(ax[o], ay[o], az[o], u, cos_fov) ? 1U : 0U;
+            cnt[o] += hit;
+            added += hit;
+          }
+        }
+        L.increments += added;
+      }
+    }
+  }
+}
+
 Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, const OcclusionGrid* grid,
                                      std::vector<std::uint32_t>& counts) const {
   const auto t_start = Clock::now();
@@ -278,7 +344,6 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
   const std::vector<SearchTarget>& targets = *clean;
   SearchStats stats;
   stats.targets = targets.size();
-  const std::uint32_t no = space_.orientation_count();
   if (targets.empty()) {
     counts.assign(space_.size(), 0);
     stats.total_ms = ms_since(t_start);
@@ -303,62 +368,14 @@ Expected<SearchStats> NbvSearch::run(std::span<const SearchTarget> targets_in, c
   // Phase 2: one work unit per (sphere, phi column); a unit owns the counters of its positions,
   // so workers never write the same counter.
   const auto t_count = Clock::now();
-  std::vector<Local> local(static_cast<std::size_t>(threads));
-  const float* ax = space_.axis_x().data();
-  const float* ay = space_.axis_y().data();
-  const float* az = space_.axis_z().data();
-  const float cos_fov = cos_half_fov_;
-  const double clearance = settings_.occlusion.target_clearance_m;
+  std::vector<Tally> local(static_cast<std::size_t>(threads));
   const std::size_t units = static_cast<std::size_t>(S) * static_cast<std::size_t>(np);
   parallel_for(threads, units, [&](int worker, std::size_t unit) {
-    Local& L = local[static_cast<std::size_t>(worker)];
-    const int s = static_cast<int>(unit / static_cast<std::size_t>(np));
-    const int j = static_cast<int>(unit % static_cast<std::size_t>(np));
-    for (int i = 0; i < space_.n_theta(); ++i) {  // each unit clears its own counters (in cache, in parallel)
-      std::uint32_t* c = counts.data() + std::size_t{space_.position_index(s, i, j)} * no;
-      std::fill(c, c + no, 0U);
-    }
-    for (std::size_t t = 0; t < targets.size(); ++t) {
-      const SearchTarget& tg = targets[t];
-      const Interval* iv = caps.data() + ((t * static_cast<std::size_t>(S) + static_cast<std::size_t>(s)) *
-                                              static_cast<std::size_t>(np) + static_cast<std::size_t>(j)) *
-                                             kIntervalsPerColumn;
-      for (int q = 0; q < kIntervalsPerColumn; ++q) {
-        for (int i = iv[q].lo; i <= iv[q].hi; ++i) {
-          const std::uint32_t pos = space_.position_index(s, i, j);
-          if (!space_.position_enabled(pos)) continue;
-          const Eigen::Vector3d& p = space_.position(pos);
-          const double dist = detail::cone_and_range(p, tg.position_m, tg.normal, cos_breakdown_,
-                                                     settings_.min_range_m, settings_.max_range_m);
-          if (dist < 0.0) continue;
-          ++L.cap_positions;
-          if (grid != nullptr && dist > clearance) {
-            ++L.rays;
-            if (grid->blocked(detail::ray_start(p, tg.position_m, dist, clearance), p)) {
-              ++L.occluded;
-              continue;  // the whole orientation sub-space of this position is dropped
-            }
-          }
-          const detail::Dir u = detail::ranging_direction(p, tg.position_m, dist);
-          const std::uint32_t bin = direction_bin(u.x, u.y, u.z);
-          std::uint32_t* cnt = counts.data() + std::size_t{pos} * no;
-          std::uint32_t added = 0;
-          for (std::uint32_t rr = bin_offsets_[bin]; rr < bin_offsets_[bin + 1]; ++rr) {
-            const std::uint32_t o0 = run_start_[rr], o1 = o0 + run_length_[rr];
-            L.tests += o1 - o0;
-            for (std::uint32_t o = o0; o < o1; ++o) {
-              const std::uint32_t hit = detail::in_gaze(ax[o], ay[o], az[o], u, cos_fov) ? 1U : 0U;
-              cnt[o] += hit;
-              added += hit;
-            }
-          }
-          L.increments += added;
-        }
-      }
-    }
+    count_unit(static_cast<int>(unit / static_cast<std::size_t>(np)), static_cast<int>(unit % static_cast<std::size_t>(np)),
+               targets, caps.data(), grid, counts.data(), local[static_cast<std::size_t>(worker)]);
   });
   stats.count_ms = ms_since(t_count);
-  for (const Local& L : local) {
+  for (const Tally& L : local) {
     stats.cap_positions += L.cap_positions;
     stats.occlusion_rays += L.rays;
     stats.occluded += L.occluded;

@@ -105,6 +105,42 @@ void ObjectModel::rebuild_index() {
   index_->tree = std::make_unique<KdTree>(3, index_->raw, nanoflann::KDTreeSingleIndexAdaptorParams(16));
 }
 
+namespace {
+
+/// Moving least squares of order 2 in the PCA frame (t1, t2 = normal x t1, normal) about `p`:
+/// w(u, v) = a + b u + c v + d u^2 + e uv + f v^2. The point moves along the normal onto the
+/// fitted surface (p + a n), the normal follows the fitted gradient. A plane would pull points on
+/// curved parts inwards by the sagitta (~1 mm for a 10 mm radius on a 3 cm curvature), which
+/// biases the alignment. False when the fit is unusable (the caller keeps the plane).
+bool fit_quadric(const std::vector<Eigen::Vector3f>& raw, const std::vector<ModelPoint>& points,
+                 const std::vector<std::pair<std::uint32_t, float>>& found, const Eigen::Vector3d& p,
+                 const Eigen::Vector3d& normal, const Eigen::Vector3d& t1, double radius_m, float radius_sq,
+                 ModelPoint& mp) {
+  const Eigen::Vector3d t2 = normal.cross(t1);
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+  for (const auto& f : found) {
+    const Eigen::Vector3d d = raw[f.first].cast<double>() - p;
+    const double u = d.dot(t1) / radius_m, v = d.dot(t2) / radius_m;
+    const double q = 1.0 - static_cast<double>(f.second) / radius_sq;
+    const double w = points[f.first].observations * q * q;
+    Eigen::Matrix<double, 6, 1> b;
+    b << 1.0, u, v, u * u, u * v, v * v;
+    A.noalias() += w * b * b.transpose();
+    rhs.noalias() += (w * d.dot(normal)) * b;
+  }
+  A.diagonal().array() += 1e-9 * A(0, 0);
+  Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
+  const Eigen::Matrix<double, 6, 1> c = ldlt.solve(rhs);
+  if (ldlt.info() != Eigen::Success || !c.allFinite() || std::abs(c(0)) > radius_m) return false;
+  mp.position_m = (p + c(0) * normal).cast<float>();
+  Eigen::Vector3d fitted = normal - (c(1) * t1 + c(2) * t2) / radius_m;
+  mp.normal = fitted.normalized().cast<float>();
+  return true;
+}
+
+}  // namespace
+
 void ObjectModel::refresh_surface(std::span<const std::uint32_t> touched) {
   // A touched voxel changes the plane of every point within the normal radius of it.
   const auto& raw = index_->raw.points;
@@ -165,34 +201,10 @@ void ObjectModel::refresh_surface(std::span<const std::uint32_t> touched) {
       mp.boundary = (off - normal.dot(off) * normal).norm() > boundary_offset_m;
       mp.normal = normal.cast<float>();
       if (!settings_.project_to_surface) continue;
-      // Moving least squares of order 2 in the PCA frame: w(u, v) = a + b u + c v + d u^2 + e uv + f v^2.
-      // The point moves along the normal onto the fitted surface (p + a n), the normal follows the
-      // fitted gradient. A plane would pull points on curved parts inwards by the sagitta (~1 mm
-      // for a 10 mm radius on a 3 cm curvature), which biases the alignment.
-      const Eigen::Vector3d t1 = es.eigenvectors().col(2);
-      const Eigen::Vector3d t2 = normal.cross(t1);
-      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-      Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
-      for (const auto& f : found) {
-        const Eigen::Vector3d d = raw[f.first].cast<double>() - p;
-        const double u = d.dot(t1) / settings_.normal_radius_m, v = d.dot(t2) / settings_.normal_radius_m;
-        const double q = 1.0 - static_cast<double>(f.second) / radius_sq;
-        const double w = points_[f.first].observations * q * q;
-        Eigen::Matrix<double, 6, 1> b;
-        b << 1.0, u, v, u * u, u * v, v * v;
-        A.noalias() += w * b * b.transpose();
-        rhs.noalias() += (w * d.dot(normal)) * b;
-      }
-      A.diagonal().array() += 1e-9 * A(0, 0);
-      Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
-      const Eigen::Matrix<double, 6, 1> c = ldlt.solve(rhs);
-      if (ldlt.info() != Eigen::Success || !c.allFinite() || std::abs(c(0)) > settings_.normal_radius_m) {
+      if (!fit_quadric(raw, points_, found, p, normal, es.eigenvectors().col(2), settings_.normal_radius_m,
+                       radius_sq, mp)) {
         mp.position_m = (p - normal.dot(p - mean) * normal).cast<float>();  // plane fallback
-        continue;
       }
-      mp.position_m = (p + c(0) * normal).cast<float>();
-      Eigen::Vector3d fitted = normal - (c(1) * t1 + c(2) * t2) / settings_.normal_radius_m;
-      mp.normal = fitted.normalized().cast<float>();
     }
   }
   index_->surface.points.resize(points_.size());

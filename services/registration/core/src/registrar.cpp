@@ -212,6 +212,35 @@ void Registrar::fuse(const Prepared& prep, const Eigen::Isometry3d& T, ScanResul
   result.fuse_s = seconds_since(t0);
 }
 
+namespace {
+
+/// Why a registration is refused, in the order the checks are made (none: r.reason stays kNone):
+/// too little overlap, a degenerate direction (unless held), a high RMSE, a correction too large.
+void judge(const IcpResult& icp, const RegistrarSettings& S, ScanResult& r) {
+  if (icp.overlap < S.min_overlap) {
+    r.reason = FailureReason::kLowOverlap;
+    r.reason_text = fmt::format("overlap {:.3f} below {:.3f} ({} of {} points within {:.1f} mm)", icp.overlap,
+                                S.min_overlap, icp.inliers, icp.source_points, 1e3 * S.icp.max_correspondence_final_m);
+  } else if (!S.hold_degenerate_directions && icp.degeneracy_ratio < S.min_degeneracy_ratio) {
+    const auto& d = icp.weakest_direction;
+    r.reason = FailureReason::kDegenerate;
+    r.reason_text = fmt::format(
+        "degenerate: Hessian eigenvalue ratio {:.2e} below {:.2e}; weakest direction rot [{:.2f} {:.2f} {:.2f}] "
+        "trans [{:.2f} {:.2f} {:.2f}]",
+        icp.degeneracy_ratio, S.min_degeneracy_ratio, d(0), d(1), d(2), d(3), d(4), d(5));
+  } else if (icp.rmse_m > S.max_rmse_m) {
+    r.reason = FailureReason::kHighRmse;
+    r.reason_text = fmt::format("inlier RMSE {:.2f} mm above {:.2f} mm", 1e3 * icp.rmse_m, 1e3 * S.max_rmse_m);
+  } else if (r.correction_m > S.max_correction_m || r.correction_rad > S.max_correction_rad) {
+    r.reason = FailureReason::kCorrectionTooLarge;
+    r.reason_text = fmt::format("correction {:.1f} mm / {:.2f} deg exceeds {:.1f} mm / {:.2f} deg", 1e3 * r.correction_m,
+                                r.correction_rad * 180.0 / M_PI, 1e3 * S.max_correction_m,
+                                S.max_correction_rad * 180.0 / M_PI);
+  }
+}
+
+}  // namespace
+
 ScanResult Registrar::attempt(const ScanInput& scan, bool retry, FailurePolicy on_failure,
                               std::vector<ModelUpdate>& updates, bool& fused) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -261,27 +290,7 @@ ScanResult Registrar::attempt(const ScanInput& scan, bool retry, FailurePolicy o
   r.correction_rad =
       Eigen::AngleAxisd(scan.T_world_sensor_reported.rotation().transpose() * icp.T_world_sensor.rotation()).angle();
 
-  const auto& S = settings_;
-  if (icp.overlap < S.min_overlap) {
-    r.reason = FailureReason::kLowOverlap;
-    r.reason_text = fmt::format("overlap {:.3f} below {:.3f} ({} of {} points within {:.1f} mm)", icp.overlap,
-                                S.min_overlap, icp.inliers, icp.source_points, 1e3 * S.icp.max_correspondence_final_m);
-  } else if (!S.hold_degenerate_directions && icp.degeneracy_ratio < S.min_degeneracy_ratio) {
-    const auto& d = icp.weakest_direction;
-    r.reason = FailureReason::kDegenerate;
-    r.reason_text = fmt::format(
-        "degenerate: Hessian eigenvalue ratio {:.2e} below {:.2e}; weakest direction rot [{:.2f} {:.2f} {:.2f}] "
-        "trans [{:.2f} {:.2f} {:.2f}]",
-        icp.degeneracy_ratio, S.min_degeneracy_ratio, d(0), d(1), d(2), d(3), d(4), d(5));
-  } else if (icp.rmse_m > S.max_rmse_m) {
-    r.reason = FailureReason::kHighRmse;
-    r.reason_text = fmt::format("inlier RMSE {:.2f} mm above {:.2f} mm", 1e3 * icp.rmse_m, 1e3 * S.max_rmse_m);
-  } else if (r.correction_m > S.max_correction_m || r.correction_rad > S.max_correction_rad) {
-    r.reason = FailureReason::kCorrectionTooLarge;
-    r.reason_text = fmt::format("correction {:.1f} mm / {:.2f} deg exceeds {:.1f} mm / {:.2f} deg", 1e3 * r.correction_m,
-                                r.correction_rad * 180.0 / M_PI, 1e3 * S.max_correction_m,
-                                S.max_correction_rad * 180.0 / M_PI);
-  }
+  judge(icp, settings_, r);
 
   if (r.reason == FailureReason::kNone) {
     r.status = ScanStatus::kRegistered;

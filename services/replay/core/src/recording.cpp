@@ -65,16 +65,16 @@ Expected<void> check_channel(const std::string& file, const mcap::Channel& chann
   return {};
 }
 
-Expected<Recording> Recording::open(const std::filesystem::path& file, std::span<const KnownTopic> known,
-                                    const OpenOptions& options) {
-  Recording r;
-  r.path_ = file;
-  const std::string name = file.string();
-  // One pass over the whole file before anything is played: a flipped byte or a bad CRC anywhere
-  // refuses the file here, not halfway through a replay.
-  struct Seen {
-    std::uint64_t count = 0, first = UINT64_MAX, last = 0;
-  };
+namespace {
+
+/// What one channel holds: its messages and their first and last log times.
+struct Seen {
+  std::uint64_t count = 0, first = UINT64_MAX, last = 0;
+};
+
+/// One pass over the whole file before anything is played: a flipped byte or a bad CRC anywhere
+/// refuses the file here, not halfway through a replay. What each channel holds.
+Expected<std::map<std::uint16_t, Seen>> verified_channels(const std::filesystem::path& file) {
   std::map<std::uint16_t, Seen> seen;
   mcap::VerifyOptions verify_options;
   verify_options.allow_truncated = true;
@@ -87,6 +87,35 @@ Expected<Recording> Recording::open(const std::filesystem::path& file, std::span
   };
   auto report = mcap::verify(file, verify_options);
   if (!report) return std::unexpected(report.error());
+  return seen;
+}
+
+/// Every topic asked for has a channel, or (`missing_topics_ok`) is listed as skipped.
+Expected<void> check_wanted(const mcap::Reader& reader, const std::string& name, const std::set<std::string>& wanted,
+                            const std::set<std::string>& found, bool missing_topics_ok,
+                            std::vector<std::string>& skipped) {
+  for (const auto& t : wanted) {
+    if (!found.contains(t) && missing_topics_ok) {
+      skipped.push_back(fmt::format("{}: no channel in the recording", t));
+    } else if (!found.contains(t)) {
+      std::string topics;
+      for (const auto& [id, c] : reader.channels()) topics += fmt::format("{}{}", topics.empty() ? "" : ", ", c.topic);
+      return fail(ErrorCode::kNotFound, fmt::format("{}: --topics: the recording has no channel '{}' (it has: {})", name, t, topics));
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+Expected<Recording> Recording::open(const std::filesystem::path& file, std::span<const KnownTopic> known,
+                                    const OpenOptions& options) {
+  Recording r;
+  r.path_ = file;
+  const std::string name = file.string();
+  auto counted = verified_channels(file);
+  if (!counted) return std::unexpected(counted.error());
+  const std::map<std::uint16_t, Seen>& seen = *counted;
   auto reader = mcap::Reader::open(file);
   if (!reader) return std::unexpected(reader.error());
   r.reader_ = std::make_shared<mcap::Reader>(std::move(*reader));
@@ -132,14 +161,8 @@ Expected<Recording> Recording::open(const std::filesystem::path& file, std::span
       r.end_ns_ = std::max(r.end_ns_, s->second.last);
     }
   }
-  for (const auto& t : wanted) {
-    if (!found.contains(t) && options.missing_topics_ok) {
-      r.skipped_.push_back(fmt::format("{}: no channel in the recording", t));
-    } else if (!found.contains(t)) {
-      std::string topics;
-      for (const auto& [id, c] : r.reader_->channels()) topics += fmt::format("{}{}", topics.empty() ? "" : ", ", c.topic);
-      return fail(ErrorCode::kNotFound, fmt::format("{}: --topics: the recording has no channel '{}' (it has: {})", name, t, topics));
-    }
+  if (auto ok = check_wanted(*r.reader_, name, wanted, found, options.missing_topics_ok, r.skipped_); !ok) {
+    return std::unexpected(ok.error());
   }
   if (auto metadata = r.reader_->read_all_metadata(); metadata) {
     for (const auto& m : *metadata) {

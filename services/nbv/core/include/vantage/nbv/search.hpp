@@ -86,7 +86,16 @@ class NbvSearch {
   };
   static constexpr int kIntervalsPerColumn = 2;
   void fill_cap(const SearchTarget& target, int sphere, Interval* columns) const;
+  void scan_convert(const Eigen::Vector3d& q, double r, const Eigen::Vector3d& n, double* cross_all, const int* ncross,
+                    Interval* columns) const;
   std::uint32_t direction_bin(float x, float y, float z) const;
+  /// A worker's counters of run()'s phase 2.
+  struct Tally {
+    std::uint64_t cap_positions = 0, rays = 0, occluded = 0, increments = 0, tests = 0;
+    char pad[24];  // keep workers' counters on separate cache lines
+  };
+  void count_unit(int s, int j, std::span<const SearchTarget> targets, const Interval* caps, const OcclusionGrid* grid,
+                  std::uint32_t* counts, Tally& tally) const;
 
   const ViewpointSpace& space_;
   SearchSettings settings_;
