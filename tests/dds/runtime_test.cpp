@@ -25,6 +25,8 @@
 #include <gtest/gtest.h>
 
 #include "support/test_images.hpp"
+#include "support/wait.hpp"
+#include "vantage/core/process.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
@@ -38,6 +40,21 @@ namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
 ParticipantOptions options(const std::string& name) { return ParticipantOptions().with_name(name).with_domain(test_domain_id()); }
+
+// A participant Fast DDS cannot create with a valid profile (domain 250: its ports lie beyond
+// 65535; the flags' range check never sees a domain given in code) is a DDS start-up failure: the
+// process's catch ladder exits 5 with one line naming it, not 2 (bad input) nor std::terminate.
+TEST(Profiles, AParticipantThatCannotStartIsItsOwnExitCode) {
+  ::testing::internal::CaptureStderr();
+  const int code = run_main("probe", [] {
+    Participant participant(ParticipantOptions().with_name("probe").with_domain(250));
+    return 0;
+  });
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(code, kExitDdsStartup) << err;
+  EXPECT_NE(err.find("vantage_probe: DDS start-up failed: "), std::string::npos) << err;
+  EXPECT_NE(err.find("cannot create a participant on domain 250"), std::string::npos) << err;
+}
 
 TEST(Profiles, RolesGiveTheirQos) {
   Participant participant(options("qos"));
@@ -347,18 +364,14 @@ TEST(Status, HeartbeatCarriesStateTimingAndLiveliness) {
     EXPECT_DOUBLE_EQ(ready->stages()[0].mean_s(), 0.030);
     EXPECT_DOUBLE_EQ(ready->stages()[0].max_s(), 0.040);
     // Liveliness is its own notification: it may come after the data.
-    const auto t0 = std::chrono::steady_clock::now();
-    while (reader.alive_writers() != 1 && std::chrono::steady_clock::now() - t0 < 10s) std::this_thread::sleep_for(20ms);
-    EXPECT_EQ(reader.alive_writers(), 1u);
+    EXPECT_TRUE(test::wait_until([&] { return reader.alive_writers() == 1u; }, 10s)) << reader.alive_writers();
   }
   // The service is gone: its last word was kStateStopping, and no writer is alive any more.
   std::optional<msg::ServiceStatus> last;
   while (auto s = reader.wait_take(1s)) last = s;
   ASSERT_TRUE(last.has_value());
   EXPECT_EQ(last->state(), msg::kStateStopping);
-  const auto start = std::chrono::steady_clock::now();
-  while (reader.alive_writers() > 0 && std::chrono::steady_clock::now() - start < 10s) std::this_thread::sleep_for(20ms);
-  EXPECT_EQ(reader.alive_writers(), 0u);
+  EXPECT_TRUE(test::wait_until([&] { return reader.alive_writers() == 0u; }, 10s)) << reader.alive_writers();
 }
 
 TEST(Status, CountsInputsNoWriterIsMatchedToUntilOneIs) {

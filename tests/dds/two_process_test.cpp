@@ -12,6 +12,7 @@
 
 #include "support/child_process.hpp"
 #include "support/test_images.hpp"
+#include "support/wait.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
 
@@ -146,11 +147,7 @@ TEST(TwoProcessesStatus, HeartbeatAndLivelinessOfAnotherProcess) {
   EXPECT_EQ(ready->model_version(), 4u);
   ASSERT_EQ(ready->stages().size(), 1u);
   EXPECT_EQ(ready->stages()[0].stage().to_string(), "work");
-  auto wait_alive = [&](std::size_t n) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (reader.alive_writers() != n && std::chrono::steady_clock::now() - t0 < 10s) std::this_thread::sleep_for(20ms);
-    return reader.alive_writers() == n;
-  };
+  auto wait_alive = [&](std::size_t n) { return test::wait_until([&] { return reader.alive_writers() == n; }, 10s); };
   EXPECT_TRUE(wait_alive(1));
   // Periodic heartbeats keep coming.
   EXPECT_TRUE(reader.wait_take(5s).has_value());

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -200,8 +201,16 @@ TEST(System, ShortRunWithTheSweptScipSensor) {
   // The UST-10LX's 0.25 degree steps across the 45 degree cone, one row per line; the bunny's mount
   // nods the line through the cone and 2 degrees beyond each side.
   EXPECT_NE(text.str().find("-> 180x64 image"), std::string::npos);
-  EXPECT_TRUE(text.str().find("sweep -24.5 to +24.5 deg of joint 6") != std::string::npos ||
-              text.str().find("sweep +24.5 to -24.5 deg of joint 6") != std::string::npos);
+  // The turn's direction is where joint 6 starts (either is right); its span is the claim: 24.5
+  // degrees each side of the view, through zero.
+  const std::string log_text = text.str();
+  const auto at = log_text.find("sweep ");
+  ASSERT_NE(at, std::string::npos) << "no sweep in scip.log";
+  double from_deg = 0.0, to_deg = 0.0;
+  ASSERT_EQ(std::sscanf(log_text.c_str() + at, "sweep %lf to %lf deg of joint 6", &from_deg, &to_deg), 2)
+      << log_text.substr(at, 60);
+  EXPECT_DOUBLE_EQ(std::abs(from_deg), 24.5);
+  EXPECT_DOUBLE_EQ(to_deg, -from_deg);
 }
 
 TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {

@@ -366,6 +366,7 @@ std::optional<std::string> NbvNode::not_ready(const msg::ViewPlanRequest& req, b
 }
 
 void NbvNode::on_request(msg::ViewPlanRequest&& request) {
+  ++requests_taken_;
   if (request.top_k() < 1 || request.top_k() > msg::kMaxViewCandidates) {
     reply(request, msg::kViewPlanBadRequest, fmt::format("top_k {} not in 1..{}", request.top_k(), msg::kMaxViewCandidates), {});
     return;

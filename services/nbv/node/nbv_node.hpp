@@ -3,6 +3,7 @@
 // the target set (RangeImage + RegisteredScan corrected pose), and answers ViewPlanRequest with
 // ViewCandidates for exactly the requested map and model versions.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -60,6 +61,9 @@ class NbvNode {
   bool wait_for_subscribers(std::size_t count, std::chrono::nanoseconds timeout) const {
     return candidates_.wait_for_matched(count, timeout);
   }
+  /// View plan requests this node has taken off its reader (answered, refused or waiting): a test
+  /// waits on it before sending more than the reader's history holds.
+  std::uint64_t requests_taken() const { return requests_taken_.load(); }
 
  private:
   struct Pending {
@@ -115,6 +119,7 @@ class NbvNode {
   std::deque<Pending> pending_;
   DropCounter refused_;               // requests refused because pending_ was full
   DropCounter dropped_registrations_; // registrations whose image never came, dropped at the bound
+  std::atomic<std::uint64_t> requests_taken_{0};
 };
 
 }  // namespace vantage::nbv_node

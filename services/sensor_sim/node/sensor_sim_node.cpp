@@ -68,6 +68,7 @@ void SensorSimNode::on_request(const msg::ScanRequest& m) {
 }
 
 void SensorSimNode::on_reported(const msg::JointState& m) {
+  ++states_taken_;
   auto q = joints_from_msg(m, sensor_.arm());
   if (!q) {
     logging::get("sensor")->warn("rejected joint state: {}", q.error().message);
@@ -81,6 +82,7 @@ void SensorSimNode::on_reported(const msg::JointState& m) {
 }
 
 void SensorSimNode::on_true(const msg::JointState& m) {
+  ++states_taken_;
   auto q = joints_from_msg(m, sensor_.arm());
   if (!q) {
     logging::get("sensor")->warn("rejected true joint state: {}", q.error().message);

@@ -3,6 +3,7 @@
 // state (simulation-only topic from arm_sim) and stamped with the REPORTED joint state and its
 // forward kinematics. All work runs on the node's wait loop, never in a DDS callback.
 
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <deque>
@@ -44,7 +45,10 @@ class SensorSimNode {
   bool wait_for_subscribers(std::size_t count, std::chrono::nanoseconds timeout) const {
     return images_.wait_for_matched(count, timeout);
   }
-  std::uint64_t scans_published() const { return published_; }
+  std::uint64_t scans_published() const { return published_.load(); }
+  /// Joint states (reported and true, valid or refused) this node has taken in: a test waits on
+  /// it to send a request only after a state.
+  std::uint64_t joint_states_taken() const { return states_taken_.load(); }
 
  private:
   struct Pending {
@@ -77,7 +81,8 @@ class SensorSimNode {
   std::set<std::uint64_t> answered_;
   std::deque<std::uint64_t> answered_order_;  // answered_ in the order answered, to forget the oldest
   DropCounter dropped_;
-  std::uint64_t published_ = 0;
+  std::atomic<std::uint64_t> published_{0};  // read by tests from another thread
+  std::atomic<std::uint64_t> states_taken_{0};
   bool warned_no_truth_ = false;
 };
 

@@ -1,4 +1,5 @@
 #include "child_process.hpp"
+#include "wait.hpp"
 
 #include <csignal>
 #include <cstring>
@@ -55,19 +56,13 @@ void ChildProcess::signal(int sig) {
 }
 
 int ChildProcess::wait(std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
   int status = 0;
-  for (;;) {
-    const pid_t r = ::waitpid(pid_, &status, WNOHANG);
-    if (r == pid_) break;
-    if (std::chrono::steady_clock::now() >= deadline) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, &status, 0);
-      reaped_ = true;
-      if (reader_.joinable()) reader_.join();
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!test::wait_until([&] { return ::waitpid(pid_, &status, WNOHANG) == pid_; }, timeout)) {
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, &status, 0);
+    reaped_ = true;
+    if (reader_.joinable()) reader_.join();
+    return -1;
   }
   reaped_ = true;
   if (reader_.joinable()) reader_.join();
@@ -82,12 +77,7 @@ std::string ChildProcess::output() const {
 }
 
 bool ChildProcess::wait_for_output(const std::string& text, std::chrono::milliseconds timeout) const {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (output().find(text) != std::string::npos) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return output().find(text) != std::string::npos;
+  return test::wait_until([&] { return output().find(text) != std::string::npos; }, timeout);
 }
 
 }  // namespace vantage::dds::testing

@@ -11,6 +11,7 @@
 
 #include "box_scene.hpp"
 #include "nbv_node.hpp"
+#include "support/wait.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/map/occupancy_map.hpp"
@@ -94,10 +95,9 @@ TEST_F(NodeTest, FloodOfWaitingRequestsIsRefusedBeyondTheBound) {
     if (i % 16 == 15) {
       ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
       const int expected = std::max(0, i + 1 - 32);
-      if (expected == 0) std::this_thread::sleep_for(300ms);  // admitted ones give no reply to wait for
-      for (auto until = std::chrono::steady_clock::now() + 10s; refused < expected && std::chrono::steady_clock::now() < until;) {
-        std::this_thread::sleep_for(10ms);
-      }
+      EXPECT_TRUE(test::wait_until([&] { return node->requests_taken() == static_cast<std::uint64_t>(i + 1); }, 10s))
+          << node->requests_taken() << " of " << i + 1 << " requests taken";
+      EXPECT_TRUE(test::wait_until([&] { return refused >= expected; }, 10s)) << refused << " of " << expected;
     }
   }
   ASSERT_TRUE(requests.wait_for_acknowledgments(10s));
@@ -105,9 +105,7 @@ TEST_F(NodeTest, FloodOfWaitingRequestsIsRefusedBeyondTheBound) {
   for (auto deadline = std::chrono::steady_clock::now() + 10s; std::chrono::steady_clock::now() < deadline && rejected < 168;) {
     if (auto st = statuses.wait_take(200ms); st && st->service().to_string() == "nbv") rejected = st->rejected_count();
   }
-  for (auto deadline = std::chrono::steady_clock::now() + 5s; refused < 168 && std::chrono::steady_clock::now() < deadline;) {
-    std::this_thread::sleep_for(50ms);
-  }
+  test::wait_until([&] { return refused >= 168; }, 5s);
   done = true;
   collector.join();
   EXPECT_EQ(rejected, 168u);

@@ -37,7 +37,8 @@ TEST(Output, CloudAndMeshFilesParseAndTheMeshCoversWhatTheCloudCovers) {
   views.insert(views.end(), low.begin(), low.end());
   for (std::size_t i = 0; i < views.size(); ++i) {
     const auto out = reg.process(world.scan_input({views[i], views[i]}, i + 1));
-    ASSERT_TRUE(out.scan.status == ScanStatus::kModelInitialised || out.scan.status == ScanStatus::kRegistered)
+    // The first view starts the model; every later one registers to it.
+    ASSERT_EQ(out.scan.status, i == 0 ? ScanStatus::kModelInitialised : ScanStatus::kRegistered)
         << i << ": " << out.scan.reason_text;
   }
   const auto points = reg.model().points();

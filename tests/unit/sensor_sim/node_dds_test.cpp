@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "sensor_sim_node.hpp"
+#include "support/wait.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/robot/robot.hpp"
@@ -105,7 +106,7 @@ TEST(SensorNode, ScanFromTruthStampedWithReported) {
   ASSERT_TRUE(m.has_value());
   EXPECT_EQ(m->request_id(), 12u);
   // The node counts a scan after writing it: the reader may see it first on a loaded machine.
-  for (int i = 0; i < 200 && h.node->scans_published() < 2u; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_TRUE(test::wait_until([&] { return h.node->scans_published() >= 2u; }, 2s));
   EXPECT_EQ(h.node->scans_published(), 2u);
 }
 
@@ -121,7 +122,8 @@ TEST(SensorNode, RejectsMalformedRequestsAndImpossibleJoints) {
   kinematics::Joints bad = q;
   bad[1] = 10.0;
   h.send_joints(h.reported, bad);
-  std::this_thread::sleep_for(300ms);  // the node handles the state before the request
+  // The request only after the node has taken the bad state (the truth, the good one, the bad one).
+  ASSERT_TRUE(test::wait_until([&] { return h.node->joint_states_taken() == 3u; }, 10s)) << h.node->joint_states_taken();
   h.request(4, 6);
   auto m = h.images.wait_take(10s);
   ASSERT_TRUE(m.has_value());
@@ -137,7 +139,7 @@ TEST(SensorNode, ScansOnlyWithATrueAndAReportedStateOfOneSample) {
   moved[3] += 0.09;  // the last 25 ms of a fast wrist motion
   h.send_joints(h.truth, moved, 2);
   h.send_joints(h.reported, q, 1);
-  std::this_thread::sleep_for(200ms);
+  ASSERT_TRUE(test::wait_until([&] { return h.node->joint_states_taken() == 2u; }, 10s)) << h.node->joint_states_taken();
   h.request(1, 1);
   EXPECT_FALSE(h.images.wait_take(500ms).has_value());
   h.send_joints(h.reported, moved, 2);
