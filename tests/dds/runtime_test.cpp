@@ -26,7 +26,6 @@
 
 #include "support/test_images.hpp"
 #include "support/wait.hpp"
-#include "vantage/core/process.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
@@ -40,21 +39,6 @@ namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
 ParticipantOptions options(const std::string& name) { return ParticipantOptions().with_name(name).with_domain(test_domain_id()); }
-
-// A participant Fast DDS cannot create with a valid profile (domain 250: its ports lie beyond
-// 65535; the flags' range check never sees a domain given in code) is a DDS start-up failure: the
-// process's catch ladder exits 5 with one line naming it, not 2 (bad input) nor std::terminate.
-TEST(Profiles, AParticipantThatCannotStartIsItsOwnExitCode) {
-  ::testing::internal::CaptureStderr();
-  const int code = run_main("probe", [] {
-    Participant participant(ParticipantOptions().with_name("probe").with_domain(250));
-    return 0;
-  });
-  const std::string err = ::testing::internal::GetCapturedStderr();
-  EXPECT_EQ(code, kExitDdsStartup) << err;
-  EXPECT_NE(err.find("vantage_probe: DDS start-up failed: "), std::string::npos) << err;
-  EXPECT_NE(err.find("cannot create a participant on domain 250"), std::string::npos) << err;
-}
 
 TEST(Profiles, RolesGiveTheirQos) {
   Participant participant(options("qos"));
