@@ -16,7 +16,7 @@ gtest_discover_tests(system_test PROPERTIES LABELS system TIMEOUT 600 RUN_SERIAL
 # The front door: bad inputs refused before anything starts, and the launcher's run-time guards.
 # Short processes on their own temp folders and domains: not serial.
 add_executable(front_door_test front_door_test.cpp)
-target_link_libraries(front_door_test PRIVATE vantage::robot vantage::scene vantage::kinematics vantage::dds coordinator_core
+target_link_libraries(front_door_test PRIVATE vantage_test_wait vantage::robot vantage::scene vantage::kinematics vantage::dds coordinator_core
                       GTest::gtest_main fmt::fmt vantage::warnings)
 target_compile_definitions(front_door_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                    VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"

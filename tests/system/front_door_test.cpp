@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "support/wait.hpp"
 #include "vantage/coordinator/report.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
@@ -94,11 +95,9 @@ pid_t start(const std::vector<std::string>& args, const fs::path& out_file, cons
 }
 
 std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
-  const auto deadline = Clock::now() + limit;
-  while (Clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  int status = 0;
+  if (vantage::test::wait_until([&] { return waitpid(pid, &status, WNOHANG) == pid; }, limit, std::chrono::milliseconds(20))) {
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
   kill(pid, SIGKILL);
   waitpid(pid, nullptr, 0);
@@ -579,8 +578,8 @@ TEST(FrontDoor, ServicesDieWithTheirLauncher) {
   const pid_t launcher = start({(kBin / "vantage_launch").string(), "--scene", "chair", "--only", "arm_sim", "mapping", "recorder",
                                 "--no-report", "--out", (dir / "run").string()},
                                dir / "stdout.txt", dir / "stderr.txt");
-  auto deadline = Clock::now() + std::chrono::seconds(60);
-  while (pids_of(dir / "run").size() < 3 && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  vantage::test::wait_until([&] { return pids_of(dir / "run").size() >= 3; }, std::chrono::seconds(60),
+                            std::chrono::milliseconds(50));
   const auto pids = pids_of(dir / "run");
   ASSERT_EQ(pids.size(), 3u) << read_text(dir / "stderr.txt");
   // A process is its pid and its start time: other tests start processes all the while, and a pid
@@ -602,7 +601,6 @@ TEST(FrontDoor, ServicesDieWithTheirLauncher) {
   ASSERT_EQ(kill(launcher, SIGKILL), 0);
   waitpid(launcher, nullptr, 0);
   // Each gets SIGTERM from the kernel as its parent dies, and stops (a bounded wait, not a timing).
-  deadline = Clock::now() + std::chrono::seconds(60);
   const auto still_running = [&](std::size_t i) {
     // A dead child of a dead parent is reaped by init; a zombie would still answer kill(0).
     const pid_t p = pids[i];
@@ -613,7 +611,7 @@ TEST(FrontDoor, ServicesDieWithTheirLauncher) {
       if (still_running(i)) return true;
     return false;
   };
-  while (any_alive() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  vantage::test::wait_until([&] { return !any_alive(); }, std::chrono::seconds(60), std::chrono::milliseconds(100));
   for (std::size_t i = 0; i < pids.size(); ++i)
     EXPECT_FALSE(still_running(i)) << pids[i] << ": " << read_text(fmt::format("/proc/{}/cmdline", pids[i]));
 }
