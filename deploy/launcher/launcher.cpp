@@ -73,19 +73,21 @@ struct Child {
 // nbv takes the scans of <out>/nbv.journal in again for its targets, and is sent the whole model;
 // arm_sim starts where <out>/arm.state says the arm stopped, and answers the trajectory it was
 // executing as interrupted. A request in flight when one of them died is sent again by the
-// coordinator after its timeout (a scan is taken again). The coordinator's run is not persisted:
-// its death still ends the run.
-constexpr const char* kSupervised[] = {"sensor_sim", "mapping", "registration", "motion", "nbv", "arm_sim"};
+// coordinator after its timeout (a scan is taken again). The coordinator is started again with
+// --continue: it goes on from the iterations of <out>/run.json once the arm is at rest.
+constexpr const char* kSupervised[] = {"sensor_sim", "mapping", "registration", "motion", "nbv", "arm_sim", "coordinator"};
 constexpr int kMaxRestarts = 5;
 bool supervised(const std::string& name) {
   return std::find(std::begin(kSupervised), std::end(kSupervised), name) != std::end(kSupervised);
 }
 // A crash (a signal, an unexpected failure: exit 1) is restarted; a refused configuration (2), a
 // run that ended (3, 4) or a DDS participant that cannot start on this machine (5) is not:
-// starting again cannot help (the systemd unit's RestartPreventExitStatus says the same).
-bool restartable(int exit_code) {
+// starting again cannot help (the systemd unit's RestartPreventExitStatus says the same). Nor is a
+// coordinator that exited 0: its run is over.
+bool restartable(const std::string& name, int exit_code) {
   return exit_code != vantage::kExitConfig && exit_code != vantage::kExitRunFailed &&
-         exit_code != vantage::kExitModelStalled && exit_code != vantage::kExitDdsStartup;
+         exit_code != vantage::kExitModelStalled && exit_code != vantage::kExitDdsStartup &&
+         !(name == "coordinator" && exit_code == vantage::kExitOk);
 }
 // 1 s, 2 s, 4 s, 8 s, 8 s: a service that dies at once again is not restarted in a tight loop.
 std::chrono::milliseconds restart_delay(int restarts) {
@@ -662,7 +664,9 @@ int run_tool(int argc, char** argv) {
                                                             sensor_model + " (emulated)", sensor_address)});
     }
     coordinator = children.size();
-    children.push_back({"coordinator", spawn(args, out_dir / "logs" / "coordinator.log", true)});
+    const pid_t pid = spawn(args, out_dir / "logs" / "coordinator.log", true);
+    args.push_back("--continue");  // when it is started again
+    children.push_back({"coordinator", pid, args});
   }
 
   // Who is who, for operators and for the system tests that stop or kill a service mid-run;
@@ -678,7 +682,10 @@ int run_tool(int argc, char** argv) {
   bool early_exit = false;
   while (!foreign) {
     reap(children);
-    if (coordinator && children[*coordinator].exited) break;
+    if (coordinator && children[*coordinator].exited &&
+        (children[*coordinator].signalled_by_us || !restartable("coordinator", children[*coordinator].exit_code) ||
+         children[*coordinator].restarts >= kMaxRestarts))
+      break;  // the run is over (or its coordinator cannot go on)
     if (!coordinator && watch->coordinator_stopped()) {
       std::printf("vantage: the run's coordinator (on host %s) has finished: stopping this host's services\n",
                   plan ? plan->host_of("coordinator").name.c_str() : "another host");
@@ -695,7 +702,7 @@ int run_tool(int argc, char** argv) {
     for (auto& c : children) {
       if (!c.exited || c.signalled_by_us) continue;
       const fs::path log = out_dir / "logs" / (c.name + ".log");
-      if (supervised(c.name) && restartable(c.exit_code) && c.restarts < kMaxRestarts) {
+      if (supervised(c.name) && restartable(c.name, c.exit_code) && c.restarts < kMaxRestarts) {
         if (c.restart_at == Clock::time_point{}) {
           c.restart_at = Clock::now() + restart_delay(c.restarts);
           std::fprintf(stderr, "vantage_launch: %s exited with code %d: starting it again in %.0f s (restart %d of at most %d)\n",
@@ -703,7 +710,7 @@ int run_tool(int argc, char** argv) {
         } else if (Clock::now() >= c.restart_at) {
           std::ofstream(log, std::ios::app) << fmt::format("--- vantage_launch: {} exited with code {}; started again (restart {})\n",
                                                            c.name, c.exit_code, c.restarts + 1);
-          c.pid = spawn(c.args, log, false, true);
+          c.pid = spawn(c.args, log, c.name == "coordinator", true);  // its progress lines stay on the terminal
           c.exited = false;
           c.exit_code = -1;
           c.restart_at = {};

@@ -333,15 +333,18 @@ TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
   }
   if (service == "arm_sim") EXPECT_NE(text.find("arm restored from"), std::string::npos) << "the arm's pose not restored";
   if (mid_motion) EXPECT_NE(text.find("interrupted: vantage_arm_sim was started again"), std::string::npos) << "not answered";
+  if (service == "coordinator") EXPECT_NE(text.find("going on with run"), std::string::npos) << "run.json not taken up";
   // Every view's scan was taken, by one process or the other: none lost to the kill (the killed
-  // process's own log cannot tell: lines it had not flushed die with it).
+  // process's own log cannot tell: lines it had not flushed die with it). A coordinator started
+  // again numbers its scans from two past its last recorded one: the scan of the iteration it died
+  // in (taken or not) is the one a kill of it may lose.
   std::vector<int> sequences;
   for (const auto& it : run.at("iterations")) sequences.push_back(it.at("scan_sequence").get<int>());
   std::vector<int> expected(kViews);
-  for (int i = 0; i < kViews; ++i) expected[i] = i + 1;
+  for (int i = 0; i < kViews; ++i) expected[i] = i + 1 + (service == "coordinator" && i >= static_cast<int>(kKillAfter));
   EXPECT_EQ(sequences, expected);
 }
 
 INSTANTIATE_TEST_SUITE_P(System, Supervision, testing::Values("sensor_sim", "mapping", "registration", "motion", "nbv", "arm_sim",
-                                                                     "arm_sim_moving"),
+                                                                     "arm_sim_moving", "coordinator"),
                          [](const testing::TestParamInfo<std::string>& info) { return info.param; });

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <system_error>
 
 namespace vantage {
@@ -23,6 +24,14 @@ Expected<void> write_text_atomically(const std::filesystem::path& file, std::str
   std::filesystem::rename(tmp, file, ec);
   if (ec) return fail(ErrorCode::kIoError, file.string() + ": cannot be replaced: " + ec.message());
   return {};
+}
+
+Expected<std::string> read_whole_file(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return fail(ErrorCode::kIoError, file.string() + ": cannot be read: " + std::strerror(errno));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return fail(ErrorCode::kIoError, file.string() + ": read failed: " + std::strerror(errno));
+  return text;
 }
 
 }  // namespace vantage

@@ -93,7 +93,11 @@ void trim_oldest(Table& table, std::size_t max) {
 }
 
 DdsPipeline::DdsPipeline(dds::Participant& participant, DdsPipelineOptions options, const kinematics::ArmModel* arm)
-    : participant_(participant), options_(std::move(options)), arm_(arm), state_(std::make_unique<State>()) {
+    : participant_(participant),
+      options_(std::move(options)),
+      arm_(arm),
+      state_(std::make_unique<State>()),
+      next_request_id_(std::max<std::uint64_t>(options_.first_request_id, 1)) {
   auto& s = *state_;
   s.scan_requests = participant_.writer(dds::topics::kScanRequest);
   s.view_requests = participant_.writer(dds::topics::kViewPlanRequest);
@@ -137,7 +141,7 @@ void DdsPipeline::pump() {
   }
   const auto keep_reply = [&](auto& table, auto&& reply, std::string_view topic) {
     const std::uint64_t id = reply.request_id();
-    if (id == 0 || id >= next_request_id_) {
+    if (id < options_.first_request_id || id >= next_request_id_) {  // not ours (or the coordinator's before a restart)
       if (s.dropped_replies.count()) {
         logging::get("coordinator")->warn("a reply on {} to request {}, which this coordinator did not send, dropped ({} so far)",
                                           topic, id, s.dropped_replies.total());
@@ -179,12 +183,13 @@ bool DdsPipeline::wait_until(Done&& done, Seconds timeout) {
 Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   auto& s = *state_;
   // A service is ready once its loop runs and a writer is matched to each of its inputs (a scan
-  // published before mapping's reader matched the sensor would be lost to it).
+  // published before mapping's reader matched the sensor would be lost to it). Degraded is running
+  // too: a coordinator started again mid-run finds registration so after a scan it refused.
   static constexpr const char* kServices[] = {"arm", "sensor", "mapping", "registration", "nbv", "motion"};
   const auto service_ready = [&](const char* name) {
     const auto it = s.status_by_service.find(name);
-    return it != s.status_by_service.end() &&
-           (it->second.state() == msg::kStateReady || it->second.state() == msg::kStateBusy) &&
+    const auto state = it == s.status_by_service.end() ? msg::kStateStarting : it->second.state();
+    return (state == msg::kStateReady || state == msg::kStateBusy || state == msg::kStateDegraded) &&
            it->second.unmatched_inputs() == 0;
   };
   const auto every_service_ready = [&] { return std::all_of(std::begin(kServices), std::end(kServices), service_ready); };
@@ -226,6 +231,32 @@ Expected<Joints> DdsPipeline::joints(Seconds timeout) {
     return fail(ErrorCode::kTimeout, "no joint state from the arm");
   }
   return dds::to_array(state_->joints->positions_rad);
+}
+
+Expected<Joints> DdsPipeline::joints_at_rest(Seconds timeout) {
+  auto& s = *state_;
+  std::optional<Clock::time_point> resting_since;
+  const auto at_rest = [&] {
+    const auto arm = s.status_by_service.find("arm");
+    if (arm == s.status_by_service.end() || arm->second.state() == msg::kStateBusy) {
+      resting_since.reset();
+      return false;
+    }
+    if (!resting_since) resting_since = Clock::now();
+    return Clock::now() - *resting_since >= Seconds(1.0);
+  };
+  if (!wait_until(at_rest, timeout)) return fail(ErrorCode::kTimeout, "the arm did not come to rest");
+  const std::uint64_t rest_ns = dds::now_ns();
+  if (!wait_until([&] { return s.joints && s.joints->header.stamp_ns >= rest_ns; }, Seconds(5.0)))
+    return fail(ErrorCode::kTimeout, "no joint state from the arm at rest");
+  return dds::to_array(s.joints->positions_rad);
+}
+
+std::uint64_t DdsPipeline::last_sequence_reported() {
+  pump();
+  std::uint64_t last = 0;
+  for (const auto& [name, status] : state_->status_by_service) last = std::max<std::uint64_t>(last, status.last_sequence());
+  return last;
 }
 
 Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout) {

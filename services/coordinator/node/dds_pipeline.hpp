@@ -21,6 +21,9 @@ struct DdsPipelineOptions {
   std::filesystem::path out_dir;       ///< per-view model clouds go to <out>/model/views/
   double discovery_timeout_s = 20.0;   ///< wait for every service to be matched at start
   double discovery_settle_s = 1.0;     ///< once every input is connected, this long for the writers to see their readers
+  /// The first request id: a coordinator started again begins past every id the one before it
+  /// used (the sensor ignores a request id it has answered).
+  std::uint64_t first_request_id = 1;
 };
 
 class DdsPipeline : public Pipeline {
@@ -32,6 +35,11 @@ class DdsPipeline : public Pipeline {
   Expected<void> wait_for_services(Seconds timeout);
 
   Expected<Joints> joints(Seconds timeout) override;
+  /// The joints once the arm is at rest: its status not busy for 1 s on end (a coordinator started
+  /// again finds the arm finishing the motion the one before it sent), read after that.
+  Expected<Joints> joints_at_rest(Seconds timeout);
+  /// The highest scan sequence a service's status reports processed (0: none yet).
+  std::uint64_t last_sequence_reported();
   Expected<ScanOutcome> scan(std::uint64_t sequence, Seconds timeout) override;
   Expected<ViewPlan> plan_views(const ScanOutcome& scan, int top_k, double near_radius_m, Seconds timeout) override;
   Expected<MotionPlan> plan_to_views(const Joints& start, const std::vector<ViewCandidate>& candidates,
@@ -61,7 +69,7 @@ class DdsPipeline : public Pipeline {
   DdsPipelineOptions options_;
   const kinematics::ArmModel* arm_;
   std::unique_ptr<State> state_;
-  std::uint64_t next_request_id_ = 1;
+  std::uint64_t next_request_id_;
 };
 
 }  // namespace vantage::coordinator

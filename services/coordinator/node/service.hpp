@@ -19,6 +19,7 @@ struct Service {
   std::string method = "paper";  ///< --method: the view planner
   int max_views = 0;             ///< --max-views (0: the settings' default)
   std::string sensor_name;       ///< --sensor-name, for the report
+  bool continue_run = false;     ///< --continue: go on from <out>/run.json (a coordinator started again)
 };
 
 }  // namespace vantage::coordinator

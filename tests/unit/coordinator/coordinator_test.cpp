@@ -159,6 +159,62 @@ TEST(Coordinator, AScanTheNbvNeverGotIsTakenAgain) {
   EXPECT_FALSE(run.iterations[0].moved);
 }
 
+// A coordinator started again (kill -9, then the launcher's --continue) goes on from the
+// iterations the one before it recorded: their numbers go on, its scans are numbered from the
+// sequence it is given, a view taken before it died is not taken again, and the run's totals are
+// counted from the records (the saved ones of an unfinished run are not kept up to date).
+TEST(Coordinator, AStartedAgainCoordinatorGoesOnFromTheIterationsRecorded) {
+  geometry::Pose taken = geometry::Pose::Identity();
+  taken.translation() = Eigen::Vector3d(0.3, 0.2, 0.5);
+  ScriptedPipeline first;
+  first.model_frozen_after = 1;  // scan 2 is refused by registration
+  first.views = {view_plan(50, 0.3, taken), view_plan(40, 0.4), view_plan(30, 0.5)};
+  first.model_plans = {ok_plan(), ok_plan(), ok_plan()};
+  first.motions = {reached(), reached(), reached()};
+  Resume resume;
+  Coordinator(first, {}, [&](const IterationRecord& r) {
+    resume.done.iterations.push_back(r);  // what run.json holds after each iteration
+    if (resume.done.iterations.size() == 2) first.stop = true;  // it dies here
+  }).run();
+  ASSERT_EQ(resume.done.iterations.size(), 2U);
+  ASSERT_TRUE(resume.done.termination.empty());
+  resume.next_scan_sequence = 4;  // scan 3 may have been taken as it died
+
+  ScriptedPipeline second;
+  second.views = {view_plan(50, 0.5, taken), view_plan(0, 0.9)};  // the view it took is offered again
+  second.explore_plans = {ok_plan()};
+  second.motions = {reached()};
+  const RunRecord run = Coordinator(second, {}).run(resume);
+  EXPECT_EQ(run.termination, "no target points left");
+  EXPECT_FALSE(run.aborted);
+  ASSERT_EQ(run.iterations.size(), 4U);
+  EXPECT_EQ(second.scans, 2);
+  EXPECT_EQ(run.iterations[2].iteration, 3);
+  EXPECT_EQ(run.iterations[3].iteration, 4);
+  EXPECT_EQ(run.iterations[2].scan_sequence, 4U);
+  EXPECT_EQ(run.iterations[3].scan_sequence, 5U);
+  EXPECT_NE(run.iterations[2].note.find("started again after iteration 2"), std::string::npos) << run.iterations[2].note;
+  EXPECT_EQ(run.iterations[3].note.find("started again"), std::string::npos) << run.iterations[3].note;
+  // Its only candidate was the view taken before the restart: dropped, so it explored instead.
+  EXPECT_TRUE(second.candidates_offered.empty());
+  EXPECT_EQ(second.explore_calls, 1);
+  EXPECT_EQ(run.iterations[2].phase, Phase::kExploration);
+  EXPECT_EQ(run.exploration_views, 1);
+  EXPECT_EQ(run.registration_failures, 1);  // scan 2's, before the restart
+}
+
+// A coordinator that died after its run had ended (its record has a termination) scans no more.
+TEST(Coordinator, ARunThatHadEndedIsNotGoneOn) {
+  Resume resume;
+  resume.done.iterations.resize(3);
+  resume.done.termination = "view budget of 3 reached";
+  ScriptedPipeline p;
+  const RunRecord run = Coordinator(p, {}).run(resume);
+  EXPECT_EQ(p.scans, 0);
+  EXPECT_EQ(run.termination, "view budget of 3 reached");
+  EXPECT_EQ(run.iterations.size(), 3U);
+}
+
 // The transition table, whole: every state's events and where they lead; a pair the table lacks
 // (a step returning what its state never does) ends the run instead of looping.
 TEST(Coordinator, TransitionTableLeadsEveryStepWhereAlgorithmTwoGoes) {

@@ -82,7 +82,7 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   in.run.modelling_scans_unfused = 2;
   in.run.model_stalled = true;
   in.ground_truth = {GroundTruthSample{0.5, 0.6, 0.001, 0.002, 0, 0.0, 0.0004}};
-  in.processes = {{"mapping", 0, true}};
+  in.processes = {{"mapping", 0, true, 2}};
   in.outputs = {{"mesh", "model/mesh.ply"}};
   in.scans_beneath = std::vector<int>{1};
   in.recording = RecordingSummary{"run.mcap", 123456789, 4242, 15, false, "cut at offset 99", {{"vantage/status", 40}}};
@@ -91,6 +91,7 @@ TEST(Report, JsonRoundTripKeepsTheRun) {
   EXPECT_EQ(report_json(*back), report_json(in));
   ASSERT_TRUE(back->scans_beneath.has_value());
   EXPECT_EQ(*back->scans_beneath, std::vector<int>{1});
+  EXPECT_EQ(back->processes.at(0).restarts, 2);
   EXPECT_DOUBLE_EQ(back->ground_truth.at(0)->accuracy_far_fraction, 0.0004);
   EXPECT_EQ(back->run.scans_never_fused, 4);
   EXPECT_EQ(back->run.modelling_scans, 9);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 namespace vantage::coordinator {
 
@@ -146,6 +147,8 @@ struct Coordinator::RunState {
   bool finished = false;
   int consecutive_failures = 0;
   int without_candidates = 0;                    // iterations in a row whose view plan had no candidate left
+  std::uint64_t next_sequence = 1;               // the next scan's sequence
+  std::string resumed_note;                      // for the first iteration after a restart
   std::vector<geometry::Pose> taken_views;       // modelling views the arm reached
   std::vector<geometry::Pose> infeasible_views;  // views the motion planner can never reach
   // The iteration under way.
@@ -213,9 +216,45 @@ void Coordinator::end_iteration(RunState& rs) {
   if (progress_) progress_(rs.rec());
 }
 
-RunRecord Coordinator::run() {
+void recount(RunRecord& done) {
+  done.registration_failures = static_cast<int>(std::count_if(done.iterations.begin(), done.iterations.end(),
+                                                              [](const IterationRecord& r) { return r.iteration > 1 && !r.registered; }));
+  done.exploration_views = static_cast<int>(std::count_if(done.iterations.begin(), done.iterations.end(),
+                                                          [](const IterationRecord& r) { return r.phase == Phase::kExploration; }));
+}
+
+namespace {
+
+// What the run's steps share, back from the iterations a coordinator that died had recorded.
+// The views it had taken are those its modelling motions reached; the failures in a row, the
+// iterations since the last motion that reached.
+void restore(RunRecord& run, std::vector<geometry::Pose>& taken_views, int& consecutive_failures, double& elapsed_s) {
+  recount(run);
+  for (const IterationRecord& r : run.iterations) {
+    if (r.moved && r.phase == Phase::kModelling) taken_views.push_back(r.T_world_view);
+    consecutive_failures = r.moved ? 0 : consecutive_failures + 1;
+    elapsed_s += r.iteration_s;
+  }
+}
+
+}  // namespace
+
+RunRecord Coordinator::run(const std::optional<Resume>& resume) {
   RunState rs(settings_);
   state_ = State::kScan;
+  if (resume) {
+    rs.run = resume->done;
+    if (!rs.run.termination.empty()) {  // it had ended: nothing is left to do
+      state_ = State::kDone;
+      return rs.run;
+    }
+    double elapsed_s = 0.0;
+    restore(rs.run, rs.taken_views, rs.consecutive_failures, elapsed_s);
+    rs.run_start -= std::chrono::duration_cast<Clock::duration>(Seconds(elapsed_s));
+    rs.iteration = rs.run.iterations.empty() ? 0 : rs.run.iterations.back().iteration;
+    rs.next_sequence = resume->next_scan_sequence;
+    rs.resumed_note = fmt::format("the coordinator was started again after iteration {}", rs.iteration);
+  }
   auto start = pipeline_.joints(bound());
   if (!start) {
     finish(rs, "no joint state from the arm: " + start.error().describe(), true);
@@ -264,10 +303,11 @@ Coordinator::Event Coordinator::scan(RunState& rs) {
   rs.iteration_start = Clock::now();
   rs.record = IterationRecord{};
   rs.record.iteration = ++rs.iteration;
+  rs.record.note = std::exchange(rs.resumed_note, {});
   rs.near_taken = false;
   rs.planned_work_s = 0.0;
   IterationRecord& record = rs.record;
-  const auto seq = static_cast<std::uint64_t>(rs.iteration);
+  const std::uint64_t seq = rs.next_sequence++;
   auto scanned = with_retries<ScanOutcome>([&] { return pipeline_.scan(seq, bound()); });
   if (!scanned) {
     finish(rs, "scan failed: " + scanned.error().describe(), true);
@@ -292,7 +332,7 @@ Coordinator::Event Coordinator::scan(RunState& rs) {
   }
   if (!scanned->registered && rs.iteration > 1) {
     ++rs.run.registration_failures;
-    record.note = "registration refused: " + scanned->registration_note;
+    record.note += (record.note.empty() ? "" : "; ") + ("registration refused: " + scanned->registration_note);
   }
   return Event::kOk;
 }
@@ -305,7 +345,7 @@ Coordinator::Event Coordinator::plan_views(RunState& rs) {
   auto views = with_retries<ViewPlan>([&] { return pipeline_.plan_views(rs.scan, ask, 0.0, bound()); });
   if (!views && views.error().code == ErrorCode::kVersionMismatch) {
     // nbv lacks this scan (an nbv started again never got its image): one more from here.
-    rs.record.note = "no view plan (" + views.error().message + "): scanning again";
+    rs.record.note += (rs.record.note.empty() ? "" : "; ") + ("no view plan (" + views.error().message + "): scanning again");
     rs.run.iterations.push_back(rs.record);
     end_iteration(rs);
     if (rs.iteration >= settings_.max_views) {

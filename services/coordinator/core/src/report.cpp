@@ -181,7 +181,8 @@ std::string report_json(const ReportInput& in) {
   }
   if (in.scans_beneath) j["scans_beneath_object"] = *in.scans_beneath;
   json processes = json::array();
-  for (const auto& p : in.processes) processes.push_back({{"name", p.name}, {"exit_code", p.exit_code}, {"clean", p.clean}});
+  for (const auto& p : in.processes)
+    processes.push_back({{"name", p.name}, {"exit_code", p.exit_code}, {"clean", p.clean}, {"restarts", p.restarts}});
   j["processes"] = processes;
   json outputs = json::object();
   for (const auto& [label, path] : in.outputs) outputs[label] = path;
@@ -237,7 +238,8 @@ Expected<ReportInput> parse_report_json(const std::string& text) {
     if (j.contains("scans_beneath_object")) in.scans_beneath = j["scans_beneath_object"].get<std::vector<int>>();
     const json processes = j.value("processes", json::array());
     for (const auto& p : processes) {
-      in.processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(), p.at("clean").get<bool>()});
+      in.processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(), p.at("clean").get<bool>(),
+                              p.value("restarts", 0)});
     }
     const json outputs = j.value("outputs", json::object());  // named: items() must not outlive it
     for (const auto& [label, path] : outputs.items()) {

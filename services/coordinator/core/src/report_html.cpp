@@ -184,10 +184,10 @@ std::string appendix_html(const ReportInput& in) {
     html += "</div>";
   }
   if (!in.processes.empty()) {
-    html += "<h2>Processes</h2><table><tr><th>process</th><th>exit code</th><th>clean</th></tr>";
+    html += "<h2>Processes</h2><table><tr><th>process</th><th>exit code</th><th>clean</th><th>restarts</th></tr>";
     for (const auto& p : in.processes) {
-      html += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td></tr>", escape(p.name), p.exit_code,
-                          p.clean ? "yes" : "<span class='bad'>no</span>");
+      html += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", escape(p.name), p.exit_code,
+                          p.clean ? "yes" : "<span class='bad'>no</span>", p.restarts);
     }
     html += "</table>";
   }

@@ -7,6 +7,7 @@
 // reason, and a run never hangs.
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -143,13 +144,27 @@ struct RunRecord {
   double total_s = 0.0;
 };
 
+/// Where a coordinator started again goes on from (docs/contracts.md, "What a restart loses"): the
+/// iterations the one before it recorded (its run.json) and the first scan sequence that no
+/// process can have taken yet (the iteration in flight when it died may have taken one).
+struct Resume {
+  RunRecord done;
+  std::uint64_t next_scan_sequence = 1;
+};
+
+/// From what `done` records, what a run's totals say: registration failures and exploration
+/// views (the saved totals of an unfinished run are not kept up to date).
+void recount(RunRecord& done);
+
 class Coordinator {
  public:
   using ProgressFn = std::function<void(const IterationRecord&)>;
   Coordinator(Pipeline& pipeline, CoordinatorSettings settings, ProgressFn progress = {});
 
-  /// Runs Algorithm 2 to a termination criterion, a failure, or a stop request.
-  RunRecord run();
+  /// Runs Algorithm 2 to a termination criterion, a failure, or a stop request; from `resume` when
+  /// given. What `resume` does not hold starts afresh: the views the motion planner found
+  /// infeasible (asked again), the count of iterations without a candidate.
+  RunRecord run(const std::optional<Resume>& resume = std::nullopt);
   State state() const { return state_; }
 
  private:

@@ -39,6 +39,7 @@ struct ProcessExit {
   std::string name;
   int exit_code = 0;
   bool clean = false;                ///< exited by itself with code 0 after the stop signal
+  int restarts = 0;                  ///< times the launcher started it again after it died (supervision)
 };
 
 /// The run's recording (run.mcap), as the MCAP reader found it.
