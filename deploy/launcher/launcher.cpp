@@ -24,6 +24,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fmt/format.h>
@@ -89,6 +90,17 @@ bool restartable(const std::string& name, int exit_code) {
          exit_code != vantage::kExitModelStalled && exit_code != vantage::kExitDdsStartup &&
          !(name == "coordinator" && exit_code == vantage::kExitOk);
 }
+// The DDS profile of a service started again. On one host (vantage.local: shared memory, UDP as
+// well) it talks UDP only: with Fast DDS 2.9.1 a process killed with -9 leaves its shared-memory
+// port behind, and the new process that opens it as a zombie's removes a segment the others still
+// write to (eProsima/Fast-DDS#4728, fixed after 2.9; #5469): a coordinator started again so found
+// neither registration nor the arm in 30 s. A shared-memory-only profile stays as it is (the others
+// have no UDP to meet it on).
+std::string restart_profile() {
+  const char* profile = std::getenv("VANTAGE_DDS_PARTICIPANT");
+  const std::string current = profile != nullptr && *profile != '\0' ? profile : "vantage.local";
+  return current == "vantage.local" ? "vantage.udp" : current;
+}
 // 1 s, 2 s, 4 s, 8 s, 8 s: a service that dies at once again is not restarted in a tight loop.
 std::chrono::milliseconds restart_delay(int restarts) {
   return std::chrono::milliseconds(1000 << std::min(restarts, 3));
@@ -98,12 +110,20 @@ fs::path executable_dir() { return fs::canonical("/proc/self/exe").parent_path()
 
 // Starts `args` with stdout+stderr to `log` (the coordinator's stdout stays on the terminal: its
 // iteration lines are the run's progress).
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool keep_stdout, bool append = false) {
+// `profile`, when given, is the child's VANTAGE_DDS_PARTICIPANT.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool keep_stdout, bool append = false,
+            const std::string& profile = "") {
   // Everything the child needs is made before fork(): DDS threads run in this process, and after a
   // fork only async-signal-safe calls are safe until exec.
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  const std::string profile_entry = "VANTAGE_DDS_PARTICIPANT=" + profile;
+  std::vector<char*> envp;
+  for (char** e = environ; *e != nullptr; ++e)
+    if (profile.empty() || std::strncmp(*e, "VANTAGE_DDS_PARTICIPANT=", 24) != 0) envp.push_back(*e);
+  if (!profile.empty()) envp.push_back(const_cast<char*>(profile_entry.c_str()));
+  envp.push_back(nullptr);
   const std::string log_file = log.string();
   const pid_t launcher = getpid();
   const pid_t pid = fork();
@@ -123,7 +143,7 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool keep
     dup2(fd, STDERR_FILENO);
     close(fd);
   }
-  execv(argv[0], argv.data());
+  execve(argv[0], argv.data(), envp.data());
   std::fprintf(stderr, "vantage_launch: cannot execute %s: %s\n", argv[0], std::strerror(errno));
   _exit(127);
 }
@@ -710,7 +730,7 @@ int run_tool(int argc, char** argv) {
         } else if (Clock::now() >= c.restart_at) {
           std::ofstream(log, std::ios::app) << fmt::format("--- vantage_launch: {} exited with code {}; started again (restart {})\n",
                                                            c.name, c.exit_code, c.restarts + 1);
-          c.pid = spawn(c.args, log, c.name == "coordinator", true);  // its progress lines stay on the terminal
+          c.pid = spawn(c.args, log, c.name == "coordinator", true, restart_profile());  // its progress lines stay on the terminal
           c.exited = false;
           c.exit_code = -1;
           c.restart_at = {};
