@@ -252,8 +252,8 @@ TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
 // again), and the run completes on its own: every view, 0 collisions, exit 0, the restart listed in
 // processes.json and in the service's log. Mapping comes back with the map of its journal,
 // registration with its checkpointed model, motion with its replica of the durable map, nbv with
-// the targets of its journal and the whole model, arm_sim where the arm stopped (docs/contracts.md,
-// "What a restart loses").
+// the targets of its journal and the whole model, arm_sim where the arm stopped, the coordinator
+// with the iterations of run.json (docs/contracts.md, "What a restart loses").
 class Supervision : public testing::TestWithParam<std::string> {};
 
 TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
@@ -262,15 +262,10 @@ TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
   const std::string service = mid_motion ? "arm_sim" : GetParam();
   const fs::path out = fs::path(VANTAGE_TEST_TMP) / ("kill_" + GetParam() + "_run");
   fs::remove_all(out);
-  // Over UDP, as between hosts (8 of 8 runs went on, each with a scan request sent again). With
-  // shared memory (vantage.local, the one-host default) a sensor killed while it sent an image left,
-  // in 1 of 13 runs, the coordinator's request sent again undelivered to the new sensor, and the
-  // run ended there (the cause is not established; the dead process's shared-memory port is the
-  // suspect).
-  setenv("VANTAGE_DDS_PARTICIPANT", "vantage.udp", 1);
-  struct Unset {
-    ~Unset() { unsetenv("VANTAGE_DDS_PARTICIPANT"); }
-  } unset;
+  // With the one-host default profile (shared memory and UDP): the launcher starts the service
+  // again on UDP alone, since Fast DDS 2.9.1's shared memory does not survive a kill -9
+  // (eProsima/Fast-DDS#4728; a coordinator started again over it found neither registration nor
+  // the arm). 16 of 16 runs of the 8 cases went on so; over UDP throughout, 8 of 8 sensor runs.
   constexpr int kViews = 6;
   constexpr std::size_t kKillAfter = 2;  // iterations recorded before the kill
   const pid_t pid = launch({"--max-views", std::to_string(kViews), "--no-report", "--no-record"}, out);
@@ -326,14 +321,22 @@ TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
   };
   const std::string text = log_of(service);
   EXPECT_NE(text.find("vantage_launch: " + service + " exited with code 137; started again (restart 1)"), std::string::npos);
-  if (service == "registration") EXPECT_NE(text.find("model reloaded from"), std::string::npos) << "no checkpoint reloaded";
+  if (service == "registration") {
+    EXPECT_NE(text.find("model reloaded from"), std::string::npos) << "no checkpoint reloaded";
+  }
   if (service == "nbv") {
     EXPECT_NE(text.find("targets restored from"), std::string::npos) << "no journal taken in";
     EXPECT_NE(log_of("registration").find("whole model v"), std::string::npos) << "the restarted nbv was not sent the model";
   }
-  if (service == "arm_sim") EXPECT_NE(text.find("arm restored from"), std::string::npos) << "the arm's pose not restored";
-  if (mid_motion) EXPECT_NE(text.find("interrupted: vantage_arm_sim was started again"), std::string::npos) << "not answered";
-  if (service == "coordinator") EXPECT_NE(text.find("going on with run"), std::string::npos) << "run.json not taken up";
+  if (service == "arm_sim") {
+    EXPECT_NE(text.find("arm restored from"), std::string::npos) << "the arm's pose not restored";
+  }
+  if (mid_motion) {
+    EXPECT_NE(text.find("interrupted: vantage_arm_sim was started again"), std::string::npos) << "not answered";
+  }
+  if (service == "coordinator") {
+    EXPECT_NE(text.find("going on with run"), std::string::npos) << "run.json not taken up";
+  }
   // Every view's scan was taken, by one process or the other: none lost to the kill (the killed
   // process's own log cannot tell: lines it had not flushed die with it). A coordinator started
   // again numbers its scans from two past its last recorded one: the scan of the iteration it died
