@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -164,7 +165,8 @@ TEST(Enums, KnownValuesOnly) {
   EXPECT_TRUE(is_known(msg::kPlanOk));
   EXPECT_TRUE(is_known(msg::kPlanFailed));
   EXPECT_TRUE(is_known(msg::kPlanNothingToExplore));
-  EXPECT_FALSE(is_known(static_cast<msg::PlanStatus>(msg::kPlanNothingToExplore + 1)));
+  EXPECT_TRUE(is_known(msg::kPlanGoalsUnknown));
+  EXPECT_FALSE(is_known(static_cast<msg::PlanStatus>(msg::kPlanGoalsUnknown + 1)));
   EXPECT_TRUE(is_known(msg::kViewPlanFailed));
   EXPECT_FALSE(is_known(static_cast<msg::ViewPlanStatus>(99)));
   EXPECT_FALSE(is_known(static_cast<msg::MotionOutcome>(3)));
@@ -177,6 +179,23 @@ TEST(Enums, KnownValuesOnly) {
   EXPECT_FALSE(is_known(static_cast<msg::PlanMode>(4)));
   EXPECT_FALSE(is_known(static_cast<msg::ViewPlanMethod>(4)));
   EXPECT_EQ(to_string(msg::kPlanAllGoalsInCollision), "all_goals_in_collision");
+}
+
+// A plan's outcome crosses the PlanResult message one value for one value: goals in unknown space
+// stay that, not "in collision" (the two were one message value), and every message value comes
+// back as a distinct core value.
+TEST(Enums, EveryPlanStatusCrossesTheMessageAsItself) {
+  std::set<int> messages;
+  for (int v = 0; v <= static_cast<int>(PlanStatus::kFailed); ++v) {
+    const auto status = static_cast<PlanStatus>(v);
+    const msg::PlanStatus m = to_msg(status);
+    EXPECT_TRUE(is_known(m)) << to_string(status);
+    EXPECT_EQ(from_msg(m), status) << to_string(status);
+    messages.insert(static_cast<int>(m));
+  }
+  EXPECT_EQ(messages.size(), static_cast<std::size_t>(PlanStatus::kFailed) + 1);
+  EXPECT_EQ(to_msg(PlanStatus::kGoalsUnknown), msg::kPlanGoalsUnknown);
+  EXPECT_EQ(from_msg(static_cast<msg::PlanStatus>(99)), PlanStatus::kFailed);
 }
 
 msg::TrajectoryPoint point(double t) {

@@ -36,10 +36,10 @@ def iterations(out):
 def executing(out):
     try:
         with open(os.path.join(out, "arm.state")) as f:
-            for line in f:
-                key, _, value = line.partition(" ")
-                if key == "trajectory":
-                    return int(value) != 0
+            for line in f:  # "trajectory <id> <start time or ->"
+                fields = line.split()
+                if len(fields) >= 2 and fields[0] == "trajectory":
+                    return int(fields[1]) != 0
     except (OSError, ValueError):
         pass
     return False
@@ -69,7 +69,8 @@ def one_run(bin_dir, scene, seed, case, out, limit_s):
             time.sleep(0.005)
     row = {"case": case, "kill_at": kill_at, "problems": []}
     if launcher.poll() is not None:
-        row["problems"].append(f"the run ended before iteration {kill_at}")
+        row["problems"].append(f"the run ended before iteration {kill_at}" +
+                               (" and a motion" if case == "arm_sim_moving" else ""))
     else:
         row["killed_after"] = iterations(out)
         os.kill(pid_of(out, service), signal.SIGKILL)

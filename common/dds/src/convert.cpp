@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -145,6 +146,34 @@ Expected<msg::RangeImage> to_msg(const sensor_model::RangeImage& image, std::str
   m.T_world_sensor(to_msg(image.T_world_sensor));
   m.joints_rad(image.joints_rad);
   return m;
+}
+
+namespace {
+constexpr std::pair<PlanStatus, msg::PlanStatus> kPlanStatuses[] = {
+    {PlanStatus::kOk, msg::kPlanOk},
+    {PlanStatus::kNoIk, msg::kPlanNoIk},
+    {PlanStatus::kGoalsInCollision, msg::kPlanAllGoalsInCollision},
+    {PlanStatus::kGoalsUnknown, msg::kPlanGoalsUnknown},
+    {PlanStatus::kUnreachable, msg::kPlanUnreachable},
+    {PlanStatus::kTimeout, msg::kPlanTimeout},
+    {PlanStatus::kStartInvalid, msg::kPlanStartInCollision},
+    {PlanStatus::kInvalidRequest, msg::kPlanBadRequest},
+    {PlanStatus::kNothingToExplore, msg::kPlanNothingToExplore},
+    {PlanStatus::kVersionUnavailable, msg::kPlanVersionUnavailable},
+    {PlanStatus::kFailed, msg::kPlanFailed},
+};
+}  // namespace
+
+msg::PlanStatus to_msg(PlanStatus status) {
+  for (const auto& [core, message] : kPlanStatuses)
+    if (core == status) return message;
+  return msg::kPlanFailed;
+}
+
+PlanStatus from_msg(msg::PlanStatus status) {
+  for (const auto& [core, message] : kPlanStatuses)
+    if (message == status) return core;
+  return PlanStatus::kFailed;
 }
 
 }  // namespace vantage::dds

@@ -162,6 +162,7 @@ std::string_view to_string(msg::PlanStatus value) {
     case msg::kPlanStartInCollision: return "start_in_collision";
     case msg::kPlanFailed: return "failed";
     case msg::kPlanNothingToExplore: return "nothing_to_explore";
+    case msg::kPlanGoalsUnknown: return "goals_unknown";
   }
   return {};
 }

@@ -4,6 +4,7 @@
 
 #include "convert.hpp"
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 
 namespace vantage::arm_sim::node {
@@ -16,7 +17,7 @@ ArmSimNode::ArmSimNode(dds::Participant& participant, ArmSimulator& sim, const N
       true_state_(participant.writer(dds::topics::kTrueJointState)),
       results_(participant.writer(dds::topics::kMotionResult)),
       loop_(participant),
-      status_(participant, "arm", settings.run_id),
+      status_(participant, std::string(dds::status_names::kArm), settings.run_id),
       last_tick_(std::chrono::steady_clock::now()) {
   status_.watch(trajectories_);
   status_.attach(loop_);

@@ -9,6 +9,7 @@
 
 #include "vantage/core/drop_counter.hpp"
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/dds/types.hpp"
 #include "vantage/dds/wait_loop.hpp"
 #include "vantage/logging/log.hpp"
@@ -19,24 +20,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since_s(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-PlanStatus to_plan_status(msg::PlanStatus s) {
-  switch (s) {
-    case msg::kPlanOk: return PlanStatus::kOk;
-    case msg::kPlanNoIk: return PlanStatus::kNoIk;
-    case msg::kPlanAllGoalsInCollision: return PlanStatus::kAllGoalsInCollision;
-    case msg::kPlanUnreachable: return PlanStatus::kUnreachable;
-    case msg::kPlanTimeout: return PlanStatus::kTimeout;
-    case msg::kPlanNothingToExplore: return PlanStatus::kNoExplorationView;
-    default: return PlanStatus::kFailed;
-  }
-}
+namespace names = dds::status_names;
 
-// The last duration of the first of `names` that `status` reports, if any.
-std::optional<double> stage_last(const msg::ServiceStatus& status, std::initializer_list<std::string_view> names) {
-  for (auto name : names) {
-    for (const auto& stage : status.stages()) {
-      if (std::string_view(stage.stage().c_str()) == name && stage.count() > 0) return stage.last_s();
-    }
+// The last duration of the stage `name` that `status` reports, if any.
+std::optional<double> stage_last(const msg::ServiceStatus& status, std::string_view name) {
+  for (const auto& stage : status.stages()) {
+    if (std::string_view(stage.stage().c_str()) == name && stage.count() > 0) return stage.last_s();
   }
   return std::nullopt;
 }
@@ -185,9 +174,9 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
   // A service is ready once its loop runs and a writer is matched to each of its inputs (a scan
   // published before mapping's reader matched the sensor would be lost to it). Degraded is running
   // too: a coordinator started again mid-run finds registration so after a scan it refused.
-  static constexpr const char* kServices[] = {"arm", "sensor", "mapping", "registration", "nbv", "motion"};
-  const auto service_ready = [&](const char* name) {
-    const auto it = s.status_by_service.find(name);
+  static constexpr std::string_view kServices[] = {names::kArm, names::kSensor, names::kMapping, names::kRegistration, names::kNbv, names::kMotion};
+  const auto service_ready = [&](std::string_view name) {
+    const auto it = s.status_by_service.find(std::string(name));
     const auto state = it == s.status_by_service.end() ? msg::kStateStarting : it->second.state();
     return (state == msg::kStateReady || state == msg::kStateBusy || state == msg::kStateDegraded) &&
            it->second.unmatched_inputs() == 0;
@@ -207,20 +196,20 @@ Expected<void> DdsPipeline::wait_for_services(Seconds timeout) {
     return {};
   }
   std::string missing;
-  const auto note = [&](bool ok, const char* what) {
-    if (!ok) missing += std::string(missing.empty() ? "" : ", ") + what;
+  const auto note = [&](bool ok, std::string_view what) {
+    if (!ok) missing += fmt::format("{}{}", missing.empty() ? "" : ", ", what);
   };
-  note(s.scan_requests.matched() > 0 && s.range_images.matched() > 0, "sensor");
-  note(s.map_deltas.matched() > 0, "mapping");
-  note(s.registered_scans.matched() > 0, "registration");
-  note(s.view_requests.matched() > 0 && s.view_candidates.matched() > 0, "nbv");
-  note(s.plan_requests.matched() > 0 && s.plan_results.matched() > 0, "motion");
-  note(s.trajectories.matched() > 0 && s.motion_results.matched() > 0 && s.joints.has_value(), "arm");
-  for (const char* name : kServices) {
-    const auto it = s.status_by_service.find(name);
-    if (it == s.status_by_service.end()) note(false, (std::string(name) + " status").c_str());
+  note(s.scan_requests.matched() > 0 && s.range_images.matched() > 0, names::kSensor);
+  note(s.map_deltas.matched() > 0, names::kMapping);
+  note(s.registered_scans.matched() > 0, names::kRegistration);
+  note(s.view_requests.matched() > 0 && s.view_candidates.matched() > 0, names::kNbv);
+  note(s.plan_requests.matched() > 0 && s.plan_results.matched() > 0, names::kMotion);
+  note(s.trajectories.matched() > 0 && s.motion_results.matched() > 0 && s.joints.has_value(), names::kArm);
+  for (const std::string_view name : kServices) {
+    const auto it = s.status_by_service.find(std::string(name));
+    if (it == s.status_by_service.end()) note(false, fmt::format("{} status", name));
     else if (!service_ready(name))
-      note(false, fmt::format("{} not ready ({} of its inputs unconnected)", name, it->second.unmatched_inputs()).c_str());
+      note(false, fmt::format("{} not ready ({} of its inputs unconnected)", name, it->second.unmatched_inputs()));
   }
   return fail(stop_requested() ? ErrorCode::kFailed : ErrorCode::kTimeout,
               "services not found on the domain: " + missing);
@@ -237,7 +226,7 @@ Expected<Joints> DdsPipeline::joints_at_rest(Seconds timeout) {
   auto& s = *state_;
   std::optional<Clock::time_point> resting_since;
   const auto at_rest = [&] {
-    const auto arm = s.status_by_service.find("arm");
+    const auto arm = s.status_by_service.find(std::string(names::kArm));
     if (arm == s.status_by_service.end() || arm->second.state() == msg::kStateBusy) {
       resting_since.reset();
       return false;
@@ -298,9 +287,9 @@ Expected<ScanOutcome> DdsPipeline::scan(std::uint64_t sequence, Seconds timeout)
   // The map update as the mapping service reports it (its integration alone) when it does, else
   // the arrival gap. Registration is timed by the arrival gap: from the image to its result, the
   // filtering, ICP and fusion together (the service reports only the last two).
-  const auto mapping = s.status_by_service.find("mapping");
+  const auto mapping = s.status_by_service.find(std::string(names::kMapping));
   out.map_update_s = mapping != s.status_by_service.end()
-                         ? stage_last(mapping->second, {"integrate"}).value_or(std::chrono::duration<double>(map_at - image_at).count())
+                         ? stage_last(mapping->second, names::kStageIntegrate).value_or(std::chrono::duration<double>(map_at - image_at).count())
                          : std::chrono::duration<double>(map_at - image_at).count();
   out.registration_s = std::chrono::duration<double>(reg_at - image_at).count();
   if (!options_.out_dir.empty()) {
@@ -337,8 +326,8 @@ Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, d
   plan.targets = static_cast<int>(reply.target_count());
   plan.coverage_estimate = reply.coverage_estimate();
   plan.nbv_s = reply.planning_time_s();
-  if (const auto nbv = s.status_by_service.find("nbv"); nbv != s.status_by_service.end()) {
-    plan.target_update_s = stage_last(nbv->second, {"targets", "target_update", "update_targets"}).value_or(0.0);
+  if (const auto nbv = s.status_by_service.find(std::string(names::kNbv)); nbv != s.status_by_service.end()) {
+    plan.target_update_s = stage_last(nbv->second, names::kStageUpdateTargets).value_or(0.0);
   }
   if (reply.status() == msg::kViewPlanNoTargets) return plan;  // the model is complete
   if (reply.status() == msg::kViewPlanVersionUnavailable) {
@@ -396,7 +385,7 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   const msg::PlanResult reply = s.plans_by_request.at(id);
   s.plans_by_request.erase(id);
   MotionPlan plan;
-  plan.status = to_plan_status(reply.status());
+  plan.status = dds::from_msg(reply.status());
   plan.reason = reply.reason().to_string();
   if (plan.status != PlanStatus::kOk && !reply.goal_results().empty()) {
     // Keep the per-goal reasons short: the first few say enough.
@@ -427,9 +416,9 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
                                    .norm();
     }
   }
-  if (const auto motion = s.status_by_service.find("motion"); motion != s.status_by_service.end()) {
+  if (const auto motion = s.status_by_service.find(std::string(names::kMotion)); motion != s.status_by_service.end()) {
     // The roadmap update for the latest delta is reported in the motion service's status.
-    plan.roadmap_update_s = stage_last(motion->second, {"roadmap_update", "update_roadmap"}).value_or(0.0);
+    plan.roadmap_update_s = stage_last(motion->second, names::kStageRoadmapUpdate).value_or(0.0);
   }
   return plan;
 }
@@ -458,7 +447,7 @@ Expected<MotionOutcome> DdsPipeline::execute(const Trajectory& trajectory, Secon
   int resends = 0;
   std::optional<Clock::time_point> ready_since;
   const auto lost = [&] {
-    const auto arm = s.status_by_service.find("arm");
+    const auto arm = s.status_by_service.find(std::string(names::kArm));
     if (resends >= 3 || arm == s.status_by_service.end()) return false;
     if (arm->second.state() == msg::kStateBusy) sent = Clock::time_point::max();  // it has it: never again
     const bool ready = arm->second.state() == msg::kStateReady && arm->second.unmatched_inputs() == 0;

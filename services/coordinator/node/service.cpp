@@ -9,6 +9,7 @@
 #include "vantage/core/files.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/dds/status_publisher.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/dds/wait_loop.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
@@ -113,7 +114,7 @@ int Service::run(const node::CommonOptions& common) {
   DdsPipeline pipeline(participant, options, &arm);
   // Its heartbeat says which run it leads; its final kStateStopping (on any exit) ends the run on
   // the hosts that do not run the coordinator (vantage_launch --host-plan).
-  dds::StatusPublisher status(participant, "coordinator", run_id);
+  dds::StatusPublisher status(participant, std::string(dds::status_names::kCoordinator), run_id);
   status.set_state(msg::kStateReady, "waiting for the services");
 
   log->info("waiting for the services on domain {}", participant.domain_id());

@@ -8,6 +8,7 @@
 
 #include "convert.hpp"
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 
 namespace vantage::mapping::node {
@@ -36,7 +37,7 @@ MappingNode::MappingNode(dds::Participant& participant, MappingCore& core, const
       deltas_(participant.writer(dds::topics::kMapDelta)),
       snapshots_(participant.writer(dds::topics::kMapSnapshot)),
       loop_(participant),
-      status_(participant, "mapping", settings.run_id) {
+      status_(participant, std::string(dds::status_names::kMapping), settings.run_id) {
   status_.watch(images_);
   status_.watch(registered_);
   status_.attach(loop_);
@@ -119,7 +120,7 @@ void MappingNode::process_ready() {
     }
     publish_update(*r);
     const auto& st = r->stats;
-    status_.record("integrate", st.total_ms / 1e3);
+    status_.record(std::string(dds::status_names::kStageIntegrate), st.total_ms / 1e3);
     status_.record("trace", st.trace_ms / 1e3);
     status_.record("update", st.update_ms / 1e3);
     status_.record("encode", r->encode_ms / 1e3);

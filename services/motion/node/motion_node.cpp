@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
 
@@ -22,21 +23,6 @@ map::GridSpec grid_of(const scene::Workspace& w) {
   g.voxel_m = w.voxel_m;
   g.dims = w.dims();
   return g;
-}
-
-msg::PlanStatus to_msg(motion::PlanStatus s) {
-  switch (s) {
-    case motion::PlanStatus::kOk: return msg::kPlanOk;
-    case motion::PlanStatus::kNoIk: return msg::kPlanNoIk;
-    case motion::PlanStatus::kGoalsInCollision:
-    case motion::PlanStatus::kGoalsUnknown: return msg::kPlanAllGoalsInCollision;
-    case motion::PlanStatus::kUnreachable: return msg::kPlanUnreachable;
-    case motion::PlanStatus::kTimeout: return msg::kPlanTimeout;
-    case motion::PlanStatus::kStartInvalid: return msg::kPlanStartInCollision;
-    case motion::PlanStatus::kInvalidRequest: return msg::kPlanBadRequest;
-    case motion::PlanStatus::kNothingToExplore: return msg::kPlanNothingToExplore;
-  }
-  return msg::kPlanFailed;
 }
 
 msg::GoalFailure goal_failure(motion::PlanStatus s) {
@@ -79,7 +65,7 @@ MotionNode::MotionNode(dds::Participant& participant, const scene::SceneSetup& s
       requests_(participant.reader(dds::topics::kPlanRequest)),
       results_(participant.writer(dds::topics::kPlanResult)),
       loop_(participant),
-      status_(participant, "motion", settings.run_id) {
+      status_(participant, std::string(dds::status_names::kMotion), settings.run_id) {
   status_.watch(deltas_);
   status_.watch(snapshots_);
   status_.watch(requests_);
@@ -129,7 +115,7 @@ void MotionNode::on_delta(msg::MapDelta&& message) {
     checker_.refresh(change);
     const auto stats = roadmap_.update(change);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    status_.record("roadmap_update", seconds);
+    status_.record(std::string(dds::status_names::kStageRoadmapUpdate), seconds);
     log->info("map {}: roadmap updated in {:.1f} ms{} (map checker {:.1f} ms, triage {:.1f} ms over {} of {} watches; "
               "{} nodes added, {} lost, {} samples dropped; {} samples ({} deferred), {} edges checked ({} free) in {:.1f} ms, {} deferred, {} edge "
               "self-collision checks, {} free items suspect, {} free edges of them left untested)",
@@ -169,7 +155,7 @@ void MotionNode::on_snapshot(msg::MapSnapshot&& message) {
     const auto start = Clock::now();
     checker_.refresh_all();
     roadmap_.rebuild();
-    status_.record("roadmap_update", std::chrono::duration<double>(Clock::now() - start).count());
+    status_.record(std::string(dds::status_names::kStageRoadmapUpdate), std::chrono::duration<double>(Clock::now() - start).count());
     logging::get("motion")->info("map snapshot {} loaded; roadmap rebuilt", replica_.version());
     status_.set_versions(replica_.version(), 0);
   }
@@ -308,7 +294,7 @@ void MotionNode::answer(const msg::PlanRequest& request) {
   msg::PlanResult result;
   result.header(dds::make_header(settings_.run_id, request.header().scan_sequence(), "world"));
   result.request_id(request.request_id());
-  result.status(to_msg(plan.status));
+  result.status(dds::to_msg(plan.status));
   result.reason(plan.reason.substr(0, 255));
   result.map_version(plan.map_version != 0 ? plan.map_version : replica_.version());
   result.planning_time_s(plan.seconds);

@@ -12,6 +12,7 @@
 #include "convert.hpp"
 #include "vantage/config/yaml.hpp"
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/robot/robot.hpp"
 
@@ -131,7 +132,7 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
       snapshots_(participant.reader(dds::topics::kMapSnapshot)),
       requests_(participant.reader(dds::topics::kViewPlanRequest)),
       candidates_(participant.writer(dds::topics::kViewCandidates)),
-      status_(participant, "nbv", settings.run_id),
+      status_(participant, std::string(dds::status_names::kNbv), settings.run_id),
       loop_(participant),
       replica_(grid_of(setup.workspace)) {
   rays_ = std::make_unique<sensor_model::RayTable>(setup_.sensor.spec);
@@ -261,7 +262,7 @@ void NbvNode::add_to_targets(const sensor_model::RangeImage& image, const geomet
     }
     rays_ = std::make_unique<sensor_model::RayTable>(image.spec);
   }
-  auto timer = status_.time("update_targets");
+  auto timer = status_.time(std::string(dds::status_names::kStageUpdateTargets));
   auto st = targets_->add_scan(image, *rays_, T_world_sensor);
   if (!st) {
     logging::get("nbv")->warn("scan {}: targets not extracted: {}", image.sequence, st.error().describe());
@@ -437,7 +438,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   const nbv::Method method = *to_method(request.method());
   const auto given = *to_targets(request);
   {
-    auto timer = status_.time("update_targets");
+    auto timer = status_.time(std::string(dds::status_names::kStageUpdateTargets));
     const std::size_t pruned = targets_->prune_resolved(replica_.map());
     if (pruned) log->info("{} targets resolved by the map (no unknown voxel around them)", pruned);
   }

@@ -7,6 +7,7 @@
 
 #include "convert.hpp"
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 
 namespace vantage::registration::node {
@@ -31,7 +32,7 @@ RegistrationNode::RegistrationNode(dds::Participant& participant, const Registra
       registered_(participant.writer(dds::topics::kRegisteredScan)),
       updates_(participant.writer(dds::topics::kModelUpdate)),
       loop_(participant),
-      status_(participant, "registration", node.run_id) {
+      status_(participant, std::string(dds::status_names::kRegistration), node.run_id) {
   auto log = logging::get("registration");
   if (!node_.out_dir.empty()) {
     std::filesystem::create_directories(model_dir());

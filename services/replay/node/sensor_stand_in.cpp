@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/dds/raw.hpp"
 #include "vantage/logging/log.hpp"
 #include "vantage/replay/pacing.hpp"
@@ -46,7 +47,7 @@ SensorStandIn::SensorStandIn(dds::Participant& participant, const ScanArchive& a
       requests_(participant.reader(dds::topics::kScanRequest)),
       images_(participant.writer(dds::topics::kRangeImage)),
       loop_(participant),
-      status_(participant, "sensor", settings.run_id) {
+      status_(participant, std::string(dds::status_names::kSensor), settings.run_id) {
   status_.watch(requests_);
   status_.attach(loop_);
   loop_.on(requests_, [this](msg::ScanRequest m) { on_request(m); });

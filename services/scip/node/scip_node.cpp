@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 
 namespace vantage::scip::node {
@@ -35,7 +36,7 @@ ScipNode::ScipNode(dds::Participant& participant, Driver& driver, const kinemati
       trajectories_(participant.writer(dds::topics::kTrajectory)),
       images_(participant.writer(dds::topics::kRangeImage)),
       loop_(participant),
-      status_(participant, "sensor", settings.run_id) {
+      status_(participant, std::string(dds::status_names::kSensor), settings.run_id) {
   status_.watch(requests_);
   status_.watch(joints_);
   status_.attach(loop_);

@@ -5,6 +5,7 @@
 
 #include "convert.hpp"
 #include "vantage/dds/convert.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/logging/log.hpp"
 
 namespace vantage::sensor_sim::node {
@@ -29,7 +30,7 @@ SensorSimNode::SensorSimNode(dds::Participant& participant, SimulatedSensor& sen
       truth_(participant.reader(dds::topics::kTrueJointState)),
       images_(participant.writer(dds::topics::kRangeImage)),
       loop_(participant),
-      status_(participant, "sensor", settings.run_id) {
+      status_(participant, std::string(dds::status_names::kSensor), settings.run_id) {
   status_.watch(requests_);
   status_.watch(reported_);
   status_.watch(truth_);

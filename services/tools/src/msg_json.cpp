@@ -59,7 +59,7 @@ constexpr const char* kPlanMode[] = {"kPlanToViews", "kPlanExplore", "kPlanExplo
 constexpr const char* kPlanStatus[] = {"kPlanOk",          "kPlanNoIk",          "kPlanAllGoalsInCollision",
                                        "kPlanUnreachable", "kPlanTimeout",       "kPlanBadRequest",
                                        "kPlanVersionUnavailable", "kPlanStartInCollision", "kPlanFailed",
-                                       "kPlanNothingToExplore"};
+                                       "kPlanNothingToExplore", "kPlanGoalsUnknown"};
 constexpr const char* kGoalFailure[] = {"kGoalChosen",     "kGoalNoIk",       "kGoalInCollision",
                                         "kGoalInUnknown",  "kGoalUnreachable", "kGoalNotTried"};
 constexpr const char* kServiceState[] = {"kStateStarting", "kStateReady",    "kStateBusy",

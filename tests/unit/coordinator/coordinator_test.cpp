@@ -447,7 +447,7 @@ TEST(Coordinator, DropsInfeasibleViews) {
   blocked.translation() = Eigen::Vector3d(0.5, -0.2, 0.4);
   p.views = {view_plan(50, 0.3, blocked), view_plan(50, 0.3, blocked), view_plan(0, 0.9)};
   MotionPlan collides;
-  collides.status = PlanStatus::kAllGoalsInCollision;
+  collides.status = PlanStatus::kGoalsInCollision;
   collides.infeasible_candidates = {0};
   p.model_plans = {collides};
   p.explore_plans = {ok_plan(), ok_plan()};
@@ -493,7 +493,7 @@ TEST(Coordinator, ExploresTowardsBetterViewsWhenModellingStalls) {
     return m;
   };
   MotionPlan no_view;
-  no_view.status = PlanStatus::kNoExplorationView;
+  no_view.status = PlanStatus::kNothingToExplore;
   {
     ScriptedPipeline p;
     for (const double e : {0.3, 0.5, 0.5, 0.5, 0.5, 0.5}) p.views.push_back(eight_views(30, e));
@@ -673,7 +673,7 @@ TEST(Coordinator, RepeatedPlanningFailureEndsTheRunWithoutHanging) {
   MotionPlan none;
   none.status = PlanStatus::kNoIk;
   MotionPlan no_explore;
-  no_explore.status = PlanStatus::kNoExplorationView;
+  no_explore.status = PlanStatus::kNothingToExplore;
   for (int i = 0; i < 10; ++i) {
     p.views.push_back(view_plan(50, 0.1 + 0.1 * i));
     p.model_plans.push_back(none);

@@ -9,19 +9,6 @@
 
 namespace vantage::coordinator {
 
-std::string_view to_string(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kOk: return "ok";
-    case PlanStatus::kNoIk: return "no IK solution";
-    case PlanStatus::kAllGoalsInCollision: return "all goals in collision or unknown space";
-    case PlanStatus::kUnreachable: return "unreachable in the known free space";
-    case PlanStatus::kTimeout: return "timeout";
-    case PlanStatus::kNoExplorationView: return "no exploration view";
-    case PlanStatus::kFailed: return "failed";
-  }
-  return "unknown";
-}
-
 std::string_view to_string(Phase phase) { return phase == Phase::kModelling ? "modelling" : "exploration"; }
 
 std::string_view to_string(State state) {

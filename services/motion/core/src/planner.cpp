@@ -16,21 +16,6 @@ namespace vantage::motion {
 namespace og = ompl::geometric;
 using detail::config_free;
 
-std::string_view to_string(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kOk: return "ok";
-    case PlanStatus::kNoIk: return "no inverse kinematics solution";
-    case PlanStatus::kGoalsInCollision: return "all goals in collision";
-    case PlanStatus::kGoalsUnknown: return "all goals in unknown space";
-    case PlanStatus::kUnreachable: return "unreachable in the known free space";
-    case PlanStatus::kTimeout: return "timeout";
-    case PlanStatus::kStartInvalid: return "start configuration invalid";
-    case PlanStatus::kInvalidRequest: return "invalid request";
-    case PlanStatus::kNothingToExplore: return "nothing to explore";
-  }
-  return "unknown";
-}
-
 double path_length(std::span<const Joints> path) {
   double len = 0.0;
   for (std::size_t i = 1; i < path.size(); ++i) len += (path[i] - path[i - 1]).norm();

@@ -13,9 +13,11 @@
 
 #include <vantage/msg/arm.h>
 #include <vantage/msg/common.h>
+#include <vantage/msg/motion.h>
 #include <vantage/msg/sensor.h>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/plan_status.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
@@ -65,5 +67,10 @@ Expected<sensor_model::RangeImage> to_range_image(const msg::RangeImage& message
 /// The message for `image`; fails when the image itself is invalid or larger than the IDL bound.
 Expected<msg::RangeImage> to_msg(const sensor_model::RangeImage& image, std::string_view run_id,
                                  std::string_view frame_id = "sensor", std::uint64_t request_id = 0);
+
+/// A plan's outcome to the PlanResult message and back: one value for one value, so nothing is
+/// lost on the way (a status this build does not know comes back kFailed).
+msg::PlanStatus to_msg(PlanStatus status);
+PlanStatus from_msg(msg::PlanStatus status);
 
 }  // namespace vantage::dds

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/plan_status.hpp"
 #include "vantage/geometry/geometry.hpp"
 
 namespace vantage::coordinator {
@@ -46,16 +47,8 @@ struct ViewPlan {
   double target_update_s = 0.0;           ///< target extraction, normals, seen-target removal
 };
 
-enum class PlanStatus : std::uint8_t {
-  kOk,
-  kNoIk,                 ///< no candidate has an IK solution within limits
-  kAllGoalsInCollision,  ///< every IK solution hits occupied or unknown space
-  kUnreachable,          ///< goals are free but not connected in the known free space
-  kTimeout,
-  kNoExplorationView,    ///< exploration found nothing that opens up the C-space
-  kFailed,
-};
-std::string_view to_string(PlanStatus status);
+using vantage::PlanStatus;  // how a motion request ended (vantage/core/plan_status.hpp)
+using vantage::to_string;
 
 struct Trajectory {
   std::vector<Joints> points;

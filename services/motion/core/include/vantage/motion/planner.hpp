@@ -20,21 +20,13 @@
 #include "vantage/motion/roadmap.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
+#include "vantage/core/plan_status.hpp"
+
 namespace vantage::motion {
 
-/// Outcome of a plan request; the IDL's PlanStatus mirrors it.
-enum class PlanStatus : std::uint8_t {
-  kOk = 0,
-  kNoIk = 1,               ///< no inverse kinematics solution within the joint limits
-  kGoalsInCollision = 2,   ///< every IK goal collides (map obstacle or self-collision)
-  kGoalsUnknown = 3,       ///< no goal is known free; some touch unknown space
-  kUnreachable = 4,        ///< free goals exist but no path in the known free space
-  kTimeout = 5,
-  kStartInvalid = 6,       ///< the current configuration is not in known free space / out of limits
-  kInvalidRequest = 7,     ///< malformed request (non-finite pose, empty list, ...)
-  kNothingToExplore = 8,   ///< no reachable configuration would see anything unknown
-};
-std::string_view to_string(PlanStatus status);
+/// Outcome of a plan request (the planner returns kOk to kNothingToExplore).
+using vantage::PlanStatus;
+using vantage::to_string;
 
 /// A view pose to reach; when roll_free the planner may turn the sensor about its viewing axis
 /// (the cone is symmetric), else only the given roll is used.
