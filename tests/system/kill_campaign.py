@@ -3,7 +3,7 @@
 drawn from the seed, and what each run reached (issue 30's must-show; the ctest cases of
 System/Supervision do the same on 6-view runs). One command, outside CI (a full run takes 3-6 min):
 
-    tests/system/kill_campaign.py --bin build/bin --seed 1 [--services nbv,coordinator] [--out DIR]
+    tests/system/kill_campaign.py --bin build/bin --seed 1 [--services nbv,coordinator] [--deterministic] [--out DIR]
 
 For each service it starts `vantage_launch --scene bunny --seed SEED --no-record`, waits until
 run.json records the drawn iteration (5-40; for arm_sim_moving, then until arm.state names a
@@ -55,12 +55,12 @@ def pid_of(out, service):
     return pid
 
 
-def one_run(bin_dir, scene, seed, case, out, limit_s):
+def one_run(bin_dir, scene, seed, case, out, limit_s, extra):
     service = "arm_sim" if case == "arm_sim_moving" else case
     kill_at = random.Random(f"{seed}-{case}").randint(5, 40)
     log = open(out + ".log", "w")
     launcher = subprocess.Popen([os.path.join(bin_dir, "vantage_launch"), "--scene", scene, "--seed", str(seed),
-                                 "--no-record", "--out", out], stdout=log, stderr=subprocess.STDOUT)
+                                 "--no-record", "--out", out] + extra, stdout=log, stderr=subprocess.STDOUT)
     deadline = time.monotonic() + limit_s
     while launcher.poll() is None and iterations(out) < kill_at and time.monotonic() < deadline:
         time.sleep(0.2)
@@ -118,6 +118,9 @@ def main():
     parser.add_argument("--services", default=",".join(SERVICES), help="comma-separated, of " + ", ".join(SERVICES))
     parser.add_argument("--out", default="runs/kill-campaign")
     parser.add_argument("--limit", type=float, default=1800.0, help="seconds one run may take")
+    parser.add_argument("--deterministic", action="store_true",
+                        help="runs in deterministic mode: the compute budget from fixed figures, so a loaded "
+                             "machine does not turn modelling views into exploration (docs/deterministic.md)")
     args = parser.parse_args()
     cases = [c for c in args.services.split(",") if c]
     for c in cases:
@@ -130,7 +133,7 @@ def main():
         subprocess.run(["rm", "-rf", out], check=True)
         start = time.monotonic()
         print(f"[{i + 1}/{len(cases)}] {case}: bunny seed {args.seed} ...", end="", flush=True)
-        row = one_run(args.bin, args.scene, args.seed, case, out, args.limit)
+        row = one_run(args.bin, args.scene, args.seed, case, out, args.limit, ["--deterministic"] if args.deterministic else [])
         row["seconds"] = time.monotonic() - start
         rows.append(row)
         print(f" {'ok' if not row['problems'] else 'FAILED: ' + '; '.join(row['problems'])} ({row['seconds']:.0f} s)",
