@@ -272,7 +272,7 @@ int run_tool(int argc, char** argv) {
     try {
       for (const auto& p : nlohmann::json::parse(read_text(dir / "processes.json"))) {
         input->processes.push_back({p.at("name").get<std::string>(), p.at("exit_code").get<int>(),
-                                    p.at("clean").get<bool>()});
+                                    p.at("clean").get<bool>(), p.value("restarts", 0)});
       }
     } catch (const nlohmann::json::exception& e) {
       log->warn("{}: {}", (dir / "processes.json").string(), e.what());
