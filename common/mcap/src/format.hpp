@@ -37,6 +37,20 @@ struct ChunkHeader {
   std::uint64_t records_offset = 0;  ///< file offset of the records field's first byte
 };
 
+/// The ChunkIndex a chunk at `offset`, `length` bytes long, with header `h` is summarised by
+/// (its message_index_offsets and length are the caller's: they follow the chunk).
+inline ChunkIndex chunk_index_of(const ChunkHeader& h, std::uint64_t offset, std::uint64_t length) {
+  ChunkIndex index;
+  index.message_start_time_ns = h.message_start_time_ns;
+  index.message_end_time_ns = h.message_end_time_ns;
+  index.chunk_start_offset = offset;
+  index.chunk_length = length;
+  index.compression = h.compression;
+  index.compressed_size = h.records_size;
+  index.uncompressed_size = h.uncompressed_size;
+  return index;
+}
+
 struct MessageIndexRecord {
   std::uint16_t channel_id = 0;
   std::vector<std::pair<std::uint64_t, std::uint64_t>> entries;  ///< (log time, offset in chunk)

@@ -178,15 +178,7 @@ Expected<void> Reader::Impl::scan_chunk(const RecordPrefix& record, ScanPass& pa
       !r) {
     return r;
   }
-  const detail::ChunkHeader& h = pass.chunk.header;
-  ChunkIndex index;
-  index.message_start_time_ns = h.message_start_time_ns;
-  index.message_end_time_ns = h.message_end_time_ns;
-  index.chunk_start_offset = pos;
-  index.chunk_length = record.end() - pos;
-  index.compression = h.compression;
-  index.compressed_size = h.records_size;
-  index.uncompressed_size = h.uncompressed_size;
+  ChunkIndex index = detail::chunk_index_of(pass.chunk.header, pos, record.end() - pos);
   std::uint64_t count = 0;
   auto r = detail::for_each_chunk_record(
       pass.chunk.records, pos, [&](std::uint8_t op, std::span<const std::byte> c, std::uint64_t at) {

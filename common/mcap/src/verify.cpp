@@ -205,15 +205,7 @@ Expected<void> Verifier::chunk(const RecordPrefix& p) {
                            h.message_start_time_ns, h.message_end_time_ns, span.count ? span.lo : 0,
                            span.count ? span.hi : 0));
   }
-  ChunkIndex ci;
-  ci.message_start_time_ns = h.message_start_time_ns;
-  ci.message_end_time_ns = h.message_end_time_ns;
-  ci.chunk_start_offset = at;
-  ci.chunk_length = p.end() - at;
-  ci.compression = h.compression;
-  ci.compressed_size = h.records_size;
-  ci.uncompressed_size = h.uncompressed_size;
-  chunks_[at] = std::move(ci);
+  chunks_[at] = chunk_index_of(h, at, p.end() - at);
   ++report_.chunks;
   ++stats_.chunk_count;
   open_chunk_ = std::move(open);
