@@ -28,6 +28,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(VantageWarnings)
 include(VantageDependencies)
+include(VantageRequire)
 include(VantageIdl)
 
 # Every executable lands in <build>/bin, so the launcher and the tests find each other.

@@ -18,9 +18,14 @@ find_package(urdfdom REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+# Node.js runs esbuild, which bundles the report's 3D view at build time, and the reference
+# readers of the MCAP, system and browser tests (their npm packages: deploy/install_deps.sh).
+find_program(VANTAGE_NODE_EXECUTABLE NAMES node nodejs REQUIRED)
 
 # OMPL 1.5 on Debian gives variables only: wrap them.
 find_package(ompl REQUIRED)
+# An include guard, not a dependency check: OMPL itself is REQUIRED above; this keeps a second
+# include() of this file from defining the wrapper twice.
 if(NOT TARGET vantage_ompl)
   add_library(vantage_ompl INTERFACE)
   target_include_directories(vantage_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})

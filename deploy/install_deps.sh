@@ -23,7 +23,7 @@ packages=(
   universal-ctags                   # tools/lint/lengths.py (function and file lengths, ctest lint_lengths)
   # the multi-host tests (tests/multihost): network namespaces, their driver, the units' check
   iproute2 python3 systemd
-  cyclonedds-dev cyclonedds-tools   # the second DDS of tests/cyclone (idlc and libddsc; optional in the build)
+  cyclonedds-dev cyclonedds-tools   # the second DDS of tests/cyclone (idlc and libddsc)
   chromium fonts-dejavu-core        # the browser test of the run report (tests/browser), headless
   # the fuzz build (deploy/fuzz.sh, tests/fuzz): clang 16 with libFuzzer and the sanitizers' runtimes,
   # and its OpenMP (the configure step finds every library's dependencies)

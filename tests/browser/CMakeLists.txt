@@ -4,13 +4,9 @@
 # DevTools protocol, npm ci into node_modules/ by deploy/install_deps.sh) asserts no JavaScript
 # error, no failed or off-page request, a drawn 3D canvas and a page within the viewport; a second
 # test shows the check fails on the same page with a JavaScript error injected.
-if(NOT TARGET vantage_report OR NOT TARGET vantage_launch)
-  return()
-endif()
-find_program(VANTAGE_NODE_EXECUTABLE NAMES node nodejs)
-if(NOT VANTAGE_NODE_EXECUTABLE)
-  set(VANTAGE_NODE_EXECUTABLE node)  # the tests then fail, saying how to install it
-endif()
+vantage_require_targets(vantage_report vantage_launch)
+vantage_require_npm(${CMAKE_CURRENT_SOURCE_DIR} playwright-core)
+find_program(VANTAGE_CHROMIUM NAMES chromium REQUIRED)
 set(browser_run ${CMAKE_CURRENT_BINARY_DIR}/run)
 add_test(NAME Browser.PrepareTheReport
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/prepare.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
@@ -23,4 +19,5 @@ add_test(NAME Browser.ReportOpensCleanlyWithItsThreeDView
 add_test(NAME Browser.CheckReportsAJavaScriptError
          COMMAND ${VANTAGE_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check.mjs --inject-error ${browser_run}/report.html)
 set_tests_properties(Browser.ReportOpensCleanlyWithItsThreeDView Browser.CheckReportsAJavaScriptError PROPERTIES
-                     LABELS browser TIMEOUT 180 FIXTURES_REQUIRED browser_report)
+                     LABELS browser TIMEOUT 180 FIXTURES_REQUIRED browser_report
+                     ENVIRONMENT VANTAGE_CHROMIUM=${VANTAGE_CHROMIUM})

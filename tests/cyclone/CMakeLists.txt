@@ -1,22 +1,14 @@
 # The Cyclone DDS cross-check (label dds): a C reader built against Cyclone DDS with types that
 # Cyclone's idlc generates from idl/, fed by this build's Fast DDS writers (tests/cyclone/README.md).
-# Optional: without Debian's cyclonedds-dev and cyclonedds-tools it is not built and its test is not
-# registered, with a warning at configure time (deploy/install_deps.sh installs both).
+# Required, like every dependency: Debian's cyclonedds-dev (libddsc) and cyclonedds-tools (idlc),
+# installed by deploy/install_deps.sh; without either the configure stops naming it.
 find_package(CycloneDDS QUIET CONFIG)
-find_program(VANTAGE_IDLC idlc)
-set(cyclone_missing "")
 if(NOT CycloneDDS_FOUND)
-  list(APPEND cyclone_missing "cyclonedds-dev (find_package(CycloneDDS) failed)")
+  message(FATAL_ERROR "tests/cyclone: Cyclone DDS (Debian's cyclonedds-dev) not found; deploy/install_deps.sh installs it")
 endif()
+find_program(VANTAGE_IDLC idlc)
 if(NOT VANTAGE_IDLC)
-  list(APPEND cyclone_missing "cyclonedds-tools (no idlc)")
-endif()
-if(cyclone_missing)
-  list(JOIN cyclone_missing " and " cyclone_missing)
-  message(WARNING "Cyclone DDS cross-check (tests/cyclone) not built: ${cyclone_missing} missing, so the test "
-                  "CycloneDds.ReceivesRangeImagesMapDeltasAndStatusesAsSent is not registered. "
-                  "deploy/install_deps.sh installs both.")
-  return()
+  message(FATAL_ERROR "tests/cyclone: Cyclone's idlc (Debian's cyclonedds-tools) not found; deploy/install_deps.sh installs it")
 endif()
 
 # idlc over every IDL file, into the build folder (nothing generated is committed).

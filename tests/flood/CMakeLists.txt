@@ -1,8 +1,5 @@
 # Floods (label flood, docs/bounds.md): a test participant floods a real service process on a
 # private domain (loopback); bounded counts and waits.
-if(NOT TARGET vantage_motion OR NOT TARGET vantage_dds_testing)
-  return()
-endif()
 add_executable(flood_test flood_test.cpp)
 target_link_libraries(flood_test PRIVATE vantage_dds_testing vantage::dds vantage::geometry GTest::gtest_main vantage::warnings)
 target_compile_definitions(flood_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")

@@ -65,23 +65,22 @@ target_include_directories(vantage_fuzz_replay PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 target_compile_definitions(vantage_fuzz_replay PRIVATE VANTAGE_FUZZ_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
 target_link_libraries(vantage_fuzz_replay PRIVATE ${replay_libs} vantage::warnings)
 
+# Every target has a seed corpus (a missing one stops the configure); regressions/<target> exists
+# only once a crash of that target has been found and fixed.
 foreach(t ${VANTAGE_FUZZ_TARGETS})
-  set(inputs "")
-  foreach(dir corpus/${t} regressions/${t})
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir})
-      list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/${dir})
-    endif()
-  endforeach()
-  if(inputs)
-    add_test(NAME Fuzz.Replay_${t} COMMAND vantage_fuzz_replay ${t} ${inputs})
-    set_tests_properties(Fuzz.Replay_${t} PROPERTIES LABELS fuzz TIMEOUT 120)
+  set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
+  if(NOT IS_DIRECTORY ${inputs})
+    message(FATAL_ERROR "tests/fuzz: fuzz target ${t} has no seed corpus ${inputs} (tests/fuzz/README.md makes one)")
   endif()
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+    list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+  endif()
+  add_test(NAME Fuzz.Replay_${t} COMMAND vantage_fuzz_replay ${t} ${inputs})
+  set_tests_properties(Fuzz.Replay_${t} PROPERTIES LABELS fuzz TIMEOUT 120)
 endforeach()
 
 # The seed corpus generator (run by hand: tests/fuzz/README.md).
-if(TARGET scip_emulator_core)
-  add_executable(vantage_fuzz_seeds make_seeds.cpp)
-  target_compile_definitions(vantage_fuzz_seeds PRIVATE VANTAGE_FUZZ_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
-  target_link_libraries(vantage_fuzz_seeds PRIVATE vantage::dds vantage::idl vantage::map vantage::mcap vantage::scene
-                        vantage::scip_emulator_core vantage::warnings)
-endif()
+add_executable(vantage_fuzz_seeds make_seeds.cpp)
+target_compile_definitions(vantage_fuzz_seeds PRIVATE VANTAGE_FUZZ_SOURCE_DIR="${VANTAGE_SOURCE_DIR}")
+target_link_libraries(vantage_fuzz_seeds PRIVATE vantage::dds vantage::idl vantage::map vantage::mcap vantage::scene
+                      vantage::scip_emulator_core vantage::warnings)

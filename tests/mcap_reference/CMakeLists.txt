@@ -1,10 +1,8 @@
 # The reference-reader check (label unit): C++ writes a recording of every message type, node reads
 # it with @mcap/core and decodes it with Foxglove's OMG IDL reader (check.mjs). The node packages
 # are installed into node_modules/ here by deploy/install_deps.sh (npm ci, package-lock.json).
-find_program(VANTAGE_NODE_EXECUTABLE NAMES node nodejs)
-if(NOT VANTAGE_NODE_EXECUTABLE)
-  set(VANTAGE_NODE_EXECUTABLE node)  # the test then fails, saying how to install it
-endif()
+vantage_require_npm(${CMAKE_CURRENT_SOURCE_DIR} @mcap/core @mcap/support @foxglove/omgidl-parser
+                    @foxglove/omgidl-serialization @foxglove/schemas)
 add_executable(mcap_reference_test reference_test.cpp)
 target_link_libraries(mcap_reference_test PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json vantage::map
   GTest::gtest_main vantage::warnings)

@@ -13,7 +13,7 @@ gtest_discover_tests(rtps_meter_test TEST_PREFIX "multihost." PROPERTIES LABELS 
 
 find_program(VANTAGE_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT VANTAGE_PYTHON3)
-  find_program(VANTAGE_PYTHON3 NAMES python3)
+  find_program(VANTAGE_PYTHON3 NAMES python3 REQUIRED)
 endif()
 set(multihost_script ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.py)
 set(multihost_args --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --source ${VANTAGE_SOURCE_DIR}

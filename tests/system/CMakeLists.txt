@@ -2,10 +2,6 @@
 add_executable(system_test system_test.cpp)
 target_link_libraries(system_test PRIVATE vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main vantage::warnings)
 # The run's recording is also read by the MCAP reference reader (node, tests/mcap_reference).
-find_program(VANTAGE_NODE_EXECUTABLE NAMES node nodejs)
-if(NOT VANTAGE_NODE_EXECUTABLE)
-  set(VANTAGE_NODE_EXECUTABLE node)  # the test then fails, saying how to install it
-endif()
 target_compile_definitions(system_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
                                                VANTAGE_NODE="${VANTAGE_NODE_EXECUTABLE}"

@@ -5,19 +5,15 @@
 set(VANTAGE_REPORT_WEB ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(VANTAGE_REPORT_BUNDLE ${CMAKE_CURRENT_BINARY_DIR}/report_bundle.js)
 set(VANTAGE_REPORT_ESBUILD ${VANTAGE_REPORT_WEB}/node_modules/.bin/esbuild)
-if(EXISTS ${VANTAGE_REPORT_ESBUILD} AND EXISTS ${VANTAGE_REPORT_WEB}/node_modules/three/package.json)
-  add_custom_command(
-    OUTPUT ${VANTAGE_REPORT_BUNDLE}
-    COMMAND ${VANTAGE_REPORT_ESBUILD} ${VANTAGE_REPORT_WEB}/report.js --bundle --minify --format=iife --target=es2020
-            --log-level=warning --outfile=${VANTAGE_REPORT_BUNDLE}
-    DEPENDS ${VANTAGE_REPORT_WEB}/report.js ${VANTAGE_REPORT_WEB}/package-lock.json
-    COMMENT "Bundling the report's 3D view (three.js, esbuild)"
-    VERBATIM)
-else()
-  message(WARNING "vantage_report: ${VANTAGE_REPORT_WEB}/node_modules has no three.js or esbuild "
-                  "(deploy/install_deps.sh installs them): the report is built without its 3D view")
-  file(WRITE ${VANTAGE_REPORT_BUNDLE} "")
-endif()
+# Required: a report without its 3D view is not the report.
+vantage_require_npm(${VANTAGE_REPORT_WEB} three esbuild)
+add_custom_command(
+  OUTPUT ${VANTAGE_REPORT_BUNDLE}
+  COMMAND ${VANTAGE_REPORT_ESBUILD} ${VANTAGE_REPORT_WEB}/report.js --bundle --minify --format=iife --target=es2020
+          --log-level=warning --outfile=${VANTAGE_REPORT_BUNDLE}
+  DEPENDS ${VANTAGE_REPORT_WEB}/report.js ${VANTAGE_REPORT_WEB}/package-lock.json
+  COMMENT "Bundling the report's 3D view (three.js, esbuild)"
+  VERBATIM)
 add_custom_target(report_bundle DEPENDS ${VANTAGE_REPORT_BUNDLE})
 
 add_library(report_assets STATIC assets.cpp)
