@@ -39,6 +39,35 @@ void check_solutions(const ArmModel& arm, const Pose& T, const IkSolutions& s, I
   }
 }
 
+// The branches a pose has, from the geometry alone: on each shoulder side (axis 1 turned towards
+// the wrist centre, or away from it) the upper arm (c2) and the forearm (k) close the triangle to
+// the wrist centre when its distance s from axis 2 lies strictly between |c2 - k| and c2 + k; each
+// side that does gives 4 branches (2 elbows x 2 wrists).
+int branches_of(const ArmModel& arm, const Pose& T_world_sensor) {
+  const OrthoParallelParams& P = arm.params();
+  const Pose T_world_flange = T_world_sensor * arm.mount().T_flange_sensor.inverse();
+  const Pose T_B_E = P.T_base_B.inverse() * arm.T_world_base().inverse() * T_world_flange * P.T_E_flange.inverse();
+  const Eigen::Vector3d C = T_B_E.translation() - P.c4 * T_B_E.linear().col(2);
+  const double root = std::sqrt(std::max(0.0, C.x() * C.x() + C.y() * C.y() - P.b * P.b));
+  const double k = std::hypot(P.a2, P.c3);
+  int branches = 0;
+  for (const double along : {root - P.a1, root + P.a1}) {
+    const double s = std::hypot(along, C.z() - P.c1);
+    if (s > std::abs(P.c2 - k) && s < P.c2 + k) branches += 4;
+  }
+  return branches;
+}
+
+// Whether each joint of `q` has a representative q_i + 2 pi n within the arm's limits.
+bool within_limits_mod_2pi(const ArmModel& arm, const Joints& q) {
+  const JointLimits& L = arm.limits();
+  for (int i = 0; i < 6; ++i) {
+    const double n = std::ceil((L.lower_rad[i] - 1e-9 - q[i]) / (2 * kPi));
+    if (q[i] + n * 2 * kPi > L.upper_rad[i] + 1e-9) return false;
+  }
+  return true;
+}
+
 class IkBothArms : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(IkBothArms, TenThousandRandomConfigurations) {
@@ -94,7 +123,7 @@ TEST_P(IkBothArms, GenericPosesGiveEightSolutionsWithoutLimits) {
   std::mt19937_64 rng(99);
   std::array<int, 9> histogram{};
   IkCheck c;
-  int reachable_eight = 0;
+  int reachable_eight = 0, reachable_four = 0;
   constexpr int kN = 10000;
   for (int n = 0; n < kN; ++n) {
     const Joints q = test::random_joints(wide, rng);
@@ -103,17 +132,21 @@ TEST_P(IkBothArms, GenericPosesGiveEightSolutionsWithoutLimits) {
     ASSERT_TRUE(s.ok());
     check_solutions(arm, T, s, c);
     ++histogram[s.size()];
-    // Every branch that reaches the pose is returned (limits cover the whole circle), and generic
-    // poses reach either all 8 branches or the 4 of one shoulder side (the other side too far).
+    // Every branch that reaches the pose is returned (limits cover the whole circle): all 8, or the
+    // 4 of one shoulder side when the wrist centre is beyond the other side's reach.
     if (s.singular == kNoSingularity) {
-      EXPECT_EQ(s.size(), s.reachable_branches);
-      EXPECT_TRUE(s.reachable_branches == 8 || s.reachable_branches == 4) << int(s.reachable_branches);
+      const int expected = branches_of(arm, T);
+      EXPECT_EQ(s.reachable_branches, expected) << "q = " << q.transpose();
+      EXPECT_EQ(s.size(), static_cast<std::size_t>(expected)) << "q = " << q.transpose();
+      if (expected == 8) ++reachable_eight;
+      if (expected == 4) ++reachable_four;
     }
-    if (s.size() == 8) ++reachable_eight;
   }
   EXPECT_LE(c.max_pos_err, 1e-9);
   EXPECT_LE(c.max_rot_err, 1e-9);
+  // Both cases occur among the random poses.
   EXPECT_GT(reachable_eight, kN / 4);
+  EXPECT_GT(reachable_four, 0);
   std::printf("[%s] joints in [-pi, pi]: solutions per pose:", GetParam().c_str());
   for (int k = 0; k <= 8; ++k) std::printf(" %d:%d", k, histogram[static_cast<std::size_t>(k)]);
   std::printf(" (max FK error %.2e m, %.2e rad)\n", c.max_pos_err, c.max_rot_err);
@@ -128,8 +161,8 @@ Joints q_of_theta(const OrthoParallelParams& p, const Joints& theta) {
 
 // `match_tol`: at the elbow singularity the elbow angle is determined only to ~sqrt(eps) (the pose
 // does not depend on it to first order), so the original comes back to 1e-6 rad there.
-void expect_valid_or_status(const ArmModel& arm, const Joints& q, std::uint8_t expect_flag, const char* what,
-                            double match_tol = 1e-7) {
+void expect_valid_or_status(const ArmModel& arm, const ArmModel& unlimited, const Joints& q, std::uint8_t expect_flag,
+                            const char* what, double match_tol = 1e-7) {
   const Pose T = arm.forward(q);
   for (const Joints* seed : {static_cast<const Joints*>(nullptr), &q}) {
     const IkSolutions s = arm.inverse(T, seed);
@@ -148,13 +181,24 @@ void expect_valid_or_status(const ArmModel& arm, const Joints& q, std::uint8_t e
         EXPECT_TRUE(found) << what;
       }
     } else {
-      EXPECT_TRUE(s.ok() || s.status == IkStatus::kOutOfLimits) << what;
+      // The pose is reached (it is q's), so its configurations are those of the arm without
+      // limits: kOk exactly when one of them has every joint within the limits, else kOutOfLimits.
+      const IkSolutions all = unlimited.inverse(T, seed);
+      ASSERT_TRUE(all.ok()) << what;
+      bool any_within = false;
+      for (const auto& sol : all) any_within = any_within || within_limits_mod_2pi(arm, sol.q);
+      EXPECT_EQ(s.status, any_within ? IkStatus::kOk : IkStatus::kOutOfLimits) << what;
     }
   }
 }
 
 TEST_P(IkBothArms, SingularPosesGiveValidSolutionsOrAStatus) {
   const ArmModel arm = make_arm(GetParam());
+  ArmModel unlimited = make_arm(GetParam());
+  JointLimits whole = unlimited.limits();
+  whole.lower_rad.setConstant(-kPi);
+  whole.upper_rad.setConstant(kPi);
+  unlimited.set_limits(whole);
   const auto& p = arm.params();
   const double k = std::hypot(p.a2, p.c3), psi3 = std::atan2(p.a2, p.c3);
   std::mt19937_64 rng(5);
@@ -166,11 +210,11 @@ TEST_P(IkBothArms, SingularPosesGiveValidSolutionsOrAStatus) {
     // Wrist: theta5 = 0 (axes 4 and 6 aligned).
     Joints t = theta;
     t[4] = 0.0;
-    expect_valid_or_status(arm, q_of_theta(p, t), kWristSingular, "wrist");
+    expect_valid_or_status(arm, unlimited, q_of_theta(p, t), kWristSingular, "wrist");
     // Elbow: stretched (theta3 + psi3 = 0) and folded (= pi).
     t = theta;
     t[2] = -psi3;
-    expect_valid_or_status(arm, q_of_theta(p, t), kElbowSingular, "elbow stretched", 1e-6);
+    expect_valid_or_status(arm, unlimited, q_of_theta(p, t), kElbowSingular, "elbow stretched", 1e-6);
     // Shoulder: wrist centre on axis 1 (both arms have b ~ 0).
     t = theta;
     const double x = -(p.a1 + p.c2 * std::sin(t[1])) / k;

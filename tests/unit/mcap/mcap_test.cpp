@@ -469,15 +469,12 @@ TEST(Mcap, KillNineLeavesEveryFlushedMessage) {
 TEST(Mcap, BadInputNeverCrashesNorAllocatesFromALength) {
   const auto dir = test::temp_dir("garbage");
   const auto path = dir / "g.mcap";
+  // A file shorter than the magic, or with another one, is refused at open, naming the offset.
   auto expect_refused = [&](std::span<const std::byte> bytes, std::string_view reason) {
     write_bytes(path, bytes);
     auto r = Reader::open(path);
-    if (r) {
-      auto m = test::read_all(*r);
-      EXPECT_TRUE(!m.has_value() || r->info().truncated) << reason;
-    } else {
-      EXPECT_NE(r.error().message.find("offset"), std::string::npos) << r.error().message;
-    }
+    ASSERT_FALSE(r.has_value()) << reason;
+    EXPECT_NE(r.error().message.find("offset"), std::string::npos) << r.error().message;
     EXPECT_FALSE(verify(path).has_value()) << reason;
   };
   expect_refused({}, "empty");
