@@ -3,6 +3,7 @@
 // throwing handler), status heartbeats with liveliness, unicast discovery, how Fast DDS's log is
 // printed, and test domain ids.
 
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -295,12 +296,16 @@ TEST(WaitLoop, StopRequestEndsRun) {
   Participant p(options("stop"));
   WaitLoop loop(p);
   clear_stop();
-  std::thread stopper([] {
-    std::this_thread::sleep_for(100ms);
-    request_stop();
+  // The stop comes from another thread once run() is under way (its first tick), as a signal would.
+  std::atomic<bool> running{false};
+  loop.every(1ms, [&] { running = true; });
+  std::thread stopper([&] {
+    vantage::test::wait_until([&] { return running.load(); }, 10s);
+    request_stop();  // even if it never ticked (then the check below fails), so run() returns
   });
   loop.run();  // returns only because of request_stop (what SIGINT/SIGTERM do)
   stopper.join();
+  EXPECT_TRUE(running);
   EXPECT_TRUE(stop_requested());
   clear_stop();
 }

@@ -164,7 +164,9 @@ struct ReplayTest : ::testing::Test {
   }
 
   /// A reader of a service's volatile output: matched, plus time for the service's writer to see
-  /// it too (matching is one-sided, docs/architecture.md).
+  /// it too (matching is one-sided, docs/architecture.md). The one fixed wait of these tests: that
+  /// match happens in the service's process and nothing it publishes says so (its heartbeat counts
+  /// only unmatched inputs), so there is no event to wait for; discovery on one host takes ms.
   template <typename T>
   dds::Reader<dds::RawSample> output_reader(const dds::Topic<T>& topic) {
     auto reader = participant.raw_reader(topic);

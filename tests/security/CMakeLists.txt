@@ -11,7 +11,7 @@ add_dependencies(security_test vantage_security_policy vantage_arm_sim vantage_s
 gtest_discover_tests(security_test PROPERTIES LABELS dds TIMEOUT 120)
 
 add_executable(secure_run_test secure_run_test.cpp)
-target_link_libraries(secure_run_test PRIVATE vantage::dds vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main
+target_link_libraries(secure_run_test PRIVATE vantage_test_wait vantage::dds vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main
                       vantage::warnings)
 target_compile_definitions(secure_run_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                    VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")

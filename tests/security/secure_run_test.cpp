@@ -26,6 +26,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "support/wait.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/topics.hpp"
 #include "vantage/mcap/reader.hpp"
@@ -58,13 +59,17 @@ pid_t start(const std::vector<std::string>& extra, const fs::path& stdout_file =
 
 // Waits for `pid`, calling `tick` every 50 ms; its exit code, or nothing after `limit` (it is then killed).
 std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit, const std::function<void()>& tick = [] {}) {
-  const auto deadline = Clock::now() + limit;
-  while (Clock::now() < deadline) {
+  std::optional<int> code;
+  const auto exited = [&] {
     int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    tick();
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+    if (waitpid(pid, &status, WNOHANG) != pid) {
+      tick();
+      return false;
+    }
+    code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return true;
+  };
+  if (vantage::test::wait_until(exited, limit, std::chrono::milliseconds(50))) return code;
   kill(pid, SIGKILL);
   waitpid(pid, nullptr, 0);
   return std::nullopt;
@@ -119,12 +124,14 @@ TEST(SecureRun, AShortRunOfEveryProcessSecuredCompletes) {
   // the services start: a reader of every topic, and a writer of trajectories that sends one
   // every 100 ms (request ids from 900000, each a large move of joint 1).
   std::optional<int> domain;
-  for (const auto deadline = Clock::now() + std::chrono::seconds(60); !domain && Clock::now() < deadline;) {
-    std::smatch m;
-    const std::string text = read_text(printed);
-    if (std::regex_search(text, m, std::regex(R"(DDS domain (\d+))"))) domain = std::stoi(m[1]);
-    else std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  vantage::test::wait_until(
+      [&] {
+        std::smatch m;
+        const std::string text = read_text(printed);
+        if (std::regex_search(text, m, std::regex(R"(DDS domain (\d+))"))) domain = std::stoi(m[1]);
+        return domain.has_value();
+      },
+      std::chrono::seconds(60), std::chrono::milliseconds(10));
   ASSERT_TRUE(domain.has_value()) << read_text(printed);
   // It announces itself where the secure participants listen (they discover by unicast on
   // 127.0.0.1, participant.cpp), as anyone on the host may.

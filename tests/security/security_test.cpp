@@ -33,11 +33,13 @@
 #include "identities.hpp"
 #include "support/child_process.hpp"
 #include "support/test_images.hpp"
+#include "support/wait.hpp"
 #include "vantage/core/error.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/security.hpp"
+#include "vantage/dds/status_names.hpp"
 
 namespace {
 
@@ -185,8 +187,8 @@ TEST(Security, AParticipantWithoutAValidCertificateReceivesNothingAndIsHeardByNo
     }
   }
   EXPECT_EQ(taken, kImages);
-  // Anything a stranger could get through would have arrived by now, with the secure samples.
-  std::this_thread::sleep_for(2s);
+  // Each of the stranger's images was written before the sensor's image of the same round: one that
+  // got through would have been taken above (and failed there) or be queued now, with no fixed wait.
   while (auto m = received.take()) ADD_FAILURE() << "accepted image " << m->request_id();
   EXPECT_FALSE(trajectories.take().has_value()) << "the arm's reader took a stranger's trajectory";
   EXPECT_EQ(trajectories.matched(), 0u);
@@ -264,21 +266,26 @@ TEST(Security, ACertifiedParticipantWithoutPermissionToWriteTrajectoriesCannotMo
   auto forged_trajectories = impostor.writer(topics::kTrajectory);
   EXPECT_FALSE(forged_trajectories.wait_for_matched(1, 5s));
   for (std::uint64_t id = 100; id < 105; ++id) EXPECT_TRUE(forged_trajectories.write(move_joint0(start, 0.2, id)));
-  std::this_thread::sleep_for(3s);
-  while (auto r = results.take()) ADD_FAILURE() << "the arm answered trajectory " << r->request_id() << ": " << r->reason();
-  std::optional<msg::JointState> latest;
-  while (auto s = joints.take()) latest = s;
-  ASSERT_TRUE(latest.has_value());
-  for (int j = 0; j < 6; ++j) EXPECT_EQ(latest->positions_rad()[j], start[j]) << "joint " << j + 1 << " moved";
-  EXPECT_EQ(arm.output().find("trajectory 10"), std::string::npos) << arm.output();
 
-  // 3. The coordinator's trajectory, on the same arm: executed.
+  // 3. The coordinator's trajectory, written after the forged ones, on the same arm: executed, and
+  // the first and only one answered. Its answer, not a fixed wait, marks the arm as past them.
   ASSERT_TRUE(trajectories.write(move_joint0(start, 0.1, 7)));
   auto result = results.wait_take(15s);
   ASSERT_TRUE(result.has_value()) << arm.output();
   EXPECT_EQ(result->request_id(), 7u);
   EXPECT_EQ(result->outcome(), msg::kMotionReached) << result->reason();
   EXPECT_NEAR(result->final_positions_rad()[0], start[0] + 0.1, 1e-6);
+  while (auto r = results.take()) ADD_FAILURE() << "the arm answered trajectory " << r->request_id() << ": " << r->reason();
+  // The latest joint states (the reader keeps 8): joint 1 at most where the coordinator's 0.1 rad
+  // took it, never on the way to a forged 0.2, and the other joints where they started.
+  int states = 0;
+  while (auto s = joints.take()) {
+    ++states;
+    EXPECT_LE(s->positions_rad()[0], start[0] + 0.1 + 1e-6) << "joint 1 moved by a forged trajectory";
+    for (int j = 1; j < 6; ++j) EXPECT_EQ(s->positions_rad()[j], start[j]) << "joint " << j + 1 << " moved";
+  }
+  EXPECT_GT(states, 0);
+  EXPECT_EQ(arm.output().find("trajectory 10"), std::string::npos) << arm.output();
   arm.signal(SIGTERM);
   EXPECT_EQ(arm.wait(15s), 0) << arm.output();
 }
@@ -323,13 +330,20 @@ class LoopbackCapture {
   unsigned dropped() const { return dropped_; }
 
  private:
+  // Once stopped it reads on without blocking until the socket's queue is empty: every packet that
+  // crossed lo before stop() (the kernel queues it for this socket as it is sent) is kept.
   void loop() {
     std::vector<unsigned char> frame(1 << 17);
-    while (!stop_) {
+    for (;;) {
+      const bool draining = stop_;
       sockaddr_ll from{};
       socklen_t len = sizeof from;
-      const ssize_t n = ::recvfrom(fd_, frame.data(), frame.size(), 0, reinterpret_cast<sockaddr*>(&from), &len);
-      if (n <= 0) continue;
+      const ssize_t n = ::recvfrom(fd_, frame.data(), frame.size(), draining ? MSG_DONTWAIT : 0,
+                                   reinterpret_cast<sockaddr*>(&from), &len);
+      if (n <= 0) {
+        if (draining) return;
+        continue;
+      }
       if (from.sll_pkttype == PACKET_OUTGOING) continue;  // lo shows each packet going out and coming in
       const auto size = static_cast<std::size_t>(n);
       if (size < sizeof(ether_header) + sizeof(iphdr) + sizeof(udphdr)) continue;
@@ -392,11 +406,25 @@ SearchResult scan_under_capture(bool secured, int domain, std::string& log) {
   dds::Participant coordinator(options);
   auto requests = coordinator.writer(topics::kScanRequest);
   auto images = coordinator.reader(topics::kRangeImage);
+  auto statuses = coordinator.reader(topics::kStatus);
   if (!requests.wait_for_matched(1, kMatch) || !images.wait_for_matched(1, kMatch)) {
     log = "the sensor did not match:\n" + sensor.output();
     return result;
   }
-  std::this_thread::sleep_for(1s);  // the sensor's joint states from the arm
+  // The sensor's heartbeat says when each of its inputs (the requests, the arm's joint states) is
+  // connected: only then is a request sure to be served.
+  const bool connected = vantage::test::wait_until(
+      [&] {
+        while (auto s = statuses.take()) {
+          if (s->service().to_string() == dds::status_names::kSensor && s->unmatched_inputs() == 0) return true;
+        }
+        return false;
+      },
+      kMatch);
+  if (!connected) {
+    log = "the sensor's inputs never all matched:\n" + sensor.output() + arm.output();
+    return result;
+  }
   msg::ScanRequest request;
   request.header(dds::make_header("capture", 1, "world"));
   request.request_id(1);
@@ -409,8 +437,7 @@ SearchResult scan_under_capture(bool secured, int domain, std::string& log) {
     log = "no image:\n" + sensor.output() + arm.output();
     return result;
   }
-  std::this_thread::sleep_for(500ms);
-  capture.stop();
+  capture.stop();  // keeps what is queued: the image's packets crossed lo before it was taken
   sensor.signal(SIGTERM);
   arm.signal(SIGTERM);
   sensor.wait(15s);

@@ -1,6 +1,6 @@
 # System tests: the real executables, started by the real launcher, on a private DDS domain.
 add_executable(system_test system_test.cpp)
-target_link_libraries(system_test PRIVATE vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main vantage::warnings)
+target_link_libraries(system_test PRIVATE vantage_test_wait vantage::mcap nlohmann_json::nlohmann_json GTest::gtest_main vantage::warnings)
 # The run's recording is also read by the MCAP reference reader (node, tests/mcap_reference).
 target_compile_definitions(system_test PRIVATE VANTAGE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                VANTAGE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"

@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "support/wait.hpp"
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
@@ -49,12 +50,14 @@ pid_t launch(const std::vector<std::string>& extra, const fs::path& out) {
 }
 
 std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
-  const auto deadline = Clock::now() + limit;
-  while (Clock::now() < deadline) {
+  std::optional<int> code;
+  const auto exited = [&] {
     int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+    if (waitpid(pid, &status, WNOHANG) != pid) return false;
+    code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return true;
+  };
+  if (vantage::test::wait_until(exited, limit, std::chrono::milliseconds(50))) return code;
   kill(pid, SIGKILL);
   waitpid(pid, nullptr, 0);
   return std::nullopt;
@@ -85,6 +88,12 @@ json read_json(const fs::path& file) {
   std::stringstream text;
   text << in.rdbuf();
   return json::parse(text.str());
+}
+
+// The iterations run.json records so far, 0 before the coordinator first writes it (it replaces the
+// file atomically after every iteration, so a read sees a whole record).
+std::size_t iterations_recorded(const fs::path& out) {
+  return fs::exists(out / "run.json") ? read_json(out / "run.json").at("iterations").size() : 0;
 }
 
 }  // namespace
@@ -218,12 +227,9 @@ TEST(System, SigintToTheCoordinatorStopsEveryProcessAndKeepsTheModel) {
   fs::remove_all(out);
   const pid_t pid = launch({"--max-views", "30", "--no-report"}, out);
   // Wait for the first iteration to be recorded, then stop the coordinator as an operator would.
-  const auto deadline = Clock::now() + std::chrono::seconds(300);
-  while (Clock::now() < deadline) {
-    if (fs::exists(out / "run.json") && read_json(out / "run.json").at("iterations").size() >= 1) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  ASSERT_TRUE(fs::exists(out / "run.json")) << "no iteration recorded";
+  ASSERT_TRUE(vantage::test::wait_until([&] { return iterations_recorded(out) >= 1; }, std::chrono::seconds(300),
+                                        std::chrono::milliseconds(200)))
+      << "no iteration recorded";
   pid_t coordinator = -1;
   std::ifstream pids(out / "logs" / "pids");
   std::string name;
@@ -269,11 +275,9 @@ TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
   constexpr int kViews = 6;
   constexpr std::size_t kKillAfter = 2;  // iterations recorded before the kill
   const pid_t pid = launch({"--max-views", std::to_string(kViews), "--no-report", "--no-record"}, out);
-  const auto deadline = Clock::now() + std::chrono::seconds(300);
-  // The coordinator replaces run.json atomically after every iteration: a read sees a whole record.
-  while (Clock::now() < deadline && !(fs::exists(out / "run.json") && read_json(out / "run.json").at("iterations").size() >= kKillAfter))
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ASSERT_TRUE(fs::exists(out / "run.json")) << "no iteration recorded";
+  ASSERT_TRUE(vantage::test::wait_until([&] { return iterations_recorded(out) >= kKillAfter; },
+                                        std::chrono::seconds(300), std::chrono::milliseconds(100)))
+      << iterations_recorded(out) << " iterations recorded, not " << kKillAfter;
   if (mid_motion) {
     // arm.state names the trajectory being executed (0 at rest): kill as soon as one runs.
     const auto executing = [&] {
@@ -284,8 +288,8 @@ TEST_P(Supervision, AKilledServiceIsStartedAgainAndTheRunCompletes) {
         if (std::istringstream(line) >> key >> id && key == "trajectory") return id != 0;
       return false;
     };
-    while (Clock::now() < deadline && !executing()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    ASSERT_TRUE(executing()) << "the arm never moved";
+    ASSERT_TRUE(vantage::test::wait_until(executing, std::chrono::seconds(300), std::chrono::milliseconds(5)))
+        << "the arm never moved";
   }
   const std::uint64_t model_before = read_json(out / "run.json").at("iterations").back().at("model_version").get<std::uint64_t>();
   pid_t victim = -1;

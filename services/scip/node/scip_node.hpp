@@ -38,9 +38,11 @@ class ScipNode {
   void run();
   std::uint64_t scans_published() const { return published_; }
   dds::WaitLoop& loop() { return loop_; }
-  /// Waits until the image writer has matched `count` readers (matching is one-sided).
+  /// Waits until each of its writers (the images, and a sweep's plan requests and trajectories)
+  /// has matched `count` readers (matching is one-sided): a sample written before is lost.
   bool wait_for_subscribers(std::size_t count, std::chrono::nanoseconds timeout) const {
-    return images_.wait_for_matched(count, timeout);
+    return images_.wait_for_matched(count, timeout) && plan_requests_.wait_for_matched(count, timeout) &&
+           trajectories_.wait_for_matched(count, timeout);
   }
 
  private:
