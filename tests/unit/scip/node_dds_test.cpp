@@ -183,11 +183,13 @@ TEST(ScipNode, ScanRequestBecomesACheckedSweepAndOneImage) {
     }
   });
 
+  // Every topic matched both ways before the request: the node's sweep then reaches the fake
+  // motion service and arm (it waits for the arm's next joint state itself).
   ASSERT_TRUE(requests.wait_for_matched(1, 5s));
+  ASSERT_TRUE(joints.wait_for_matched(1, 5s));
   ASSERT_TRUE(node->wait_for_subscribers(1, 5s));
   ASSERT_TRUE(plan_results.wait_for_matched(1, 5s));
   ASSERT_TRUE(motion_results.wait_for_matched(1, 5s));
-  std::this_thread::sleep_for(300ms);
   msg::ScanRequest req;
   req.header(dds::make_header("r", 1, "world"));
   req.request_id(11);
