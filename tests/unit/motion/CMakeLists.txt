@@ -20,8 +20,12 @@ add_executable(test_motion_exploration test_exploration.cpp)
 target_link_libraries(test_motion_exploration PRIVATE vantage::motion_core vantage::sensor_sim_core
                       vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main
                       vantage::warnings)
-# The chair case took 167 s at a load average of 14 (the bunny's 12 s).
-gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." PROPERTIES LABELS unit TIMEOUT 360)
+# On the work clock each case does a fixed amount of work: the chair's 47 scans 43 s of CPU (143-259 s
+# on the wall clock at load averages of 20-30 on 2 cores), each bunny case 25-32 s there.
+gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." TEST_FILTER "-*Chair*" PROPERTIES LABELS unit
+                     TIMEOUT 120)
+gtest_discover_tests(test_motion_exploration TEST_PREFIX "motion." TEST_FILTER "*Chair*" PROPERTIES LABELS unit
+                     TIMEOUT 300)
 add_executable(test_motion_determinism test_determinism.cpp)
 target_link_libraries(test_motion_determinism PRIVATE vantage::motion_core vantage::sensor_sim_core
                       vantage::arm_sim_core vantage::robot vantage::scene vantage::map vantage::mapping_core GTest::gtest_main

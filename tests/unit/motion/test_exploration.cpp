@@ -1,6 +1,8 @@
 // Exploration: started where every modelling view lies behind unknown space, the C-space
 // entropy exploration (scan, update, re-plan) reaches a modelling view within a bounded number
-// of exploration scans, every motion executed by the simulated arm without collision.
+// of exploration scans, every motion executed by the simulated arm without collision. The budgets
+// are read on a work clock (docs/deterministic.md) and OMPL is seeded: each request gets a fixed
+// amount of work, so the outcome is the same on a loaded machine as on an idle one.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -15,12 +17,14 @@ namespace {
 // Scans until a modelling view (two rings of 12 views `radius_m` from the ROI centre) opens up.
 void reaches_a_modelling_view(const std::string& scene, double radius_m, int max_scans,
                               ExploreWeights weights = ExploreWeights::kViewsAndRoadmap) {
+  seed_ompl(1);  // before the harness: its roadmap's nearest-neighbour structure draws from it
+  const WorkClock clock(true);
   RoadmapSettings rs;
   rs.sample_count = 2000;
   PlannerSettings ps;
   ps.time_budget_s = 10.0;
   ps.explore_time_budget_s = 10.0;
-  SimHarness h(scene, rs, ps);
+  SimHarness h(scene, rs, ps, mapping::MappingSettings{}.seed_padding_m, clock);
   std::vector<geometry::TriangleMesh> meshes{h.scene.world.object.mesh_world};
   std::vector<std::string> names{h.scene.world.object.name};
   for (const auto& b : h.scene.world.obstacles) {
@@ -79,8 +83,10 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
     q = e.path.back();
     h.scan_at(q);
     const auto st = h.roadmap.stats();
-    std::printf("exploration scan %d: gain %.1f (%zu unknown items seen), %zu nodes, %zu waiting, update %.1f ms, planned in %.2f s (%s)\n",
-                scans + 1, e.gain, e.gain_items, st.nodes, st.waiting, h.last_update_s * 1e3, e.seconds, e.reason.c_str());
+    std::printf("exploration scan %d: gain %.1f (%zu unknown items seen), %zu nodes, %zu waiting, update %.1f ms, "
+                "planned in %.2f s, work %.2f s (%s)\n",
+                scans + 1, e.gain, e.gain_items, st.nodes, st.waiting, h.last_update_s * 1e3, e.seconds, e.work_s,
+                e.reason.c_str());
     plan = h.planner.plan_to_views(q, views);
     if (plan.status == PlanStatus::kOk) break;
   }
@@ -100,7 +106,7 @@ void reaches_a_modelling_view(const std::string& scene, double radius_m, int max
 }
 
 TEST(MotionExploration, ReachesAModellingViewBehindUnknownSpace) {
-  reaches_a_modelling_view("bunny", 0.3, 8);  // measured 2 (11 before the views were ranked nearest-to-free first)
+  reaches_a_modelling_view("bunny", 0.3, 8);  // 3 on the work clock (11 before the views were ranked nearest-to-free first)
 }
 
 TEST(MotionExploration, ReachesAModellingViewExploringForTheViewsOnly) {
@@ -109,8 +115,7 @@ TEST(MotionExploration, ReachesAModellingViewExploringForTheViewsOnly) {
 }
 
 TEST(MotionExploration, ChairReachesAModellingViewBehindUnknownSpace) {
-  // The large arm needs much more known space than the KR5: measured 40 scans (one run; the
-  // roadmap's background threads make the count vary).
+  // The large arm needs much more known space than the KR5: 47 scans on the work clock, in every run.
   reaches_a_modelling_view("chair", 0.6, 80);
 }
 
