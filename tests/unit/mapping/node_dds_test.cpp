@@ -41,7 +41,9 @@ struct NodeTest : ::testing::Test {
       }
       while (auto d = deltas.take()) {
         ++deltas_seen;
-        EXPECT_EQ(d->change_count() > 0 || d->new_version() == d->base_version() + 1, true);
+        // Each delta is one scan's: one version step, and the scan changed voxels.
+        EXPECT_EQ(d->new_version(), d->base_version() + 1);
+        EXPECT_GT(d->change_count(), 0u);
         auto r = replica.on_delta(std::span<const std::uint8_t>(d->payload().data(), d->payload().size()));
         EXPECT_TRUE(r) << (r ? "" : r.error().describe());
       }

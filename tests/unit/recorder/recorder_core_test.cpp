@@ -59,6 +59,8 @@ TEST(MessageQueue, KeepsOrderStampsNonDecreasingLogTimesAndCountsDropsAtItsBound
 TEST(MessageQueue, PopAllWakesOnAPushFromAnotherThread) {
   MessageQueue queue;
   std::thread producer([&] {
+    // Not an ordering the result depends on (a push before pop_all is taken as well): it makes the
+    // consumer likely to be asleep in pop_all first, the path this test is for.
     std::this_thread::sleep_for(20ms);
     queue.push(message(0, 1, 10));
   });

@@ -126,7 +126,7 @@ void kill_mid_stream(RecorderProcess& test, const dds::Topic<T>& topic, Make mak
     sent.push_back(make(i));
     ASSERT_TRUE(dds::testing::write_retrying(writer, sent.back()));
     if (auto n = test.messages_in_file()) claimed = *n;
-    std::this_thread::sleep_for(period);
+    std::this_thread::sleep_for(period);  // paces the stream, so the kill lands mid-stream
   }
   recorder->signal(SIGKILL);
   EXPECT_EQ(recorder->wait(10s), 128 + SIGKILL);
