@@ -2,7 +2,8 @@
 // The tests' one polling wait, for an event a test cannot be told of directly (a count a node
 // keeps, a writer's liveliness, a process's state): polled until it holds or a bound passes. A
 // test orders events by waiting for them, never by a fixed sleep; fixed sleeps are left only
-// where they pace a publisher.
+// where they pace a publisher, and in the replay test, where nothing marks the event (another
+// process's writer matching the test's reader), each saying why.
 
 #include <chrono>
 #include <thread>
