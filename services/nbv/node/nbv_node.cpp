@@ -82,7 +82,7 @@ NodeSettings load_settings(const std::filesystem::path& file) {
   }
   if (auto v = root.get("targets")) {
     v->expect_keys({"min_jump_m", "relative_jump", "offset_m", "spacing_m", "seen_radius_m", "max_targets", "max_misses",
-                    "near_occluder_m"});
+                    "near_occluder_m", "silhouette_targets", "silhouette_gap_px"});
     s.targets.min_jump_m = v->get_or("min_jump_m", s.targets.min_jump_m, 1e-4, 1.0);
     s.targets.relative_jump = v->get_or("relative_jump", s.targets.relative_jump, 0.0, 1.0);
     s.targets.offset_m = v->get_or("offset_m", s.targets.offset_m, 1e-4, 0.2);
@@ -91,6 +91,8 @@ NodeSettings load_settings(const std::filesystem::path& file) {
     s.targets.max_targets = static_cast<std::size_t>(v->get_or("max_targets", static_cast<int>(s.targets.max_targets)));
     s.targets.max_misses = v->get_or("max_misses", s.targets.max_misses);
     s.targets.near_occluder_m = v->get_or("near_occluder_m", s.targets.near_occluder_m, 0.0, 0.2);
+    s.targets.silhouette_targets = v->get_or("silhouette_targets", s.targets.silhouette_targets);
+    s.targets.silhouette_gap_px = v->get_or("silhouette_gap_px", s.targets.silhouette_gap_px);
   }
   if (auto v = root.get("normals")) {
     v->expect_keys({"radius_m", "min_neighbors"});
@@ -269,9 +271,9 @@ void NbvNode::add_to_targets(const sensor_model::RangeImage& image, const geomet
     return;
   }
   logging::get("nbv")->info(
-      "scan {}: {} discontinuities, {} targets added, {} seen and removed; of {} in view: {} seen through, "
+      "scan {}: {} discontinuities, {} silhouette pixels, {} targets added, {} seen and removed; of {} in view: {} seen through, "
       "{} missed ({} dropped after {} misses); {} held",
-      image.sequence, st->discontinuities, st->added, st->removed_seen, st->in_view, st->seen_through, st->missed,
+      image.sequence, st->discontinuities, st->silhouettes, st->added, st->removed_seen, st->in_view, st->seen_through, st->missed,
       st->removed_missed, settings_.targets.max_misses, targets_->size());
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // What to scan (paper Section III-C): target points on the occlusion lines of a range image's
 // discontinuities, next to the seen surface at either end (P_t1 beside the occluding edge, P_t2
-// beside the occluded far surface, Figure 2), and the set of targets kept across scans.
+// beside the occluded far surface, Figure 2), P_t1 also where a return borders empty space (the
+// object's silhouette), and the set of targets kept across scans.
 
 #include <cstdint>
 #include <span>
@@ -21,7 +22,7 @@ class OccupancyMap;
 namespace vantage::nbv {
 
 enum class TargetKind : std::uint8_t {
-  kNearEdge = 1,  ///< P_t1: on the occlusion line next to the occluding (near) surface P_b1
+  kNearEdge = 1,  ///< P_t1: on the occlusion line next to the occluding (near) surface P_b1 (a jump's or a silhouette's)
   kFarSide = 2,   ///< P_t2: on the occlusion line next to the occluded (far) surface P_b2
 };
 
@@ -31,7 +32,7 @@ struct Target {
   TargetKind kind = TargetKind::kFarSide;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();       ///< the target point, world
   Eigen::Vector3d surface_m = Eigen::Vector3d::Zero();        ///< the seen end of its occlusion line (P_b1 or P_b2)
-  Eigen::Vector3d other_end_m = Eigen::Vector3d::Zero();      ///< the other end of the occlusion line
+  Eigen::Vector3d other_end_m = Eigen::Vector3d::Zero();      ///< the other end of the occlusion line (a silhouette's: at max range)
   Eigen::Vector3d sensor_origin_m = Eigen::Vector3d::Zero();  ///< where the scan was taken from
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();           ///< unit, set by estimate_normals()
   bool normal_from_pca = false;      ///< false: fallback direction (too few neighbours)
@@ -44,6 +45,14 @@ struct TargetSettings {
   double offset_m = 0.01;            ///< distance of a target from the seen end of its occlusion line, m
   double max_offset_fraction = 0.25; ///< ... but at most this fraction of the line's length
   bool diagonal_neighbours = false;  ///< also compare diagonal pixel pairs (8- instead of 4-neighbourhood)
+  /// A return next to a pixel with no return (+Inf) is an occluding edge too and gives a P_t1: an
+  /// object against empty space has no range jump at its outline, so without these the paper's
+  /// method runs out of targets on a lone object (free flyer, bunny: 4 of 10 seeds ended early).
+  bool silhouette_targets = true;
+  /// ... also across up to this many invalid (NaN) pixels between the return and the empty one, px:
+  /// the sensor returns nothing from surface seen beyond its breakdown angle, and a smooth object's
+  /// outline is seen at grazing incidence, so its last returns are often 1-2 pixels inside it.
+  int silhouette_gap_px = 2;
   double spacing_m = 0.015;          ///< at most one target of each kind per cell of this size, m
   double seen_radius_m = 0.01;       ///< a later scan's hit this close to a target means it has been seen, m
   std::size_t max_targets = 20000;   ///< the set keeps at most this many (new ones dropped beyond)
@@ -54,7 +63,8 @@ struct TargetSettings {
 };
 
 struct ExtractionStats {
-  std::size_t discontinuities = 0;   ///< pixel pairs with a jump
+  std::size_t discontinuities = 0;   ///< pixel pairs with a jump (two targets each)
+  std::size_t silhouettes = 0;       ///< returns next to empty space (one target each), see TargetSettings::silhouette_targets
   std::size_t outside_roi = 0;       ///< targets dropped outside the region of interest
   std::size_t duplicates = 0;        ///< dropped: a target of the same kind already in its cell
   std::size_t added = 0;
