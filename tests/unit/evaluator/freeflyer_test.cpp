@@ -45,6 +45,20 @@ TEST(FreeFlyer, CoverageRisesViewByViewAndTheFirstViewIsTheSameInEveryRun) {
   EXPECT_DOUBLE_EQ(one.views[0].coverage, run.views[0].coverage);
 }
 
+// Seed 5's first view sees the bunny against empty space only: before silhouette targets it left
+// no target and the paper's method ended there (47.0 % after 10 views).
+TEST(FreeFlyer, ALoneObjectsOutlineKeepsThePapersMethodGoing) {
+  freeflyer::FlyerSettings settings;
+  settings.views = 3;
+  settings.seed = 5;
+  settings.threads = 2;
+  const auto run = freeflyer::run(bunny(), settings);
+  ASSERT_EQ(run.views.size(), 3u) << run.ended;
+  EXPECT_EQ(run.ended, "view budget");
+  EXPECT_GT(run.views[0].targets, 20u);
+  EXPECT_GT(run.views.back().coverage, run.views.front().coverage + 0.2);
+}
+
 TEST(FreeFlyer, OneViewScoresAsTheEvaluatorScoresThatScanItself) {
   freeflyer::FlyerSettings settings;
   settings.views = 1;
