@@ -230,12 +230,22 @@ TEST(NbvSettings, ShippedFileLoadsAndTyposAreErrors) {
   EXPECT_EQ(s.planner.space.radii_m.size(), 4U);
   EXPECT_EQ(s.planner.space.orientation_phi_cells, 32);
   EXPECT_EQ(s.planner.method, nbv::Method::kTargetCones);
+  EXPECT_EQ(s.targets.silhouette_targets, nbv::TargetSettings{}.silhouette_targets);
+  EXPECT_EQ(s.targets.silhouette_gap_px, nbv::TargetSettings{}.silhouette_gap_px);
   const auto dir = std::filesystem::temp_directory_path() / ("nbv_settings_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "bad.yaml") << "search: {unknown_block: true}\n";
   EXPECT_THROW(load_settings(dir / "bad.yaml"), ConfigError);
   std::ofstream(dir / "bad2.yaml") << "viewpoint_space: {radii_m: [0.3, -1]}\n";
   EXPECT_THROW(load_settings(dir / "bad2.yaml"), ConfigError);
+  std::ofstream(dir / "bad3.yaml") << "targets: {silhouette_gap_px: 40}\n";
+  try {
+    load_settings(dir / "bad3.yaml");
+    ADD_FAILURE() << "a silhouette gap of 40 px was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad3.yaml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("silhouette_gap_px"), std::string::npos) << e.what();
+  }
   std::filesystem::remove_all(dir);
 }
 
