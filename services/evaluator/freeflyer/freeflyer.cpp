@@ -62,7 +62,7 @@ class Pipeline {
       : rays_(setup.sensor.spec),
         mapping_(grid_of(setup.workspace), mapping::MappingSettings{}),
         model_(model_settings(setup, settings)),
-        targets_(nbv::TargetSettings{}, roi_box(setup.roi)),
+        targets_(target_settings(settings), roi_box(setup.roi)),
         planner_(setup.roi.center_m, setup.sensor.spec, planner_settings(setup, settings)) {
     // No arm: every position of the viewing spheres inside the imaging workspace may be taken.
     planner_.restrict_positions(setup.workspace.box());
@@ -122,6 +122,11 @@ class Pipeline {
     m.roi = {box.min(), box.max()};
     m.voxel_m = settings.model_voxel_m;
     return m;
+  }
+  static nbv::TargetSettings target_settings(const FlyerSettings& settings) {
+    nbv::TargetSettings t;
+    t.silhouette_targets = settings.silhouette_targets;
+    return t;
   }
   static nbv::PlannerSettings planner_settings(const scene::SceneSetup& setup, const FlyerSettings& settings) {
     nbv::PlannerSettings p;  // the defaults are services/nbv/nbv.yaml's

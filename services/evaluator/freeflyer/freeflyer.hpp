@@ -20,6 +20,10 @@ struct FlyerSettings {
   std::uint64_t seed = 1;        ///< the first view, the sensor's noise, the baselines' draws
   double model_voxel_m = 0.003;  ///< the object model's fusion voxel (registration's default), m
   int threads = 0;               ///< the NBV search's threads (0: all cores)
+  /// The paper's targets also at the outline against empty space (nbv::TargetSettings::
+  /// silhouette_targets): the object alone has no range jump there, so with jumps only its
+  /// targets run out (bunny: 4 of 10 seeds ended early). The closed loop's nbv.yaml has them off.
+  bool silhouette_targets = true;
 };
 
 struct FlyerView {

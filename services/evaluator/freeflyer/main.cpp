@@ -41,9 +41,13 @@ int run_tool(int argc, char** argv) {
   app.add_option("--seeds", seeds, "seeds (first view, noise, the baselines' draws)")->capture_default_str();
   app.add_option("--views", settings.views, "views per run, the first included")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--threads", settings.threads, "NBV search threads (0: all cores)")->capture_default_str();
+  bool no_silhouettes = false;
+  app.add_flag("--no-silhouettes", no_silhouettes,
+               "the paper's targets from range jumps only, as the closed loop's nbv.yaml has them (none at the outline against empty space)");
   app.add_flag("--quiet", quiet, "only the table");
   CLI11_PARSE(app, argc, argv);
 
+  settings.silhouette_targets = !no_silhouettes;
   const scene::Scene scene = scene::load_scene(scene::resolve_scene_path(scene_name));
   // per method: final coverage, final scannable coverage, mean planning time per view, per seed
   std::map<std::string, std::vector<double>> cov, scov, plan;
@@ -90,7 +94,8 @@ int run_tool(int argc, char** argv) {
   }
   std::printf("\nfree flyer on %s (the object alone), %d views, seeds", scene.setup.name.c_str(), settings.views);
   for (auto s : seeds) std::printf(" %llu", static_cast<unsigned long long>(s));
-  std::printf("; scannable from some pose: %.1f %% of the surface\n", 100 * scannable_fraction);
+  std::printf("; scannable from some pose: %.1f %% of the surface; targets from range jumps%s\n", 100 * scannable_fraction,
+              settings.silhouette_targets ? " and silhouettes" : " only");
   std::printf("%-28s %6s %8s %6s %8s %15s %11s %12s\n", "method", "runs", "coverage", "sd", "worst", "scannable cov.",
               "plan s/view", "ended early");
   for (const auto& method : methods) {

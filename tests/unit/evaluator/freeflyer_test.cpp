@@ -57,6 +57,13 @@ TEST(FreeFlyer, ALoneObjectsOutlineKeepsThePapersMethodGoing) {
   EXPECT_EQ(run.ended, "view budget");
   EXPECT_GT(run.views[0].targets, 20u);
   EXPECT_GT(run.views.back().coverage, run.views.front().coverage + 0.2);
+  // with range jumps only (the closed loop's setting) it ends where it did
+  settings.silhouette_targets = false;
+  const auto jumps_only = freeflyer::run(bunny(), settings);
+  ASSERT_EQ(jumps_only.views.size(), 1u);
+  EXPECT_EQ(jumps_only.ended, "no targets left after view 1");
+  EXPECT_EQ(jumps_only.views[0].targets, 0u);
+  EXPECT_DOUBLE_EQ(jumps_only.views[0].coverage, run.views[0].coverage);
 }
 
 TEST(FreeFlyer, OneViewScoresAsTheEvaluatorScoresThatScanItself) {

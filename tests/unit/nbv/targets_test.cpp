@@ -32,10 +32,12 @@ struct Fixture : ::testing::Test {
 TEST_F(Fixture, TargetsLieOnOcclusionLinesNextToTheSeenSurface) {
   const auto img = scan(origin, rays, 1);
   TargetSettings ts;
+  ts.silhouette_targets = true;  // the floor's far end meets empty space: outside the ROI
   ExtractionStats st;
   auto targets = extract_targets(img, rays, img.T_world_sensor, roi, ts, &st);
   ASSERT_TRUE(targets.has_value());
   EXPECT_GT(st.discontinuities, 100U);
+  EXPECT_GT(st.silhouettes, 0U);
   int near = 0, far = 0;
   for (const Target& t : *targets) {
     EXPECT_TRUE(roi.contains(t.position_m));
@@ -105,8 +107,10 @@ TEST_F(Fixture, WithoutEmptyPixelsTheTargetsAreTheJumpRulesAlone) {
   // steeply down at the box: every ray in the cone ends on the box or the floor
   const auto img = scan(Eigen::Vector3d(-0.45, 0.05, 0.9), rays, 1);
   ASSERT_EQ(no_returns(img, rays), 0U);
+  TargetSettings on;
+  on.silhouette_targets = true;
   ExtractionStats st;
-  auto got = extract_targets(img, rays, img.T_world_sensor, roi, TargetSettings{}, &st);
+  auto got = extract_targets(img, rays, img.T_world_sensor, roi, on, &st);
   ASSERT_TRUE(got.has_value());
   const auto want = jump_targets(img, rays, roi, TargetSettings{});
   EXPECT_EQ(st.silhouettes, 0U);
@@ -203,6 +207,7 @@ TEST_F(Fixture, ASilhouetteAgainstEmptySpaceGivesTargetsAlongTheOutline) {
     }
   ASSERT_GT(pairs, 100U);
   TargetSettings ts;
+  ts.silhouette_targets = true;
   ExtractionStats st;
   auto targets = extract_targets(img, rays, img.T_world_sensor, roi, ts, &st);
   ASSERT_TRUE(targets.has_value());
@@ -241,9 +246,10 @@ TEST_F(Fixture, AnOutlineSeenAtGrazingIncidenceIsBridged) {
   const auto img = sphere_scan(o, rays, 75.0 * std::numbers::pi / 180.0);
   const double pixel_rad = spec.fov_rad / spec.width;
   TargetSettings ts;
+  ts.silhouette_targets = true;
   ts.silhouette_gap_px = 0;
   auto direct = extract_targets(img, rays, img.T_world_sensor, roi, ts);
-  ts = TargetSettings{};
+  ts.silhouette_gap_px = TargetSettings{}.silhouette_gap_px;
   ASSERT_EQ(ts.silhouette_gap_px, 2);
   ExtractionStats st;
   auto bridged = extract_targets(img, rays, img.T_world_sensor, roi, ts, &st);

@@ -48,7 +48,9 @@ struct TargetSettings {
   /// A return next to a pixel with no return (+Inf) is an occluding edge too and gives a P_t1: an
   /// object against empty space has no range jump at its outline, so without these the paper's
   /// method runs out of targets on a lone object (free flyer, bunny: 4 of 10 seeds ended early).
-  bool silhouette_targets = true;
+  /// Off by default: in the arm loop they cost 3 points of coverage at 40 views (services/nbv/README.md);
+  /// the free flyer turns them on.
+  bool silhouette_targets = false;
   /// ... also across up to this many invalid (NaN) pixels between the return and the empty one, px:
   /// the sensor returns nothing from surface seen beyond its breakdown angle, and a smooth object's
   /// outline is seen at grazing incidence, so its last returns are often 1-2 pixels inside it.
