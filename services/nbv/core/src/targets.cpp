@@ -16,6 +16,106 @@ std::uint64_t pack(const Eigen::Vector3i& k, std::uint64_t kind) {
   return (u(k.x()) << 43) | (u(k.y()) << 22) | (u(k.z()) << 1) | kind;
 }
 
+// The targets of one range image, pixel pair by pixel pair (extract_targets).
+struct Extractor {
+  const sensor_model::RangeImage& image;
+  const sensor_model::RayTable& rays;
+  const geometry::Pose& T_world_sensor;
+  const Eigen::AlignedBox3d& roi;
+  const TargetSettings& settings;
+  ExtractionStats& st;
+  std::vector<Target> out;
+
+  float range(int i) const { return image.ranges_m[static_cast<std::size_t>(i)]; }
+  bool finite_in_cone(int i) const { return std::isfinite(range(i)) && rays.in_cone(i); }
+  Eigen::Vector3d point(int i, double r) const {
+    return Eigen::Vector3d(T_world_sensor * (rays.dir(i).cast<double>() * r));
+  }
+  void keep(Target& t) {
+    t.scan_sequence = image.sequence;
+    t.sensor_origin_m = T_world_sensor.translation();
+    if (!roi.contains(t.position_m)) {
+      ++st.outside_roi;
+      return;
+    }
+    out.push_back(t);
+  }
+  // The paper's rule: a range jump between two returns is an occlusion line P_b1 (near) - P_b2 (far).
+  void jump(int ia, int ib) {
+    const float ra = range(ia), rb = range(ib);
+    const double near_r = std::min(ra, rb);
+    const double step = std::fabs(static_cast<double>(ra) - static_cast<double>(rb));
+    if (!(step > std::max(settings.min_jump_m, settings.relative_jump * near_r))) return;
+    ++st.discontinuities;
+    const bool a_near = ra < rb;
+    const Eigen::Vector3d pb1 = a_near ? point(ia, ra) : point(ib, rb);  // occluding surface
+    const Eigen::Vector3d pb2 = a_near ? point(ib, rb) : point(ia, ra);  // occluded surface
+    const Eigen::Vector3d line = pb2 - pb1;
+    const double len = line.norm();
+    if (!(len > 0.0)) return;
+    const double off = std::min(settings.offset_m, settings.max_offset_fraction * len);
+    const Eigen::Vector3d dir = line / len;
+    Target t1, t2;
+    t1.kind = TargetKind::kNearEdge;
+    t1.position_m = pb1 + off * dir;
+    t1.surface_m = pb1;
+    t1.other_end_m = pb2;
+    t2.kind = TargetKind::kFarSide;
+    t2.position_m = pb2 - off * dir;
+    t2.surface_m = pb2;
+    t2.other_end_m = pb1;
+    keep(t1);
+    keep(t2);
+  }
+  // A return at `ia` bordering empty space at `ib` (no return within max range). The same rule
+  // places its P_t1, with the occlusion line's far end P_b2 on ib's ray at max range: the nearest
+  // any surface on that ray can be, which is what a far background's jump gives too. The line then
+  // runs from P_b1 almost along the ray, so P_t1 lies offset_m behind the outline, in the shadow
+  // the object casts, where its unseen surface continues (the paper's reason (i)); the fraction
+  // cap never binds there. No P_t2: nothing was seen at the far end. A return beyond the ROI is
+  // not empty space: behind the object it is a jump already, beside it (a support) no occlusion.
+  void silhouette(int ia, int ib) {
+    ++st.silhouettes;
+    const Eigen::Vector3d pb1 = point(ia, range(ia));
+    const Eigen::Vector3d pb2 = point(ib, image.spec.max_range_m);
+    const Eigen::Vector3d line = pb2 - pb1;
+    const double len = line.norm();
+    if (!(len > 0.0)) return;
+    Target t;
+    t.kind = TargetKind::kNearEdge;
+    t.position_m = pb1 + std::min(settings.offset_m, settings.max_offset_fraction * len) * (line / len);
+    t.surface_m = pb1;
+    t.other_end_m = pb2;
+    keep(t);
+  }
+  // From the return at (u, v) one step (du, dv) at a time, over at most silhouette_gap_px invalid
+  // pixels, to the first pixel that holds anything: empty (+Inf) makes it a silhouette.
+  void outline(int u, int v, int du, int dv) {
+    const int w = image.spec.width, h = image.spec.height;
+    for (int k = 1; k <= settings.silhouette_gap_px + 1; ++k) {
+      const int ub = u + k * du, vb = v + k * dv;
+      if (ub < 0 || ub >= w || vb < 0 || vb >= h) return;
+      const int ib = vb * w + ub;
+      if (!rays.in_cone(ib)) return;  // the edge of the field of view hides nothing
+      const float rb = range(ib);
+      if (std::isnan(rb)) continue;
+      if (rb == std::numeric_limits<float>::infinity()) silhouette(v * w + u, ib);
+      return;  // a return or too close: not empty space
+    }
+  }
+  // Each unordered pixel pair once; a silhouette is looked for from whichever end has the return,
+  // outwards, so every (return, direction) is tried once.
+  void consider(int u, int v, int du, int dv) {
+    const int w = image.spec.width;
+    const int ia = v * w + u, ib = (v + dv) * w + (u + du);
+    const bool fa = finite_in_cone(ia), fb = finite_in_cone(ib);
+    if (fa && fb) return jump(ia, ib);
+    if (!settings.silhouette_targets) return;
+    if (fa) outline(u, v, du, dv);
+    if (fb) outline(u + du, v + dv, -du, -dv);
+  }
+};
+
 }  // namespace
 
 Expected<void> TargetSettings::validate() const {
@@ -44,105 +144,16 @@ Expected<std::vector<Target>> extract_targets(const sensor_model::RangeImage& im
       rays.spec().fov_rad != spec.fov_rad)
     return fail(ErrorCode::kInvalidArgument, "nbv targets: ray table does not match the image's sensor spec");
   ExtractionStats local;
-  ExtractionStats& st = stats ? *stats : local;
-  std::vector<Target> out;
-  const Eigen::Vector3d origin = T_world_sensor.translation();
-  auto point = [&](int index, float r) {
-    return Eigen::Vector3d(T_world_sensor * (rays.dir(index).cast<double>() * static_cast<double>(r)));
-  };
-  auto keep = [&](Target& t) {
-    t.scan_sequence = image.sequence;
-    t.sensor_origin_m = origin;
-    if (!roi.contains(t.position_m)) {
-      ++st.outside_roi;
-      return;
-    }
-    out.push_back(t);
-  };
-  auto finite_in_cone = [&](int i) { return std::isfinite(image.ranges_m[static_cast<std::size_t>(i)]) && rays.in_cone(i); };
-  // The paper's rule: a range jump between two returns is an occlusion line P_b1 (near) - P_b2 (far).
-  auto jump = [&](int ia, int ib) {
-    const float ra = image.ranges_m[static_cast<std::size_t>(ia)], rb = image.ranges_m[static_cast<std::size_t>(ib)];
-    const double near_r = std::min(ra, rb);
-    const double step = std::fabs(static_cast<double>(ra) - static_cast<double>(rb));
-    if (!(step > std::max(settings.min_jump_m, settings.relative_jump * near_r))) return;
-    ++st.discontinuities;
-    const bool a_near = ra < rb;
-    const Eigen::Vector3d pb1 = a_near ? point(ia, ra) : point(ib, rb);  // occluding surface
-    const Eigen::Vector3d pb2 = a_near ? point(ib, rb) : point(ia, ra);  // occluded surface
-    const Eigen::Vector3d line = pb2 - pb1;
-    const double len = line.norm();
-    if (!(len > 0.0)) return;
-    const double off = std::min(settings.offset_m, settings.max_offset_fraction * len);
-    const Eigen::Vector3d dir = line / len;
-    Target t1, t2;
-    t1.kind = TargetKind::kNearEdge;
-    t1.position_m = pb1 + off * dir;
-    t1.surface_m = pb1;
-    t1.other_end_m = pb2;
-    t2.kind = TargetKind::kFarSide;
-    t2.position_m = pb2 - off * dir;
-    t2.surface_m = pb2;
-    t2.other_end_m = pb1;
-    keep(t1);
-    keep(t2);
-  };
-  // A return at `ia` bordering empty space at `ib` (no return within max range). The same rule
-  // places its P_t1, with the occlusion line's far end P_b2 on ib's ray at max range: the nearest
-  // any surface on that ray can be, which is what a far background's jump gives too. The line then
-  // runs from P_b1 almost along the ray, so P_t1 lies offset_m behind the outline, in the shadow
-  // the object casts, where its unseen surface continues (the paper's reason (i)); the fraction
-  // cap never binds there. No P_t2: nothing was seen at the far end. A return beyond the ROI is
-  // not empty space: behind the object it is a jump already, beside it (a support) no occlusion.
-  const double far_r = spec.max_range_m;
-  auto silhouette = [&](int ia, int ib) {
-    ++st.silhouettes;
-    const Eigen::Vector3d pb1 = point(ia, image.ranges_m[static_cast<std::size_t>(ia)]);
-    const Eigen::Vector3d pb2 = point(ib, static_cast<float>(far_r));
-    const Eigen::Vector3d line = pb2 - pb1;
-    const double len = line.norm();
-    if (!(len > 0.0)) return;
-    Target t;
-    t.kind = TargetKind::kNearEdge;
-    t.position_m = pb1 + std::min(settings.offset_m, settings.max_offset_fraction * len) * (line / len);
-    t.surface_m = pb1;
-    t.other_end_m = pb2;
-    keep(t);
-  };
-  // From the return at (u, v) one step (du, dv) at a time, over at most silhouette_gap_px invalid
-  // pixels, to the first pixel that holds anything: empty (+Inf) makes it a silhouette.
-  auto outline = [&](int u, int v, int du, int dv) {
-    const int ia = v * spec.width + u;
-    for (int k = 1; k <= settings.silhouette_gap_px + 1; ++k) {
-      const int ub = u + k * du, vb = v + k * dv;
-      if (ub < 0 || ub >= spec.width || vb < 0 || vb >= spec.height) return;
-      const int ib = vb * spec.width + ub;
-      if (!rays.in_cone(ib)) return;  // the edge of the field of view hides nothing
-      const float rb = image.ranges_m[static_cast<std::size_t>(ib)];
-      if (std::isnan(rb)) continue;
-      if (rb == std::numeric_limits<float>::infinity()) silhouette(ia, ib);
-      return;  // a return or too close: not empty space
-    }
-  };
-  // Each unordered pixel pair once; a silhouette is looked for from whichever end has the return,
-  // outwards, so every (return, direction) is tried once.
-  auto consider = [&](int u, int v, int du, int dv) {
-    const int ia = v * spec.width + u, ib = (v + dv) * spec.width + (u + du);
-    const bool fa = finite_in_cone(ia), fb = finite_in_cone(ib);
-    if (fa && fb) return jump(ia, ib);
-    if (!settings.silhouette_targets) return;
-    if (fa) outline(u, v, du, dv);
-    if (fb) outline(u + du, v + dv, -du, -dv);
-  };
+  Extractor x{image, rays, T_world_sensor, roi, settings, stats ? *stats : local, {}};
   for (int v = 0; v < spec.height; ++v) {
     for (int u = 0; u < spec.width; ++u) {
-      if (u + 1 < spec.width) consider(u, v, 1, 0);
-      if (v + 1 < spec.height) consider(u, v, 0, 1);
-      if (settings.diagonal_neighbours && u + 1 < spec.width && v + 1 < spec.height) consider(u, v, 1, 1);
-      if (settings.diagonal_neighbours && u > 0 && v + 1 < spec.height) consider(u, v, -1, 1);
+      if (u + 1 < spec.width) x.consider(u, v, 1, 0);
+      if (v + 1 < spec.height) x.consider(u, v, 0, 1);
+      if (settings.diagonal_neighbours && u + 1 < spec.width && v + 1 < spec.height) x.consider(u, v, 1, 1);
+      if (settings.diagonal_neighbours && u > 0 && v + 1 < spec.height) x.consider(u, v, -1, 1);
     }
   }
-  return out;
+  return std::move(x.out);
 }
 
 TargetSet::TargetSet(const TargetSettings& settings, const Eigen::AlignedBox3d& roi) : settings_(settings), roi_(roi) {
