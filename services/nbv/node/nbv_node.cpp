@@ -100,12 +100,13 @@ NodeSettings load_settings(const std::filesystem::path& file) {
     s.planner.normals.min_neighbors = v->get_or("min_neighbors", s.planner.normals.min_neighbors);
   }
   if (auto v = root.get("selection")) {
-    v->expect_keys({"pool", "max_per_position", "require_overlap", "sensor_clearance_m"});
+    v->expect_keys({"pool", "max_per_position", "require_overlap", "sensor_clearance_m", "motion_scale_m"});
     s.planner.selection.pool = v->get_or("pool", s.planner.selection.pool);
     s.planner.selection.max_per_position = v->get_or("max_per_position", s.planner.selection.max_per_position);
     s.planner.selection.require_overlap = v->get_or("require_overlap", s.planner.selection.require_overlap);
     s.planner.selection.sensor_clearance_m =
         v->get_or("sensor_clearance_m", s.planner.selection.sensor_clearance_m, 0.0, 0.5);
+    s.planner.selection.motion_scale_m = v->get_or("motion_scale_m", s.planner.selection.motion_scale_m, 0.0, 10.0);
   }
   if (auto v = root.get("overlap")) {
     v->expect_keys({"min_fraction", "image_bins", "voxel_m"});
@@ -265,6 +266,7 @@ void NbvNode::add_to_targets(const sensor_model::RangeImage& image, const geomet
     rays_ = std::make_unique<sensor_model::RayTable>(image.spec);
   }
   auto timer = status_.time(std::string(dds::status_names::kStageUpdateTargets));
+  sensor_position_m_ = T_world_sensor.translation();
   auto st = targets_->add_scan(image, *rays_, T_world_sensor);
   if (!st) {
     logging::get("nbv")->warn("scan {}: targets not extracted: {}", image.sequence, st.error().describe());
@@ -465,6 +467,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   input.map = &replica_.map();
   input.model_points = model_points;
   input.sequence = request.header().scan_sequence();
+  input.sensor_position_m = sensor_position_m_;
   if (request.near_radius_m() > 0.0) input.near = nbv::NearFilter{dds::to_eigen(request.near_position_m()), request.near_radius_m()};
   Expected<nbv::PlanResult> result = fail(ErrorCode::kFailed, "not run");
   {

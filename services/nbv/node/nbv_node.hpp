@@ -111,6 +111,7 @@ class NbvNode {
   std::uint64_t targets_model_version_ = 0;   // model version of the last RegisteredScan whose scan was processed
   std::uint64_t max_registered_model_version_ = 0;
   std::uint64_t last_processed_seq_ = 0;      // highest scan sequence turned into targets
+  std::optional<Eigen::Vector3d> sensor_position_m_;  // where the last scan turned into targets was taken
   std::map<std::uint64_t, std::uint64_t> pending_model_version_;  // scan sequence -> model version of its registration
   std::unique_ptr<sensor_model::RayTable> rays_;
   std::unique_ptr<nbv::TargetSet> targets_;

@@ -93,6 +93,35 @@ TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
   }
 }
 
+// Per unit of motion: each candidate's score is its count times s / (s + d), d its distance from
+// the sensor, and the list is in that order; the views come nearer the sensor than by count alone,
+// and without the sensor's position the ranking is the paper's (count).
+TEST_F(PlannerFixture, PerUnitOfMotionRanksByCountOverTheSensorsDistance) {
+  const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
+  PlannerSettings s = settings(Method::kTargetCones);
+  s.selection.motion_scale_m = 0.3;
+  NbvPlanner planner(center(), spec, s);
+  PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
+  auto by_count = planner.plan(in);
+  ASSERT_TRUE(by_count.has_value()) << by_count.error().message;
+  ASSERT_EQ(by_count->candidates.size(), 8U);
+  for (const auto& c : by_count->candidates) EXPECT_EQ(c.score, static_cast<double>(c.count));
+  in.sensor_position_m = sensor;
+  auto per_motion = planner.plan(in);
+  ASSERT_TRUE(per_motion.has_value()) << per_motion.error().message;
+  ASSERT_EQ(per_motion->candidates.size(), 8U);
+  double mean_by_count = 0.0, mean_per_motion = 0.0;
+  for (std::size_t i = 0; i < 8; ++i) {
+    const auto& c = per_motion->candidates[i];
+    const double d = (c.position_m - sensor).norm();
+    EXPECT_NEAR(c.score, c.count * 0.3 / (0.3 + d), 1e-9);
+    if (i > 0) { EXPECT_LE(c.score, per_motion->candidates[i - 1].score); }
+    mean_per_motion += d / 8;
+    mean_by_count += (by_count->candidates[i].position_m - sensor).norm() / 8;
+  }
+  EXPECT_LT(mean_per_motion, mean_by_count);
+}
+
 // No candidate from where the sensor's body would sit in a known obstacle (views 1-3 cm above the
 // floor headed the chair's lists): every candidate of every method is farther than the clearance
 // from each occupied voxel's cube, and the positions left out are exactly those an independent

@@ -80,12 +80,14 @@ ViewCandidate make_candidate(const ViewpointSpace& space, std::uint32_t v) {
 namespace {
 
 struct PoolEntry {
+  double score;     // count, or count per unit of motion
   std::uint32_t count;
   float alignment;  // cosine between the axis and the direction to the ROI centre (tie-break)
   std::uint32_t viewpoint;
 };
 
 bool better(const PoolEntry& a, const PoolEntry& b) {
+  if (a.score != b.score) return a.score > b.score;
   if (a.count != b.count) return a.count > b.count;
   if (a.alignment != b.alignment) return a.alignment > b.alignment;
   return a.viewpoint < b.viewpoint;
@@ -94,7 +96,7 @@ bool better(const PoolEntry& a, const PoolEntry& b) {
 /// Each enabled position's best `max_per_position` orientations, all of them best first.
 std::vector<PoolEntry> candidate_pool(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       std::span<const std::uint8_t> positions, const SelectionSettings& settings,
-                                      SelectionStats& st) {
+                                      const std::optional<Eigen::Vector3d>& from, SelectionStats& st) {
   const std::uint32_t no = space.orientation_count();
   const int per_pos = std::max(1, settings.max_per_position);
   std::vector<PoolEntry> pool;
@@ -106,6 +108,8 @@ std::vector<PoolEntry> candidate_pool(const ViewpointSpace& space, std::span<con
     if (m == 0) continue;
     ++st.nonzero_positions;
     const Eigen::Vector3d to_c = (space.center() - space.position(pos)).normalized();
+    const double scale = settings.motion_scale_m;
+    const double per_motion = from && scale > 0.0 ? scale / (scale + (space.position(pos) - *from).norm()) : 1.0;
     best.clear();
     // the top per_pos orientations: those at the top counts (few distinct values), ranked fully
     std::uint32_t floor_count = m;
@@ -117,7 +121,7 @@ std::vector<PoolEntry> candidate_pool(const ViewpointSpace& space, std::span<con
     }
     for (std::uint32_t o = 0; o < no; ++o)
       if (c[o] >= floor_count)
-        best.push_back({c[o], static_cast<float>(space.axis(o).dot(to_c)), pos * no + o});
+        best.push_back({c[o] * per_motion, c[o], static_cast<float>(space.axis(o).dot(to_c)), pos * no + o});
     const std::size_t keep = std::min<std::size_t>(best.size(), static_cast<std::size_t>(per_pos));
     std::partial_sort(best.begin(), best.begin() + static_cast<std::ptrdiff_t>(keep), best.end(), better);
     pool.insert(pool.end(), best.begin(), best.begin() + static_cast<std::ptrdiff_t>(keep));
@@ -131,14 +135,15 @@ std::vector<PoolEntry> candidate_pool(const ViewpointSpace& space, std::span<con
 std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
                                       const SelectionSettings& settings, SelectionStats* stats,
-                                      std::span<const std::uint8_t> positions) {
+                                      std::span<const std::uint8_t> positions,
+                                      const std::optional<Eigen::Vector3d>& from) {
   const auto t0 = std::chrono::steady_clock::now();
   SelectionStats local;
   SelectionStats& st = stats ? *stats : local;
   std::vector<ViewCandidate> out;
   if (counts.size() != space.size() || settings.top_k <= 0) return out;
   if (!positions.empty() && positions.size() != space.position_count()) return out;
-  const std::vector<PoolEntry> pool = candidate_pool(space, counts, positions, settings, st);
+  const std::vector<PoolEntry> pool = candidate_pool(space, counts, positions, settings, from, st);
   const std::size_t examine = std::min<std::size_t>(pool.size(), static_cast<std::size_t>(std::max(settings.pool, settings.top_k)));
   // The overlap of the next candidates in chunks on all cores (1 ms each late in a chair run, the
   // model's points projected into the sensor's image); accepted in order, as one by one would.
@@ -151,7 +156,7 @@ std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<con
     for (std::size_t k = 0; k < n; ++k) {
       ViewCandidate c = make_candidate(space, pool[i + k].viewpoint);
       c.count = pool[i + k].count;
-      c.score = pool[i + k].count;
+      c.score = pool[i + k].score;
       chunk.push_back(c);
     }
     if (overlap) {

@@ -179,7 +179,7 @@ Expected<PlanResult> NbvPlanner::plan_targets(const PlanInput& input, PlanResult
   const OverlapEvaluator overlap(input.model_points, target_points, sensor_, settings_.overlap);
   const std::vector<std::uint8_t> positions = candidate_positions(input, result.selection);
   result.candidates = select_top(*space_, counts_, input.model_points.empty() ? nullptr : &overlap, settings_.overlap,
-                                 settings_.selection, &result.selection, positions);
+                                 settings_.selection, &result.selection, positions, input.sensor_position_m);
   return result;
 }
 

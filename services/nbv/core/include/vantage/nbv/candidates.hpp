@@ -51,6 +51,11 @@ struct SelectionSettings {
   /// headed the lists late in runs, every goal colliding or in the unseen floor). 0: only the
   /// position's own voxel.
   double sensor_clearance_m = 0.04;
+  /// > 0: candidates rank by targets seen per unit of sensor motion, count * s / (s + d), with d
+  /// the viewpoint's distance from where the sensor is (select_top's `from`) and s this scale;
+  /// the views far from the sensor need the arm in space it has not seen yet, so they headed the
+  /// lists for tens of exploration scans. 0: by count alone (the paper). m
+  double motion_scale_m = 0.3;
 };
 
 /// One candidate view. The sensor cone is symmetric about its axis: the roll is free, and the
@@ -89,10 +94,12 @@ struct NearFilter {
 /// The best viewpoints by `counts` (size space.size()): per position its best `max_per_position`
 /// orientations (ties broken towards the ROI centre), sorted by count, then overlap-checked in
 /// order until top_k pass. `overlap` may be null (overlap not checked, reported as 0). With
-/// `positions` (one flag per position), only the flagged ones; else every enabled one.
+/// `positions` (one flag per position), only the flagged ones; else every enabled one. With
+/// `from` (the sensor's position) and settings.motion_scale_m > 0, ranked per unit of motion.
 std::vector<ViewCandidate> select_top(const ViewpointSpace& space, std::span<const std::uint32_t> counts,
                                       const OverlapEvaluator* overlap, const OverlapSettings& overlap_settings,
                                       const SelectionSettings& settings, SelectionStats* stats = nullptr,
-                                      std::span<const std::uint8_t> positions = {});
+                                      std::span<const std::uint8_t> positions = {},
+                                      const std::optional<Eigen::Vector3d>& from = std::nullopt);
 
 }  // namespace vantage::nbv

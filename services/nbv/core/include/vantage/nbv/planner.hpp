@@ -58,6 +58,9 @@ struct PlanInput {
   /// `targets` when non-empty, normals taken as they are.
   std::span<const SearchTarget> given_targets;
   std::optional<NearFilter> near;               ///< candidates from these positions only
+  /// Where the sensor is (its last scan's position): with SelectionSettings::motion_scale_m > 0
+  /// the paper's candidates rank per unit of motion from here.
+  std::optional<Eigen::Vector3d> sensor_position_m;
 };
 
 struct PlanResult {
