@@ -30,7 +30,7 @@ selection:
   max_per_position: 1
   require_overlap: true
   sensor_clearance_m: 0.04      # no candidate from within this distance of known-occupied space, m
-  motion_scale_m: 0.3           # rank by count * s / (s + distance from the sensor): targets per unit of motion; 0: by count (the paper), m
+  motion_scale_m: 0             # > 0: rank by count * s / (s + distance from the sensor), targets per unit of motion; 0: by count (the paper), m
 overlap:
   min_fraction: 0.05
   image_bins: 32

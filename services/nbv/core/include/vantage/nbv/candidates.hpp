@@ -55,7 +55,7 @@ struct SelectionSettings {
   /// the viewpoint's distance from where the sensor is (select_top's `from`) and s this scale;
   /// the views far from the sensor need the arm in space it has not seen yet, so they headed the
   /// lists for tens of exploration scans. 0: by count alone (the paper). m
-  double motion_scale_m = 0.3;
+  double motion_scale_m = 0.0;
 };
 
 /// One candidate view. The sensor cone is symmetric about its axis: the roll is free, and the
