@@ -198,6 +198,22 @@ TEST(Enums, EveryPlanStatusCrossesTheMessageAsItself) {
   EXPECT_EQ(from_msg(static_cast<msg::PlanStatus>(99)), PlanStatus::kFailed);
 }
 
+// What an exploration should resolve crosses the PlanRequest's mode as itself, each value its own
+// mode; the modes that are no exploration carry no weights.
+TEST(Enums, EveryExploreWeightsCrossesTheMessageAsItself) {
+  std::set<int> modes;
+  for (const ExploreWeights w : {ExploreWeights::kViewsAndRoadmap, ExploreWeights::kViewsOnly}) {
+    const msg::PlanMode m = to_msg(w);
+    EXPECT_TRUE(is_known(m));
+    EXPECT_EQ(explore_weights_of(m), w);
+    modes.insert(static_cast<int>(m));
+  }
+  EXPECT_EQ(modes.size(), 2U);
+  EXPECT_EQ(to_msg(ExploreWeights::kViewsOnly), msg::kPlanExploreForViews);
+  EXPECT_EQ(explore_weights_of(msg::kPlanToViews), std::nullopt);
+  EXPECT_EQ(explore_weights_of(msg::kPlanSweep), std::nullopt);
+}
+
 msg::TrajectoryPoint point(double t) {
   msg::TrajectoryPoint p;
   p.time_from_start_s(t);

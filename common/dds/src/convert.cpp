@@ -176,4 +176,18 @@ PlanStatus from_msg(msg::PlanStatus status) {
   return PlanStatus::kFailed;
 }
 
+msg::PlanMode to_msg(ExploreWeights weights) {
+  return weights == ExploreWeights::kViewsOnly ? msg::kPlanExploreForViews : msg::kPlanExplore;
+}
+
+std::optional<ExploreWeights> explore_weights_of(msg::PlanMode mode) {
+  switch (mode) {
+    case msg::kPlanExplore: return ExploreWeights::kViewsAndRoadmap;
+    case msg::kPlanExploreForViews: return ExploreWeights::kViewsOnly;
+    case msg::kPlanToViews:
+    case msg::kPlanSweep: break;
+  }
+  return std::nullopt;
+}
+
 }  // namespace vantage::dds

@@ -365,9 +365,7 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   request.header(dds::make_header(options_.run_id, 0, "world"));
   request.request_id(id);
   request.start_rad(start);
-  request.mode(!explore                                 ? msg::kPlanToViews
-               : *explore == ExploreWeights::kViewsOnly ? msg::kPlanExploreForViews
-                                                         : msg::kPlanExplore);
+  request.mode(explore ? dds::to_msg(*explore) : msg::kPlanToViews);
   for (std::size_t i = 0; i < candidates.size() && i < msg::kMaxPlanGoals; ++i) {
     msg::PlanGoal goal;
     goal.T_world_sensor(dds::to_msg(candidates[i].T_world_sensor));

@@ -276,9 +276,9 @@ void MotionNode::answer(const msg::PlanRequest& request) {
     // The request's budget caps the planner's own (a second-choice request may get less).
     switch (request.mode()) {
       case msg::kPlanToViews: plan = planner_.plan_to_views(start, goals, request.time_budget_s()); break;
-      case msg::kPlanExplore: plan = planner_.plan_exploration(start, goals, request.time_budget_s()); break;
+      case msg::kPlanExplore:
       case msg::kPlanExploreForViews:
-        plan = planner_.plan_exploration(start, goals, request.time_budget_s(), motion::ExploreWeights::kViewsOnly);
+        plan = planner_.plan_exploration(start, goals, request.time_budget_s(), *dds::explore_weights_of(request.mode()));
         break;
       case msg::kPlanSweep: plan = planner_.plan_sweep(start, std::numbers::pi); break;
     }

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -17,6 +18,7 @@
 #include <vantage/msg/sensor.h>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/explore_weights.hpp"
 #include "vantage/core/plan_status.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/sensor_model/range_image.hpp"
@@ -72,5 +74,11 @@ Expected<msg::RangeImage> to_msg(const sensor_model::RangeImage& image, std::str
 /// lost on the way (a status this build does not know comes back kFailed).
 msg::PlanStatus to_msg(PlanStatus status);
 PlanStatus from_msg(msg::PlanStatus status);
+
+/// What an exploration request should resolve, as the PlanRequest's mode and back: kViewsAndRoadmap
+/// is kPlanExplore, kViewsOnly kPlanExploreForViews; the other modes (to views, sweep) are no
+/// exploration and give nullopt.
+msg::PlanMode to_msg(ExploreWeights weights);
+std::optional<ExploreWeights> explore_weights_of(msg::PlanMode mode);
 
 }  // namespace vantage::dds

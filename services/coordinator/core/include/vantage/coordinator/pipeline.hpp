@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/explore_weights.hpp"
 #include "vantage/core/plan_status.hpp"
 #include "vantage/geometry/geometry.hpp"
 
@@ -81,9 +82,7 @@ struct MotionOutcome {
   double motion_s = 0.0;
 };
 
-/// What an exploration scan should resolve: the unknown space that holds back the candidates'
-/// goals and the roadmap's waiting samples and edges, or the candidates' goals only.
-enum class ExploreWeights { kViewsAndRoadmap, kViewsOnly };
+using vantage::ExploreWeights;  // what an exploration scan should resolve (vantage/core/explore_weights.hpp)
 
 /// Ports to the services. Every call has a bounded wait; a timeout is an Error with kTimeout.
 class Pipeline {

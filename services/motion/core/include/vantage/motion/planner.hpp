@@ -20,12 +20,15 @@
 #include "vantage/motion/roadmap.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
+#include "vantage/core/explore_weights.hpp"
 #include "vantage/core/plan_status.hpp"
 
 namespace vantage::motion {
 
 /// Outcome of a plan request (the planner returns kOk to kNothingToExplore).
 using vantage::PlanStatus;
+/// What an exploration scan should resolve.
+using vantage::ExploreWeights;
 using vantage::to_string;
 
 /// A view pose to reach; when roll_free the planner may turn the sensor about its viewing axis
@@ -149,10 +152,6 @@ struct PlannerSettings {
     double rrt_iteration_s = 5.0e-4;   ///< one iteration of RRTConnect
   } work;
 };
-
-/// What an exploration scan should resolve: the unknown space that holds back the requested
-/// views' goals and the roadmap's waiting samples and edges, or the views' goals only.
-enum class ExploreWeights { kViewsAndRoadmap, kViewsOnly };
 
 struct Plan {
   PlanStatus status = PlanStatus::kOk;
