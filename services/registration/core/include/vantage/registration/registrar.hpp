@@ -26,7 +26,8 @@ class RayTable;
 
 namespace vantage::registration {
 
-/// Outcome of one scan. Values are mirrored by the IDL (RegisteredScan.status).
+/// Outcome of one scan. Not an IDL enum: the node's convert (to_msg_status, with FailureReason)
+/// maps it onto RegisteredScan.status, many values to one, and writes its name into the reason.
 enum class ScanStatus : std::uint8_t {
   kModelInitialised = 0,  ///< first scan: defines the model at its reported pose
   kRegistered = 1,        ///< registered, checks passed, fused at the corrected pose
@@ -35,7 +36,8 @@ enum class ScanStatus : std::uint8_t {
   kDiscarded = 4,         ///< refused and not fused (policy, invalid input, or held-back overflow)
 };
 
-/// Why a registration was refused. Values are mirrored by the IDL (RegisteredScan.reason).
+/// Why a registration was refused. Not an IDL enum: it picks RegisteredScan.status in the node's
+/// convert (to_msg_status) and crosses by name in the reason string.
 enum class FailureReason : std::uint8_t {
   kNone = 0,
   kInvalidInput = 1,         ///< non-finite pose or points
