@@ -22,6 +22,7 @@
 #include "compare_summary.hpp"
 
 #include "vantage/core/process.hpp"
+#include "vantage/core/view_method.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -68,7 +69,7 @@ int run_tool(int argc, char** argv) {
   int max_views = 20;
   std::string out = "runs/compare";
   app.add_option("--scenes", scenes, "scene names or files")->capture_default_str();
-  app.add_option("--methods", methods, "view planners")->check(CLI::IsMember({"paper", "volumetric", "random"}))->capture_default_str();
+  app.add_option("--methods", methods, "view planners")->check(CLI::Validator(vantage::view_method_problem, "METHOD"))->capture_default_str();
   app.add_option("--seeds", seeds, "seeds (noise and sampling)")->capture_default_str();
   app.add_option("--max-views", max_views, "the same view budget for every run")->capture_default_str();
   app.add_option("--out", out, "folder for the runs and the table")->capture_default_str();

@@ -38,6 +38,7 @@
 #include "host_plan.hpp"
 #include "vantage/config/yaml.hpp"
 #include "vantage/core/process.hpp"
+#include "vantage/core/view_method.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/security.hpp"
 
@@ -338,7 +339,7 @@ int run_tool(int argc, char** argv) {
                "continue the model of the earlier run in --out (same scene): registration reloads its "
                "model/checkpoint.bin; the map, the roadmap and run.json start afresh, the other files are replaced");
   app.add_option("--method", method, "view planner: paper, volumetric or random")
-      ->check(CLI::IsMember({"paper", "volumetric", "random"}))
+      ->check(CLI::Validator(vantage::view_method_problem, "METHOD"))
       ->capture_default_str();
   app.add_option("--max-views", max_views, "view budget (0: the coordinator's default, 150)")->check(CLI::Range(0, 100000));
   std::optional<double> compute_budget;

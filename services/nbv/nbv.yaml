@@ -1,5 +1,5 @@
 # vantage_nbv settings (all optional; the values here are the defaults). See services/nbv/README.md.
-method: target_cones            # target_cones (the paper) | random | information_gain
+method: paper                   # paper (target cones) | volumetric (information gain) | random
 max_version_wait_s: 10          # longest wait for a requested map/model version, s
 viewpoint_space:
   radii_m: [0.35, 0.45, 0.55, 0.65]   # position spheres around the ROI centre, m

@@ -214,6 +214,22 @@ TEST(Enums, EveryExploreWeightsCrossesTheMessageAsItself) {
   EXPECT_EQ(explore_weights_of(msg::kPlanSweep), std::nullopt);
 }
 
+// The view planner crosses the ViewPlanRequest's method as itself, each its own message value;
+// brute force (a benchmark reference) and unknown values are refused by name.
+TEST(Enums, EveryViewMethodCrossesTheMessageAsItself) {
+  std::set<int> messages;
+  for (const auto& [method, name] : kViewMethodNames) {
+    const msg::ViewPlanMethod m = to_msg(method);
+    EXPECT_TRUE(is_known(m)) << name;
+    EXPECT_EQ(from_msg(m), method) << name;
+    messages.insert(static_cast<int>(m));
+  }
+  EXPECT_EQ(messages.size(), kViewMethodNames.size());
+  EXPECT_EQ(to_msg(ViewMethod::kVolumetric), msg::kMethodUnknownVolume);
+  EXPECT_NE(reason(from_msg(msg::kMethodBruteForce)).find("brute force"), std::string::npos);
+  EXPECT_EQ(reason(from_msg(static_cast<msg::ViewPlanMethod>(9))), "unknown view plan method 9");
+}
+
 msg::TrajectoryPoint point(double t) {
   msg::TrajectoryPoint p;
   p.time_from_start_s(t);

@@ -190,4 +190,26 @@ std::optional<ExploreWeights> explore_weights_of(msg::PlanMode mode) {
   return std::nullopt;
 }
 
+namespace {
+constexpr std::pair<ViewMethod, msg::ViewPlanMethod> kViewMethods[] = {
+    {ViewMethod::kPaper, msg::kMethodPaper},
+    {ViewMethod::kVolumetric, msg::kMethodUnknownVolume},
+    {ViewMethod::kRandom, msg::kMethodRandom},
+};
+}  // namespace
+
+msg::ViewPlanMethod to_msg(ViewMethod method) {
+  for (const auto& [core, message] : kViewMethods)
+    if (core == method) return message;
+  return msg::kMethodPaper;  // unreachable: every ViewMethod is in the table
+}
+
+Expected<ViewMethod> from_msg(msg::ViewPlanMethod method) {
+  for (const auto& [core, message] : kViewMethods)
+    if (message == method) return core;
+  if (method == msg::kMethodBruteForce)
+    return fail(ErrorCode::kInvalidArgument, "method brute force is a reference for benchmarks (tests/bench/nbv), not served");
+  return fail(ErrorCode::kInvalidArgument, "unknown view plan method " + std::to_string(static_cast<int>(method)));
+}
+
 }  // namespace vantage::dds

@@ -307,9 +307,7 @@ Expected<ViewPlan> DdsPipeline::plan_views(const ScanOutcome& scan, int top_k, d
   request.request_id(id);
   request.map_version(scan.map_version);
   request.model_version(scan.model_version);
-  request.method(options_.method == "volumetric" ? msg::kMethodUnknownVolume
-                 : options_.method == "random"   ? msg::kMethodRandom
-                                                 : msg::kMethodPaper);
+  request.method(dds::to_msg(options_.method));
   request.top_k(static_cast<std::uint32_t>(top_k));
   request.time_budget_s(timeout.count());
   if (near_radius_m > 0.0) {

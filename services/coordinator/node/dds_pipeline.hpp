@@ -10,6 +10,7 @@
 #include <string>
 
 #include "vantage/coordinator/pipeline.hpp"
+#include "vantage/core/view_method.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/kinematics/arm_model.hpp"
 
@@ -17,7 +18,7 @@ namespace vantage::coordinator {
 
 struct DdsPipelineOptions {
   std::string run_id;
-  std::string method = "paper";        ///< view planner: paper, volumetric, random
+  ViewMethod method = ViewMethod::kPaper;  ///< view planner
   std::filesystem::path out_dir;       ///< per-view model clouds go to <out>/model/views/
   double discovery_timeout_s = 20.0;   ///< wait for every service to be matched at start
   double discovery_settle_s = 1.0;     ///< once every input is connected, this long for the writers to see their readers

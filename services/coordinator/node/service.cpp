@@ -23,7 +23,8 @@ node::CommonHelp Service::help() {
 
 void Service::add_flags(CLI::App& app) {
   app.get_option("--out")->required();
-  app.add_option("--method", method, "view planner")->check(CLI::IsMember({"paper", "volumetric", "random"}));
+  app.add_option("--method", method, "view planner: paper, volumetric or random")
+      ->check(CLI::Validator(view_method_problem, "METHOD"));
   app.add_option("--max-views", max_views, "view budget")->check(CLI::NonNegativeNumber);
   app.add_option("--scan-timeout", settings.scan_timeout_s, "seconds a scan (and its map update and registration) may take")
       ->check(CLI::Range(1.0, 3600.0));
@@ -109,7 +110,7 @@ int Service::run(const node::CommonOptions& common) {
   // Past every id the coordinator before it can have used: microseconds since the epoch outrun
   // any coordinator's requests (fewer than one a microsecond).
   if (resume) options.first_request_id = dds::now_ns() / 1000;
-  options.method = method;
+  options.method = *parse_view_method(method);  // checked by --method's validator
   options.out_dir = out_dir;
   DdsPipeline pipeline(participant, options, &arm);
   // Its heartbeat says which run it leads; its final kStateStopping (on any exit) ends the run on

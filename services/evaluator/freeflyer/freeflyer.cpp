@@ -5,6 +5,7 @@
 #include <random>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/view_method.hpp"
 #include "vantage/evaluator/evaluator.hpp"
 #include "vantage/mapping/mapping_core.hpp"
 #include "vantage/nbv/coverage.hpp"
@@ -19,13 +20,6 @@ namespace {
 Eigen::AlignedBox3d roi_box(const scene::RegionOfInterest& roi) {
   const Eigen::Vector3d h = roi.half_extents_m ? *roi.half_extents_m : Eigen::Vector3d::Constant(roi.radius_m);
   return {roi.center_m - h, roi.center_m + h};
-}
-
-nbv::Method method_of(const std::string& name) {
-  if (name == "paper") return nbv::Method::kTargetCones;
-  if (name == "volumetric") return nbv::Method::kInformationGain;
-  if (name == "random") return nbv::Method::kRandom;
-  throw ConfigError(fmt::format("method '{}': expected paper, volumetric or random", name));
 }
 
 // The ground-truth side: the simulated sensor, which alone reads the scene's meshes.
@@ -174,7 +168,9 @@ scene::Scene flyer_scene(const scene::Scene& scene) {
 
 FlyerRun run(const scene::Scene& input_scene, const FlyerSettings& settings) {
   if (settings.views < 1) throw ConfigError(fmt::format("views {}: at least 1", settings.views));
-  const nbv::Method method = method_of(settings.method);
+  const auto parsed = parse_view_method(settings.method);
+  if (!parsed) throw ConfigError(parsed.error().message);
+  const nbv::Method method = *parsed;
   const scene::Scene scene = flyer_scene(input_scene);
   Sensor sensor(scene, settings.seed);
   Pipeline pipeline(scene.setup, settings);
@@ -201,7 +197,7 @@ FlyerRun run(const scene::Scene& input_scene, const FlyerSettings& settings) {
     view.estimate = pipeline.estimate();
     view.targets = pipeline.target_count();
     if (v < settings.views) {
-      if (method == nbv::Method::kTargetCones && pipeline.target_count() == 0) {
+      if (method == nbv::Method::kPaper && pipeline.target_count() == 0) {
         out.views.push_back(view);
         out.ended = fmt::format("no targets left after view {}", v);
         break;

@@ -13,6 +13,7 @@
 #include "freeflyer.hpp"
 #include "vantage/core/error.hpp"
 #include "vantage/core/process.hpp"
+#include "vantage/core/view_method.hpp"
 #include "vantage/core/summary.hpp"
 
 namespace {
@@ -37,7 +38,7 @@ int run_tool(int argc, char** argv) {
   freeflyer::FlyerSettings settings;
   bool quiet = false;
   app.add_option("--scene", scene_name, "scene name or file")->capture_default_str();
-  app.add_option("--methods", methods, "view planners")->check(CLI::IsMember({"paper", "volumetric", "random"}))->capture_default_str();
+  app.add_option("--methods", methods, "view planners")->check(CLI::Validator(vantage::view_method_problem, "METHOD"))->capture_default_str();
   app.add_option("--seeds", seeds, "seeds (first view, noise, the baselines' draws)")->capture_default_str();
   app.add_option("--views", settings.views, "views per run, the first included")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--threads", settings.threads, "NBV search threads (0: all cores)")->capture_default_str();

@@ -7,18 +7,6 @@
 
 namespace vantage::nbv_node {
 
-Expected<nbv::Method> to_method(msg::ViewPlanMethod method) {
-  switch (method) {
-    case msg::kMethodPaper: return nbv::Method::kTargetCones;
-    case msg::kMethodUnknownVolume: return nbv::Method::kInformationGain;
-    case msg::kMethodRandom: return nbv::Method::kRandom;
-    case msg::kMethodBruteForce:
-      return fail(ErrorCode::kInvalidArgument,
-                  "method brute force is a reference for benchmarks (tests/bench/nbv), not served");
-  }
-  return fail(ErrorCode::kInvalidArgument, "unknown view plan method " + std::to_string(static_cast<int>(method)));
-}
-
 Expected<std::vector<nbv::SearchTarget>> to_targets(const msg::ViewPlanRequest& request) {
   std::vector<nbv::SearchTarget> out;
   out.reserve(request.targets().size());

@@ -11,8 +11,6 @@
 
 namespace vantage::nbv_node {
 
-/// The IDL method as the core's; kMethodBruteForce is not served (a reference for benchmarks).
-Expected<nbv::Method> to_method(msg::ViewPlanMethod method);
 /// Request targets (optional in a request) as search targets; rejects non-finite values and
 /// normals that are not unit length (the message says "unit").
 Expected<std::vector<nbv::SearchTarget>> to_targets(const msg::ViewPlanRequest& request);

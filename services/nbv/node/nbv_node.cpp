@@ -49,7 +49,8 @@ NodeSettings load_settings(const std::filesystem::path& file) {
   root.expect_keys({"method", "viewpoint_space", "search", "targets", "normals", "selection", "overlap", "baseline",
                     "max_version_wait_s"});
   if (auto m = root.get("method")) {
-    auto method = nbv::method_from_string(m->as_choice({"target_cones", "random", "information_gain"}));
+    auto method = parse_view_method(m->as_string());
+    if (!method) m->fail(method.error().message);
     s.planner.method = *method;
   }
   s.max_version_wait_s = root.get_or("max_version_wait_s", s.max_version_wait_s, 0.0, 600.0);
@@ -388,7 +389,7 @@ void NbvNode::on_request(msg::ViewPlanRequest&& request) {
     reply(request, msg::kViewPlanBadRequest, "near_position_m is not finite", {});
     return;
   }
-  if (auto m = to_method(request.method()); !m) {
+  if (auto m = dds::from_msg(request.method()); !m) {
     reply(request, msg::kViewPlanBadRequest, m.error().message, {});
     return;
   }
@@ -439,7 +440,7 @@ nbv::CoverageEstimate NbvNode::coverage_estimate() const {
 void NbvNode::answer(const msg::ViewPlanRequest& request) {
   const auto t0 = Clock::now();
   auto log = logging::get("nbv");
-  const nbv::Method method = *to_method(request.method());
+  const nbv::Method method = *dds::from_msg(request.method());
   const auto given = *to_targets(request);
   {
     auto timer = status_.time(std::string(dds::status_names::kStageUpdateTargets));
@@ -454,7 +455,7 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   log->info("coverage estimate {:.1f} %: {} model cells; possibly unseen: {} target, {} frontier, {} map-only cells",
             100.0 * estimate.value(), estimate.model_cells, estimate.target_cells, estimate.frontier_cells,
             estimate.map_only_cells);
-  if (target_count == 0 && method == nbv::Method::kTargetCones) {
+  if (target_count == 0 && method == nbv::Method::kPaper) {
     reply(request, msg::kViewPlanNoTargets, "no targets left: every discontinuity has been seen", std::move(out));
     return;
   }

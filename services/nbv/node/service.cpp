@@ -14,7 +14,7 @@ node::CommonHelp Service::help() {
 void Service::add_flags(CLI::App& app) {
   app.add_option("--config", config_file, "nbv settings YAML (services/nbv/nbv.yaml format)");
   app.add_option("--method", method, "default method when a request does not say")
-      ->check(CLI::IsMember({"target_cones", "random", "information_gain"}));
+      ->check(CLI::Validator(view_method_problem, "METHOD"));
 }
 
 int Service::run(const node::CommonOptions& common) {
@@ -23,7 +23,7 @@ int Service::run(const node::CommonOptions& common) {
   settings.run_id = common.run_id;
   if (!common.out.empty()) settings.journal_file = common.out / "nbv.journal";
   settings.planner.baseline.seed = common.seed.value_or(1);
-  if (!method.empty()) settings.planner.method = *nbv::method_from_string(method);
+  if (!method.empty()) settings.planner.method = *parse_view_method(method);  // checked by --method's validator
   dds::Participant participant = node::join_domain(common, kName);
   NbvNode service(participant, setup, settings);
   service.run();

@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
               subset_n, bf_ms, bf_ms * 1000 / static_cast<double>(subset_n), nonzero, bf_full_s, bf_full_s * 1000 / s->total_ms,
               differ, subset_n);
 
-  for (nbv::Method method : {nbv::Method::kRandom, nbv::Method::kInformationGain}) {
+  for (nbv::Method method : {nbv::Method::kRandom, nbv::Method::kVolumetric}) {
     auto b = planner.plan(in, method);
     if (!b) {
       std::printf("%s: %s\n", std::string(nbv::to_string(method)).c_str(), b.error().message.c_str());

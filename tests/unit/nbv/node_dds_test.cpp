@@ -229,7 +229,7 @@ TEST(NbvSettings, ShippedFileLoadsAndTyposAreErrors) {
   const auto s = load_settings(std::string(VANTAGE_SOURCE_DIR) + "/services/nbv/nbv.yaml");
   EXPECT_EQ(s.planner.space.radii_m.size(), 4U);
   EXPECT_EQ(s.planner.space.orientation_phi_cells, 32);
-  EXPECT_EQ(s.planner.method, nbv::Method::kTargetCones);
+  EXPECT_EQ(s.planner.method, nbv::Method::kPaper);
   EXPECT_EQ(s.targets.silhouette_targets, nbv::TargetSettings{}.silhouette_targets);
   EXPECT_EQ(s.targets.silhouette_gap_px, nbv::TargetSettings{}.silhouette_gap_px);
   const auto dir = std::filesystem::temp_directory_path() / ("nbv_settings_" + std::to_string(::getpid()));
@@ -246,6 +246,19 @@ TEST(NbvSettings, ShippedFileLoadsAndTyposAreErrors) {
     EXPECT_NE(std::string(e.what()).find("bad3.yaml"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("silhouette_gap_px"), std::string::npos) << e.what();
   }
+  // The old name of the paper's method is refused, with the file, the key and the accepted names.
+  std::ofstream(dir / "old_method.yaml") << "method: target_cones\n";
+  try {
+    load_settings(dir / "old_method.yaml");
+    ADD_FAILURE() << "method: target_cones was accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("old_method.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("method"), std::string::npos) << what;
+    EXPECT_NE(what.find("unknown view method 'target_cones' (accepted: paper, volumetric, random)"), std::string::npos) << what;
+  }
+  std::ofstream(dir / "volumetric.yaml") << "method: volumetric\n";
+  EXPECT_EQ(load_settings(dir / "volumetric.yaml").planner.method, nbv::Method::kVolumetric);
   std::filesystem::remove_all(dir);
 }
 

@@ -1,4 +1,7 @@
 // The planner facade on the box scene: the paper's method, the baselines, and bad input.
+#include <set>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "box_scene.hpp"
@@ -48,7 +51,7 @@ struct PlannerFixture : ::testing::Test {
 };
 
 TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
-  NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
+  NbvPlanner planner(center(), spec, settings(Method::kPaper));
   planner.restrict_positions(Eigen::AlignedBox3d(Eigen::Vector3d(-2, -2, 0.05), Eigen::Vector3d(2, 2, 2)));
   PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
   auto r = planner.plan(in);
@@ -77,7 +80,7 @@ TEST_F(PlannerFixture, TargetConesPreferTheHiddenSideWithOverlap) {
 // best of them still sees targets; a radius that holds no viewpoint gives none, with no error.
 TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
   const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
-  for (const Method m : {Method::kTargetCones, Method::kRandom, Method::kInformationGain}) {
+  for (const Method m : {Method::kPaper, Method::kRandom, Method::kVolumetric}) {
     NbvPlanner planner(center(), spec, settings(m));
     PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
     in.near = NearFilter{sensor, 0.3};
@@ -85,7 +88,7 @@ TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
     ASSERT_TRUE(r.has_value()) << r.error().message;
     ASSERT_FALSE(r->candidates.empty()) << to_string(m);
     for (const auto& c : r->candidates) EXPECT_LE((c.position_m - sensor).norm(), 0.3 + 1e-9) << to_string(m);
-    if (m == Method::kTargetCones) { EXPECT_GT(r->candidates.front().count, 0U); }
+    if (m == Method::kPaper) { EXPECT_GT(r->candidates.front().count, 0U); }
     in.near = NearFilter{Eigen::Vector3d(5, 5, 5), 0.3};
     auto none = planner.plan(in);
     ASSERT_TRUE(none.has_value()) << none.error().message;
@@ -138,7 +141,7 @@ TEST_F(PlannerFixture, NoCandidateWithinTheSensorClearanceOfOccupiedSpace) {
     for (const auto& c : occupied) best = std::min(best, ((p - c).cwiseAbs().array() - half).max(0.0).matrix().norm());
     return best;
   };
-  for (const Method m : {Method::kTargetCones, Method::kRandom, Method::kInformationGain}) {
+  for (const Method m : {Method::kPaper, Method::kRandom, Method::kVolumetric}) {
     PlannerSettings st = settings(m);
     st.selection.top_k = 40;
     st.selection.sensor_clearance_m = 0.04;
@@ -160,7 +163,7 @@ TEST_F(PlannerFixture, ASecondRequestOnTheSameInputsReusesTheSearchWithTheSameAn
   // The coordinator's near-view request follows a full one on the same scan: the search is
   // reused (no normals estimated again), and the answer equals a fresh planner's.
   const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
-  NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
+  NbvPlanner planner(center(), spec, settings(Method::kPaper));
   PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
   auto full = planner.plan(in);
   ASSERT_TRUE(full.has_value()) << full.error().message;
@@ -170,7 +173,7 @@ TEST_F(PlannerFixture, ASecondRequestOnTheSameInputsReusesTheSearchWithTheSameAn
   ASSERT_TRUE(near.has_value()) << near.error().message;
   EXPECT_EQ(near->normals_ms, 0.0);  // not estimated again
   EXPECT_EQ(near->search.occlusion_rays, full->search.occlusion_rays);
-  NbvPlanner fresh(center(), spec, settings(Method::kTargetCones));
+  NbvPlanner fresh(center(), spec, settings(Method::kPaper));
   auto want = fresh.plan(in);
   ASSERT_TRUE(want.has_value());
   ASSERT_FALSE(want->candidates.empty());
@@ -196,14 +199,14 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
     const double a = std::acos(std::clamp(c.axis.dot((center() - c.position_m).normalized()), -1.0, 1.0));
     EXPECT_LE(a, spec.fov_rad / 2 + 1e-9);
   }
-  NbvPlanner gain(center(), spec, settings(Method::kInformationGain));
+  NbvPlanner gain(center(), spec, settings(Method::kVolumetric));
   auto g = gain.plan(in);
   ASSERT_TRUE(g.has_value()) << g.error().message;
   ASSERT_FALSE(g->candidates.empty());
   for (std::size_t i = 1; i < g->candidates.size(); ++i) EXPECT_LE(g->candidates[i].score, g->candidates[i - 1].score);
   EXPECT_GT(g->candidates.front().score, 0.0);
   // its samples are scored on the search's threads: one thread and four give the same answer
-  PlannerSettings one = settings(Method::kInformationGain), four = one;
+  PlannerSettings one = settings(Method::kVolumetric), four = one;
   one.search.threads = 1;
   four.search.threads = 4;
   auto g1 = NbvPlanner(center(), spec, one).plan(in);
@@ -216,7 +219,7 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
   }
   // the baselines report the paper's score too (targets seen), for side-by-side comparison;
   // none can beat the paper's best view
-  PlannerSettings ps = settings(Method::kTargetCones);
+  PlannerSettings ps = settings(Method::kPaper);
   ps.selection.require_overlap = false;  // its first candidate is then the global maximum
   NbvPlanner paper(center(), spec, ps);
   auto p = paper.plan(in);
@@ -234,7 +237,7 @@ TEST_F(PlannerFixture, BaselinesAnswerInTheSameSpace) {
 }
 
 TEST_F(PlannerFixture, NonFiniteInputIsRejected) {
-  NbvPlanner planner(center(), spec, settings(Method::kTargetCones));
+  NbvPlanner planner(center(), spec, settings(Method::kPaper));
   set.mutable_targets()[2].position_m.x() = std::numeric_limits<double>::infinity();
   PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
   auto r = planner.plan(in);
@@ -243,8 +246,26 @@ TEST_F(PlannerFixture, NonFiniteInputIsRejected) {
   set.mutable_targets()[2].position_m.x() = 0.0;
   model[5].y() = std::numeric_limits<float>::quiet_NaN();
   EXPECT_FALSE(planner.plan(in).has_value());
-  EXPECT_FALSE(method_from_string("nope").has_value());
-  EXPECT_EQ(*method_from_string("information_gain"), Method::kInformationGain);
+}
+
+// One set of names: each parses to its method and back; the old spellings are refused and the
+// error names the accepted ones.
+TEST(ViewMethods, EachNameIsItsMethodAndTheOldNamesAreRefused) {
+  std::set<int> methods;
+  for (const auto& [method, name] : kViewMethodNames) {
+    EXPECT_EQ(parse_view_method(name), method) << name;
+    EXPECT_EQ(to_string(method), name);
+    EXPECT_EQ(view_method_problem(std::string(name)), "");
+    methods.insert(static_cast<int>(method));
+  }
+  EXPECT_EQ(methods.size(), 3U);
+  for (const std::string old : {"target_cones", "information_gain", "Paper", ""}) {
+    const auto parsed = parse_view_method(old);
+    ASSERT_FALSE(parsed.has_value()) << old;
+    EXPECT_EQ(parsed.error().code, ErrorCode::kInvalidArgument);
+    EXPECT_EQ(parsed.error().message, "unknown view method '" + old + "' (accepted: paper, volumetric, random)");
+    EXPECT_EQ(view_method_problem(old), parsed.error().message);
+  }
 }
 
 }  // namespace

@@ -15,23 +15,6 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 }  // namespace
 
-std::string_view to_string(Method m) {
-  switch (m) {
-    case Method::kTargetCones: return "target_cones";
-    case Method::kRandom: return "random";
-    case Method::kInformationGain: return "information_gain";
-  }
-  return "unknown";
-}
-
-Expected<Method> method_from_string(std::string_view s) {
-  if (s == "target_cones") return Method::kTargetCones;
-  if (s == "random") return Method::kRandom;
-  if (s == "information_gain") return Method::kInformationGain;
-  return fail(ErrorCode::kInvalidArgument, "nbv: unknown method '" + std::string(s) +
-                                               "' (target_cones, random, information_gain)");
-}
-
 NbvPlanner::NbvPlanner(const Eigen::Vector3d& roi_center_m, const sensor_model::SensorSpec& sensor,
                        const PlannerSettings& settings)
     : settings_(settings), sensor_(sensor) {
@@ -104,9 +87,9 @@ Expected<PlanResult> NbvPlanner::plan(const PlanInput& input, Method method) {
   result.method = method;
   Expected<PlanResult> r = fail(ErrorCode::kFailed, "nbv: no method");
   switch (method) {
-    case Method::kTargetCones: r = plan_targets(input, std::move(result)); break;
+    case Method::kPaper: r = plan_targets(input, std::move(result)); break;
     case Method::kRandom: r = plan_random(input, std::move(result)); break;
-    case Method::kInformationGain: r = plan_information_gain(input, std::move(result)); break;
+    case Method::kVolumetric: r = plan_information_gain(input, std::move(result)); break;
   }
   if (r) r->total_ms = ms_since(t0);
   return r;

@@ -15,11 +15,13 @@
 #include <vantage/msg/arm.h>
 #include <vantage/msg/common.h>
 #include <vantage/msg/motion.h>
+#include <vantage/msg/nbv.h>
 #include <vantage/msg/sensor.h>
 
 #include "vantage/core/error.hpp"
 #include "vantage/core/explore_weights.hpp"
 #include "vantage/core/plan_status.hpp"
+#include "vantage/core/view_method.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
@@ -80,5 +82,10 @@ PlanStatus from_msg(msg::PlanStatus status);
 /// exploration and give nullopt.
 msg::PlanMode to_msg(ExploreWeights weights);
 std::optional<ExploreWeights> explore_weights_of(msg::PlanMode mode);
+
+/// The view planner as the ViewPlanRequest's method and back, one value for one value;
+/// kMethodBruteForce is a message value no node serves (a reference for benchmarks).
+msg::ViewPlanMethod to_msg(ViewMethod method);
+Expected<ViewMethod> from_msg(msg::ViewPlanMethod method);
 
 }  // namespace vantage::dds

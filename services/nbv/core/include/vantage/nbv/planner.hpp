@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/view_method.hpp"
 #include "vantage/nbv/candidates.hpp"
 #include "vantage/nbv/normals.hpp"
 #include "vantage/nbv/occlusion.hpp"
@@ -24,14 +25,9 @@ class OccupancyMap;
 
 namespace vantage::nbv {
 
-enum class Method : std::uint8_t {
-  kTargetCones = 0,      ///< the paper's search (Algorithm 1)
-  kRandom = 1,           ///< random viewpoints whose cone contains the ROI centre
-  kInformationGain = 2,  ///< unknown voxels visible from the view, on a sample of V
-};
-std::string_view to_string(Method m);
-/// "target_cones", "random", "information_gain".
-Expected<Method> method_from_string(std::string_view s);
+/// The view planner: paper, volumetric or random (vantage/core/view_method.hpp, parsed there).
+using Method = vantage::ViewMethod;
+using vantage::to_string;
 
 struct BaselineSettings {
   std::uint64_t seed = 1;        ///< random generator seed (mixed with the request's sequence)
@@ -40,7 +36,7 @@ struct BaselineSettings {
 };
 
 struct PlannerSettings {
-  Method method = Method::kTargetCones;
+  Method method = Method::kPaper;
   ViewpointSpaceSettings space;
   SearchSettings search;          ///< fov/ranges/breakdown are overwritten from the sensor spec
   NormalSettings normals;
@@ -64,7 +60,7 @@ struct PlanInput {
 };
 
 struct PlanResult {
-  Method method = Method::kTargetCones;
+  Method method = Method::kPaper;
   std::vector<ViewCandidate> candidates;   ///< best first
   std::size_t targets_used = 0;
   NormalStats normals;
