@@ -219,7 +219,7 @@ Expected<Joints> DdsPipeline::joints(Seconds timeout) {
   if (!wait_until([&] { return state_->joints.has_value(); }, timeout)) {
     return fail(ErrorCode::kTimeout, "no joint state from the arm");
   }
-  return dds::to_array(state_->joints->positions_rad);
+  return state_->joints->positions_rad;
 }
 
 Expected<Joints> DdsPipeline::joints_at_rest(Seconds timeout) {
@@ -238,7 +238,7 @@ Expected<Joints> DdsPipeline::joints_at_rest(Seconds timeout) {
   const std::uint64_t rest_ns = dds::now_ns();
   if (!wait_until([&] { return s.joints && s.joints->header.stamp_ns >= rest_ns; }, Seconds(5.0)))
     return fail(ErrorCode::kTimeout, "no joint state from the arm at rest");
-  return dds::to_array(s.joints->positions_rad);
+  return s.joints->positions_rad;
 }
 
 std::uint64_t DdsPipeline::last_sequence_reported() {
@@ -362,7 +362,7 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   const std::uint64_t id = next_request_id_++;
   request.header(dds::make_header(options_.run_id, 0, "world"));
   request.request_id(id);
-  request.start_rad(start);
+  request.start_rad(dds::to_array(start));
   request.mode(explore ? dds::to_msg(*explore) : msg::kPlanToViews);
   for (std::size_t i = 0; i < candidates.size() && i < msg::kMaxPlanGoals; ++i) {
     msg::PlanGoal goal;
@@ -399,18 +399,14 @@ Expected<MotionPlan> DdsPipeline::plan(const Joints& start, const std::vector<Vi
   plan.work_s = reply.work_s();
   if (auto goal = dds::to_pose(reply.goal_T_world_sensor())) plan.goal_T_world_sensor = *goal;
   for (const auto& p : reply.trajectory()) {
-    plan.trajectory.points.push_back(p.positions_rad());
+    plan.trajectory.points.push_back(dds::to_joints(p.positions_rad()));
     plan.trajectory.time_from_start_s.push_back(p.time_from_start_s());
   }
   for (std::size_t k = 1; k < plan.trajectory.points.size(); ++k) {
     const auto& a = plan.trajectory.points[k - 1];
     const auto& b = plan.trajectory.points[k];
-    for (std::size_t j = 0; j < a.size(); ++j) plan.joint_path_rad += std::abs(b[j] - a[j]);
-    if (arm_ != nullptr) {
-      plan.cartesian_path_m += (arm_->forward(dds::to_joints(b)).translation() -
-                                arm_->forward(dds::to_joints(a)).translation())
-                                   .norm();
-    }
+    for (int j = 0; j < kNumJoints; ++j) plan.joint_path_rad += std::abs(b[j] - a[j]);
+    if (arm_ != nullptr) plan.cartesian_path_m += (arm_->forward(b).translation() - arm_->forward(a).translation()).norm();
   }
   if (const auto motion = s.status_by_service.find(std::string(names::kMotion)); motion != s.status_by_service.end()) {
     // The roadmap update for the latest delta is reported in the motion service's status.
@@ -427,7 +423,7 @@ Expected<MotionOutcome> DdsPipeline::execute(const Trajectory& trajectory, Secon
   message.request_id(id);
   for (std::size_t k = 0; k < trajectory.points.size() && k < msg::kMaxTrajectoryPoints; ++k) {
     msg::TrajectoryPoint p;
-    p.positions_rad(trajectory.points[k]);
+    p.positions_rad(dds::to_array(trajectory.points[k]));
     p.time_from_start_s(trajectory.time_from_start_s.at(k));
     message.points().push_back(p);
   }
@@ -473,11 +469,11 @@ Expected<MotionOutcome> DdsPipeline::execute(const Trajectory& trajectory, Secon
   out.reached = reply.outcome() == msg::kMotionReached;
   out.collision = reply.outcome() == msg::kMotionCollision;
   out.reason = reply.reason().to_string();
-  out.final_joints = reply.final_positions_rad();
+  out.final_joints = dds::to_joints(reply.final_positions_rad());
   out.motion_s = since_s(start);
   // The next scan starts from the joints the arm measured after this motion.
   wait_until([&] { return s.joints && s.joints->header.stamp_ns >= reply.header().stamp_ns(); }, Seconds(2.0));
-  if (s.joints) out.final_joints = dds::to_array(s.joints->positions_rad);
+  if (s.joints) out.final_joints = s.joints->positions_rad;
   return out;
 }
 

@@ -134,7 +134,7 @@ void MappingNode::process_ready() {
   }
 }
 
-void MappingNode::seed(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra,
+void MappingNode::seed(const kinematics::Joints& joints_rad, std::span<const map::Sphere> extra,
                        const std::optional<map::ScanIntegrator::HalfSpace>& above) {
   auto log = logging::get("mapping");
   auto seeded = core_.seed_free(joints_rad, extra, above);

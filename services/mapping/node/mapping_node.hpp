@@ -39,7 +39,7 @@ class MappingNode {
 
   /// Seeds the robot's volume at `joints_rad` (and `extra`, above `above`: see start_seed) as
   /// free and publishes the delta.
-  void seed(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra = {},
+  void seed(const kinematics::Joints& joints_rad, std::span<const map::Sphere> extra = {},
             const std::optional<map::ScanIntegrator::HalfSpace>& above = std::nullopt);
   /// Appends every scan integrated from now on to `journal` (before its delta is published), so
   /// that a mapping process started again has this map (scan_journal.hpp).

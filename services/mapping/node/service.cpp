@@ -69,9 +69,9 @@ int Service::run(const vantage::node::CommonOptions& common) {
 
   // The robot's padded sphere cover for the self-filter and the start seed.
   const kinematics::RobotCollisionModel robot_model(robot::make_arm(setup.robot, setup.file));
-  auto robot_spheres = [&robot_model, buffer = std::vector<kinematics::Sphere>()](const std::array<double, 6>& q,
+  auto robot_spheres = [&robot_model, buffer = std::vector<kinematics::Sphere>()](const kinematics::Joints& q,
                                                                                std::vector<map::Sphere>& out) mutable {
-    robot_model.spheres(Eigen::Map<const kinematics::Joints>(q.data()), buffer);
+    robot_model.spheres(q, buffer);
     for (const auto& s : buffer) out.push_back(map::Sphere{s.center_m, s.radius_m});
   };
   MappingCore core(grid, settings, robot_spheres);
@@ -104,11 +104,12 @@ int Service::run(const vantage::node::CommonOptions& common) {
   install_request_signal();
   dds::Participant participant = vantage::node::join_domain(common, kName);
   MappingNode service(participant, core, node_settings);
-  const auto start_free = start_seed(robot_model, setup.robot.initial_joints_rad, settings, grid.voxel_m);
+  const kinematics::Joints q_initial = robot::initial_joints(setup.robot);
+  const auto start_free = start_seed(robot_model, q_initial, settings, grid.voxel_m);
   if (restored) {
     // The same seed and scans as the process that wrote the journal, then one snapshot of it all.
     if (settings.seed_start_free) {
-      if (auto seeded = core.seed_free(setup.robot.initial_joints_rad, start_free.extra, start_free.above); !seeded)
+      if (auto seeded = core.seed_free(q_initial, start_free.extra, start_free.above); !seeded)
         throw ConfigError("seeding the restored map: " + seeded.error().describe());
     }
     if (auto replayed = core.replay(*restored); !replayed) throw ConfigError(journal_file.string() + ": " + replayed.error().message);
@@ -118,7 +119,7 @@ int Service::run(const vantage::node::CommonOptions& common) {
     service.publish_snapshot();
   } else {
     service.publish_snapshot();  // version of the empty map: replicas start from it
-    if (settings.seed_start_free) service.seed(setup.robot.initial_joints_rad, start_free.extra, start_free.above);
+    if (settings.seed_start_free) service.seed(q_initial, start_free.extra, start_free.above);
   }
   if (!journal_file.empty()) {
     auto journal = restored ? ScanJournal::append_to(journal_file, *restored) : ScanJournal::create(journal_file, version_0);

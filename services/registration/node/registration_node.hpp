@@ -28,7 +28,7 @@ struct NodeSettings {
   OutlierSettings outliers;            ///< left out of cloud.ply, cloud.pcd and mesh.ply
   /// The robot's padded spheres (world) at the scan's measured joints: returns inside them are
   /// dropped before registration (empty function: none).
-  std::function<void(const std::array<double, 6>& joints_rad, std::vector<kinematics::Sphere>& out)> robot_spheres;
+  std::function<void(const kinematics::Joints& joints_rad, std::vector<kinematics::Sphere>& out)> robot_spheres;
 };
 
 class RegistrationNode {

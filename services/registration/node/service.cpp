@@ -34,8 +34,8 @@ decltype(NodeSettings::robot_spheres) robot_spheres(const scene::SceneSetup& set
   kinematics::SphereModelSettings with_base;
   with_base.include_base = true;
   const auto model = std::make_shared<kinematics::RobotCollisionModel>(robot::make_arm(setup.robot, setup.file), with_base);
-  return [model](const std::array<double, 6>& q, std::vector<kinematics::Sphere>& out) {
-    model->spheres(Eigen::Map<const kinematics::Joints>(q.data()), out);
+  return [model](const kinematics::Joints& q, std::vector<kinematics::Sphere>& out) {
+    model->spheres(q, out);
     for (auto& s : out) s.radius_m += kinematics::kSelfFilterPaddingM;
   };
 }

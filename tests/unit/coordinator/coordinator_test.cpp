@@ -32,7 +32,7 @@ class ScriptedPipeline : public Pipeline {
   std::uint64_t model_frozen_after = 0;         // > 0: the model stops at this version (scans fuse nothing)
   bool stop = false;
 
-  Expected<Joints> joints(Seconds) override { return Joints{}; }
+  Expected<Joints> joints(Seconds) override { return Joints::Zero(); }
   Expected<ScanOutcome> scan(std::uint64_t sequence, Seconds) override {
     if (scan_timeouts > 0) {
       --scan_timeouts;
@@ -108,7 +108,7 @@ MotionPlan ok_plan() {
   MotionPlan p;
   p.status = PlanStatus::kOk;
   p.chosen_candidate = 0;
-  p.trajectory.points = {Joints{}, Joints{0.1, 0, 0, 0, 0, 0}};
+  p.trajectory.points = {Joints::Zero(), Joints{0.1, 0, 0, 0, 0, 0}};
   p.trajectory.time_from_start_s = {0.0, 1.0};
   p.joint_path_rad = 0.1;
   return p;

@@ -18,7 +18,7 @@ using namespace vantage::mapping;
 namespace {
 
 /// A stand-in robot: one sphere whose centre is joint 0's value along x (kinematics lives in the node).
-void fake_robot(const std::array<double, 6>& q, std::vector<map::Sphere>& out) {
+void fake_robot(const kinematics::Joints& q, std::vector<map::Sphere>& out) {
   out.push_back({Eigen::Vector3d(q[0], -1.0, 0.3), 0.1});
 }
 
@@ -93,7 +93,7 @@ TEST(MappingCore, DuplicatesAndBadScansAreRejectedAndCounted) {
 
 TEST(MappingCore, SelfFilterUsesTheRobotSpheresWithPadding) {
   // The robot "sphere" placed on the object: its returns are not obstacles.
-  auto robot = [](const std::array<double, 6>&, std::vector<map::Sphere>& out) { out.push_back({Eigen::Vector3d(0, 0, 0.6), 0.15}); };
+  auto robot = [](const kinematics::Joints&, std::vector<map::Sphere>& out) { out.push_back({Eigen::Vector3d(0, 0, 0.6), 0.15}); };
   MappingSettings s;
   s.self_filter_padding_m = 0.02;
   MappingCore core(map::GridSpec{}, s, robot);

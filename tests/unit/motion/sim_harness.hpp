@@ -73,7 +73,7 @@ struct SimHarness {
     const mapping::MappingSettings ms;
     auto start_volume = spheres(q_initial);
     for (auto& s : start_volume) s.radius_m += start_margin_m;
-    const auto seed = mapping::start_seed(robot, scene.setup.robot.initial_joints_rad, ms, scene.setup.workspace.voxel_m);
+    const auto seed = mapping::start_seed(robot, q_initial, ms, scene.setup.workspace.voxel_m);
     start_volume.insert(start_volume.end(), seed.extra.begin(), seed.extra.end());
     auto seeded = integrator.seed_free(primary, start_volume, seed.above);
     if (!seeded) throw std::runtime_error(seeded.error().describe());

@@ -130,7 +130,7 @@ struct Coordinator::RunState {
   const CoordinatorSettings& settings;
   RunRecord run;
   Clock::time_point run_start = Clock::now();
-  Joints current{};
+  Joints current = Joints::Zero();
   bool finished = false;
   int consecutive_failures = 0;
   int without_candidates = 0;                    // iterations in a row whose view plan had no candidate left

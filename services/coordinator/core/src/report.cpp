@@ -111,8 +111,8 @@ IterationRecord parse_iteration(const json& it, std::optional<GroundTruthSample>
   if (it.contains("trajectory")) {
     for (const auto& p : it["trajectory"]) {
       const auto q6 = p.at("joints_rad").get<std::vector<double>>();
-      Joints joints{};
-      for (std::size_t k = 0; k < joints.size(); ++k) joints[k] = q6.at(k);
+      Joints joints;
+      for (int k = 0; k < kNumJoints; ++k) joints[k] = q6.at(static_cast<std::size_t>(k));
       r.trajectory.points.push_back(joints);
       r.trajectory.time_from_start_s.push_back(p.at("t_s").get<double>());
     }

@@ -73,7 +73,7 @@ void MappingCore::set_initial_version(std::uint64_t version) {
   snapshot_version_ = version;
 }
 
-Expected<UpdateOutcome> MappingCore::seed_free(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra,
+Expected<UpdateOutcome> MappingCore::seed_free(const kinematics::Joints& joints_rad, std::span<const map::Sphere> extra,
                                                const std::optional<map::ScanIntegrator::HalfSpace>& above) {
   if (!robot_spheres_) return fail(ErrorCode::kFailed, "seed_free: no robot model");
   for (const double q : joints_rad)
@@ -108,7 +108,7 @@ Expected<UpdateOutcome> MappingCore::integrate(const sensor_model::RangeImage& i
     if (!std::isfinite(q)) return reject(Error{ErrorCode::kInvalidArgument, fmt::format("scan {}: non-finite joint value", image.sequence)});
   const auto t0 = Clock::now();
   spheres_.clear();
-  if (robot_spheres_) robot_spheres_(image.joints_rad, spheres_);
+  if (robot_spheres_) robot_spheres_(Eigen::Map<const kinematics::Joints>(image.joints_rad.data()), spheres_);
   spheres_.insert(spheres_.end(), fixed_robot_.begin(), fixed_robot_.end());
   for (auto& s : spheres_) s.radius_m += settings_.self_filter_padding_m;
   const geometry::Pose& pose = corrected ? *corrected : image.T_world_sensor;

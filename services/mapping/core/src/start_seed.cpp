@@ -3,10 +3,9 @@
 
 namespace vantage::mapping {
 
-StartSeed start_seed(const kinematics::RobotCollisionModel& robot, const std::array<double, 6>& joints_rad,
+StartSeed start_seed(const kinematics::RobotCollisionModel& robot, const kinematics::Joints& q,
                      const MappingSettings& settings, double voxel_m) {
   StartSeed out;
-  const Eigen::Map<const kinematics::Joints> q(joints_rad.data());
   // The arm beyond the column (frames 2 .. 6 and the sensor) gets room for its first motions.
   std::vector<kinematics::Sphere> at;
   robot.spheres(q, at);

@@ -14,10 +14,12 @@
 #include "vantage/core/explore_weights.hpp"
 #include "vantage/core/plan_status.hpp"
 #include "vantage/geometry/geometry.hpp"
+#include "vantage/kinematics/arm_model.hpp"
 
 namespace vantage::coordinator {
 
-using Joints = std::array<double, 6>;
+using kinematics::Joints;  // the one joint vector; the messages' arrays are converted in the node
+using kinematics::kNumJoints;
 using Seconds = std::chrono::duration<double>;
 
 /// A scan, after mapping and registration have both processed it.
@@ -78,7 +80,7 @@ struct MotionOutcome {
   bool reached = false;
   bool collision = false;              ///< a real collision (simulation: against the ground truth)
   std::string reason;
-  Joints final_joints{};
+  Joints final_joints = Joints::Zero();
   double motion_s = 0.0;
 };
 

@@ -74,11 +74,11 @@ struct StartSeed {
   std::vector<map::Sphere> extra;
   std::optional<map::ScanIntegrator::HalfSpace> above;
 };
-StartSeed start_seed(const kinematics::RobotCollisionModel& robot, const std::array<double, 6>& joints_rad,
+StartSeed start_seed(const kinematics::RobotCollisionModel& robot, const kinematics::Joints& joints_rad,
                      const MappingSettings& settings, double voxel_m);
 
 /// The robot's padded link spheres in the world frame for a joint state (kinematics in the node).
-using RobotSpheresFn = std::function<void(const std::array<double, 6>& joints_rad, std::vector<map::Sphere>& out_world)>;
+using RobotSpheresFn = std::function<void(const kinematics::Joints& joints_rad, std::vector<map::Sphere>& out_world)>;
 
 /// What one update (scan or seed) produced, ready to publish.
 struct UpdateOutcome {
@@ -111,7 +111,7 @@ class MappingCore {
   /// Marks the robot's volume at `joints_rad` free (the robot is there, so no obstacle is), its
   /// spheres padded by seed_padding_m, and `extra` as given (see start_seed); only above `above`
   /// (the mounting surface) when given. One version step.
-  Expected<UpdateOutcome> seed_free(const std::array<double, 6>& joints_rad, std::span<const map::Sphere> extra = {},
+  Expected<UpdateOutcome> seed_free(const kinematics::Joints& joints_rad, std::span<const map::Sphere> extra = {},
                                     const std::optional<map::ScanIntegrator::HalfSpace>& above = std::nullopt);
   /// The robot's fixed parts the scanner can see (its base, which the arm's sphere cover leaves
   /// out): returns inside them (padded like the arm's) are the robot, not obstacles.

@@ -9,9 +9,11 @@
 #include <span>
 #include <vector>
 
+#include "vantage/kinematics/arm_model.hpp"
+
 namespace vantage::motion {
 
-using Joints = Eigen::Matrix<double, 6, 1>;
+using kinematics::Joints;  // the one joint vector
 
 /// Brick: a cube of voxels (8^3 by default) used to index what depends on which part of the map.
 using BrickId = std::uint32_t;
