@@ -102,13 +102,13 @@ std::optional<std::vector<Joints>> MotionPlanner::finish_path(std::vector<Joints
   return path;
 }
 
-std::expected<MotionPlanner::Start, std::string> MotionPlanner::resolve_start(const Joints& measured) const {
-  if (!measured.allFinite()) return std::unexpected("start configuration non-finite");
+Expected<MotionPlanner::Start> MotionPlanner::resolve_start(const Joints& measured) const {
+  if (!measured.allFinite()) return fail(ErrorCode::kInvalidArgument, "start configuration non-finite");
   // Encoder noise may put a joint that stopped at its limit a little beyond it: bring it within.
   const auto& lim = arm_.limits();
   const Joints entry = measured.cwiseMax(lim.lower_rad).cwiseMin(lim.upper_rad);
   if ((entry - measured).cwiseAbs().maxCoeff() > settings_.start_tolerance_rad)
-    return std::unexpected("start configuration out of limits");
+    return fail(ErrorCode::kOutOfRange, "start configuration out of limits");
   if (config_free(checker_, entry)) return Start{entry, entry};
   // The arm stops where its encoders say, a little off the planned (known-free) goal: plan from
   // the nearest known-free roadmap node within the encoder tolerance, and move there first.
@@ -126,7 +126,7 @@ std::expected<MotionPlanner::Start, std::string> MotionPlanner::resolve_start(co
   }
   if (best) return Start{entry, *best};
   const CheckResult r = checker_.check_config(entry, nullptr);
-  return std::unexpected(fmt::format(
+  return fail(ErrorCode::kFailed, fmt::format(
       "start configuration not in known free space (map: {}, blocker at ({:.3f} {:.3f} {:.3f}), self-collision: {}; "
       "nearest roadmap node {:.4f} rad away)",
       r.status == Status::kFree ? "free" : r.status == Status::kUnknown ? "unknown" : "occupied", r.blocker_point_m.x(),

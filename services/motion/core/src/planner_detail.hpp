@@ -34,7 +34,7 @@ class MotionPlanner::Request {
     const auto resolved = p_.resolve_start(measured);
     if (!resolved) {
       plan_.status = PlanStatus::kStartInvalid;
-      plan_.reason = resolved.error();
+      plan_.reason = resolved.error().message;
       return false;
     }
     entry_ = resolved->entry;

@@ -20,6 +20,7 @@
 #include "vantage/motion/roadmap.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
+#include "vantage/core/error.hpp"
 #include "vantage/core/explore_weights.hpp"
 #include "vantage/core/plan_status.hpp"
 
@@ -266,7 +267,7 @@ class MotionPlanner {
   struct Start {
     Joints entry, from;
   };
-  std::expected<Start, std::string> resolve_start(const Joints& measured) const;
+  Expected<Start> resolve_start(const Joints& measured) const;
   // `center` and `count` seeded Gaussian samples around it (joint spread scaled by lever arms).
   std::vector<Joints> local_samples(const Joints& center, std::size_t count);
   // Adds `samples` to the roadmap in chunks of up to 5 until `deadline` (the first chunk whatever
