@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -149,6 +150,20 @@ Expected<msg::RangeImage> to_msg(const sensor_model::RangeImage& image, std::str
 }
 
 namespace {
+// An enum that crosses a message one value for one value: its table, read either way round.
+template <typename Core, typename Message, std::size_t N>
+std::optional<Message> message_of(const std::pair<Core, Message> (&table)[N], Core value) {
+  for (const auto& [core, message] : table)
+    if (core == value) return message;
+  return std::nullopt;
+}
+template <typename Core, typename Message, std::size_t N>
+std::optional<Core> core_of(const std::pair<Core, Message> (&table)[N], Message value) {
+  for (const auto& [core, message] : table)
+    if (message == value) return core;
+  return std::nullopt;
+}
+
 constexpr std::pair<PlanStatus, msg::PlanStatus> kPlanStatuses[] = {
     {PlanStatus::kOk, msg::kPlanOk},
     {PlanStatus::kNoIk, msg::kPlanNoIk},
@@ -162,19 +177,17 @@ constexpr std::pair<PlanStatus, msg::PlanStatus> kPlanStatuses[] = {
     {PlanStatus::kVersionUnavailable, msg::kPlanVersionUnavailable},
     {PlanStatus::kFailed, msg::kPlanFailed},
 };
+
+constexpr std::pair<ViewMethod, msg::ViewPlanMethod> kViewMethods[] = {
+    {ViewMethod::kPaper, msg::kMethodPaper},
+    {ViewMethod::kVolumetric, msg::kMethodUnknownVolume},
+    {ViewMethod::kRandom, msg::kMethodRandom},
+};
 }  // namespace
 
-msg::PlanStatus to_msg(PlanStatus status) {
-  for (const auto& [core, message] : kPlanStatuses)
-    if (core == status) return message;
-  return msg::kPlanFailed;
-}
+msg::PlanStatus to_msg(PlanStatus status) { return message_of(kPlanStatuses, status).value_or(msg::kPlanFailed); }
 
-PlanStatus from_msg(msg::PlanStatus status) {
-  for (const auto& [core, message] : kPlanStatuses)
-    if (message == status) return core;
-  return PlanStatus::kFailed;
-}
+PlanStatus from_msg(msg::PlanStatus status) { return core_of(kPlanStatuses, status).value_or(PlanStatus::kFailed); }
 
 msg::PlanMode to_msg(ExploreWeights weights) {
   return weights == ExploreWeights::kViewsOnly ? msg::kPlanExploreForViews : msg::kPlanExplore;
@@ -190,23 +203,11 @@ std::optional<ExploreWeights> explore_weights_of(msg::PlanMode mode) {
   return std::nullopt;
 }
 
-namespace {
-constexpr std::pair<ViewMethod, msg::ViewPlanMethod> kViewMethods[] = {
-    {ViewMethod::kPaper, msg::kMethodPaper},
-    {ViewMethod::kVolumetric, msg::kMethodUnknownVolume},
-    {ViewMethod::kRandom, msg::kMethodRandom},
-};
-}  // namespace
-
-msg::ViewPlanMethod to_msg(ViewMethod method) {
-  for (const auto& [core, message] : kViewMethods)
-    if (core == method) return message;
-  return msg::kMethodPaper;  // unreachable: every ViewMethod is in the table
-}
+// Every ViewMethod is in the table, so value_or's paper is never taken.
+msg::ViewPlanMethod to_msg(ViewMethod method) { return message_of(kViewMethods, method).value_or(msg::kMethodPaper); }
 
 Expected<ViewMethod> from_msg(msg::ViewPlanMethod method) {
-  for (const auto& [core, message] : kViewMethods)
-    if (message == method) return core;
+  if (auto core = core_of(kViewMethods, method)) return *core;
   if (method == msg::kMethodBruteForce)
     return fail(ErrorCode::kInvalidArgument, "method brute force is a reference for benchmarks (tests/bench/nbv), not served");
   return fail(ErrorCode::kInvalidArgument, "unknown view plan method " + std::to_string(static_cast<int>(method)));
