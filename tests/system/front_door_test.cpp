@@ -355,6 +355,7 @@ TEST(FrontDoor, BadFlags) {
   refused({"--domain", "999"}, "DDS domain 999 is outside 0..232");
   refused({"--domain", "x"}, "--domain");
   refused({"--method", "best"}, "--method");
+  refused({"--method", "target_cones"}, "unknown view method 'target_cones' (accepted: paper, volumetric, random)");
   refused({"--only", "mappin"}, "--only");
   refused({"--sene", "bunny"}, "--sene");
   refused({"--compute-budget", "-1"}, "--compute-budget");
