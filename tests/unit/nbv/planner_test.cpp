@@ -101,7 +101,7 @@ TEST_F(PlannerFixture, NearFilterKeepsOnlyViewpointsCloseToTheSensor) {
 // and without the sensor's position the ranking is the paper's (count).
 TEST_F(PlannerFixture, PerUnitOfMotionRanksByCountOverTheSensorsDistance) {
   const Eigen::Vector3d sensor(-0.7, 0.05, 0.55);
-  PlannerSettings s = settings(Method::kTargetCones);
+  PlannerSettings s = settings(Method::kPaper);
   s.selection.motion_scale_m = 0.3;
   NbvPlanner planner(center(), spec, s);
   PlanInput in{set.mutable_targets(), &pmap.occupancy(), model, 1, {}, {}};
