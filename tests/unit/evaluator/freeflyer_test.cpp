@@ -17,13 +17,19 @@ const scene::Scene& bunny() {
   return s;
 }
 
+// A short run's settings: `views` views from `seed`, on two threads.
+freeflyer::FlyerSettings short_run(int views, std::uint64_t seed) {
+  freeflyer::FlyerSettings settings;
+  settings.views = views;
+  settings.seed = seed;
+  settings.threads = 2;
+  return settings;
+}
+
 }  // namespace
 
 TEST(FreeFlyer, CoverageRisesViewByViewAndTheFirstViewIsTheSameInEveryRun) {
-  freeflyer::FlyerSettings settings;
-  settings.views = 4;
-  settings.seed = 3;
-  settings.threads = 2;
+  freeflyer::FlyerSettings settings = short_run(4, 3);
   const auto run = freeflyer::run(bunny(), settings);
   ASSERT_EQ(run.views.size(), 4u) << run.ended;
   for (std::size_t i = 1; i < run.views.size(); ++i) {
@@ -48,10 +54,7 @@ TEST(FreeFlyer, CoverageRisesViewByViewAndTheFirstViewIsTheSameInEveryRun) {
 // Seed 5's first view sees the bunny against empty space only: before silhouette targets it left
 // no target and the paper's method ended there (47.0 % after 10 views).
 TEST(FreeFlyer, ALoneObjectsOutlineKeepsThePapersMethodGoing) {
-  freeflyer::FlyerSettings settings;
-  settings.views = 3;
-  settings.seed = 5;
-  settings.threads = 2;
+  freeflyer::FlyerSettings settings = short_run(3, 5);
   const auto run = freeflyer::run(bunny(), settings);
   ASSERT_EQ(run.views.size(), 3u) << run.ended;
   EXPECT_EQ(run.ended, "view budget");
