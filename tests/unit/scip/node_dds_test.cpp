@@ -162,7 +162,10 @@ TEST(ScipNode, ScanRequestBecomesACheckedSweepAndOneImage) {
         reported = false;
         ++trajectories_run;
       }
-      const double now = sys_now();
+      // The joint state carries the time its joints are of: stamped later, a preempted thread
+      // put the sweep's lines a few milliseconds off (1.09 mm against the wall once in CI).
+      const auto at = std::chrono::system_clock::now();
+      const double now = std::chrono::duration<double>(at.time_since_epoch()).count();
       const kinematics::Joints q = fake.q_at(now);
       {
         std::lock_guard lock(fake.m);
@@ -177,8 +180,9 @@ TEST(ScipNode, ScanRequestBecomesACheckedSweepAndOneImage) {
           fake.moving.reset();
         }
       }
-      msg::Header h = dds::make_header("r", 0, "world");
-      (void)joints.write(dds::to_msg(h, q, kinematics::Joints::Zero()));
+      const auto stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(at.time_since_epoch()).count();
+      msg::Header h = dds::make_header("r", 0, "world", static_cast<std::uint64_t>(stamp_ns));
+      EXPECT_TRUE(joints.write(dds::to_msg(h, q, kinematics::Joints::Zero())));
       std::this_thread::sleep_for(20ms);
     }
   });
