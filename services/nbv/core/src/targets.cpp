@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "vantage/map/occupancy_map.hpp"
@@ -40,6 +41,21 @@ struct Extractor {
     }
     out.push_back(t);
   }
+  // The offset of an occlusion line's targets from its ends; none when the line has no length.
+  std::optional<double> offset_on(const Eigen::Vector3d& pb1, const Eigen::Vector3d& pb2) const {
+    const double len = (pb2 - pb1).norm();
+    if (!(len > 0.0)) return std::nullopt;
+    return std::min(settings.offset_m, settings.max_offset_fraction * len);
+  }
+  // The target `off` along the occlusion line from its end `surface` towards its end `other`.
+  static Target along(TargetKind kind, const Eigen::Vector3d& surface, const Eigen::Vector3d& other, double off) {
+    Target t;
+    t.kind = kind;
+    t.position_m = surface + off * (other - surface).normalized();
+    t.surface_m = surface;
+    t.other_end_m = other;
+    return t;
+  }
   // The paper's rule: a range jump between two returns is an occlusion line P_b1 (near) - P_b2 (far).
   void jump(int ia, int ib) {
     const float ra = range(ia), rb = range(ib);
@@ -50,20 +66,10 @@ struct Extractor {
     const bool a_near = ra < rb;
     const Eigen::Vector3d pb1 = a_near ? point(ia, ra) : point(ib, rb);  // occluding surface
     const Eigen::Vector3d pb2 = a_near ? point(ib, rb) : point(ia, ra);  // occluded surface
-    const Eigen::Vector3d line = pb2 - pb1;
-    const double len = line.norm();
-    if (!(len > 0.0)) return;
-    const double off = std::min(settings.offset_m, settings.max_offset_fraction * len);
-    const Eigen::Vector3d dir = line / len;
-    Target t1, t2;
-    t1.kind = TargetKind::kNearEdge;
-    t1.position_m = pb1 + off * dir;
-    t1.surface_m = pb1;
-    t1.other_end_m = pb2;
-    t2.kind = TargetKind::kFarSide;
-    t2.position_m = pb2 - off * dir;
-    t2.surface_m = pb2;
-    t2.other_end_m = pb1;
+    const auto off = offset_on(pb1, pb2);
+    if (!off) return;
+    Target t1 = along(TargetKind::kNearEdge, pb1, pb2, *off);
+    Target t2 = along(TargetKind::kFarSide, pb2, pb1, *off);
     keep(t1);
     keep(t2);
   }
@@ -78,14 +84,9 @@ struct Extractor {
     ++st.silhouettes;
     const Eigen::Vector3d pb1 = point(ia, range(ia));
     const Eigen::Vector3d pb2 = point(ib, image.spec.max_range_m);
-    const Eigen::Vector3d line = pb2 - pb1;
-    const double len = line.norm();
-    if (!(len > 0.0)) return;
-    Target t;
-    t.kind = TargetKind::kNearEdge;
-    t.position_m = pb1 + std::min(settings.offset_m, settings.max_offset_fraction * len) * (line / len);
-    t.surface_m = pb1;
-    t.other_end_m = pb2;
+    const auto off = offset_on(pb1, pb2);
+    if (!off) return;
+    Target t = along(TargetKind::kNearEdge, pb1, pb2, *off);
     keep(t);
   }
   // From the return at (u, v) one step (du, dv) at a time, over at most silhouette_gap_px invalid
