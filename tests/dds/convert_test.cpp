@@ -103,7 +103,7 @@ TEST(RangeImage, MessageToSensorModelAndBackIsBitExact) {
   EXPECT_EQ(image->spec.min_range_m, 0.06);
   EXPECT_EQ(image->spec.max_range_m, 3.0);
   EXPECT_EQ(testing::first_bit_difference(image->ranges_m, m.ranges_m()), -1);
-  EXPECT_EQ(image->joints_rad, m.joints_rad());
+  EXPECT_EQ(to_array(image->joints_rad), m.joints_rad());
   auto back = to_msg(*image, "test-run", "sensor", m.request_id());
   ASSERT_TRUE(back) << reason(back);
   EXPECT_EQ(testing::first_bit_difference(back->ranges_m(), m.ranges_m()), -1);

@@ -176,8 +176,8 @@ TEST(Security, AParticipantWithoutAValidCertificateReceivesNothingAndIsHeardByNo
     msg::RangeImage real = dds::testing::pattern_image(7, static_cast<std::uint64_t>(i));
     real.request_id(static_cast<std::uint64_t>(i + 1));
     ASSERT_TRUE(images.write(real));
-    ASSERT_TRUE(joints.write(dds::to_msg(dds::make_header("run", 0, "world"), dds::Joints::Zero(),
-                                         dds::Joints::Zero())));
+    ASSERT_TRUE(joints.write(dds::to_msg(dds::make_header("run", 0, "world"), vantage::Joints::Zero(),
+                                         vantage::Joints::Zero())));
   }
   int taken = 0;
   for (const auto deadline = std::chrono::steady_clock::now() + 20s; taken < kImages && std::chrono::steady_clock::now() < deadline;) {

@@ -79,10 +79,10 @@ msg::Pose to_msg(const geometry::Pose& pose) {
   return m;
 }
 
-Joints to_joints(const std::array<double, 6>& values) { return Eigen::Map<const Joints>(values.data()); }
+Joints to_joints(const std::array<double, kNumJoints>& values) { return Eigen::Map<const Joints>(values.data()); }
 
-std::array<double, 6> to_array(const Joints& joints) {
-  std::array<double, 6> a{};
+std::array<double, kNumJoints> to_array(const Joints& joints) {
+  std::array<double, kNumJoints> a{};
   Eigen::Map<Joints>(a.data()) = joints;
   return a;
 }
@@ -116,7 +116,7 @@ Expected<sensor_model::RangeImage> to_range_image(const msg::RangeImage& message
   auto pose = to_pose(message.T_world_sensor());
   if (!pose) return with_context("range image T_world_sensor", pose.error());
   image.T_world_sensor = *pose;
-  image.joints_rad = message.joints_rad();
+  image.joints_rad = to_joints(message.joints_rad());
   if (auto ok = image.validate(); !ok) return with_context("range image", ok.error());
   return image;
 }
@@ -145,7 +145,7 @@ Expected<msg::RangeImage> to_msg(const sensor_model::RangeImage& image, std::str
   m.max_range_m(image.spec.max_range_m);
   m.ranges_m(image.ranges_m);
   m.T_world_sensor(to_msg(image.T_world_sensor));
-  m.joints_rad(image.joints_rad);
+  m.joints_rad(to_array(image.joints_rad));
   return m;
 }
 

@@ -48,11 +48,7 @@ kinematics::Joints parse_joints_deg(const std::string& text, std::string_view fl
   return q;
 }
 
-kinematics::Joints initial_joints(const scene::RobotSetup& setup) {
-  kinematics::Joints q;
-  for (int i = 0; i < 6; ++i) q[i] = setup.initial_joints_rad[static_cast<std::size_t>(i)];
-  return q;
-}
+kinematics::Joints initial_joints(const scene::RobotSetup& setup) { return setup.initial_joints_rad; }
 
 WorldCollision make_world_collision(const kinematics::ArmModel& arm, const scene::SceneWorld& world) {
   std::vector<geometry::TriangleMesh> meshes;

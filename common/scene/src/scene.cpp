@@ -202,7 +202,7 @@ RobotSetup parse_robot(const Node& n) {
   if (n.has("initial_joints_deg")) {
     const auto q = n["initial_joints_deg"].as_doubles();
     if (q.size() != 6) n["initial_joints_deg"].fail("expected 6 joint angles");
-    for (int i = 0; i < 6; ++i) r.initial_joints_rad[static_cast<std::size_t>(i)] = q[static_cast<std::size_t>(i)] * kDeg;
+    for (int i = 0; i < kNumJoints; ++i) r.initial_joints_rad[i] = q[static_cast<std::size_t>(i)] * kDeg;
   }
   if (n.has("sensor_mount")) r.T_flange_sensor = n["sensor_mount"].as_pose();
   return r;

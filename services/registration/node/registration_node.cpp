@@ -108,7 +108,7 @@ void RegistrationNode::on_image(const msg::RangeImage& m) {
   ScanInput scan = scan_from_image(*image, *rays, node_.filter);
   if (node_.robot_spheres) {
     robot_.clear();
-    node_.robot_spheres(Eigen::Map<const kinematics::Joints>(image->joints_rad.data()), robot_);
+    node_.robot_spheres(image->joints_rad, robot_);
     if (const std::size_t dropped = drop_robot_points(scan, robot_); dropped > 0)
       log->info("scan {}: {} returns from the robot itself dropped", image->sequence, dropped);
   }

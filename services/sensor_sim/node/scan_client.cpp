@@ -63,8 +63,7 @@ int run_tool(int argc, char** argv) {
     std::fprintf(stderr, "vantage_scan_client: %s\n", ok.error().message.c_str());
     return 1;
   }
-  kinematics::Joints q;
-  for (int i = 0; i < 6; ++i) q[i] = image->joints_rad[static_cast<std::size_t>(i)];
+  const kinematics::Joints& q = image->joints_rad;
   const double fk_error = (arm.forward(q).matrix() - image->T_world_sensor.matrix()).cwiseAbs().maxCoeff();
   int finite = 0;
   for (float r : image->ranges_m) finite += std::isfinite(r);

@@ -27,7 +27,7 @@ sensor_model::RangeImage scan(int k, int n) {
   static const sensor_model::RayTable rays(spec);
   static const auto scene = map::test::object_and_backdrop();
   auto img = map::test::render(scene, rays, map::test::orbit_pose(k, n), static_cast<std::uint64_t>(k + 1), 70u + static_cast<unsigned>(k));
-  img.joints_rad = {0.0, 0, 0, 0, 0, 0};
+  img.joints_rad = Joints::Zero();
   return img;
 }
 

@@ -162,7 +162,7 @@ struct SimHarness {
     sensor_sim::ReportedState reported;
     reported.sequence = ++sequence;
     reported.T_world_sensor = T;
-    for (int i = 0; i < 6; ++i) reported.joints_rad[static_cast<std::size_t>(i)] = q[i];
+    reported.joints_rad = q;
     auto image = scanner.scan(T, reported, {});
     if (!image) throw std::runtime_error(image.error().describe());
     auto res = integrator.integrate(primary, *image, spheres(q));

@@ -259,7 +259,7 @@ TEST(SimulatedSensor, StampsReportedStateAndSeesItself) {
   }
   EXPECT_TRUE(reported->T_world_sensor.isApprox(arm.forward(q_rep), 1e-12));
   EXPECT_FALSE(reported->T_world_sensor.isApprox(arm.forward(q0), 1e-6));
-  for (int i = 0; i < 6; ++i) EXPECT_EQ(reported->joints_rad[static_cast<std::size_t>(i)], q_rep[i]);
+  EXPECT_EQ(reported->joints_rad, q_rep);
   EXPECT_EQ(reported->sequence, 4u);
   EXPECT_EQ(reported->stamp_s, 2.5);
   EXPECT_TRUE(reported->validate());

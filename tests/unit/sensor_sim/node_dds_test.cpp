@@ -86,7 +86,7 @@ TEST(SensorNode, ScanFromTruthStampedWithReported) {
   auto image = dds::to_range_image(*m);
   ASSERT_TRUE(image) << image.error().message;
   EXPECT_TRUE(image->T_world_sensor.isApprox(h.arm.forward(q_rep), 1e-9));
-  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(image->joints_rad[static_cast<std::size_t>(i)], q_rep[i]);
+  EXPECT_EQ(image->joints_rad, q_rep);  // the message carries the doubles as they are
   // Ranges are those of a scan from the true joints.
   auto expected = h.sim.scan(q_true, q_rep, 1, 0.0);
   ASSERT_TRUE(expected);

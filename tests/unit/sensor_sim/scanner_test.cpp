@@ -243,7 +243,7 @@ TEST(Scanner, StampsReportedPoseCastsFromTruePose) {
   rep.stamp_s = 12.5;
   rep.T_world_sensor = Pose::Identity();
   rep.T_world_sensor.translation() = Eigen::Vector3d(0.103, -0.2, 0.25);
-  rep.joints_rad = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+  rep.joints_rad << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6;
   auto image = scanner.scan(T_true, rep, {});
   ASSERT_TRUE(image);
   EXPECT_EQ(image->sequence, 42u);
@@ -324,7 +324,7 @@ TEST(ScanIo, RoundTrip) {
   rep.sequence = 9;
   rep.stamp_s = 1234.5;
   rep.T_world_sensor = plane_pose(0.01, 0.2);
-  rep.joints_rad = {1, 2, 3, -1, -2, -3};
+  rep.joints_rad << 1, 2, 3, -1, -2, -3;
   auto image = scanner.scan(Pose::Identity(), rep, {});
   ASSERT_TRUE(image);
   const auto prefix = std::filesystem::temp_directory_path() / ("vantage_scan_io_" + std::to_string(::getpid())) / "scan";

@@ -108,7 +108,7 @@ Expected<UpdateOutcome> MappingCore::integrate(const sensor_model::RangeImage& i
     if (!std::isfinite(q)) return reject(Error{ErrorCode::kInvalidArgument, fmt::format("scan {}: non-finite joint value", image.sequence)});
   const auto t0 = Clock::now();
   spheres_.clear();
-  if (robot_spheres_) robot_spheres_(Eigen::Map<const kinematics::Joints>(image.joints_rad.data()), spheres_);
+  if (robot_spheres_) robot_spheres_(image.joints_rad, spheres_);
   spheres_.insert(spheres_.end(), fixed_robot_.begin(), fixed_robot_.end());
   for (auto& s : spheres_) s.radius_m += settings_.self_filter_padding_m;
   const geometry::Pose& pose = corrected ? *corrected : image.T_world_sensor;

@@ -349,7 +349,7 @@ Expected<sensor_model::RangeImage> assemble_sweep(std::span<const SweepLine> lin
   image.stamp_s = t_ref;
   image.spec = spec;
   image.T_world_sensor = T_ref;
-  for (int i = 0; i < 6; ++i) image.joints_rad[static_cast<std::size_t>(i)] = (*q_ref)[i];
+  image.joints_rad = *q_ref;
   image.ranges_m.assign(static_cast<std::size_t>(spec.pixel_count()), std::numeric_limits<float>::quiet_NaN());
   fill_image(image, LineResampler(lines, kept, device, g, nominal), *turned, g, M, stats);
   if (stats_out) *stats_out = stats;

@@ -36,7 +36,7 @@ Expected<void> write_scan(const std::filesystem::path& prefix, const sensor_mode
     for (int c = 0; c < 4; ++c) T.push_back(image.T_world_sensor.matrix()(r, c));
   }
   j["T_world_sensor"] = T;
-  j["joints_rad"] = image.joints_rad;
+  j["joints_rad"] = std::vector<double>(image.joints_rad.begin(), image.joints_rad.end());
   j["angular_model"] = "kEquidistantCone";
   {
     std::ofstream f(with_suffix(prefix, ".json"));
@@ -87,7 +87,8 @@ Expected<sensor_model::RangeImage> read_scan(const std::filesystem::path& prefix
     for (int r = 0; r < 4; ++r) {
       for (int c = 0; c < 4; ++c) image.T_world_sensor.matrix()(r, c) = T[static_cast<std::size_t>(4 * r + c)];
     }
-    image.joints_rad = j.at("joints_rad").get<std::array<double, 6>>();
+    const auto q = j.at("joints_rad").get<std::array<double, kNumJoints>>();
+    image.joints_rad = Eigen::Map<const Joints>(q.data());
   } catch (const nlohmann::json::exception& e) {
     return fail(ErrorCode::kIoError, json_path.string() + ": " + e.what());
   }

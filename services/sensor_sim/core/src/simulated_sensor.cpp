@@ -41,7 +41,7 @@ Expected<sensor_model::RangeImage> SimulatedSensor::scan(const kinematics::Joint
   reported.sequence = sequence;
   reported.stamp_s = stamp_s;
   reported.T_world_sensor = arm_.forward(q_reported);
-  for (int i = 0; i < 6; ++i) reported.joints_rad[static_cast<std::size_t>(i)] = q_reported[i];
+  reported.joints_rad = q_reported;
   return scanner_.scan(poses_[kinematics::ArmModel::kSensorFrame], reported, dynamic, stats);
 }
 

@@ -20,14 +20,13 @@
 
 #include "vantage/core/error.hpp"
 #include "vantage/core/explore_weights.hpp"
+#include "vantage/core/joints.hpp"
 #include "vantage/core/plan_status.hpp"
 #include "vantage/core/view_method.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
 namespace vantage::dds {
-
-using Joints = Eigen::Matrix<double, 6, 1>;  ///< same layout as vantage::kinematics::Joints
 
 /// Nanoseconds since the Unix epoch (system clock).
 std::uint64_t now_ns();
@@ -53,8 +52,9 @@ msg::Pose to_msg(const geometry::Pose& pose);
 Eigen::Vector3d to_eigen(const msg::Vector3& v);
 msg::Vector3 to_msg(const Eigen::Vector3d& v);
 
-Joints to_joints(const std::array<double, 6>& values);
-std::array<double, 6> to_array(const Joints& joints);
+/// The one joint vector from a message's double[6] and back (RangeImage, JointState, the scene's start).
+Joints to_joints(const std::array<double, kNumJoints>& values);
+std::array<double, kNumJoints> to_array(const Joints& joints);
 
 struct JointStateData {
   HeaderData header;

@@ -17,12 +17,13 @@
 #include <Eigen/Core>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/joints.hpp"
 #include "vantage/geometry/geometry.hpp"
 
 namespace vantage::kinematics {
 
-inline constexpr int kNumJoints = 6;
-using Joints = Eigen::Matrix<double, 6, 1>;
+using vantage::Joints;  // the one joint vector (vantage/core/joints.hpp)
+using vantage::kNumJoints;
 
 struct JointLimits {
   Joints lower_rad = Joints::Constant(-3.0);

@@ -5,7 +5,6 @@
 //               simulators (sensor_sim, arm_sim) and the evaluator may read.
 // Planners load only the setup (load_scene_setup), which never reads a mesh file.
 
-#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -14,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "vantage/core/joints.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 
@@ -24,7 +24,7 @@ struct RobotSetup {
   std::optional<std::filesystem::path> urdf;  ///< absolute URDF path (resolved against the scene file), or
   std::string builtin;                        ///< a built-in arm name (kinematics::ArmModel::builtin)
   geometry::Pose T_world_base = geometry::Pose::Identity();
-  std::array<double, 6> initial_joints_rad{};
+  Joints initial_joints_rad = Joints::Zero();
   /// Scanner pose on the flange; nullopt: the arm's default mount.
   std::optional<geometry::Pose> T_flange_sensor;
 };

@@ -3,7 +3,6 @@
 // inside a cone (the paper's swept Hokuyo URG-04LX). Shared by the simulator, mapping,
 // registration and NBV so that all of them agree on which ray each pixel is.
 
-#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -13,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/joints.hpp"
 #include "vantage/geometry/geometry.hpp"
 
 namespace vantage::sensor_model {
@@ -78,7 +78,7 @@ struct RangeImage {
   SensorSpec spec;                  ///< geometry of the image (width, height, fov, ranges)
   std::vector<float> ranges_m;      ///< row-major, REP 117: NaN invalid, +Inf no return, -Inf too close
   geometry::Pose T_world_sensor = geometry::Pose::Identity();  ///< forward kinematics of measured joints
-  std::array<double, 6> joints_rad{};                           ///< measured joint state at scan time
+  Joints joints_rad = Joints::Zero();                           ///< measured joint state at scan time
 
   /// Size, finiteness of the pose, and spec checks; the message says what is wrong.
   Expected<void> validate() const;

@@ -3,12 +3,12 @@
 // the URG-04LX range model (noise, breakdown angle, range limits) and returns a RangeImage
 // stamped with the pose and joints AS REPORTED by the robot, exactly what hardware would give.
 
-#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
 
 #include "vantage/core/error.hpp"
+#include "vantage/core/joints.hpp"
 #include "vantage/geometry/geometry.hpp"
 #include "vantage/sensor_model/range_image.hpp"
 #include "vantage/sensor_sim/ray_caster.hpp"
@@ -29,7 +29,7 @@ struct ReportedState {
   std::uint64_t sequence = 0;
   double stamp_s = 0.0;
   geometry::Pose T_world_sensor = geometry::Pose::Identity();  ///< FK of the reported joints
-  std::array<double, 6> joints_rad{};
+  Joints joints_rad = Joints::Zero();
 };
 
 /// Per-scan counts (what the pixels turned into), for logs and tests.
