@@ -19,6 +19,7 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/dds/log/Log.hpp>
@@ -27,6 +28,7 @@
 
 #include "support/test_images.hpp"
 #include "support/wait.hpp"
+#include "vantage/core/process.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/status_publisher.hpp"
@@ -114,6 +116,35 @@ TEST(Profiles, LocalParticipantHasA32MbSharedMemorySegmentAndUdpFallback) {
 TEST(Profiles, BadProfileNameIsAConfigError) {
   EXPECT_THROW(Participant(ParticipantOptions().with_domain(test_domain_id()).with_profile("no.such.profile")), ConfigError);
   EXPECT_THROW(Participant(ParticipantOptions().with_domain(test_domain_id()).with_profiles_file("/nonexistent/profiles.xml")), ConfigError);
+}
+
+// Fast DDS refusing a topic or its type is a start-up failure (exit code 5, like the participant),
+// not a bug (1). Both are provoked through the native participant, behind the wrapper's back: a
+// topic name another type holds, and a type name another type support holds.
+TEST(Profiles, ATopicOrTypeFastDdsRefusesIsAStartupError) {
+  Participant participant(options("refused"));
+  fdds::TypeSupport other(new msg::StageTimingPubSubType());
+  ASSERT_EQ(other.register_type(participant.native()), ReturnCode_t::RETCODE_OK);
+  ASSERT_NE(participant.native()->create_topic("vantage/test/taken", other.get_type_name(), fdds::TOPIC_QOS_DEFAULT), nullptr);
+  const Topic<msg::ServiceStatus> taken{"vantage/test/taken", role::kStatus};
+  const auto message = [&](const auto& topic) -> std::string {
+    try {
+      auto writer = participant.writer(topic);
+    } catch (const StartupError& e) {
+      return e.what();
+    }
+    return "no StartupError";
+  };
+  EXPECT_NE(message(taken).find("cannot create topic vantage/test/taken of type vantage::msg::ServiceStatus"), std::string::npos)
+      << message(taken);
+  EXPECT_EQ(run_main("test", [&] { auto writer = participant.writer(taken); return 0; }), kExitDdsStartup);
+
+  auto* impostor = new msg::StageTimingPubSubType();
+  impostor->setName("vantage::msg::MapDelta");
+  fdds::TypeSupport impostor_support(impostor);
+  ASSERT_EQ(impostor_support.register_type(participant.native()), ReturnCode_t::RETCODE_OK);
+  EXPECT_NE(message(topics::kMapDelta).find("cannot register type vantage::msg::MapDelta"), std::string::npos)
+      << message(topics::kMapDelta);
 }
 
 // Unicast discovery ($VANTAGE_DDS_PEERS, $VANTAGE_DDS_ADDRESS; what secure participants use):

@@ -285,7 +285,7 @@ struct ParticipantImpl {
     if (const auto known = types.find(type_name); known == types.end()) {
       fdds::TypeSupport support(type.release());
       if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
-        throw std::runtime_error(fmt::format("cannot register type {}", type_name));
+        throw StartupError(fmt::format("cannot register type {} in the participant on domain {}", type_name, domain_id));
       }
       types.emplace(type_name, support);
     } else if (typeid(*known->second) != typeid(*type)) {
@@ -304,7 +304,10 @@ struct ParticipantImpl {
       return it->second;
     }
     fdds::Topic* created = participant->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
-    if (created == nullptr) throw std::runtime_error(fmt::format("cannot create topic {}", topic_name));
+    if (created == nullptr) {
+      throw StartupError(fmt::format("cannot create topic {} of type {} in the participant on domain {}", topic_name,
+                                     type_name, domain_id));
+    }
     topics.emplace(topic_name, created);
     return created;
   }

@@ -155,7 +155,12 @@ int run_tool(int argc, char** argv) {
   settings.compute_scannable = !no_scannable;
   log->info("sampling the ground truth of {} ({} points){}", scene.setup.name, settings.samples,
             settings.compute_scannable ? " and its scannable part" : "");
-  const evaluator::Evaluator evaluator(scene, settings, reachable);
+  const auto created = evaluator::Evaluator::create(scene, settings, reachable);
+  if (!created) {
+    log->error("{}: {}", scene.setup.file.string(), created.error().describe());
+    return 2;
+  }
+  const evaluator::Evaluator& evaluator = *created;
 
   const auto sample = [&](const evaluator::Report& r) {
     coordinator::GroundTruthSample g;

@@ -55,7 +55,12 @@ int run_tool(int argc, char** argv) {
   if (reachable && settings.compute_scannable) {
     reach = evaluator::make_arm_reachability(robot::make_arm(scene.setup.robot, scene.setup.file), scene.world);
   }
-  evaluator::Evaluator ev(scene, settings, reach);
+  const auto created = evaluator::Evaluator::create(scene, settings, reach);
+  if (!created) {  // a mesh of the scene the ray caster refuses: bad input
+    std::fprintf(stderr, "vantage_evaluate: %s: %s\n", scene.setup.file.c_str(), created.error().message.c_str());
+    return 2;
+  }
+  const evaluator::Evaluator& ev = *created;
   const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!gt_path.empty()) {
     if (auto ok = scene::write_ply(gt_path, ev.ground_truth().points); !ok) {

@@ -175,7 +175,9 @@ FlyerRun run(const scene::Scene& input_scene, const FlyerSettings& settings) {
   Sensor sensor(scene, settings.seed);
   Pipeline pipeline(scene.setup, settings);
   evaluator::EvaluatorSettings es;
-  const evaluator::Evaluator judge(scene, es);  // no reachability: any pose
+  const auto created = evaluator::Evaluator::create(scene, es);  // no reachability: any pose
+  if (!created) throw ConfigError(created.error().message);  // as the sensor's refusal of the same mesh
+  const evaluator::Evaluator& judge = *created;
 
   FlyerRun out;
   out.scannable_fraction = judge.scannable_result().mask.empty() ? 0.0 : [&] {

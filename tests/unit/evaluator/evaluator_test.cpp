@@ -176,8 +176,9 @@ TEST(Scannable, InwardWoundMeshIsTurnedOutwards) {
   EvaluatorSettings settings;
   settings.samples = 6000;
   settings.scannable.directions_per_sphere = 200;
-  const Evaluator ev(s, settings);
-  const Report r = ev.evaluate({});
+  const auto ev = Evaluator::create(s, settings);
+  ASSERT_TRUE(ev) << ev.error().message;
+  const Report r = ev->evaluate({});
   EXPECT_NEAR(r.scannable_fraction, 5.0 / 6.0, 0.02);
 }
 
@@ -209,10 +210,11 @@ TEST(Evaluator, BunnySceneReport) {
   const auto s = scene::load_scene(kScenes / "bunny.yaml");
   EvaluatorSettings settings;
   settings.scannable.directions_per_sphere = 150;
-  Evaluator ev(s, settings);
-  ASSERT_EQ(ev.ground_truth().points.size(), 10000u);
+  const auto ev = Evaluator::create(s, settings);
+  ASSERT_TRUE(ev) << ev.error().message;
+  ASSERT_EQ(ev->ground_truth().points.size(), 10000u);
   const auto cloud = sample_surface(s.world.object.mesh_world, 200000, 9);
-  const Report full = ev.evaluate(cloud.points);
+  const Report full = ev->evaluate(cloud.points);
   EXPECT_GT(full.coverage, 0.995);
   EXPECT_GT(full.scannable_coverage, 0.995);
   EXPECT_LT(full.accuracy.mean_m, 1e-6);
@@ -225,14 +227,14 @@ TEST(Evaluator, BunnySceneReport) {
   for (const auto& p : cloud.points) {
     if (p.x() < mid) half.push_back(p);
   }
-  const Report h = ev.evaluate(half);
+  const Report h = ev->evaluate(half);
   EXPECT_GT(h.coverage, 0.3);
   EXPECT_LT(h.coverage, 0.7);
   // the report's per-point mask is the one the coverage counts (what --write-missed writes)
-  ASSERT_EQ(h.covered.size(), ev.ground_truth().points.size());
-  EXPECT_EQ(h.covered, covered_mask(ev.ground_truth().points, half, settings.coverage_radius_m));
+  ASSERT_EQ(h.covered.size(), ev->ground_truth().points.size());
+  EXPECT_EQ(h.covered, covered_mask(ev->ground_truth().points, half, settings.coverage_radius_m));
   EXPECT_EQ(static_cast<double>(std::count(h.covered.begin(), h.covered.end(), 1)) / h.covered.size(), h.coverage);
-  const Report empty = ev.evaluate({});
+  const Report empty = ev->evaluate({});
   EXPECT_EQ(empty.coverage, 0.0);
   EXPECT_EQ(empty.accuracy.count, 0u);
 }
@@ -243,7 +245,8 @@ TEST(Evaluator, RegistrationRecoversAWholeModelOffset) {
   const auto s = scene::load_scene(kScenes / "bunny.yaml");
   EvaluatorSettings settings;
   settings.compute_scannable = false;
-  Evaluator ev(s, settings);
+  const auto ev = Evaluator::create(s, settings);
+  ASSERT_TRUE(ev) << ev.error().message;
   const auto cloud = sample_surface(s.world.object.mesh_world, 50000, 9);
   geometry::Pose off = geometry::Pose::Identity();
   const Eigen::Vector3d c = s.world.object.mesh_world.bounds().center().cast<double>();
@@ -253,8 +256,8 @@ TEST(Evaluator, RegistrationRecoversAWholeModelOffset) {
   off.translate(-c);
   std::vector<Eigen::Vector3f> moved;
   for (const auto& p : cloud.points) moved.push_back((off * p.cast<double>()).cast<float>());
-  const Report raw = ev.evaluate(moved);
-  const auto [alignment, registered] = ev.evaluate_registered(moved);
+  const Report raw = ev->evaluate(moved);
+  const auto [alignment, registered] = ev->evaluate_registered(moved);
   EXPECT_LT(raw.coverage, 0.9);  // 0.78: surfaces along the offset stay within 5 mm
   EXPECT_GT(registered.coverage, 0.995);
   EXPECT_LT(registered.accuracy.mean_m, 2e-4);
@@ -315,6 +318,24 @@ TEST(Evaluator, AMeshTheRayCasterRefusesIsAnError) {
   const auto r2 = scannable_mask(gt, world, s.setup, settings);
   ASSERT_FALSE(r2.has_value());
   EXPECT_NE(r2.error().message.find("object's mesh for the scannable surface"), std::string::npos) << r2.error().message;
+
+  // The evaluator says so as a value (it has no mask without the mesh); asked for no mask, it is made.
+  scene::Scene with_bad = s;
+  with_bad.world.obstacles.push_back(bad_obstacle);
+  EvaluatorSettings es;
+  es.samples = 100;
+  es.scannable.directions_per_sphere = 20;
+  const auto refused = Evaluator::create(with_bad, es);
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(refused.error().message.find("obstacle " + std::to_string(with_bad.world.obstacles.size() - 1) +
+                                         "'s mesh for the scannable surface: mesh has a triangle index out of range"),
+            std::string::npos)
+      << refused.error().message;
+  es.compute_scannable = false;
+  const auto unmasked = Evaluator::create(with_bad, es);
+  ASSERT_TRUE(unmasked.has_value()) << unmasked.error().message;
+  EXPECT_EQ(unmasked->scannable().size(), 100u);
 }
 
 // The surface facing down that a view can see (the chair seat's underside, the stretcher's and the
@@ -325,16 +346,17 @@ TEST(Evaluator, ChairUndersideCoverage) {
   EvaluatorSettings settings;
   settings.samples = 4000;
   settings.scannable.directions_per_sphere = 100;
-  Evaluator ev(s, settings);
+  const auto ev = Evaluator::create(s, settings);
+  ASSERT_TRUE(ev) << ev.error().message;
   const auto cloud = sample_surface(s.world.object.mesh_world, 200000, 9);
-  const Report full = ev.evaluate(cloud.points);
+  const Report full = ev->evaluate(cloud.points);
   std::printf("chair: %d scannable points face down of %d\n", full.underside_points, full.ground_truth_points);
   EXPECT_GT(full.underside_points, 200);  // the seat's underside alone is ~17 % of the surface
   EXPECT_GT(full.underside_coverage, 0.99);
   std::vector<Eigen::Vector3f> no_underside;
   for (const auto& p : cloud.points)
     if (std::abs(p.z() - 0.41f) > 0.004f) no_underside.push_back(p);
-  const Report r = ev.evaluate(no_underside);
+  const Report r = ev->evaluate(no_underside);
   EXPECT_LT(r.underside_coverage, 0.2);
   EXPECT_GT(r.coverage, 0.7);
 }

@@ -97,7 +97,9 @@ TEST(FreeFlyer, OneViewScoresAsTheEvaluatorScoresThatScanItself) {
   ASSERT_GT(raw.size(), 1000u);
   evaluator::EvaluatorSettings es;
   es.compute_scannable = false;
-  const auto report = evaluator::Evaluator(s, es).evaluate(raw);
+  const auto judge = evaluator::Evaluator::create(s, es);
+  ASSERT_TRUE(judge) << judge.error().message;
+  const auto report = judge->evaluate(raw);
   EXPECT_GT(report.coverage, 0.15);
   EXPECT_NEAR(run.views[0].coverage, report.coverage, 0.01);
 }

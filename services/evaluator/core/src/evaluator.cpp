@@ -10,7 +10,6 @@
 #include <limits>
 #include <numbers>
 #include <random>
-#include <stdexcept>
 
 #include "vantage/sensor_sim/ray_caster.hpp"
 
@@ -370,7 +369,7 @@ Expected<ScannableResult> scannable_mask(const SurfaceSamples& gt, const scene::
 
 // ---- Evaluator -----------------------------------------------------------------------------------
 
-Evaluator::Evaluator(const scene::Scene& scene, const EvaluatorSettings& settings, const ReachabilityFn& reachable)
+Evaluator::Evaluator(const scene::Scene& scene, const EvaluatorSettings& settings)
     : settings_(settings),
       samples_(sample_surface(scene.world.object.mesh_world, settings.samples, settings.seed)),
       surface_(scene.world.object.mesh_world) {
@@ -387,16 +386,24 @@ Evaluator::Evaluator(const scene::Scene& scene, const EvaluatorSettings& setting
   if (volume < 0.0) {
     for (auto& n : samples_.normals) n = -n;
   }
-  if (settings_.compute_scannable) {
-    auto scannable = scannable_mask(samples_, scene.world, scene.setup, settings_.scannable, reachable);
-    if (!scannable) throw std::runtime_error(scannable.error().message);
-    scannable_ = std::move(*scannable);
-  } else {
-    scannable_.mask.assign(samples_.points.size(), 1);
+}
+
+Expected<Evaluator> Evaluator::create(const scene::Scene& scene, const EvaluatorSettings& settings,
+                                      const ReachabilityFn& reachable) {
+  Evaluator e(scene, settings);
+  if (!settings.compute_scannable) {
+    e.scannable_.mask.assign(e.samples_.points.size(), 1);
+    return e;
   }
+  auto scannable = scannable_mask(e.samples_, scene.world, scene.setup, settings.scannable, reachable);
+  if (!scannable) return std::unexpected(std::move(scannable.error()));
+  e.scannable_ = std::move(*scannable);
+  return e;
 }
 
 Evaluator::~Evaluator() = default;
+Evaluator::Evaluator(Evaluator&&) noexcept = default;
+Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
 std::pair<Alignment, Report> Evaluator::evaluate_registered(std::span<const Eigen::Vector3f> cloud) const {
   const Alignment a = align_to_surface(surface_, cloud);

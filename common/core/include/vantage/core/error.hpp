@@ -45,8 +45,8 @@ class ConfigError : public std::runtime_error {
 };
 
 /// Thrown only at start-up when the middleware a process needs cannot start with a valid
-/// configuration (a DDS participant, its publisher or subscriber): the machine, not the input, is
-/// at fault. The process exits kExitDdsStartup (vantage/core/process.hpp).
+/// configuration (a DDS participant, its publisher or subscriber, a type or topic in it): the
+/// machine, not the input, is at fault. The process exits kExitDdsStartup (vantage/core/process.hpp).
 class StartupError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

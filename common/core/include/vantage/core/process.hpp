@@ -12,7 +12,7 @@ inline constexpr int kExitError = 1;         ///< an unexpected failure: any oth
 inline constexpr int kExitConfig = 2;        ///< bad input: a flag, the scene, a config file (the message names it)
 inline constexpr int kExitRunFailed = 3;     ///< coordinator: the run was cut short by a failure (a collision, a service lost)
 inline constexpr int kExitModelStalled = 4;  ///< coordinator: the run ended, but its model had stopped growing
-inline constexpr int kExitDdsStartup = 5;    ///< the DDS participant (or its publisher, subscriber) could not start
+inline constexpr int kExitDdsStartup = 5;    ///< the DDS participant (its publisher, subscriber, a type or topic) could not start
 
 /// Runs `body` and returns its exit code, or the ladder's: kExitConfig for a ConfigError,
 /// kExitDdsStartup for a StartupError, kExitError for any other exception. Each is one line

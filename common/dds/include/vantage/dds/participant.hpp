@@ -197,7 +197,8 @@ class Reader {
 /// One DomainParticipant with a publisher and a subscriber. Writers and readers keep it alive,
 /// so they may outlive this handle. Throws ConfigError when the profiles file or the profile
 /// cannot be loaded (the message names both) or DDS Security refuses the identity, StartupError
-/// when the participant, its publisher or subscriber cannot be created with them.
+/// when the participant, its publisher or subscriber cannot be created with them; writer() and
+/// reader() throw StartupError when Fast DDS refuses the topic or its type.
 class Participant {
  public:
   explicit Participant(const ParticipantOptions& options = {});

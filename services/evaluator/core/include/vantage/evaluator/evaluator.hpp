@@ -140,13 +140,16 @@ struct Report {
   std::vector<std::uint8_t> covered; ///< per ground-truth point: a cloud point within the radius
 };
 
-/// Samples the ground truth once, then scores any number of clouds. The constructor throws
-/// std::runtime_error when the scannable surface cannot be computed (scannable_mask's error).
+/// Samples the ground truth once, then scores any number of clouds.
 class Evaluator {
  public:
-  Evaluator(const scene::Scene& scene, const EvaluatorSettings& settings = {},
-            const ReachabilityFn& reachable = nullptr);
+  /// Fails when the scannable surface cannot be computed: a mesh of the scene the ray caster
+  /// refuses (scannable_mask's error, which names the mesh).
+  static Expected<Evaluator> create(const scene::Scene& scene, const EvaluatorSettings& settings = {},
+                                    const ReachabilityFn& reachable = nullptr);
   ~Evaluator();
+  Evaluator(Evaluator&&) noexcept;
+  Evaluator& operator=(Evaluator&&) noexcept;
 
   const SurfaceSamples& ground_truth() const { return samples_; }
   const std::vector<std::uint8_t>& scannable() const { return scannable_.mask; }
@@ -156,6 +159,9 @@ class Evaluator {
   std::pair<Alignment, Report> evaluate_registered(std::span<const Eigen::Vector3f> cloud) const;
 
  private:
+  /// The ground truth sampled, its normals outwards; the scannable mask is create()'s.
+  Evaluator(const scene::Scene& scene, const EvaluatorSettings& settings);
+
   EvaluatorSettings settings_;
   SurfaceSamples samples_;
   ScannableResult scannable_;
