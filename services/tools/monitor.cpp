@@ -80,12 +80,19 @@ int run_tool(int argc, char** argv) {
       std::printf("run: no coordinator heard yet\n");
     }
     std::printf("%-14s %-10s %8s %8s %8s %10s %9s  %s\n", "service", "state", "scan", "map_v", "model_v", "processed",
-                "rejected", "stages (last/mean s)");
+                "rejected", "output readers; stages (last/mean s)");
     for (const auto& [name, s] : services) {
       std::string stages;
       for (const auto& t : s.stages()) stages += fmt::format("{}={:.3f}/{:.3f} ", t.stage().to_string(), t.last_s(), t.mean_s());
       std::string state(dds::to_string(s.state()));
       if (s.unmatched_inputs() > 0) state += fmt::format("({} unconnected)", s.unmatched_inputs());
+      // Each output's readers (its writer's matches) by the topic's last part, before the stages.
+      std::string outputs;
+      for (const auto& o : s.outputs()) {
+        const std::string topic = o.topic().to_string();
+        outputs += fmt::format("{}{}={}", outputs.empty() ? "readers " : " ", topic.substr(topic.rfind('/') + 1), o.matched_readers());
+      }
+      if (!outputs.empty()) stages = outputs + "; " + stages;
       std::printf("%-14s %-10s %8llu %8llu %8llu %10llu %9llu  %s%s\n", name.c_str(), state.c_str(), static_cast<unsigned long long>(s.last_sequence()),
                   static_cast<unsigned long long>(s.map_version()), static_cast<unsigned long long>(s.model_version()),
                   static_cast<unsigned long long>(s.processed_count()), static_cast<unsigned long long>(s.rejected_count()),

@@ -65,6 +65,12 @@ msg::ServiceStatus status(const std::string& service, msg::ServiceState state, i
   s.processed_count(1ULL << 40);
   s.rejected_count(3);
   s.unmatched_inputs(1);
+  for (const char* topic : {"vantage/map/delta", "vantage/map/snapshot"}) {
+    msg::OutputMatch o;
+    o.topic(topic);
+    o.matched_readers(static_cast<std::uint32_t>(stages) + 2);
+    s.outputs().push_back(o);
+  }
   for (int i = 0; i < stages; ++i) {
     msg::StageTiming t;
     t.stage("stage_" + std::to_string(i));

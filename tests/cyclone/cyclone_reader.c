@@ -112,6 +112,11 @@ static uint64_t digest_status(const vantage_msg_ServiceStatus* m) {
   d_u64(&d, m->processed_count);
   d_u64(&d, m->rejected_count);
   d_u32(&d, m->unmatched_inputs);
+  d_u32(&d, m->outputs._length);
+  for (uint32_t i = 0; i < m->outputs._length; i++) {
+    d_str(&d, m->outputs._buffer[i].topic);
+    d_u32(&d, m->outputs._buffer[i].matched_readers);
+  }
   d_u32(&d, m->stages._length);
   for (uint32_t i = 0; i < m->stages._length; i++) {
     const vantage_msg_StageTiming* s = &m->stages._buffer[i];

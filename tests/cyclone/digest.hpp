@@ -107,6 +107,11 @@ inline std::string digest(const msg::ServiceStatus& m) {
   d.u64(m.processed_count());
   d.u64(m.rejected_count());
   d.u32(m.unmatched_inputs());
+  d.u32(static_cast<std::uint32_t>(m.outputs().size()));
+  for (const auto& o : m.outputs()) {
+    d.str(o.topic().to_string());
+    d.u32(o.matched_readers());
+  }
   d.u32(static_cast<std::uint32_t>(m.stages().size()));
   for (const auto& s : m.stages()) {
     d.str(s.stage().to_string());

@@ -407,6 +407,18 @@ TEST(StatusMessages, ServiceStatusChecks) {
   t.mean_s(kNaN);
   s.stages({t});
   EXPECT_NE(validate(s).error().message.find("stages[0].mean_s = nan"), std::string::npos);
+  s.stages({});
+  msg::OutputMatch o;
+  o.topic("vantage/map/delta");
+  o.matched_readers(3);
+  s.outputs({o});
+  EXPECT_TRUE(validate(s));
+  s.outputs()[0].topic("");
+  EXPECT_NE(validate(s).error().message.find("outputs[0].topic is empty"), std::string::npos);
+  s.outputs()[0].topic("vantage/\x01");
+  EXPECT_NE(validate(s).error().message.find("outputs[0].topic contains a control character (0x01)"), std::string::npos);
+  s.outputs(std::vector<msg::OutputMatch>(msg::kMaxOutputs + 1, o));  // the generated type does not enforce the bound
+  EXPECT_NE(validate(s).error().message.find("outputs has 17 elements, more than the bound 16"), std::string::npos);
 }
 
 TEST(MotionResultMessages, OutcomeChecks) {

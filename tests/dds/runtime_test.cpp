@@ -421,5 +421,44 @@ TEST(Status, CountsInputsNoWriterIsMatchedToUntilOneIs) {
   EXPECT_EQ(input.matched(), 1u);
 }
 
+// The readers each output's writer has matched, by topic in the order watched: what a peer waits
+// for before it expects every sample (a reader's own match is one-sided).
+TEST(Status, ListsTheReadersEachOutputHasMatched) {
+  Participant monitor(options("monitor"));
+  auto statuses = monitor.reader(topics::kStatus);
+  Participant service(options("service"));
+  auto deltas = service.writer(topics::kMapDelta);
+  auto snapshots = service.writer(topics::kMapSnapshot);
+  StatusPublisher status(service, "mapping", "");
+  status.watch_output(deltas);
+  status.watch_output(snapshots);
+  WaitLoop loop(service);
+  status.attach(loop);
+  std::optional<msg::ServiceStatus> latest;
+  const auto spin_until = [&](std::uint32_t delta_readers, std::uint32_t snapshot_readers) {
+    const auto start = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - start < 10s) {
+      loop.spin_once(20ms);
+      while (auto s = statuses.take()) latest = s;
+      if (latest && latest->outputs().size() == 2 && latest->outputs()[0].matched_readers() == delta_readers &&
+          latest->outputs()[1].matched_readers() == snapshot_readers)
+        return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(spin_until(0, 0));
+  EXPECT_EQ(latest->outputs()[0].topic().to_string(), topics::kMapDelta.name);
+  EXPECT_EQ(latest->outputs()[1].topic().to_string(), topics::kMapSnapshot.name);
+  Participant nbv(options("nbv"));
+  auto a = nbv.reader(topics::kMapDelta);
+  {
+    Participant motion(options("motion"));
+    auto b = motion.reader(topics::kMapDelta);
+    auto c = motion.reader(topics::kMapSnapshot);
+    EXPECT_TRUE(spin_until(2, 1));  // published on the change, not a heartbeat later
+  }
+  EXPECT_TRUE(spin_until(1, 0));  // a reader gone is unmatched too
+}
+
 }  // namespace
 }  // namespace vantage::dds

@@ -249,6 +249,12 @@ inline std::vector<Sample> samples() {
   status.processed_count(7);
   status.rejected_count(1);
   status.unmatched_inputs(2);
+  for (const char* topic : {"vantage/map/delta", "vantage/map/snapshot"}) {
+    msg::OutputMatch o;
+    o.topic(topic);
+    o.matched_readers(3);
+    status.outputs().push_back(o);
+  }
   for (const char* stage : {"integrate", "encode"}) {
     msg::StageTiming t;
     t.stage(stage);

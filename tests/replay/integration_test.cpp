@@ -18,11 +18,11 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "support/child_process.hpp"
 #include "vantage/dds/domain.hpp"
 #include "vantage/dds/raw.hpp"
+#include "vantage/dds/status_names.hpp"
 #include "vantage/mcap/reader.hpp"
 #include "vantage/mcap/writer.hpp"
 
@@ -163,15 +163,28 @@ struct ReplayTest : ::testing::Test {
     return out;
   }
 
-  /// A reader of a service's volatile output: matched, plus time for the service's writer to see
-  /// it too (matching is one-sided, docs/architecture.md). The one fixed wait of these tests: that
-  /// match happens in the service's process and nothing it publishes says so (its heartbeat counts
-  /// only unmatched inputs), so there is no event to wait for; discovery on one host takes ms.
+  /// Waits until `service`'s heartbeat says its writer of `topic` has matched a reader: ours, the
+  /// only reader of that output in these tests.
+  bool wait_output_matched(std::string_view service, std::string_view topic, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto s = statuses.wait_take(100ms);
+      if (!s || s->service().to_string() != service) continue;
+      for (const auto& o : s->outputs()) {
+        if (o.topic().to_string() == topic && o.matched_readers() >= 1) return true;
+      }
+    }
+    return false;
+  }
+
+  /// A reader of `service`'s volatile output, matched both ways: matching is one-sided
+  /// (docs/architecture.md), so besides our reader's match we wait for the service's writer's, which
+  /// its heartbeat reports (ServiceStatus.outputs) as soon as it changes.
   template <typename T>
-  dds::Reader<dds::RawSample> output_reader(const dds::Topic<T>& topic) {
+  dds::Reader<dds::RawSample> output_reader(std::string_view service, const dds::Topic<T>& topic) {
     auto reader = participant.raw_reader(topic);
     EXPECT_TRUE(reader.wait_for_matched(1, 60s)) << topic.name << ": the service's writer never matched";
-    std::this_thread::sleep_for(1s);
+    EXPECT_TRUE(wait_output_matched(service, topic.name, 60s)) << service << " never matched our reader of " << topic.name;
     return reader;
   }
 };
@@ -223,8 +236,8 @@ TEST_F(ReplayTest, RegistrationPublishesTheRecordedPosesAndModelUpdatesExactly) 
   auto registration = start("vantage_registration", {"--scene", "bunny", "--domain", std::to_string(domain), "--run-id",
                                                      run_id, "--out", tmp.string()});
   ASSERT_TRUE(wait_ready("registration", 60s)) << registration->output();
-  auto scans = output_reader(dds::topics::kRegisteredScan);
-  auto updates = output_reader(dds::topics::kModelUpdate);
+  auto scans = output_reader(dds::status_names::kRegistration, dds::topics::kRegisteredScan);
+  auto updates = output_reader(dds::status_names::kRegistration, dds::topics::kModelUpdate);
   std::string out;
   ASSERT_EQ(replay({kRecording.string(), "--topics", "vantage/sensor/range_image", "--fast", "--wait-readers", "30"}, out), 0)
       << out;
@@ -276,7 +289,7 @@ TEST_F(ReplayTest, NbvAnswersWithTheRecordedCandidates) {
   auto nbv = start("vantage_nbv", {"--scene", "bunny", "--domain", std::to_string(domain), "--run-id", run_id, "--seed",
                                    info.at("seed")});
   ASSERT_TRUE(wait_ready("nbv", 90s)) << nbv->output();
-  auto candidates = output_reader(dds::topics::kViewCandidates);
+  auto candidates = output_reader(dds::status_names::kNbv, dds::topics::kViewCandidates);
   std::string out;
   ASSERT_EQ(replay({kRecording.string(), "--topics", "vantage/map/snapshot", "vantage/map/delta", "vantage/model/update",
                     "vantage/sensor/range_image", "vantage/model/registered_scan", "vantage/nbv/request", "--fast",

@@ -1,6 +1,9 @@
 #include "vantage/dds/status_publisher.hpp"
 
 #include <algorithm>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "vantage/dds/convert.hpp"
 #include "vantage/logging/log.hpp"
@@ -62,6 +65,13 @@ void StatusPublisher::publish() {
   m.rejected_count(rejected);
   published_unmatched_ = unmatched_inputs();
   m.unmatched_inputs(published_unmatched_);
+  published_outputs_ = matched_outputs();
+  for (std::size_t k = 0; k < outputs_.size(); ++k) {
+    msg::OutputMatch o;
+    o.topic(outputs_[k].topic);
+    o.matched_readers(published_outputs_[k]);
+    m.outputs().push_back(o);
+  }
   for (const auto& s : stages_) {
     msg::StageTiming t;
     t.stage(s.name);
@@ -78,11 +88,26 @@ std::uint32_t StatusPublisher::unmatched_inputs() const {
   return static_cast<std::uint32_t>(std::count_if(inputs_.begin(), inputs_.end(), [](const Input& i) { return !i.matched(); }));
 }
 
+void StatusPublisher::add_output(std::string topic, std::function<std::size_t()> matched) {
+  if (outputs_.size() >= msg::kMaxOutputs) {
+    throw std::logic_error(fmt::format("status of {}: more than {} outputs ({})", service_, msg::kMaxOutputs, topic));
+  }
+  outputs_.push_back({std::move(topic), std::move(matched)});
+}
+
+std::vector<std::uint32_t> StatusPublisher::matched_outputs() const {
+  std::vector<std::uint32_t> out;
+  out.reserve(outputs_.size());
+  for (const auto& o : outputs_) out.push_back(static_cast<std::uint32_t>(o.matched()));
+  return out;
+}
+
 void StatusPublisher::attach(WaitLoop& loop, std::chrono::nanoseconds period) {
   loop.every(period, [this] { publish(); }, "status:" + service_);
-  // Matching is what a coordinator waits for at start: tell it without waiting for the heartbeat.
+  // Matching is what a coordinator (inputs) and a peer reading an output wait for: tell them without
+  // waiting for the heartbeat.
   loop.every(std::chrono::milliseconds(50), [this] {
-    if (unmatched_inputs() != published_unmatched_) publish();
+    if (unmatched_inputs() != published_unmatched_ || matched_outputs() != published_outputs_) publish();
   }, "status-matching:" + service_);
 }
 

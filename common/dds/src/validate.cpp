@@ -433,6 +433,12 @@ Expected<void> validate(const msg::ServiceStatus& m) {
   if (auto ok = printable("service", m.service()); !ok) return ok;
   if (auto ok = known("state", m.state()); !ok) return ok;
   if (auto ok = printable("detail", m.detail()); !ok) return ok;
+  if (auto ok = max_size("outputs", m.outputs(), msg::kMaxOutputs); !ok) return ok;
+  for (std::size_t i = 0; i < m.outputs().size(); ++i) {
+    const std::string field = fmt::format("outputs[{}].topic", i);
+    if (m.outputs()[i].topic().to_string().empty()) return invalid(field + " is empty");
+    if (auto ok = printable(field, m.outputs()[i].topic()); !ok) return ok;
+  }
   if (auto ok = max_size("stages", m.stages(), msg::kMaxStages); !ok) return ok;
   for (std::size_t i = 0; i < m.stages().size(); ++i) {
     const auto& s = m.stages()[i];

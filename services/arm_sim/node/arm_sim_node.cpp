@@ -20,6 +20,9 @@ ArmSimNode::ArmSimNode(dds::Participant& participant, ArmSimulator& sim, const N
       status_(participant, std::string(dds::status_names::kArm), settings.run_id),
       last_tick_(std::chrono::steady_clock::now()) {
   status_.watch(trajectories_);
+  status_.watch_output(joint_state_);
+  status_.watch_output(true_state_);
+  status_.watch_output(results_);
   status_.attach(loop_);
   loop_.on(trajectories_, [this](msg::JointTrajectory m) { on_trajectory(m); });
   loop_.every(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(settings_.state_period_s)),

@@ -40,6 +40,8 @@ MappingNode::MappingNode(dds::Participant& participant, MappingCore& core, const
       status_(participant, std::string(dds::status_names::kMapping), settings.run_id) {
   status_.watch(images_);
   status_.watch(registered_);
+  status_.watch_output(deltas_);
+  status_.watch_output(snapshots_);
   status_.attach(loop_);
   loop_.on(images_, [this](msg::RangeImage m) { on_image(m); });
   loop_.on(registered_, [this](msg::RegisteredScan m) { on_registered(m); });

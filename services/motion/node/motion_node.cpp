@@ -69,6 +69,7 @@ MotionNode::MotionNode(dds::Participant& participant, const scene::SceneSetup& s
   status_.watch(deltas_);
   status_.watch(snapshots_);
   status_.watch(requests_);
+  status_.watch_output(results_);
   {
     auto timer = status_.time("roadmap_init");
     const auto stats = roadmap_.initialize();

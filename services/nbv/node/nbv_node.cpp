@@ -166,6 +166,7 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
   status_.watch(deltas_);
   status_.watch(snapshots_);
   status_.watch(requests_);
+  status_.watch_output(candidates_);
   loop_.on(images_, [this](msg::RangeImage&& m) { on_range_image(std::move(m)); });
   loop_.on(registered_, [this](msg::RegisteredScan&& m) { on_registered(std::move(m)); });
   loop_.on(models_, [this](msg::ModelUpdate&& m) { on_model(std::move(m)); });

@@ -48,6 +48,8 @@ RegistrationNode::RegistrationNode(dds::Participant& participant, const Registra
     }
   }
   status_.watch(images_);
+  status_.watch_output(registered_);
+  status_.watch_output(updates_);
   status_.attach(loop_);
   loop_.on(images_, [this](msg::RangeImage m) { on_image(m); });
   loop_.every(std::chrono::milliseconds(50), [this] {

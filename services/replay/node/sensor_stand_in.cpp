@@ -49,6 +49,7 @@ SensorStandIn::SensorStandIn(dds::Participant& participant, const ScanArchive& a
       loop_(participant),
       status_(participant, std::string(dds::status_names::kSensor), settings.run_id) {
   status_.watch(requests_);
+  status_.watch_output(images_);
   status_.attach(loop_);
   loop_.on(requests_, [this](msg::ScanRequest m) { on_request(m); });
   loop_.every(std::chrono::milliseconds(5), [this] { serve(); }, "serve");

@@ -39,6 +39,9 @@ ScipNode::ScipNode(dds::Participant& participant, Driver& driver, const kinemati
       status_(participant, std::string(dds::status_names::kSensor), settings.run_id) {
   status_.watch(requests_);
   status_.watch(joints_);
+  status_.watch_output(plan_requests_);
+  status_.watch_output(trajectories_);
+  status_.watch_output(images_);
   status_.attach(loop_);
   loop_.on(requests_, [this](msg::ScanRequest m) { on_request(m); });
   loop_.on(joints_, [this](msg::JointState m) {

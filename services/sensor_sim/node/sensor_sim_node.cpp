@@ -34,6 +34,7 @@ SensorSimNode::SensorSimNode(dds::Participant& participant, SimulatedSensor& sen
   status_.watch(requests_);
   status_.watch(reported_);
   status_.watch(truth_);
+  status_.watch_output(images_);
   status_.attach(loop_);
   loop_.on(requests_, [this](msg::ScanRequest m) { on_request(m); });
   loop_.on(reported_, [this](msg::JointState m) { on_reported(m); });

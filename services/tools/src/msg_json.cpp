@@ -263,6 +263,7 @@ json to_json(const msg::PlanResult& m, const JsonOptions& o) {
 }
 
 json to_json(const msg::ServiceStatus& m, const JsonOptions& o) {
+  auto output = [](const msg::OutputMatch& x) { return json{{"topic", str(x.topic())}, {"matched_readers", x.matched_readers()}}; };
   auto stage = [&](const msg::StageTiming& s) {
     return json{{"stage", str(s.stage())},
                 {"last_s", num(s.last_s())},
@@ -280,6 +281,7 @@ json to_json(const msg::ServiceStatus& m, const JsonOptions& o) {
           {"processed_count", u64(m.processed_count(), o)},
           {"rejected_count", u64(m.rejected_count(), o)},
           {"unmatched_inputs", m.unmatched_inputs()},
+          {"outputs", arr(m.outputs(), output, o)},
           {"stages", arr(m.stages(), stage, o)}};
 }
 

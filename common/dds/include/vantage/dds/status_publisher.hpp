@@ -45,6 +45,13 @@ class StatusPublisher {
   void watch(const Reader<T>& reader) {
     inputs_.push_back({[&reader] { return reader.rejected_count(); }, [&reader] { return reader.matched() > 0; }});
   }
+  /// An output of the service: the status lists its topic with the readers its writer has matched
+  /// (on_publication_matched), and is published as soon as that count changes, so a peer can wait
+  /// until the service sends to its reader. Throws std::logic_error beyond msg::kMaxOutputs.
+  template <typename T>
+  void watch_output(const Writer<T>& writer) {
+    add_output(writer.topic_name(), [&writer] { return writer.matched(); });
+  }
   /// Adds one timing sample of `stage` (created on first use; at most msg::kMaxStages stages).
   void record(const std::string& stage, double seconds);
 
@@ -88,9 +95,17 @@ class StatusPublisher {
     std::function<std::uint64_t()> rejected;
     std::function<bool()> matched;
   };
+  struct Output {
+    std::string topic;
+    std::function<std::size_t()> matched;
+  };
   std::uint32_t unmatched_inputs() const;
+  void add_output(std::string topic, std::function<std::size_t()> matched);
+  std::vector<std::uint32_t> matched_outputs() const;
   std::vector<Input> inputs_;
+  std::vector<Output> outputs_;
   std::uint32_t published_unmatched_ = 0;
+  std::vector<std::uint32_t> published_outputs_;
   std::vector<Stage> stages_;
 };
 
