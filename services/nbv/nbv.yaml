@@ -20,6 +20,7 @@ targets:
   max_targets: 20000
   max_misses: 2                 # drop a target after this many scans that should have seen it did not (0: never)
   near_occluder_m: 0.03         # a return this close in front of a target is a miss, not an occluder, m
+  frontier_max_misses: 2        # the coverage estimate gives up a frontier voxel after this many such misses (0: never)
   silhouette_targets: false     # a return next to one with none (+Inf) is an occluding edge too (an object against empty space; README)
   silhouette_gap_px: 2          # ... also across this many invalid (grazing) pixels between them, px
 normals:

@@ -83,7 +83,7 @@ NodeSettings load_settings(const std::filesystem::path& file) {
   }
   if (auto v = root.get("targets")) {
     v->expect_keys({"min_jump_m", "relative_jump", "offset_m", "spacing_m", "seen_radius_m", "max_targets", "max_misses",
-                    "near_occluder_m", "silhouette_targets", "silhouette_gap_px"});
+                    "frontier_max_misses", "near_occluder_m", "silhouette_targets", "silhouette_gap_px"});
     s.targets.min_jump_m = v->get_or("min_jump_m", s.targets.min_jump_m, 1e-4, 1.0);
     s.targets.relative_jump = v->get_or("relative_jump", s.targets.relative_jump, 0.0, 1.0);
     s.targets.offset_m = v->get_or("offset_m", s.targets.offset_m, 1e-4, 0.2);
@@ -92,6 +92,7 @@ NodeSettings load_settings(const std::filesystem::path& file) {
     s.targets.max_targets = static_cast<std::size_t>(v->get_or("max_targets", static_cast<int>(s.targets.max_targets)));
     s.targets.max_misses = v->get_or("max_misses", s.targets.max_misses);
     s.targets.near_occluder_m = v->get_or("near_occluder_m", s.targets.near_occluder_m, 0.0, 0.2);
+    s.targets.frontier_max_misses = v->get_or("frontier_max_misses", s.targets.frontier_max_misses);
     s.targets.silhouette_targets = v->get_or("silhouette_targets", s.targets.silhouette_targets);
     s.targets.silhouette_gap_px = v->get_or("silhouette_gap_px", s.targets.silhouette_gap_px);
   }
@@ -138,7 +139,8 @@ NbvNode::NbvNode(dds::Participant& participant, const scene::SceneSetup& setup, 
       candidates_(participant.writer(dds::topics::kViewCandidates)),
       status_(participant, std::string(dds::status_names::kNbv), settings.run_id),
       loop_(participant),
-      replica_(grid_of(setup.workspace)) {
+      replica_(grid_of(setup.workspace)),
+      looks_(settings.targets.frontier_max_misses, settings.targets.near_occluder_m) {
   rays_ = std::make_unique<sensor_model::RayTable>(setup_.sensor.spec);
   if (!setup_.roi.view_radii_m.empty()) settings_.planner.space.radii_m = setup_.roi.view_radii_m;
   targets_ = std::make_unique<nbv::TargetSet>(settings_.targets, roi_box(setup_.roi));
@@ -274,6 +276,9 @@ void NbvNode::add_to_targets(const sensor_model::RangeImage& image, const geomet
     logging::get("nbv")->warn("scan {}: targets not extracted: {}", image.sequence, st.error().describe());
     return;
   }
+  unlooked_.emplace_back(image, T_world_sensor);
+  // A journal restored after a crash may hold more: the oldest scans' looks are the ones lost.
+  while (unlooked_.size() > kMaxUnlookedScans) unlooked_.pop_front();
   logging::get("nbv")->info(
       "scan {}: {} discontinuities, {} silhouette pixels, {} targets added, {} seen and removed; of {} in view: {} seen through, "
       "{} missed ({} dropped after {} misses); {} held",
@@ -428,6 +433,11 @@ void NbvNode::serve_pending() {
   }
 }
 
+void NbvNode::count_frontier_looks() {
+  for (const auto& [image, T_world_sensor] : unlooked_) looks_.add_scan(image, T_world_sensor, replica_.map(), targets_->roi());
+  unlooked_.clear();
+}
+
 nbv::CoverageEstimate NbvNode::coverage_estimate() const {
   std::vector<Eigen::Vector3f> model;
   model.reserve(model_.size());
@@ -435,7 +445,7 @@ nbv::CoverageEstimate NbvNode::coverage_estimate() const {
   std::vector<Eigen::Vector3d> targets;
   targets.reserve(targets_->size());
   for (const auto& t : targets_->targets()) targets.push_back(t.position_m);
-  return nbv::estimate_coverage(model, targets, replica_.map(), targets_->roi(), settings_.targets.spacing_m);
+  return nbv::estimate_coverage(model, targets, replica_.map(), targets_->roi(), settings_.targets.spacing_m, &looks_);
 }
 
 void NbvNode::answer(const msg::ViewPlanRequest& request) {
@@ -451,11 +461,13 @@ void NbvNode::answer(const msg::ViewPlanRequest& request) {
   msg::ViewCandidates out;
   const std::size_t target_count = given.empty() ? targets_->size() : given.size();
   out.target_count(static_cast<std::uint32_t>(target_count));
+  count_frontier_looks();
   const nbv::CoverageEstimate estimate = coverage_estimate();
   out.coverage_estimate(estimate.value());
-  log->info("coverage estimate {:.1f} %: {} model cells; possibly unseen: {} target, {} frontier, {} map-only cells",
+  log->info("coverage estimate {:.1f} %: {} model cells; possibly unseen: {} target, {} frontier, {} map-only cells "
+            "({} frontier cells given up after {} looks)",
             100.0 * estimate.value(), estimate.model_cells, estimate.target_cells, estimate.frontier_cells,
-            estimate.map_only_cells);
+            estimate.map_only_cells, estimate.given_up_cells, settings_.targets.frontier_max_misses);
   if (target_count == 0 && method == nbv::Method::kPaper) {
     reply(request, msg::kViewPlanNoTargets, "no targets left: every discontinuity has been seen", std::move(out));
     return;

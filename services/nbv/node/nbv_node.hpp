@@ -79,6 +79,7 @@ class NbvNode {
   void process_ready_scans();
   /// The scan's targets from its image and registered pose (the journal's restore calls it too).
   void add_to_targets(const sensor_model::RangeImage& image, const geometry::Pose& T_world_sensor);
+  void count_frontier_looks();
   void restore_or_start_journal();
   void serve_pending();
   /// nullopt: answerable now; else the reason it is not (yet).
@@ -115,6 +116,12 @@ class NbvNode {
   std::map<std::uint64_t, std::uint64_t> pending_model_version_;  // scan sequence -> model version of its registration
   std::unique_ptr<sensor_model::RayTable> rays_;
   std::unique_ptr<nbv::TargetSet> targets_;
+  // The scans taken in since the last answer: their looks at the frontier are counted when the
+  // map holds them (at the answer, which waits for the request's map version), so that the
+  // estimate does not depend on whether a map delta came before or after its scan.
+  static constexpr std::size_t kMaxUnlookedScans = 64;
+  std::deque<std::pair<sensor_model::RangeImage, geometry::Pose>> unlooked_;
+  nbv::FrontierLooks looks_;
   std::unique_ptr<nbv::NbvPlanner> planner_;
   std::optional<sensor_model::ScanJournal> journal_;
   std::deque<Pending> pending_;

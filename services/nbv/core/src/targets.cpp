@@ -129,6 +129,7 @@ Expected<void> TargetSettings::validate() const {
   if (!(seen_radius_m >= 0.0) || !std::isfinite(seen_radius_m)) return bad("seen_radius_m must be >= 0");
   if (max_targets == 0) return bad("max_targets must be > 0");
   if (max_misses < 0 || max_misses > 255) return bad("max_misses must be in 0..255");
+  if (frontier_max_misses < 0 || frontier_max_misses > 255) return bad("frontier_max_misses must be in 0..255");
   if (!(near_occluder_m >= 0.0) || !std::isfinite(near_occluder_m)) return bad("near_occluder_m must be >= 0");
   if (silhouette_gap_px < 0 || silhouette_gap_px > 16) return bad("silhouette_gap_px must be in 0..16");
   return {};

@@ -60,6 +60,9 @@ struct TargetSettings {
   std::size_t max_targets = 20000;   ///< the set keeps at most this many (new ones dropped beyond)
   int max_misses = 2;                ///< a target is dropped after this many missed scans (0: never); see TargetSet::add_scan
   double near_occluder_m = 0.03;     ///< a hit this far or less in front of a target counts as a miss, not as an occluder, m
+  /// The coverage estimate gives up a frontier voxel after this many scans looked at it and left it
+  /// unknown, by the same evidence as a target's miss (0: never); see nbv::FrontierLooks.
+  int frontier_max_misses = 2;
 
   Expected<void> validate() const;
 };
