@@ -93,7 +93,10 @@ int run_tool(int argc, char** argv) {
   const auto with = nbv::estimate_coverage(*cloud, target_points, map->occupancy(), roi, s, &looks, &frontier);
 
   // The truth, per cell.
-  const evaluator::Evaluator ev(scene, {}, evaluator::make_arm_reachability(robot::make_arm(scene.setup.robot, scene.setup.file), scene.world));
+  auto created = evaluator::Evaluator::create(
+      scene, {}, evaluator::make_arm_reachability(robot::make_arm(scene.setup.robot, scene.setup.file), scene.world));
+  if (!created) return fail(created.error().describe());
+  const evaluator::Evaluator& ev = *created;
   const evaluator::Report rep = ev.evaluate(*cloud);
   const auto cell_key = [s](const Eigen::Vector3d& p) {
     const Eigen::Vector3i k = (p / s).array().floor().cast<int>();
