@@ -29,3 +29,9 @@ foreach(name TheSameSeedUnderLoadGivesTheSameRun ${det_replay_tests})
   set_tests_properties(deterministic.${name} PROPERTIES LABELS ${label} TIMEOUT 600 RUN_SERIAL TRUE
                        FIXTURES_REQUIRED deterministic_recording)
 endforeach()
+
+# vantage_estimate_audit on the recorded run: it reads the run's model, map and NBV journal, and
+# giving frontier voxels up can only raise the estimate (the cells leave its denominator).
+add_test(NAME estimate_audit_on_the_recorded_run
+         COMMAND sh -c "out=$('$<TARGET_FILE:vantage_estimate_audit>' --run-dir '${det_run_dir}') || exit 1; echo \"$out\"; echo \"$out\" | awk '/^estimate/ { found = 1; ok = ($7 + 0 >= $2 + 0) && ($2 + 0 > 0) } END { exit !(found && ok) }'")
+set_tests_properties(estimate_audit_on_the_recorded_run PROPERTIES LABELS system TIMEOUT 300 FIXTURES_REQUIRED deterministic_recording)
