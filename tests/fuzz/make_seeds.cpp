@@ -108,7 +108,14 @@ void cdr_and_map_seeds(const fs::path& run, const fs::path& out) {
     std::stable_sort(samples.begin(), samples.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
     samples.resize(std::min<std::size_t>(samples.size(), 3));
     samples.push_back(middle);
-    const int selector = kSelector.at(type);
+    // Only the project's own types have a fuzz target: the Foxglove channels vantage_report adds
+    // to a recording are not vantage CDR.
+    const auto selected = kSelector.find(type);
+    if (selected == kSelector.end()) {
+      std::printf("%s: no fuzz_cdr target, skipped\n", type.c_str());
+      continue;
+    }
+    const int selector = selected->second;
     int n = 0;
     for (const auto& cdr : samples) {
       auto small = shrink(type, cdr);
