@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "vantage/core/process.hpp"
 #include "vantage/dds/raw.hpp"
 #include "vantage/map/map_delta.hpp"
 #include "vantage/map/octomap_io.hpp"
@@ -291,13 +292,16 @@ void scip_seeds(const fs::path& out) {
 
 }  // namespace
 
+// The one catch ladder (docs/contracts.md, "Exit codes"): nothing this process throws ends in std::terminate.
 int main(int argc, char** argv) {
-  if (argc != 3) die("usage: vantage_fuzz_seeds RUN_FOLDER OUT_FOLDER");
-  const fs::path run = argv[1], out = argv[2];
-  cdr_and_map_seeds(run, out);
-  cloud_seeds(VANTAGE_FUZZ_SOURCE_DIR, out);
-  text_seeds(VANTAGE_FUZZ_SOURCE_DIR, out);
-  scip_seeds(out);
-  std::printf("seeds written to %s\n", out.c_str());
-  return 0;
+  return vantage::run_main("fuzz_seeds", [&] {
+    if (argc != 3) die("usage: vantage_fuzz_seeds RUN_FOLDER OUT_FOLDER");
+    const fs::path run = argv[1], out = argv[2];
+    cdr_and_map_seeds(run, out);
+    cloud_seeds(VANTAGE_FUZZ_SOURCE_DIR, out);
+    text_seeds(VANTAGE_FUZZ_SOURCE_DIR, out);
+    scip_seeds(out);
+    std::printf("seeds written to %s\n", out.c_str());
+    return 0;
+  });
 }
