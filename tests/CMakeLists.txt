@@ -2,7 +2,8 @@
 # bench/<area>: benchmarks (label bench, short settings under ctest). Every folder is named: a
 # missing one stops the configure with its name instead of dropping its tests without a word.
 
-# The tests' one polling wait (tests/dds/support/wait.hpp, header only), for any test folder.
+# The tests' one polling wait and one command runner (tests/dds/support/wait.hpp, run_command.hpp,
+# header only), for any test folder.
 add_library(vantage_test_wait INTERFACE)
 target_include_directories(vantage_test_wait INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/dds)
 

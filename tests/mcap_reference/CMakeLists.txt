@@ -4,7 +4,7 @@
 vantage_require_npm(${CMAKE_CURRENT_SOURCE_DIR} @mcap/core @mcap/support @foxglove/omgidl-parser
                     @foxglove/omgidl-serialization @foxglove/schemas)
 add_executable(mcap_reference_test reference_test.cpp)
-target_link_libraries(mcap_reference_test PRIVATE vantage::mcap vantage::idl_schemas vantage::msg_json vantage::map
+target_link_libraries(mcap_reference_test PRIVATE vantage_test_wait vantage::mcap vantage::idl_schemas vantage::msg_json vantage::map
   GTest::gtest_main vantage::warnings)
 target_compile_definitions(mcap_reference_test PRIVATE
   VANTAGE_NODE="${VANTAGE_NODE_EXECUTABLE}"
@@ -25,7 +25,7 @@ gtest_discover_tests(mcap_cli_test PROPERTIES LABELS system TIMEOUT 120 DISCOVER
 # Foxglove's 3D channels (vantage::foxglove): converted from a raw recording, decoded by Foxglove's
 # readers (foxglove_check.mjs) and compared with forward kinematics, point counts and the map.
 add_executable(mcap_foxglove_test foxglove_test.cpp)
-target_link_libraries(mcap_foxglove_test PRIVATE vantage::foxglove vantage::mcap vantage::idl_schemas vantage::msg_json
+target_link_libraries(mcap_foxglove_test PRIVATE vantage_test_wait vantage::foxglove vantage::mcap vantage::idl_schemas vantage::msg_json
   vantage::dds vantage::map vantage::kinematics vantage::robot vantage::scene vantage::sensor_model
   GTest::gtest_main vantage::warnings)
 target_compile_definitions(mcap_foxglove_test PRIVATE

@@ -6,8 +6,6 @@
 // with the arm's forward kinematics to 1e-9, each cloud's point count and pose, the model's points,
 // the cubes shown after every map message with the map's occupied voxels, the arrows with the
 // candidates. check.mjs then reads the whole file (every CRC, every message of every channel).
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -21,6 +19,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/run_command.hpp"
 #include "vantage/dds/convert.hpp"
 #include "vantage/dds/topics.hpp"
 #include "vantage/idl/schemas.hpp"
@@ -41,16 +40,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace fox = tools::foxglove;
 using json = nlohmann::ordered_json;
-
-std::pair<int, std::string> run(const std::string& command) {
-  std::string output;
-  FILE* p = ::popen(command.c_str(), "r");
-  if (!p) return {-1, ""};
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) output.append(buf, n);
-  const int status = ::pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+using vantage::testing::run_command;
 
 json arr3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 json arr4(const Eigen::Quaterniond& q) { return json::array({q.x(), q.y(), q.z(), q.w()}); }
@@ -360,7 +350,7 @@ TEST(FoxgloveChannels, DecodeWithFoxglovesReadersToWhatTheRawTopicsGive) {
   ASSERT_TRUE(fs::exists(VANTAGE_MCAP_REFERENCE_DIR "/node_modules/@foxglove/omgidl-serialization"))
       << "the reference reader is not installed: run deploy/install_deps.sh (npm ci in " VANTAGE_MCAP_REFERENCE_DIR ")";
   {
-    const auto [status, output] = run(fmt::format("'{}' '{}/foxglove_check.mjs' '{}' '{}' 2>&1", VANTAGE_NODE,
+    const auto [status, output] = run_command(fmt::format("'{}' '{}/foxglove_check.mjs' '{}' '{}' 2>&1", VANTAGE_NODE,
                                                   VANTAGE_MCAP_REFERENCE_DIR, fox_file.string(), sidecar.string()));
     ASSERT_EQ(status, 0) << output;
     const json result = json::parse(output);
@@ -378,14 +368,14 @@ TEST(FoxgloveChannels, DecodeWithFoxglovesReadersToWhatTheRawTopicsGive) {
     wrong["transforms"][2][3]["translation"][1] = wrong["transforms"][2][3]["translation"][1].get<double>() + 1e-6;
     const fs::path bad = dir / "foxglove.bad.json";
     std::ofstream(bad) << wrong.dump() << '\n';
-    const auto [status, output] = run(fmt::format("'{}' '{}/foxglove_check.mjs' '{}' '{}' 2>&1", VANTAGE_NODE,
+    const auto [status, output] = run_command(fmt::format("'{}' '{}/foxglove_check.mjs' '{}' '{}' 2>&1", VANTAGE_NODE,
                                                   VANTAGE_MCAP_REFERENCE_DIR, fox_file.string(), bad.string()));
     EXPECT_EQ(status, 1) << output;
     EXPECT_NE(output.find("transforms 2 "), std::string::npos) << output;
   }
   {
     const auto [status, output] =
-        run(fmt::format("'{}' '{}/check.mjs' '{}' 2>&1", VANTAGE_NODE, VANTAGE_MCAP_REFERENCE_DIR, fox_file.string()));
+        run_command(fmt::format("'{}' '{}/check.mjs' '{}' 2>&1", VANTAGE_NODE, VANTAGE_MCAP_REFERENCE_DIR, fox_file.string()));
     ASSERT_EQ(status, 0) << output;
     const json result = json::parse(output);
     EXPECT_TRUE(result["problems"].empty()) << result["problems"].dump(2);
@@ -397,7 +387,7 @@ TEST(FoxgloveChannels, DecodeWithFoxglovesReadersToWhatTheRawTopicsGive) {
 TEST(FoxgloveChannels, TheCommittedIdlIsThePackagesSchemas) {
   ASSERT_TRUE(fs::exists(VANTAGE_MCAP_REFERENCE_DIR "/node_modules/@foxglove/schemas"))
       << "@foxglove/schemas is not installed: run deploy/install_deps.sh (npm ci in " VANTAGE_MCAP_REFERENCE_DIR ")";
-  const auto [status, output] = run(fmt::format("'{}' '{}/foxglove_idl.mjs' --check '{}' 2>&1", VANTAGE_NODE,
+  const auto [status, output] = run_command(fmt::format("'{}' '{}/foxglove_idl.mjs' --check '{}' 2>&1", VANTAGE_NODE,
                                                 VANTAGE_MCAP_REFERENCE_DIR, VANTAGE_FOXGLOVE_IDL_DIR));
   EXPECT_EQ(status, 0) << output;
   EXPECT_FALSE(fox::schemas_version().empty());

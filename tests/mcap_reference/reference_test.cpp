@@ -3,8 +3,6 @@
 // read by the MCAP reference reader (@mcap/core, streamed with CRCs and indexed) and every message
 // decoded by Foxglove's OMG IDL parser and CDR reader (check.mjs, run with node); the decoded fields
 // must equal what C++ sent. Once per chunk compression.
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/run_command.hpp"
 #include "samples.hpp"
 #include "vantage/idl/schemas.hpp"
 #include "vantage/mcap/mcap.hpp"
@@ -24,23 +23,13 @@ namespace vantage {
 namespace {
 
 using json = nlohmann::ordered_json;
+using vantage::testing::run_command;
 using test::samples;
 
 std::string hex(std::span<const std::byte> b) {
   std::string s;
   for (std::byte x : b) s += fmt::format("{:02x}", static_cast<unsigned>(x));
   return s;
-}
-
-/// Runs `command`, returning its exit status and stdout.
-std::pair<int, std::string> run(const std::string& command) {
-  std::string output;
-  FILE* p = ::popen(command.c_str(), "r");
-  if (!p) return {-1, ""};
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) output.append(buf, n);
-  const int status = ::pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
 class ReferenceReader : public ::testing::TestWithParam<mcap::Compression> {};
@@ -121,7 +110,7 @@ TEST_P(ReferenceReader, DecodesEveryMessageAsSent) {
   ASSERT_TRUE(std::filesystem::exists(VANTAGE_MCAP_REFERENCE_DIR "/node_modules/@mcap/core"))
       << "the reference reader is not installed: run deploy/install_deps.sh (npm ci in " VANTAGE_MCAP_REFERENCE_DIR ")";
   const auto [status, output] =
-      run(fmt::format("'{}' '{}' '{}' '{}' 2>&1", VANTAGE_NODE, check.string(), file.string(), sidecar.string()));
+      run_command(fmt::format("'{}' '{}' '{}' '{}' 2>&1", VANTAGE_NODE, check.string(), file.string(), sidecar.string()));
   ASSERT_EQ(status, 0) << output;
   const json result = json::parse(output);
   EXPECT_EQ(result["messages"], messages.size() * 3);

@@ -25,12 +25,14 @@
 #include <thread>
 #include <vector>
 
+#include "support/run_command.hpp"
 #include "support/wait.hpp"
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
+using vantage::testing::run_command;
 
 namespace {
 
@@ -71,17 +73,6 @@ constexpr const char* kPipelineTopics[] = {
     "vantage/map/delta",             "vantage/map/snapshot",         "vantage/model/registered_scan",
     "vantage/model/update",          "vantage/nbv/request",          "vantage/nbv/candidates",
     "vantage/motion/request",        "vantage/motion/result",        "vantage/status"};
-
-/// Runs `command` in a shell: its exit status and stdout.
-std::pair<int, std::string> run_command(const std::string& command) {
-  std::string output;
-  FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) return {-1, ""};
-  char buffer[4096];
-  while (const std::size_t n = std::fread(buffer, 1, sizeof buffer, p)) output.append(buffer, n);
-  const int status = ::pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
 
 json read_json(const fs::path& file) {
   std::ifstream in(file);

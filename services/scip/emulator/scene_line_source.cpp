@@ -4,18 +4,13 @@
 #include <cmath>
 #include <limits>
 
+#include "vantage/core/splitmix.hpp"
+
 namespace vantage::scip::emulator {
 namespace {
 
 double sys_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 double steady_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 }  // namespace
 
@@ -70,7 +65,7 @@ void SceneLineSource::measure(double t_s, std::span<const double> angles, std::s
   }
   hits_.resize(angles.size());
   caster.cast(origin, dirs_, 0.0f, static_cast<float>(max_range_m_), hits_);
-  std::mt19937_64 rng(mix(noise_.seed ^ mix(lines_)));
+  std::mt19937_64 rng(splitmix64(noise_.seed ^ splitmix64(lines_)));
   std::normal_distribution<double> gauss(0.0, 1.0);
   const double cos_breakdown = std::cos(spec_.breakdown_angle_rad);
   for (std::size_t i = 0; i < angles.size(); ++i) {

@@ -6,20 +6,14 @@
 #include <random>
 #include <utility>
 
+#include "vantage/core/splitmix.hpp"
+
 namespace vantage::sensor_sim {
 namespace {
 
 sensor_model::SensorSpec checked(const sensor_model::SensorSpec& spec) {
   if (auto ok = spec.validate(); !ok) throw ConfigError("sensor spec: " + ok.error().message);
   return spec;
-}
-
-// SplitMix64 finaliser: decorrelates nearby (seed, sequence) pairs.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
 }
 
 }  // namespace
@@ -53,7 +47,7 @@ Expected<sensor_model::RangeImage> Scanner::scan(const geometry::Pose& T_world_s
   image.joints_rad = reported.joints_rad;
   image.ranges_m.assign(static_cast<std::size_t>(spec.pixel_count()), std::numeric_limits<float>::quiet_NaN());
 
-  std::mt19937_64 rng(mix(noise_.seed ^ mix(reported.sequence)));
+  std::mt19937_64 rng(splitmix64(noise_.seed ^ splitmix64(reported.sequence)));
   std::normal_distribution<double> gauss(0.0, 1.0);
   const double cos_breakdown = std::cos(spec.breakdown_angle_rad);
   ScanStats s;
