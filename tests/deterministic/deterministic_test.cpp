@@ -16,11 +16,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "support/read_file.hpp"
 #include "support/child_process.hpp"
 #include "vantage/dds/domain.hpp"
 
@@ -28,6 +28,7 @@ namespace vantage {
 namespace {
 
 namespace fs = std::filesystem;
+using vantage::test::read_json;
 using namespace std::chrono_literals;
 using dds::testing::ChildProcess;
 using json = nlohmann::json;
@@ -35,13 +36,6 @@ using json = nlohmann::json;
 const std::string kBin = VANTAGE_BIN_DIR;
 const fs::path kRecordedRun = VANTAGE_DETERMINISTIC_RUN_DIR;
 const std::string kViews = std::to_string(VANTAGE_DETERMINISTIC_VIEWS);
-
-json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
 
 // The first iteration (1-based) whose requested trajectory differs between two run.json files, an
 // iteration only one of them has, or 0 when every iteration is the same: computed apart from

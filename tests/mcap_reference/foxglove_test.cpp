@@ -40,7 +40,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace fox = tools::foxglove;
 using json = nlohmann::ordered_json;
-using vantage::testing::run_command;
+using vantage::test::run_command;
 
 json arr3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 json arr4(const Eigen::Quaterniond& q) { return json::array({q.x(), q.y(), q.z(), q.w()}); }

@@ -23,7 +23,7 @@ namespace vantage {
 namespace {
 
 using json = nlohmann::ordered_json;
-using vantage::testing::run_command;
+using vantage::test::run_command;
 using test::samples;
 
 std::string hex(std::span<const std::byte> b) {

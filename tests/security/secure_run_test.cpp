@@ -20,18 +20,20 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <type_traits>
 #include <vector>
 
+#include "support/read_file.hpp"
 #include "support/wait.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/topics.hpp"
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
+using vantage::test::read_json;
+using vantage::test::read_text;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
@@ -95,18 +97,6 @@ std::map<std::string, std::uint64_t> recorded(const fs::path& file) {
 constexpr const char* kUsedTopics[] = {"vantage/arm/trajectory", "vantage/sensor/range_image", "vantage/map/delta",
                                        "vantage/model/registered_scan", "vantage/nbv/candidates",
                                        "vantage/motion/result"};
-
-json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 }  // namespace
 

@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "support/read_file.hpp"
 #include "support/wait.hpp"
 #include "vantage/coordinator/report.hpp"
 #include "vantage/dds/domain.hpp"
@@ -35,6 +36,7 @@
 #include "vantage/scene/scene.hpp"
 
 namespace fs = std::filesystem;
+using vantage::test::read_text;
 using namespace vantage;
 using Clock = std::chrono::steady_clock;
 
@@ -43,13 +45,6 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 const fs::path kBin = VANTAGE_BIN_DIR;
 const fs::path kSource = VANTAGE_SOURCE_DIR;
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 void write_text(const fs::path& file, const std::string& text) {
   fs::create_directories(file.parent_path());

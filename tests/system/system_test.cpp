@@ -25,14 +25,16 @@
 #include <thread>
 #include <vector>
 
+#include "support/read_file.hpp"
 #include "support/run_command.hpp"
 #include "support/wait.hpp"
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
+using vantage::test::read_json;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-using vantage::testing::run_command;
+using vantage::test::run_command;
 
 namespace {
 
@@ -73,13 +75,6 @@ constexpr const char* kPipelineTopics[] = {
     "vantage/map/delta",             "vantage/map/snapshot",         "vantage/model/registered_scan",
     "vantage/model/update",          "vantage/nbv/request",          "vantage/nbv/candidates",
     "vantage/motion/request",        "vantage/motion/result",        "vantage/status"};
-
-json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
 
 // The iterations run.json records so far, 0 before the coordinator first writes it (it replaces the
 // file atomically after every iteration, so a read sees a whole record).

@@ -7,7 +7,7 @@
 #include <string>
 #include <utility>
 
-namespace vantage::testing {
+namespace vantage::test {
 
 /// Runs `command` in a shell: its exit status (-1 when it did not exit) and its stdout.
 inline std::pair<int, std::string> run_command(const std::string& command) {
@@ -20,4 +20,4 @@ inline std::pair<int, std::string> run_command(const std::string& command) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
-}  // namespace vantage::testing
+}  // namespace vantage::test

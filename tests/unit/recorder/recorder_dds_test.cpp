@@ -7,9 +7,9 @@
 
 #include <filesystem>
 
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "recorder_node.hpp"
+#include "serialized.hpp"
 #include "support/test_images.hpp"
 #include "support/write_retrying.hpp"
 #include "vantage/dds/convert.hpp"
@@ -23,16 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-/// What the generated type support serializes: encapsulation header and CDR body.
-template <typename T>
-std::vector<std::byte> serialized(const T& sample) {
-  typename dds::TypeSupportOf<T>::PubSub type;
-  T copy = sample;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
-  EXPECT_TRUE(type.serialize(&copy, &payload));
-  const auto* begin = reinterpret_cast<const std::byte*>(payload.data);
-  return {begin, begin + payload.length};
-}
+using vantage::test::serialized;
 
 msg::MapSnapshot snapshot(std::uint64_t version, std::size_t bytes) {
   msg::MapSnapshot m;

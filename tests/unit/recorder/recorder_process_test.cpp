@@ -9,9 +9,9 @@
 #include <regex>
 #include <thread>
 
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "support/child_process.hpp"
+#include "serialized.hpp"
 #include "support/test_images.hpp"
 #include "support/write_retrying.hpp"
 #include "vantage/dds/convert.hpp"
@@ -26,15 +26,7 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using dds::testing::ChildProcess;
 
-template <typename T>
-std::vector<std::byte> serialized(const T& sample) {
-  typename dds::TypeSupportOf<T>::PubSub type;
-  T copy = sample;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
-  EXPECT_TRUE(type.serialize(&copy, &payload));
-  const auto* begin = reinterpret_cast<const std::byte*>(payload.data);
-  return {begin, begin + payload.length};
-}
+using vantage::test::serialized;
 
 struct RecorderProcess : ::testing::Test {
   int domain = dds::test_domain_id();
