@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "support/read_file.hpp"
+#include "support/spawn.hpp"
 #include "support/wait.hpp"
 #include "vantage/dds/participant.hpp"
 #include "vantage/dds/topics.hpp"
@@ -43,20 +44,7 @@ namespace {
 pid_t start(const std::vector<std::string>& extra, const fs::path& stdout_file = {}) {
   std::vector<std::string> args = {std::string(VANTAGE_BIN_DIR) + "/vantage_launch", "--scene", "bunny"};
   args.insert(args.end(), extra.begin(), extra.end());
-  const std::string out = stdout_file.string();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (!out.empty()) {
-      const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (fd >= 0) dup2(fd, STDOUT_FILENO);
-    }
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return vantage::test::spawn(std::move(args), stdout_file);
 }
 
 // Waits for `pid`, calling `tick` every 50 ms; its exit code, or nothing after `limit` (it is then killed).

@@ -27,6 +27,7 @@
 
 #include "support/read_file.hpp"
 #include "support/run_command.hpp"
+#include "support/spawn.hpp"
 #include "support/wait.hpp"
 #include "vantage/mcap/reader.hpp"
 
@@ -42,15 +43,7 @@ pid_t launch(const std::vector<std::string>& extra, const fs::path& out) {
   std::vector<std::string> args = {std::string(VANTAGE_BIN_DIR) + "/vantage_launch", "--scene", "bunny", "--out",
                                    out.string()};
   args.insert(args.end(), extra.begin(), extra.end());
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+  return vantage::test::spawn(std::move(args));
 }
 
 std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
