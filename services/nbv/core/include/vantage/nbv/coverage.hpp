@@ -39,7 +39,7 @@ struct CoverageEstimate {
 /// the grid's resolution, or the shadow of a grazing view), and after `max_misses` looks it is
 /// given up: the estimate stops counting it. A farther return is an occluder another view may see
 /// past, and is no look. Without this the estimate ended full bunny runs 2.4-6.3 points below the
-/// truth on 20-60 such cells no view resolves (services/nbv/README.md, "The coverage estimate").
+/// truth on 25-61 such cells no view resolves (services/nbv/README.md, "The coverage estimate against the truth").
 class FrontierLooks {
  public:
   /// `max_misses` 0: never give up (the estimate as without it).
