@@ -33,6 +33,7 @@
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
+using vantage::test::wait_exit;
 using vantage::test::read_json;
 using vantage::test::read_text;
 using nlohmann::json;
@@ -45,24 +46,6 @@ pid_t start(const std::vector<std::string>& extra, const fs::path& stdout_file =
   std::vector<std::string> args = {std::string(VANTAGE_BIN_DIR) + "/vantage_launch", "--scene", "bunny"};
   args.insert(args.end(), extra.begin(), extra.end());
   return vantage::test::spawn(std::move(args), stdout_file);
-}
-
-// Waits for `pid`, calling `tick` every 50 ms; its exit code, or nothing after `limit` (it is then killed).
-std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit, const std::function<void()>& tick = [] {}) {
-  std::optional<int> code;
-  const auto exited = [&] {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) != pid) {
-      tick();
-      return false;
-    }
-    code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    return true;
-  };
-  if (vantage::test::wait_until(exited, limit, std::chrono::milliseconds(50))) return code;
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return std::nullopt;
 }
 
 std::optional<int> launch(const std::vector<std::string>& extra, std::chrono::seconds limit) {

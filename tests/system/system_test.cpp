@@ -32,6 +32,7 @@
 #include "vantage/mcap/reader.hpp"
 
 namespace fs = std::filesystem;
+using vantage::test::wait_exit;
 using vantage::test::read_json;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
@@ -44,20 +45,6 @@ pid_t launch(const std::vector<std::string>& extra, const fs::path& out) {
                                    out.string()};
   args.insert(args.end(), extra.begin(), extra.end());
   return vantage::test::spawn(std::move(args));
-}
-
-std::optional<int> wait_exit(pid_t pid, std::chrono::seconds limit) {
-  std::optional<int> code;
-  const auto exited = [&] {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) != pid) return false;
-    code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    return true;
-  };
-  if (vantage::test::wait_until(exited, limit, std::chrono::milliseconds(50))) return code;
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return std::nullopt;
 }
 
 // Every topic of topics.hpp: a 3-view bunny run uses each (mapping sends a snapshot at start and
