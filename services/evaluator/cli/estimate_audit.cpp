@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "vantage/core/process.hpp"
 #include "vantage/evaluator/evaluator.hpp"
@@ -98,11 +99,7 @@ int run_tool(int argc, char** argv) {
   if (!created) return fail(created.error().describe());
   const evaluator::Evaluator& ev = *created;
   const evaluator::Report rep = ev.evaluate(*cloud);
-  const auto cell_key = [s](const Eigen::Vector3d& p) {
-    const Eigen::Vector3i k = (p / s).array().floor().cast<int>();
-    return (static_cast<std::uint64_t>(k.x() + (1 << 20)) << 42) ^ (static_cast<std::uint64_t>(k.y() + (1 << 20)) << 21) ^
-           static_cast<std::uint64_t>(k.z() + (1 << 20));
-  };
+  const auto cell_key = [s](const Eigen::Vector3d& p) { return nbv::coverage_cell_key(p, s); };
   std::unordered_map<std::uint64_t, CellTruth> truth;
   for (std::size_t i = 0; i < ev.ground_truth().points.size(); ++i) {
     CellTruth& c = truth[cell_key(ev.ground_truth().points[i].cast<double>())];
@@ -112,15 +109,15 @@ int run_tool(int argc, char** argv) {
       c.missed += !rep.covered[i];
     }
   }
-  std::unordered_map<std::uint64_t, bool> modelled;
+  std::unordered_set<std::uint64_t> modelled;
   for (const auto& p : *cloud)
-    if (roi.contains(p.cast<double>())) modelled[cell_key(p.cast<double>())] = true;
+    if (roi.contains(p.cast<double>())) modelled.insert(cell_key(p.cast<double>()));
   // What the truth holds in the cells of `cells` that no model point is in (those the estimate counts).
   const auto split = [&](const std::vector<Eigen::Vector3d>& cells) {
     int none = 0, unscannable = 0, missed = 0;
-    std::unordered_map<std::uint64_t, bool> seen;
+    std::unordered_set<std::uint64_t> seen;
     for (const auto& p : cells) {
-      if (modelled.contains(cell_key(p)) || !seen.emplace(cell_key(p), true).second) continue;
+      if (modelled.contains(cell_key(p)) || !seen.insert(cell_key(p)).second) continue;
       const auto it = truth.find(cell_key(p));
       if (it == truth.end() || it->second.samples == 0) ++none;
       else if (it->second.missed > 0) ++missed;

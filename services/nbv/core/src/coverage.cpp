@@ -29,7 +29,16 @@ bool is_frontier(const map::OccupancyMap& map, const Eigen::Vector3i& k) {
   return false;
 }
 
+std::uint64_t pack(const Eigen::Vector3i& k) {
+  return (static_cast<std::uint64_t>(k.x() + (1 << 20)) << 42) ^ (static_cast<std::uint64_t>(k.y() + (1 << 20)) << 21) ^
+         static_cast<std::uint64_t>(k.z() + (1 << 20));
+}
+
+Eigen::Vector3i cell_of(const Eigen::Vector3d& p, double spacing_m) { return (p / spacing_m).array().floor().cast<int>(); }
+
 }  // namespace
+
+std::uint64_t coverage_cell_key(const Eigen::Vector3d& p, double spacing_m) { return pack(cell_of(p, spacing_m)); }
 
 std::size_t FrontierLooks::add_scan(const sensor_model::RangeImage& image, const geometry::Pose& T_world_sensor,
                                     const map::OccupancyMap& map, const Eigen::AlignedBox3d& roi) {
@@ -62,16 +71,11 @@ std::size_t FrontierLooks::add_scan(const sensor_model::RangeImage& image, const
 CoverageEstimate estimate_coverage(std::span<const Eigen::Vector3f> model_points, std::span<const Eigen::Vector3d> targets,
                                    const map::OccupancyMap& map, const Eigen::AlignedBox3d& roi, double spacing_m,
                                    const FrontierLooks* looks, std::vector<Eigen::Vector3d>* frontier_voxels) {
-  const double s = spacing_m;
-  const auto cell_of = [s](const Eigen::Vector3d& p) -> Eigen::Vector3i { return (p / s).array().floor().cast<int>(); };
-  const auto pack = [](const Eigen::Vector3i& k) {
-    return (static_cast<std::uint64_t>(k.x() + (1 << 20)) << 42) ^ (static_cast<std::uint64_t>(k.y() + (1 << 20)) << 21) ^
-           static_cast<std::uint64_t>(k.z() + (1 << 20));
-  };
+  const auto cell = [spacing_m](const Eigen::Vector3d& p) { return cell_of(p, spacing_m); };
   CoverageEstimate out;
   std::unordered_set<std::uint64_t> model_cells, unseen_cells, given_up;
   for (const auto& p : model_points)
-    if (roi.contains(p.cast<double>())) model_cells.insert(pack(cell_of(p.cast<double>())));
+    if (roi.contains(p.cast<double>())) model_cells.insert(pack(cell(p.cast<double>())));
   out.model_cells = model_cells.size();
   const auto modelled_near = [&](const Eigen::Vector3i& c) {
     for (int dz = -1; dz <= 1; ++dz)
@@ -83,7 +87,7 @@ CoverageEstimate estimate_coverage(std::span<const Eigen::Vector3f> model_points
   // Inserts a possibly unseen cell; true when it is new.
   const auto claim = [&](std::uint64_t key) { return !model_cells.contains(key) && unseen_cells.insert(key).second; };
   for (const auto& t : targets)
-    if (claim(pack(cell_of(t)))) ++out.target_cells;
+    if (claim(pack(cell(t)))) ++out.target_cells;
 
   const auto& spec = map.spec();
   for_each_voxel_in(map, roi, [&](const Eigen::Vector3i& k, std::uint32_t index) {
@@ -93,20 +97,20 @@ CoverageEstimate estimate_coverage(std::span<const Eigen::Vector3f> model_points
       // starts just above (the bunny's pedestal top: 40 such cells, 5 points off the estimate).
       const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * spec.voxel_m);
       if (!roi.contains(centre - half) || !roi.contains(centre + half)) return;
-      const Eigen::Vector3i c = cell_of(centre);
+      const Eigen::Vector3i c = cell(centre);
       if (!modelled_near(c) && claim(pack(c))) ++out.map_only_cells;
       return;
     }
     if (!is_frontier(map, k)) return;
-    const std::uint64_t cell = pack(cell_of(centre));
+    const std::uint64_t key = pack(cell(centre));
     if (looks && looks->given_up(index)) {
-      given_up.insert(cell);
-    } else if (claim(cell)) {
+      given_up.insert(key);
+    } else if (claim(key)) {
       ++out.frontier_cells;
       if (frontier_voxels) frontier_voxels->push_back(centre);
     }
   });
-  for (const std::uint64_t cell : given_up) out.given_up_cells += !model_cells.contains(cell) && !unseen_cells.contains(cell);
+  for (const std::uint64_t key : given_up) out.given_up_cells += !model_cells.contains(key) && !unseen_cells.contains(key);
   return out;
 }
 

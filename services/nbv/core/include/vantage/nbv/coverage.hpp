@@ -61,6 +61,9 @@ class FrontierLooks {
   std::unordered_map<std::uint32_t, std::uint8_t> misses_;  // by voxel index, frontier voxels only
 };
 
+/// The key of the estimate's cell of `spacing_m` that holds `p` (audits count by the same cells).
+std::uint64_t coverage_cell_key(const Eigen::Vector3d& p, double spacing_m);
+
 /// Unseen surface can only lie in unknown space: every cell of the ROI where unknown space meets
 /// known free space (the frontier the sensor has not looked behind) counts as possibly unseen,
 /// and so does every target cell. Surface the map holds but the model does not (an occupied voxel
